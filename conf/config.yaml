@@ -1,0 +1,10 @@
+# Composed into params.yaml (`surfgrasp-config`; DVC does the same on `dvc exp run -S`).
+# Group defaults hold the method's settings; experiment/ holds run sizes (demo, smoke, paper).
+defaults:
+  - data: default
+  - tracking: default
+  - _self_
+  - experiment: demo
+
+seed: 0
+device: cpu

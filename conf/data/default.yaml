@@ -1,0 +1,39 @@
+defaults:
+  - families@prepare.families: default
+  - _self_
+
+prepare:
+  seed: ${seed}
+  # Objects per family; the experiment (demo, smoke, paper) sets these.
+  counts:
+    mug: {train: 0, test: 0}
+    bowl: {train: 0, test: 0}
+    bottle: {train: 0, test: 0}
+    can: {train: 0, test: 0}
+    box: {train: 0, test: 0}
+    bag: {train: 0, test: 0}
+    headphones: {train: 0, test: 0}
+    prim_cylinder: {train: 0, test: 0}
+    prim_cuboid: {train: 0, test: 0}
+  external:
+    # pybullet_data's mug, imported as an unseen real-world-style test object.
+    - path: pybullet_data:objects/mug.obj
+      family: mug
+      split: test
+      name: external_pybullet_mug
+      scale: null
+      target_height_m: 0.1
+      y_up: false
+  trace_objects: 3
+
+sdf:
+  seed: ${seed}
+  num_samples: 100000
+  near_fraction: 0.94  # DeepSDF: 47/50 near the surface
+  variance: 0.0025  # DeepSDF's perturbation variance (unit-sphere units)
+  # Local surfaces are small: the authors' seed code widened the variance x15.
+  variance_scale: 15.0
+  uniform_padding: 0.1
+  num_surface_points: 20000
+  sign_rays: 3  # odd; voting removes parity errors where a ray grazes an edge
+  trace_objects: 4

@@ -1,0 +1,1 @@
+"""surfgrasp: one-shot grasp transfer with self-aligning implicit local surfaces."""

@@ -1,0 +1,103 @@
+"""Typed schema of the configuration composed from conf/ into params.yaml.
+
+Values live in conf/ (the single source of truth); these dataclasses only give them
+types, so a misspelt or unknown key fails when the config is composed or loaded.
+Fields without a default are ``MISSING`` and must come from conf/.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+from omegaconf import MISSING
+
+from surfgrasp.objects.params import FamilyParams
+
+
+@dataclass
+class SplitCount:
+    """How many objects of one family to generate for training and for testing."""
+
+    train: int = 0
+    test: int = 0
+
+
+@dataclass
+class SplitCounts:
+    """Objects per family and split; train and test objects never share a seed."""
+
+    mug: SplitCount = MISSING
+    bowl: SplitCount = MISSING
+    bottle: SplitCount = MISSING
+    can: SplitCount = MISSING
+    box: SplitCount = MISSING
+    bag: SplitCount = MISSING
+    headphones: SplitCount = MISSING
+    prim_cylinder: SplitCount = MISSING
+    prim_cuboid: SplitCount = MISSING
+
+
+@dataclass
+class ExternalSource:
+    """A mesh file or a folder of meshes (OBJ/STL/PLY/GLB, or the ShapeNet layout)."""
+
+    path: str = MISSING  # relative to the project root, or "pybullet_data:<relative path>"
+    family: str = MISSING  # the family the objects stand in for (selects Table 3 rows)
+    split: str = "test"  # "train" or "test"
+    name: Optional[str] = None  # object name; a folder source appends the file stem
+    scale: Optional[float] = None  # metres per mesh unit; exclusive with target_height_m
+    target_height_m: Optional[float] = None  # rescale so the upright height is this
+    y_up: bool = False  # ShapeNet meshes are y-up and need a rotation to z-up
+
+
+@dataclass
+class PrepareConfig:
+    """Stage `prepare`: procedural and external object meshes."""
+
+    seed: int = MISSING
+    counts: SplitCounts = MISSING
+    families: FamilyParams = MISSING
+    external: list[ExternalSource] = field(default_factory=list)
+    trace_objects: int = MISSING  # objects drawn into the trace per family
+
+
+@dataclass
+class SdfConfig:
+    """Stage `sample`: DeepSDF-style SDF samples per mesh (METHOD.md section 5)."""
+
+    seed: int = MISSING
+    num_samples: int = MISSING  # signed-distance samples per mesh
+    near_fraction: float = MISSING  # share of samples perturbed around the surface
+    variance: float = MISSING  # DeepSDF perturbation variance, unit-sphere units
+    variance_scale: float = MISSING  # multiplier for local surfaces (the seed used 15)
+    uniform_padding: float = MISSING  # uniform samples fill the bounding sphere x (1 + this)
+    num_surface_points: int = MISSING  # on-surface points with normals per mesh
+    sign_rays: int = MISSING  # rays voted per query for the inside/outside sign
+    trace_objects: int = MISSING  # objects whose sample clouds go into the trace
+
+
+@dataclass
+class DataConfig:
+    prepare: PrepareConfig = MISSING
+    sdf: SdfConfig = MISSING
+
+
+@dataclass
+class TrackingConfig:
+    """Where runs and traces go. Changing these never changes an artifact."""
+
+    mlflow: bool = MISSING  # log runs to MLflow
+    tracking_uri: str = MISSING  # "" = sqlite database at the project root; env MLFLOW_TRACKING_URI wins
+    experiment: str = MISSING  # MLflow experiment name
+    rerun: bool = MISSING  # write .rrd traces (env RERUN=off also disables)
+
+
+@dataclass
+class Config:
+    """The whole configuration, as in params.yaml."""
+
+    seed: int = MISSING
+    device: str = MISSING  # "cpu" or "cuda[:N]"
+    data: DataConfig = MISSING
+    tracking: TrackingConfig = MISSING

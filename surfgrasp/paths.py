@@ -1,0 +1,87 @@
+"""Names every workspace folder and file; dvc.yaml declares the same paths.
+
+Stages read and write only through this module, so a path changes in one place.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+# The repository root is where pyproject.toml and dvc.yaml live.
+_MARKERS = ("dvc.yaml", "pyproject.toml")
+
+
+def find_root(start: Path | None = None) -> Path:
+    """Return the project root.
+
+    DVC sets ``DVC_ROOT`` for every stage and, in queued experiments, points it at the
+    parent repository rather than the temporary copy; otherwise search upward from
+    ``start`` (default: the current directory) for dvc.yaml / pyproject.toml.
+    """
+    env = os.environ.get("DVC_ROOT")
+    if env:
+        return Path(env).resolve()
+    here = (start or Path.cwd()).resolve()
+    for candidate in (here, *here.parents):
+        if all((candidate / marker).is_file() for marker in _MARKERS):
+            return candidate
+    raise FileNotFoundError(f"no surfgrasp project (dvc.yaml + pyproject.toml) above {here}")
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """All artifact locations below one project root (the working copy a stage runs in)."""
+
+    root: Path
+
+    @classmethod
+    def here(cls) -> "Workspace":
+        """The workspace of the current directory (the copy DVC runs the stage in)."""
+        here = Path.cwd().resolve()
+        for candidate in (here, *here.parents):
+            if all((candidate / marker).is_file() for marker in _MARKERS):
+                return cls(candidate)
+        raise FileNotFoundError(f"no surfgrasp project (dvc.yaml + pyproject.toml) above {here}")
+
+    # -- configuration -------------------------------------------------------------
+    @property
+    def params_file(self) -> Path:
+        return self.root / "params.yaml"
+
+    @property
+    def conf_dir(self) -> Path:
+        return self.root / "conf"
+
+    # -- stage prepare -------------------------------------------------------------
+    @property
+    def meshes_dir(self) -> Path:
+        return self.root / "data" / "meshes"
+
+    def object_dir(self, name: str) -> Path:
+        return self.meshes_dir / name
+
+    @property
+    def index_file(self) -> Path:
+        """data/meshes/index.json: every object's family and split."""
+        return self.meshes_dir / "index.json"
+
+    # -- stage sample --------------------------------------------------------------
+    @property
+    def sdf_dir(self) -> Path:
+        return self.root / "data" / "sdf"
+
+    def sdf_file(self, name: str) -> Path:
+        return self.sdf_dir / f"{name}.npz"
+
+    # -- metrics and traces --------------------------------------------------------
+    def metrics_file(self, stage: str) -> Path:
+        return self.root / "metrics" / f"{stage}.json"
+
+    @property
+    def traces_dir(self) -> Path:
+        return self.root / "artifacts" / "traces"
+
+    def trace_file(self, stage: str) -> Path:
+        return self.traces_dir / f"{stage}.rrd"

@@ -1,0 +1,163 @@
+"""Stage `prepare`: generate the procedural objects, import external meshes, index splits."""
+
+from __future__ import annotations
+
+import logging
+import zlib
+from collections import Counter
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from surfgrasp import io
+from surfgrasp.config.schema import ExternalSource, PrepareConfig
+from surfgrasp.objects import ObjectModel, generate_object, load_external, write_object
+from surfgrasp.paths import Workspace
+from surfgrasp.tracking.trace import Trace
+
+log = logging.getLogger(__name__)
+
+SPLITS = ("train", "test")
+MESH_SUFFIXES = (".obj", ".stl", ".ply", ".glb")
+PYBULLET_PREFIX = "pybullet_data:"
+# Traced objects are laid out on a grid, one row per family, this far apart (metres).
+TRACE_SPACING_M = 0.3
+
+
+@dataclass(frozen=True)
+class ObjectEntry:
+    """One row of data/meshes/index.json."""
+
+    name: str
+    family: str
+    split: str
+    seed: int
+    source: str  # "procedural" or the external file's path
+
+
+def object_seed(base_seed: int, family: str, split: str, index: int) -> int:
+    """A seed per object from the config seed, stable under adding other families."""
+    words = [base_seed, zlib.crc32(family.encode()), SPLITS.index(split), index]
+    return int(np.random.SeedSequence(words).generate_state(1)[0])
+
+
+def procedural_entries(cfg: PrepareConfig) -> list[ObjectEntry]:
+    entries = []
+    for family, count in asdict(cfg.counts).items():
+        for split in SPLITS:
+            for i in range(count[split]):
+                seed = object_seed(cfg.seed, family, split, i)
+                entries.append(ObjectEntry(f"{family}_{split}_{i:03d}", family, split, seed, "procedural"))
+    return entries
+
+
+def resolve_source(path: str, root: Path) -> Path:
+    if path.startswith(PYBULLET_PREFIX):
+        import pybullet_data
+
+        return Path(pybullet_data.getDataPath()) / path[len(PYBULLET_PREFIX) :]
+    resolved = Path(path) if Path(path).is_absolute() else root / path
+    if not resolved.exists():
+        raise FileNotFoundError(f"external mesh source {path!r}: {resolved} does not exist")
+    return resolved
+
+
+def external_files(source: ExternalSource, root: Path) -> list[Path]:
+    """The mesh files of a source: the file itself, or every mesh below a folder."""
+    path = resolve_source(source.path, root)
+    if path.is_file():
+        return [path]
+    shapenet = sorted(path.glob("*/models/model_normalized.obj")) + sorted(
+        path.glob("*/*/models/model_normalized.obj")
+    )
+    if shapenet:
+        return shapenet
+    files = sorted(p for p in path.rglob("*") if p.suffix.lower() in MESH_SUFFIXES)
+    if not files:
+        raise ValueError(f"external mesh source {source.path!r}: no {MESH_SUFFIXES} files in {path}")
+    return files
+
+
+def _external_name(source: ExternalSource, file: Path, many: bool) -> str:
+    stem = file.parent.parent.name if file.name == "model_normalized.obj" else file.stem
+    base = source.name or f"external_{stem}"
+    return f"{base}_{stem}" if many and source.name else base
+
+
+def load_externals(sources: list[ExternalSource], root: Path) -> list[tuple[ObjectEntry, ObjectModel]]:
+    loaded = []
+    for source in sources:
+        if source.split not in SPLITS:
+            raise ValueError(f"external source {source.path!r}: split must be one of {SPLITS}, got {source.split!r}")
+        files = external_files(source, root)
+        for file in files:
+            name = _external_name(source, file, many=len(files) > 1)
+            obj = load_external(
+                file, scale=source.scale, target_height_m=source.target_height_m, y_up=source.y_up, name=name
+            )
+            obj.family = source.family
+            if obj.repairs:
+                log.warning("%s: repaired (%s)", file, "; ".join(obj.repairs))
+            loaded.append((ObjectEntry(name, source.family, source.split, 0, str(source.path)), obj))
+    return loaded
+
+
+def trace_objects(trace: Trace, objs: list[tuple[ObjectEntry, ObjectModel]], per_family: int) -> None:
+    """Lay out a few objects per family in a grid with their expert grasp frames."""
+    rows: dict[str, int] = {}
+    shown: Counter[str] = Counter()
+    for entry, obj in objs:
+        if shown[entry.family] >= per_family:
+            continue
+        row = rows.setdefault(entry.family, len(rows))
+        T_W_O = np.eye(4)
+        T_W_O[:2, 3] = shown[entry.family] * TRACE_SPACING_M, row * TRACE_SPACING_M
+        shown[entry.family] += 1
+        base = f"world/objects/{entry.name}"
+        trace.pose(base, T_W_O, static=True)
+        trace.mesh(f"{base}/mesh", obj.mesh.vertices, obj.mesh.faces)
+        for surface, grasp in obj.grasps.items():
+            trace.frame(f"{base}/grasps/{surface}", grasp.T_obj_grasp, static=True, label=surface)
+
+
+def prepare_objects(cfg: PrepareConfig, ws: Workspace, trace: Trace, progress: bool = True) -> dict:
+    """Write data/meshes/<name>/ for every object and data/meshes/index.json.
+
+    Everything is built in a temporary folder and swapped in at the end, so a failure
+    leaves no partial data/meshes behind.
+    """
+    entries = procedural_entries(cfg)
+    externals = load_externals(cfg.external, ws.root)
+    index, repairs, faces, written = [], 0, [], []
+    with io.atomic_dir(ws.meshes_dir) as out:
+        for entry in tqdm(entries, desc="prepare", unit="obj", disable=not progress):
+            obj = generate_object(entry.family, entry.seed, cfg.families, name=entry.name)
+            write_object(obj, out / entry.name)
+            written.append((entry, obj))
+        for entry, obj in externals:
+            write_object(obj, out / entry.name)
+            repairs += len(obj.repairs)
+            written.append((entry, obj))
+        for entry, obj in written:
+            index.append({**asdict(entry), "grasps": sorted(obj.grasps)})
+            faces.append(len(obj.mesh.faces))
+        io.write_json(out / "index.json", {"objects": index})
+    trace_objects(trace, written, cfg.trace_objects)
+    counts: dict[str, dict[str, int]] = {}
+    for entry in index:
+        counts.setdefault(entry["split"], {}).setdefault(entry["family"], 0)
+        counts[entry["split"]][entry["family"]] += 1
+    return {
+        "objects": len(index),
+        "objects_per_split": counts,
+        "external_objects": len(externals),
+        "repairs": repairs,
+        "faces_mean": float(np.mean(faces)) if faces else 0.0,
+    }
+
+
+def read_index(ws: Workspace) -> list[dict]:
+    """The object index written by `prepare` (name, family, split, seed, source, grasps)."""
+    return io.read_json(ws.index_file)["objects"]

@@ -1,0 +1,81 @@
+"""Stage `sample`: DeepSDF-style SDF samples for every prepared mesh."""
+
+from __future__ import annotations
+
+import logging
+import time
+import zlib
+
+import numpy as np
+from tqdm import tqdm
+
+from surfgrasp import io
+from surfgrasp.config.schema import SdfConfig
+from surfgrasp.objects import read_object
+from surfgrasp.paths import Workspace
+from surfgrasp.pipeline.prepare import TRACE_SPACING_M, read_index
+from surfgrasp.sdf.sampler import SampleSpec, SdfSamples, sample_sdf
+from surfgrasp.tracking.trace import Trace, sdf_colors
+
+log = logging.getLogger(__name__)
+
+SDF_KEYS = ("points", "sdf", "surface_points", "surface_normals", "norm_center", "norm_scale")
+# Points drawn per traced object: enough to see the shell, light enough to scrub.
+TRACE_POINTS = 20_000
+
+
+def sample_spec(cfg: SdfConfig) -> SampleSpec:
+    return SampleSpec(
+        num_samples=cfg.num_samples,
+        near_fraction=cfg.near_fraction,
+        variance=cfg.variance,
+        variance_scale=cfg.variance_scale,
+        uniform_padding=cfg.uniform_padding,
+        num_surface_points=cfg.num_surface_points,
+        sign_rays=cfg.sign_rays,
+    )
+
+
+def object_rng(seed: int, name: str) -> np.random.Generator:
+    return np.random.default_rng([seed, zlib.crc32(name.encode())])
+
+
+def load_samples(ws: Workspace, name: str) -> SdfSamples:
+    """Read data/sdf/<name>.npz back (no pickle), checking every array is there."""
+    arrays = io.load_npz(ws.sdf_file(name), required=SDF_KEYS)
+    return SdfSamples(**{key: arrays[key] for key in SDF_KEYS})
+
+
+def _trace_samples(trace: Trace, name: str, row: int, samples: SdfSamples, rng: np.random.Generator) -> None:
+    T_W_O = np.eye(4)
+    T_W_O[1, 3] = row * TRACE_SPACING_M
+    pick = rng.choice(len(samples.points), size=min(TRACE_POINTS, len(samples.points)), replace=False)
+    clip = float(np.abs(samples.sdf).max()) or 1.0
+    base = f"world/objects/{name}"
+    trace.pose(base, T_W_O, static=True)
+    trace.points(f"{base}/samples", samples.points[pick], sdf_colors(samples.sdf[pick], clip), static=True)
+
+
+def sample_all(cfg: SdfConfig, ws: Workspace, trace: Trace, progress: bool = True) -> dict:
+    """Write data/sdf/<name>.npz for every object of data/meshes/index.json."""
+    index = read_index(ws)
+    spec = sample_spec(cfg)
+    total, seconds, inside = 0, 0.0, []
+    with io.atomic_dir(ws.sdf_dir) as out:
+        for i, entry in enumerate(tqdm(index, desc="sample", unit="obj", disable=not progress)):
+            obj = read_object(ws.object_dir(entry["name"]))
+            rng = object_rng(cfg.seed, entry["name"])
+            start = time.perf_counter()
+            samples = sample_sdf(obj.mesh, spec, rng)
+            seconds += time.perf_counter() - start
+            io.save_npz(out / f"{entry['name']}.npz", samples.arrays())
+            total += len(samples.sdf)
+            inside.append(float((samples.sdf < 0).mean()))
+            if i < cfg.trace_objects:
+                _trace_samples(trace, entry["name"], i, samples, rng)
+    return {
+        "objects": len(index),
+        "samples_per_object": cfg.num_samples,
+        "samples_per_s": total / seconds if seconds else 0.0,
+        "inside_fraction_mean": float(np.mean(inside)) if inside else 0.0,
+    }

@@ -1,0 +1,108 @@
+"""What every stage does around its work: load config, open MLflow run and Rerun trace.
+
+A stage entry point stays a few lines::
+
+    with stage_session("prepare", ["data.prepare"]) as s:
+        metrics = prepare_objects(s.cfg.data.prepare, s.ws, s.trace)
+        s.finish(metrics)
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import time
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from omegaconf import OmegaConf
+
+from surfgrasp import io
+from surfgrasp.config.compose import load_params
+from surfgrasp.config.schema import Config
+from surfgrasp.paths import Workspace, find_root
+from surfgrasp.tracking.mlflow_run import MlflowRun, NullRun, default_tracking_uri
+from surfgrasp.tracking.trace import Trace
+
+log = logging.getLogger(__name__)
+
+# Larger traces stay in artifacts/traces only, so the MLflow store does not balloon.
+_MAX_TRACE_ARTIFACT_BYTES = 50_000_000
+
+
+def select(cfg: Config, dotted: str) -> Any:
+    """The config subtree at a dotted key, as plain containers."""
+    node = OmegaConf.select(OmegaConf.structured(cfg), dotted, throw_on_missing=True)
+    if node is None:
+        raise KeyError(f"config has no key '{dotted}'")
+    return OmegaConf.to_container(node, resolve=True) if OmegaConf.is_config(node) else node
+
+
+def numeric_leaves(tree: Mapping[str, Any], prefix: str = "") -> dict[str, float]:
+    """Flatten a metrics tree to dotted keys, keeping numbers only (MLflow metrics)."""
+    out: dict[str, float] = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(numeric_leaves(value, f"{name}."))
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            out[name] = float(value)
+    return out
+
+
+@dataclass
+class StageSession:
+    stage: str
+    cfg: Config
+    ws: Workspace
+    run: MlflowRun | NullRun
+    trace: Trace
+    started: float = field(default_factory=time.perf_counter)
+
+    def finish(self, metrics: Mapping[str, Any], metrics_name: str | None = None) -> None:
+        """Write metrics/<name>.json (with wall time) and log it to MLflow."""
+        metrics = {**metrics, "wall_s": round(time.perf_counter() - self.started, 3)}
+        path = self.ws.metrics_file(metrics_name or self.stage)
+        io.write_json(path, metrics)
+        self.run.log_metrics(numeric_leaves(metrics))
+        self.run.log_artifact(path, "metrics")
+        log.info("%s: wrote %s", self.stage, path)
+
+
+def setup_logging() -> None:
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    for noisy in ("alembic", "mlflow", "urllib3", "git"):
+        logging.getLogger(noisy).setLevel(logging.WARNING)
+
+
+def open_run(cfg: Config, stage: str) -> MlflowRun | NullRun:
+    if not cfg.tracking.mlflow:
+        return NullRun()
+    root = find_root()
+    uri = default_tracking_uri(root, cfg.tracking.tracking_uri)
+    return MlflowRun(uri, cfg.tracking.experiment, stage, root, root / "mlartifacts")
+
+
+@contextlib.contextmanager
+def stage_session(stage: str, param_keys: Sequence[str], trace_name: str | None = None) -> Iterator[StageSession]:
+    """Run one stage: params from params.yaml, an MLflow run, a trace; failures marked."""
+    setup_logging()
+    ws = Workspace.here()
+    cfg = load_params(ws.params_file)
+    run = open_run(cfg, stage)
+    params = {key: select(cfg, key) for key in param_keys}
+    run.log_params(params)
+    run.log_text(ws.params_file.read_text(encoding="utf-8"), "config/params.yaml")
+    trace = Trace(ws.trace_file(trace_name or stage), f"surfgrasp/{stage}", cfg.tracking.rerun)
+    session = StageSession(stage, cfg, ws, run, trace)
+    try:
+        yield session
+    except BaseException:
+        trace.close(ok=False)
+        run.end("FAILED")
+        raise
+    trace.close()
+    if trace.path.stat().st_size < _MAX_TRACE_ARTIFACT_BYTES:
+        run.log_artifact(trace.path, "traces")
+    run.end()
