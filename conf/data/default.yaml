@@ -24,6 +24,7 @@ prepare:
       scale: null
       target_height_m: 0.1
       y_up: false
+      yaw_deg: -90.0  # its handle points to +y
   trace_objects: 3
 
 sdf:

@@ -49,6 +49,7 @@ class ExternalSource:
     scale: Optional[float] = None  # metres per mesh unit; exclusive with target_height_m
     target_height_m: Optional[float] = None  # rescale so the upright height is this
     y_up: bool = False  # ShapeNet meshes are y-up and need a rotation to z-up
+    yaw_deg: float = 0.0  # turn about z so a handle points to +x (the canonical frame)
 
 
 @dataclass

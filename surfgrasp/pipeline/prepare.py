@@ -95,7 +95,12 @@ def load_externals(sources: list[ExternalSource], root: Path) -> list[tuple[Obje
         for file in files:
             name = _external_name(source, file, many=len(files) > 1)
             obj = load_external(
-                file, scale=source.scale, target_height_m=source.target_height_m, y_up=source.y_up, name=name
+                file,
+                scale=source.scale,
+                target_height_m=source.target_height_m,
+                y_up=source.y_up,
+                yaw_rad=float(np.deg2rad(source.yaw_deg)),
+                name=name,
             )
             obj.family = source.family
             if obj.repairs:

@@ -94,7 +94,7 @@ def stage_session(stage: str, param_keys: Sequence[str], trace_name: str | None 
     params = {key: select(cfg, key) for key in param_keys}
     run.log_params(params)
     run.log_text(ws.params_file.read_text(encoding="utf-8"), "config/params.yaml")
-    trace = Trace(ws.trace_file(trace_name or stage), f"surfgrasp/{stage}", cfg.tracking.rerun)
+    trace = Trace(ws.trace_file(trace_name or stage), f"surfgrasp_{stage}", cfg.tracking.rerun)
     session = StageSession(stage, cfg, ws, run, trace)
     try:
         yield session

@@ -1,0 +1,32 @@
+"""Procedural object families with expert grasps, external mesh import, and object I/O.
+
+All geometry is in the canonical object frame O (docs/conventions.md), in metres.
+
+Expert grasps (GraspSpec, gripper frame G: +z approach, +y closing), computed from each
+generator's own geometry; opening = material width + 2 clearances (GraspParams):
+- "handle", mug: approach +y (tangential), close along +x across the outer bar, origin
+  at the bar's cross-section centre at the handle's mid-height.
+- "handle", bag: approach +y through the hole under the arched strap, close along +z
+  across the strap's top bar, origin at the bar centre at the apex.
+- "rim", mug / bowl / headphones ear cup: approach -z of O (from above), close radially
+  along x, origin at mid wall thickness ``rim_depth_m`` below the rim top; on the -x side
+  for mugs and bowls, on the +x cup's outer side for headphones.
+- "cylinder", bottle / can / box / prim_cylinder / prim_cuboid: approach +x (from -x),
+  close along y, origin on the axis (or ``side_reach_m`` past the near face for wide
+  boxes) at ``cylinder_height_frac`` of the body height (below a bottle's shoulder).
+Headphones lie flat: cups open side up, headband arc on the table toward +y.
+"""
+
+from .collision import convex_decompose, points_in_parts
+from .external import load_external
+from .grasps import closes_across_material, finger_points, grasp_frame, material_along_closing
+from .io import read_object, write_object
+from .params import FamilyParams
+from .registry import FAMILIES, generate_object
+from .spec import GraspSpec, ObjectModel
+
+__all__ = [
+    "FAMILIES", "FamilyParams", "GraspSpec", "ObjectModel", "closes_across_material",
+    "convex_decompose", "finger_points", "generate_object", "grasp_frame", "load_external",
+    "material_along_closing", "points_in_parts", "read_object", "write_object",
+]

@@ -1,0 +1,191 @@
+"""Parameter ranges of the procedural object families (structured-config schemas).
+
+Every range is a ``(low, high)`` pair sampled uniformly; lengths are metres. Only simple
+types are used so the dataclasses can serve as Hydra structured-config schemas
+(ranges are lists because OmegaConf makes tuple fields read-only).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+Range = list[float]  # [low, high]; lists, not tuples: OmegaConf tuples cannot be overridden
+
+
+def _range(low: float, high: float):
+    return field(default_factory=lambda: [low, high])
+
+
+def _options(*names: str):
+    return field(default_factory=lambda: list(names))
+
+
+@dataclass
+class GraspParams:
+    """How expert grasps are placed on the generated geometry."""
+
+    handle_clearance_m: float = 0.007  # free space each side of the bar: the inner finger must fit the hole
+    rim_clearance_m: float = 0.012  # free space each side of a rim wall
+    cylinder_clearance_m: float = 0.007  # smaller: bodies up to 6.6 cm must fit 8 cm
+    max_opening_m: float = 0.08  # Panda maximum finger opening
+    rim_depth_m: float = 0.01  # rim grasp origin below the rim top
+    cylinder_height_frac: float = 0.4  # side grasp height as a fraction of body height
+    side_reach_m: float = 0.04  # max depth of the origin past the near face (finger length)
+
+
+@dataclass
+class CollisionParams:
+    """Resolution of the primitive-based convex collision parts."""
+
+    wall_sectors: int = 16  # wedges around a wall; chord error ~2% of the radius
+    wall_slabs: int = 4  # wedges along the wall height (follows curved profiles)
+    tube_segments: int = 12  # convex pieces along a swept handle / band
+
+
+@dataclass
+class MugParams:
+    """Mug: hollow revolved body, closed bottom, swept handle toward +x."""
+
+    height_m: Range = _range(0.08, 0.12)
+    radius_m: Range = _range(0.035, 0.047)  # outer radius at mid-height
+    profiles: list[str] = _options("straight", "tapered", "barrel")
+    taper_m: Range = _range(0.003, 0.008)  # top minus bottom outer radius (tapered profile)
+    bulge_m: Range = _range(0.003, 0.006)  # extra mid-height radius (barrel profile)
+    wall_thickness_m: Range = _range(0.004, 0.007)
+    bottom_thickness_m: Range = _range(0.006, 0.010)
+    handle_shapes: list[str] = _options("round", "d", "square")
+    handle_span_m: Range = _range(0.045, 0.068)  # vertical span of the handle centreline
+    handle_center_frac: Range = _range(0.45, 0.58)  # handle mid-height / body height
+    handle_gap_m: Range = _range(0.032, 0.04)  # wall-to-bar hole: a Panda finger is 1.4-2.6 cm thick plus 0.7 cm clearance
+    handle_thickness_m: Range = _range(0.007, 0.012)  # bar thickness along x (closing axis)
+    handle_width_m: Range = _range(0.008, 0.016)  # bar width along y
+    angular_sections: int = 72
+    handle_path_points: int = 48
+
+
+@dataclass
+class BowlParams:
+    """Bowl: hollow revolved body with a rounded wall profile, wide open top."""
+
+    height_m: Range = _range(0.05, 0.09)
+    top_radius_m: Range = _range(0.06, 0.10)  # outer radius at the rim
+    foot_frac: Range = _range(0.4, 0.6)  # foot radius / top radius
+    profile_power: Range = _range(1.6, 2.4)  # r(z) ~ 1-(1-z/h)^p: vertical at the rim
+    wall_thickness_m: Range = _range(0.004, 0.007)
+    bottom_thickness_m: Range = _range(0.005, 0.009)
+    angular_sections: int = 72
+
+
+@dataclass
+class BottleParams:
+    """Bottle: solid loft, round / rounded-square / elliptic body, shoulder and neck."""
+
+    height_m: Range = _range(0.16, 0.30)
+    half_width_y_m: Range = _range(0.022, 0.032)  # body half width along the closing axis
+    aspect_x: Range = _range(1.15, 1.5)  # x / y half width for non-round sections
+    sections: list[str] = _options("round", "rounded_square", "elliptic")
+    shoulder_frac: Range = _range(0.55, 0.7)  # shoulder start height / total height
+    neck_frac: Range = _range(0.12, 0.2)  # neck length / total height
+    neck_radius_m: Range = _range(0.011, 0.016)
+    ring_points: int = 64
+
+
+@dataclass
+class CanParams:
+    """Can: solid cylinder with a bevelled bottom and a raised top rim."""
+
+    height_m: Range = _range(0.09, 0.16)
+    radius_m: Range = _range(0.026, 0.033)  # up to a 6.6 cm soda can
+    rim_height_m: Range = _range(0.002, 0.004)
+    angular_sections: int = 64
+
+
+@dataclass
+class BoxParams:
+    """Box: cuboid; thin along y so the side grasp closes across it."""
+
+    size_x_m: Range = _range(0.06, 0.20)
+    size_y_m: Range = _range(0.03, 0.064)  # closing axis: <= 8 cm minus 2 clearances
+    height_m: Range = _range(0.08, 0.25)
+
+
+@dataclass
+class BagParams:
+    """Bag / tote: trapezoid prism body with an arched strap in the xz plane."""
+
+    height_m: Range = _range(0.18, 0.30)  # body height (handle excluded)
+    top_width_m: Range = _range(0.20, 0.34)  # along x
+    bottom_width_ratio: Range = _range(0.8, 1.05)  # bottom / top width
+    depth_m: Range = _range(0.08, 0.15)  # along y
+    handle_span_frac: Range = _range(0.35, 0.6)  # strap foot distance / top width
+    handle_rise_m: Range = _range(0.06, 0.11)  # strap top above the body top
+    handle_thickness_m: Range = _range(0.008, 0.014)  # along the closing axis (z at the top)
+    handle_width_m: Range = _range(0.016, 0.03)  # along y
+    handle_path_points: int = 48
+
+
+@dataclass
+class HeadphonesParams:
+    """Headphones lying flat: two hollow ear cups (open side up) and a flat headband arc."""
+
+    cup_radius_m: Range = _range(0.03, 0.045)
+    cup_height_m: Range = _range(0.03, 0.045)
+    cup_wall_m: Range = _range(0.004, 0.007)
+    cup_bottom_m: Range = _range(0.004, 0.007)
+    cup_distance_m: Range = _range(0.13, 0.18)  # between cup centres along x
+    band_reach_m: Range = _range(0.08, 0.12)  # headband arc apex along +y
+    band_thickness_m: Range = _range(0.008, 0.013)  # in the horizontal plane
+    band_height_m: Range = _range(0.014, 0.024)  # vertical; band rests on the table
+    angular_sections: int = 64
+    band_path_points: int = 64
+
+
+@dataclass
+class PrimCylinderParams:
+    """Primitive cylinder for the cylinder surface model.
+
+    METHOD.md's 10-80 'cm' diameters cannot fit a Panda (8 cm max), so they are read as mm
+    and capped so diameter + 2 clearances <= 8 cm; heights are metric 8-25 cm.
+    """
+
+    radius_m: Range = _range(0.01, 0.033)
+    height_m: Range = _range(0.08, 0.25)
+    angular_sections: int = 64
+
+
+@dataclass
+class PrimCuboidParams:
+    """Primitive cuboid for the cylinder surface model (sizes: see PrimCylinderParams)."""
+
+    size_x_m: Range = _range(0.02, 0.066)
+    size_y_m: Range = _range(0.02, 0.066)
+    height_m: Range = _range(0.08, 0.25)
+
+
+@dataclass
+class FamilyParams:
+    """All family schemas plus the shared grasp and collision settings."""
+
+    mug: MugParams = field(default_factory=MugParams)
+    bowl: BowlParams = field(default_factory=BowlParams)
+    bottle: BottleParams = field(default_factory=BottleParams)
+    can: CanParams = field(default_factory=CanParams)
+    box: BoxParams = field(default_factory=BoxParams)
+    bag: BagParams = field(default_factory=BagParams)
+    headphones: HeadphonesParams = field(default_factory=HeadphonesParams)
+    prim_cylinder: PrimCylinderParams = field(default_factory=PrimCylinderParams)
+    prim_cuboid: PrimCuboidParams = field(default_factory=PrimCuboidParams)
+    grasp: GraspParams = field(default_factory=GraspParams)
+    collision: CollisionParams = field(default_factory=CollisionParams)
+
+
+def sample(rng, value_range) -> float:
+    """One uniform sample from a ``(low, high)`` range (tuple or OmegaConf list)."""
+    low, high = value_range
+    return float(rng.uniform(low, high))
+
+
+def choose(rng, options) -> str:
+    """One option of a non-empty sequence of strings."""
+    options = list(options)
+    return str(options[int(rng.integers(len(options)))])

@@ -1,0 +1,144 @@
+"""Scanning camera: fixed viewpoints around the table, ER_TINY_RENDERER depth + segmentation,
+back-projection to a merged, cleaned world-frame point cloud of the object.
+
+Camera frame Cam (OpenCV convention): +z along the optical axis (the viewing direction),
++x to the right of the image, +y down the image; pixel (u, v) = (column, row) with its centre
+at (u + 0.5, v + 0.5), so p_img ~ K @ p_Cam. OpenGL's camera frame (x right, y up, looking
+along -z) is T_Cam_GL = diag(1, -1, -1); it is used only to build PyBullet's view matrix.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+import pybullet as p
+
+from surfgrasp.sim.config import ScanConfig, SimConfig
+from surfgrasp.sim.poses import inv
+from surfgrasp.sim.scene import Scene
+
+T_CAM_GL = np.diag([1.0, -1.0, -1.0, 1.0])
+
+
+@dataclass
+class Scan:
+    """A merged object point cloud and the cameras that produced it."""
+
+    points: np.ndarray
+    """(N, 3) float32 object points in W (metres)."""
+    K: np.ndarray
+    """(V, 3, 3) intrinsics per view (pixels)."""
+    T_W_Cam: np.ndarray
+    """(V, 4, 4) extrinsics per view (Cam as in the module docstring)."""
+    image_size: tuple[int, int]
+    """(width, height) in pixels."""
+    T_W_O: np.ndarray
+    """(4, 4) true object pose, for evaluation only (not an input of the method)."""
+
+
+def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """T_W_Cam of a camera at eye looking at target, with up (W) pointing up the image."""
+    z = (target - eye) / np.linalg.norm(target - eye)
+    y = -(up - (up @ z) * z)
+    y /= np.linalg.norm(y)
+    T = np.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = np.cross(y, z), y, z, eye
+    return T
+
+
+def view_poses(scan_cfg: ScanConfig, table_height_m: float) -> np.ndarray:
+    """(V, 4, 4) T_W_Cam of the fixed viewpoints: a ring around the table centre, plus an
+    optional view from straight above. Independent of where the object is."""
+    c = scan_cfg
+    target = np.array([0.0, 0.0, table_height_m + c.look_at_height_m])
+    poses = []
+    for k in range(c.num_views):
+        az = c.azimuth_offset_rad + 2 * np.pi * k / c.num_views
+        offset = c.ring_radius_m * np.array([np.cos(az) * np.cos(c.elevation_rad),
+                                             np.sin(az) * np.cos(c.elevation_rad),
+                                             np.sin(c.elevation_rad)]) / np.cos(c.elevation_rad)
+        poses.append(look_at(target + offset, target, np.array([0.0, 0.0, 1.0])))
+    if c.top_view:
+        eye = target + np.array([0.0, 0.0, c.top_height_m])
+        poses.append(look_at(eye, target, np.array([1.0, 0.0, 0.0])))
+    return np.stack(poses)
+
+
+def intrinsics(scan_cfg: ScanConfig) -> np.ndarray:
+    """(3, 3) pinhole K of the configured image size and vertical field of view."""
+    f = 0.5 * scan_cfg.height_px / np.tan(0.5 * scan_cfg.fov_y_rad)
+    return np.array([[f, 0, scan_cfg.width_px / 2], [0, f, scan_cfg.height_px / 2], [0, 0, 1]])
+
+
+def gl_view_matrix(T_W_Cam: np.ndarray) -> list[float]:
+    """PyBullet/OpenGL view matrix (column-major 16 floats) of a camera pose."""
+    T_GL_W = inv(T_W_Cam @ T_CAM_GL)
+    return T_GL_W.T.reshape(-1).tolist()
+
+
+def render(cid: int, T_W_Cam: np.ndarray, c: ScanConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(metric depth along +z of Cam (H, W) metres, segmentation body ids (H, W))."""
+    proj = p.computeProjectionMatrixFOV(np.degrees(c.fov_y_rad), c.width_px / c.height_px,
+                                        c.near_m, c.far_m, physicsClientId=cid)
+    _, _, _, buf, seg = p.getCameraImage(c.width_px, c.height_px, gl_view_matrix(T_W_Cam),
+                                         proj, renderer=p.ER_TINY_RENDERER, physicsClientId=cid)
+    buf = np.reshape(np.asarray(buf, dtype=np.float64), (c.height_px, c.width_px))
+    # OpenGL stores non-linear depth in [0, 1]; invert the perspective depth mapping.
+    depth = c.far_m * c.near_m / (c.far_m - (c.far_m - c.near_m) * buf)
+    return depth, np.reshape(np.asarray(seg), (c.height_px, c.width_px))
+
+
+def backproject(depth: np.ndarray, mask: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """(M, 3) Cam-frame points of the masked pixels of a metric depth image."""
+    v, u = np.nonzero(mask)
+    z = depth[v, u]
+    x = (u + 0.5 - K[0, 2]) * z / K[0, 0]
+    y = (v + 0.5 - K[1, 2]) * z / K[1, 1]
+    return np.stack([x, y, z], axis=1)
+
+
+def add_depth_noise(depth: np.ndarray, c: ScanConfig, rng: np.random.Generator) -> np.ndarray:
+    """Gaussian depth noise with std noise_std_min_m + noise_std_m * depth^2 (metres)."""
+    std = c.noise_std_min_m + c.noise_std_m * depth**2
+    return depth + rng.standard_normal(depth.shape) * std
+
+
+def clean_cloud(points: np.ndarray, c: ScanConfig) -> np.ndarray:
+    """Statistical outlier removal, then voxel downsampling (open3d)."""
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points.astype(np.float64)))
+    if len(points) > c.outlier_neighbors:
+        pcd, _ = pcd.remove_statistical_outlier(c.outlier_neighbors, c.outlier_std_ratio)
+    if c.voxel_size_m > 0:
+        pcd = pcd.voxel_down_sample(c.voxel_size_m)
+    return np.asarray(pcd.points, dtype=np.float32)
+
+
+def scan_body(scene: Scene, body: int, c: ScanConfig,
+              rng: np.random.Generator | None = None) -> Scan:
+    """Scan one body of a scene from the fixed viewpoints; rng is needed only for noise."""
+    noisy = c.noise_std_m > 0 or c.noise_std_min_m > 0
+    if noisy and rng is None:
+        raise ValueError("depth noise is configured: pass a seeded numpy Generator")
+    K = intrinsics(c)
+    poses = view_poses(c, scene.cfg.table_height_m)
+    clouds = []
+    for T_W_Cam in poses:
+        depth, seg = render(scene.cid, T_W_Cam, c)
+        if noisy:
+            depth = add_depth_noise(depth, c, rng)
+        pts = backproject(depth, seg == body, K)
+        clouds.append(pts @ T_W_Cam[:3, :3].T + T_W_Cam[:3, 3])
+    points = clean_cloud(np.concatenate(clouds), c)
+    return Scan(points, np.repeat(K[None], len(poses), 0), poses,
+                (c.width_px, c.height_px), scene.pose(body))
+
+
+def scan_object(obj, yaw_rad: float = 0.0, sim_cfg: SimConfig | None = None,
+                scan_cfg: ScanConfig | None = None, seed: int = 0) -> Scan:
+    """Place an object upright at yaw_rad (as run_lift_trial does, same settled pose for
+    the same inputs) and scan it. seed drives placement jitter and depth noise."""
+    sim_cfg, scan_cfg = sim_cfg or SimConfig(), scan_cfg or ScanConfig()
+    rng = np.random.default_rng(seed)
+    with Scene(sim_cfg) as scene:
+        body = scene.place_upright(obj, yaw_rad, rng)
+        return scan_body(scene, body, scan_cfg, rng)

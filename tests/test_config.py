@@ -1,0 +1,75 @@
+"""conf/ is the single source of truth: params.yaml is its composition, typed by the schema."""
+
+import shutil
+from dataclasses import asdict
+
+import pytest
+from omegaconf import OmegaConf
+
+from surfgrasp.config.compose import ConfigError, compose_config, load_params, main, to_yaml
+from surfgrasp.objects.params import FamilyParams
+
+
+def test_committed_params_yaml_is_the_composition_of_conf(root):
+    committed = (root / "params.yaml").read_text(encoding="utf-8")
+    assert committed == to_yaml(compose_config(conf_dir=root / "conf")), (
+        "params.yaml is out of date with conf/: run `python -m surfgrasp.config.compose`"
+    )
+
+
+@pytest.mark.parametrize("experiment", ["demo", "smoke", "paper"])
+def test_every_experiment_composes_and_validates(root, experiment):
+    cfg = compose_config([f"experiment={experiment}"], root / "conf")
+    assert cfg.data.prepare.counts.mug.train > 0
+
+
+def test_paper_experiment_uses_the_paper_counts(root):
+    cfg = compose_config(["experiment=paper"], root / "conf")
+    assert cfg.data.prepare.counts.mug.train == 64
+    assert cfg.data.prepare.counts.bowl.test == 65
+    assert cfg.data.sdf.num_samples == 500_000
+
+
+def test_unknown_override_key_is_named(root):
+    with pytest.raises(ConfigError, match=r"unknown config key 'data.sdf.num_sampels'"):
+        compose_config(["+data.sdf.num_sampels=10"], root / "conf")
+
+
+def test_misspelt_key_in_a_conf_file_is_named(root, tmp_path):
+    conf = tmp_path / "conf"
+    shutil.copytree(root / "conf", conf)
+    path = conf / "tracking" / "default.yaml"
+    path.write_text(path.read_text().replace("rerun:", "rerunn:"))
+    with pytest.raises(ConfigError, match=r"tracking.rerunn"):
+        compose_config(conf_dir=conf)
+
+
+def test_wrong_type_is_named(root):
+    with pytest.raises(ConfigError, match=r"data.sdf.num_samples"):
+        compose_config(["data.sdf.num_samples=many"], root / "conf")
+
+
+def test_load_params_names_the_file_and_key(root, tmp_path):
+    cfg = OmegaConf.load(root / "params.yaml")
+    cfg.data.prepare.counts.mug.trian = 3
+    bad = tmp_path / "params.yaml"
+    bad.write_text(OmegaConf.to_yaml(cfg))
+    with pytest.raises(ConfigError, match=r"params.yaml: unknown config key 'data.prepare.counts.mug.trian'"):
+        load_params(bad)
+    with pytest.raises(FileNotFoundError, match="nowhere.yaml"):
+        load_params(tmp_path / "nowhere.yaml")
+
+
+def test_check_mode_detects_a_stale_params_file(root, tmp_path, monkeypatch):
+    monkeypatch.chdir(root)
+    stale = tmp_path / "params.yaml"
+    stale.write_text((root / "params.yaml").read_text().replace("num_samples: 100000", "num_samples: 1"))
+    assert main(["--check", "--output", str(stale)]) == 1
+    assert main(["--output", str(stale)]) == 0
+    assert main(["--check", "--output", str(stale)]) == 0
+
+
+def test_family_defaults_in_conf_match_the_library_defaults(root):
+    """Library callers (tests, notebooks) and the pipeline generate the same objects."""
+    conf = OmegaConf.to_container(OmegaConf.load(root / "conf" / "data" / "families" / "default.yaml"))
+    assert conf == asdict(FamilyParams())

@@ -1,0 +1,112 @@
+"""End to end: `dvc repro` of the data stages on the smoke config, in a project copy."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mlflow.tracking import MlflowClient
+
+from surfgrasp import io
+from surfgrasp.config.compose import compose_config, to_yaml
+from surfgrasp.tracking.trace import read_entities
+
+pytestmark = pytest.mark.slow
+
+
+def dvc(project: Path, *args: str) -> str:
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    out = subprocess.run(
+        [sys.executable, "-m", "dvc", *args], cwd=project, env=env, capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stdout + out.stderr
+    return out.stdout
+
+
+def use_overrides(project: Path, *overrides: str) -> None:
+    cfg = compose_config(["experiment=smoke", *overrides], project / "conf")
+    (project / "params.yaml").write_text(to_yaml(cfg))
+
+
+def tree_digest(path: Path) -> dict[str, str]:
+    return {
+        str(p.relative_to(path)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(path.rglob("*"))
+        if p.is_file()
+    }
+
+
+@pytest.fixture(scope="module")
+def repro(tmp_path_factory):
+    """One smoke run of prepare + sample, shared by the checks below."""
+    from tests.conftest import copy_project
+
+    project = copy_project(tmp_path_factory.mktemp("pipeline"))
+    use_overrides(project)
+    first = dvc(project, "repro", "sample")
+    return project, first
+
+
+def test_stages_write_their_outputs(repro):
+    project, log = repro
+    assert "Running stage 'prepare'" in log and "Running stage 'sample'" in log
+    index = io.read_json(project / "data/meshes/index.json")["objects"]
+    names = {entry["name"] for entry in index}
+    assert "external_pybullet_mug" in names and "mug_train_000" in names
+    for entry in index:
+        meta = io.read_json(project / "data/meshes" / entry["name"] / "meta.json")
+        assert meta["family"] == entry["family"]
+        arrays = io.load_npz(project / "data/sdf" / f"{entry['name']}.npz")
+        assert arrays["points"].dtype.name == "float32" and arrays["points"].shape[1] == 3
+    metrics = io.read_json(project / "metrics/sample.json")
+    assert metrics["objects"] == len(index) and metrics["samples_per_s"] > 0
+
+
+def test_runs_are_logged_under_one_parent(repro):
+    project, _ = repro
+    client = MlflowClient(f"sqlite:///{project}/mlflow.db")
+    experiment = client.get_experiment_by_name("surfgrasp")
+    runs = client.search_runs([experiment.experiment_id])
+    stages = {r.data.tags.get("surfgrasp.stage"): r for r in runs if r.data.tags.get("surfgrasp.role") == "stage"}
+    assert set(stages) == {"prepare", "sample"}
+    parents = {r.data.tags["mlflow.parentRunId"] for r in stages.values()}
+    assert len(parents) == 1
+    sample = stages["sample"]
+    assert sample.data.params["data.sdf.num_samples"] == "8000"
+    assert sample.data.metrics["objects"] > 0 and "wall_s" in sample.data.metrics
+    assert sample.data.tags["surfgrasp.params_hash"]
+
+
+def test_traces_hold_objects_grasps_and_samples(repro):
+    project, _ = repro
+    prepare = read_entities(project / "artifacts/traces/prepare.rrd")
+    assert any(e.endswith("/grasps/handle") for e in prepare)
+    assert any(e.startswith("/world/objects/") and e.endswith("/mesh") for e in prepare)
+    sample = read_entities(project / "artifacts/traces/sample.rrd")
+    assert any(e.endswith("/samples") for e in sample)
+
+
+def test_second_repro_does_nothing_and_a_param_reruns_only_downstream(repro):
+    project, _ = repro
+    before = tree_digest(project / "data/meshes")
+    again = dvc(project, "repro", "sample")
+    assert "Running stage" not in again
+    use_overrides(project, "data.sdf.num_samples=6000")
+    changed = dvc(project, "repro", "sample")
+    assert "Running stage 'sample'" in changed and "Running stage 'prepare'" not in changed
+    assert tree_digest(project / "data/meshes") == before
+
+
+def test_same_seed_gives_byte_identical_outputs(repro, tmp_path):
+    from tests.conftest import copy_project
+
+    project, _ = repro
+    other = copy_project(tmp_path / "again")
+    use_overrides(other, "data.sdf.num_samples=6000")
+    dvc(other, "repro", "sample")
+    assert tree_digest(other / "data/meshes") == tree_digest(project / "data/meshes")
+    assert tree_digest(other / "data/sdf") == tree_digest(project / "data/sdf")
