@@ -188,7 +188,7 @@ data:
         max_opening_m: 0.08
         rim_depth_m: 0.01
         cylinder_height_frac: 0.4
-        side_reach_m: 0.04
+        side_reach_m: 0.03
       collision:
         wall_sectors: 16
         wall_slabs: 4
@@ -242,6 +242,130 @@ data:
     num_surface_points: 20000
     sign_rays: 3
     trace_objects: 4
+model:
+  code_dim: 64
+  hidden: 128
+  n_layers: 5
+  encoding:
+    n_freqs: 5
+    window_start: 0.1
+    window_end: 0.5
+  hyper:
+    mode: film
+    hidden: 256
+    hidden_layers: 1
+    rank: 4
+train:
+  surfaces:
+    handle:
+      loop:
+        total_steps: 2000
+        max_steps: 0
+        batch_shapes: 8
+        samples_per_shape: 1000
+        frac_surface: 0.5
+        frac_positive: 0.25
+        sphere_radius: 0.5
+        reselect_every: 0
+        clamp_delta: 0.5
+        sdf_scale_correction: true
+        w_sdf: 3000.0
+        w_code: 10000.0
+        w_trans: 100.0
+        trans_margin: 0.5
+        lr_net: 0.0001
+        lr_codes: 0.0001
+        lr_pose: 0.001
+        code_std: 0.01
+        fix_pose: false
+        fix_scale: false
+        anchor: 0
+        checkpoint_every: 500
+        keep_checkpoints: 2
+        snapshot_every: 0
+        progress_bar: true
+      families:
+      - mug
+      anchor: mug_train_000
+      T_obj_grasp: null
+      pre_aligned: false
+      sphere_radius_m: 0.035
+      keep_radius_factor: 2.0
+      max_samples_per_shape: 30000
+    rim:
+      loop:
+        total_steps: 2000
+        max_steps: 0
+        batch_shapes: 8
+        samples_per_shape: 1000
+        frac_surface: 0.5
+        frac_positive: 0.25
+        sphere_radius: 0.5
+        reselect_every: 0
+        clamp_delta: 0.5
+        sdf_scale_correction: true
+        w_sdf: 3000.0
+        w_code: 10000.0
+        w_trans: 100.0
+        trans_margin: 0.5
+        lr_net: 0.0001
+        lr_codes: 0.0001
+        lr_pose: 0.001
+        code_std: 0.01
+        fix_pose: false
+        fix_scale: false
+        anchor: 0
+        checkpoint_every: 500
+        keep_checkpoints: 2
+        snapshot_every: 0
+        progress_bar: true
+      families:
+      - mug
+      anchor: mug_train_000
+      T_obj_grasp: null
+      pre_aligned: false
+      sphere_radius_m: 0.035
+      keep_radius_factor: 2.0
+      max_samples_per_shape: 30000
+    cylinder:
+      loop:
+        total_steps: 2000
+        max_steps: 0
+        batch_shapes: 8
+        samples_per_shape: 1000
+        frac_surface: 0.5
+        frac_positive: 0.25
+        sphere_radius: 0.5
+        reselect_every: 0
+        clamp_delta: 0.5
+        sdf_scale_correction: true
+        w_sdf: 3000.0
+        w_code: 10000.0
+        w_trans: 100.0
+        trans_margin: 0.5
+        lr_net: 0.0001
+        lr_codes: 0.0001
+        lr_pose: 0.001
+        code_std: 0.01
+        fix_pose: true
+        fix_scale: false
+        anchor: 0
+        checkpoint_every: 500
+        keep_checkpoints: 2
+        snapshot_every: 0
+        progress_bar: true
+      families:
+      - prim_cylinder
+      - prim_cuboid
+      anchor: prim_cylinder_train_000
+      T_obj_grasp: null
+      pre_aligned: true
+      sphere_radius_m: 0.035
+      keep_radius_factor: 2.0
+      max_samples_per_shape: 30000
+  seed: 0
+  snapshots: 5
+  log_every: 10
 tracking:
   mlflow: true
   tracking_uri: ''

@@ -2,6 +2,8 @@
 # Group defaults hold the method's settings; experiment/ holds run sizes (demo, smoke, paper).
 defaults:
   - data: default
+  - model: default
+  - train: default
   - tracking: default
   - _self_
   - experiment: demo

@@ -75,6 +75,15 @@ class Workspace:
     def sdf_file(self, name: str) -> Path:
         return self.sdf_dir / f"{name}.npz"
 
+    # -- stage train@<surface> -------------------------------------------------------
+    def model_dir(self, surface: str) -> Path:
+        """Trained weights, codes, demonstration and transferred training grasps."""
+        return self.root / "artifacts" / "models" / surface
+
+    def checkpoint_dir(self, surface: str) -> Path:
+        """Training checkpoints (a persistent DVC output, so an interrupted run resumes)."""
+        return self.root / "artifacts" / "checkpoints" / surface
+
     # -- metrics and traces --------------------------------------------------------
     def metrics_file(self, stage: str) -> Path:
         return self.root / "metrics" / f"{stage}.json"

@@ -12,7 +12,9 @@ from typing import Optional
 
 from omegaconf import MISSING
 
+from surfgrasp.models.local_surface import ModelConfig
 from surfgrasp.objects.params import FamilyParams
+from surfgrasp.training.local_trainer import TrainConfig
 
 
 @dataclass
@@ -95,10 +97,47 @@ class TrackingConfig:
 
 
 @dataclass
+class SurfaceSpec:
+    """One surface model: its demonstration, its training objects and its sphere."""
+
+    families: list[str] = MISSING  # training objects: these families' train split
+    anchor: str = MISSING  # object whose demonstrated grasp defines the frames D and A
+    # Demonstrated grasp T_obj_grasp on the anchor (4x4, metres); null = the anchor's
+    # expert grasp of this surface from its generator metadata.
+    T_obj_grasp: Optional[list[list[float]]] = None
+    # Each training object in its own expert grasp frame (the cylinder model's
+    # "grasps pre-aligned"); otherwise every object is placed by the anchor's grasp.
+    pre_aligned: bool = MISSING
+    sphere_radius_m: float = MISSING  # the local surface: radius r of the sphere in metres
+    keep_radius_factor: float = MISSING  # samples kept within this x r of D (alignment moves the sphere)
+    max_samples_per_shape: int = MISSING  # cap on kept samples per training object
+    loop: TrainConfig = MISSING
+
+
+@dataclass
+class SurfacesConfig:
+    handle: SurfaceSpec = MISSING
+    rim: SurfaceSpec = MISSING
+    cylinder: SurfaceSpec = MISSING
+
+
+@dataclass
+class TrainStageConfig:
+    """Stage `train@<surface>`."""
+
+    seed: int = MISSING
+    surfaces: SurfacesConfig = MISSING
+    snapshots: int = MISSING  # aligned-surface snapshots drawn into the trace over training
+    log_every: int = MISSING  # steps between MLflow loss points
+
+
+@dataclass
 class Config:
     """The whole configuration, as in params.yaml."""
 
     seed: int = MISSING
     device: str = MISSING  # "cpu" or "cuda[:N]"
     data: DataConfig = MISSING
+    model: ModelConfig = MISSING
+    train: TrainStageConfig = MISSING
     tracking: TrackingConfig = MISSING

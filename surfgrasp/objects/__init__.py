@@ -4,10 +4,11 @@ All geometry is in the canonical object frame O (docs/conventions.md), in metres
 
 Expert grasps (GraspSpec, gripper frame G: +z approach, +y closing), computed from each
 generator's own geometry; opening = material width + 2 clearances (GraspParams):
-- "handle", mug: approach +y (tangential), close along +x across the outer bar, origin
-  at the bar's cross-section centre at the handle's mid-height.
-- "handle", bag: approach +y through the hole under the arched strap, close along +z
-  across the strap's top bar, origin at the bar centre at the apex.
+- "handle", mug: approach -x (radially, toward the body) onto the outer bar, close along
+  +y across the bar's width, origin at the bar's cross-section centre at the handle's
+  mid-height.
+- "handle", bag: approach -z (from above) onto the arched strap's apex, close along +y
+  across the strap's width, origin at the bar centre at the apex.
 - "rim", mug / bowl / headphones ear cup: approach -z of O (from above), close radially
   along x, origin at mid wall thickness ``rim_depth_m`` below the rim top; on the -x side
   for mugs and bowls, on the +x cup's outer side for headphones.

@@ -1,9 +1,11 @@
 """Bag / tote family: trapezoid-prism body with an arched strap in the xz plane.
 
-Handle grasp (documented choice): the hand approaches horizontally along +y through the
-hole under the arch, one finger under the strap's top bar and one above it; the closing
-axis is z, across the bar. This is the mug-handle grasp turned 90 deg about y, which is
-what the handle surface model (trained on mugs) transfers to.
+Handle grasp (documented choice): the hand approaches from above (-z) onto the strap's
+apex, in the strap's plane, and pinches the strap across its width (closing axis y). This
+is the mug-handle grasp (approach toward the body in the handle plane, close across the
+bar's width) turned 90 deg about y, which is what the handle surface model (trained on
+mugs) transfers to. (A horizontal approach through the hole under the arch, closing
+across the bar's thickness, let the bag slip off the fingertips in simulation.)
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ def make_bag(rng, p: BagParams, gp: GraspParams, cp: CollisionParams) -> FamilyB
     mesh = union([body, tube(rings)])
 
     apex = (0.0, 0.0, h + rise)
-    grasps = {"handle": make_grasp(apex, (0, 1, 0), (0, 0, 1), 2 * hn, gp.handle_clearance_m, gp)}
+    grasps = {"handle": make_grasp(apex, (0, 0, -1), (0, 1, 0), 2 * hy, gp.handle_clearance_m, gp)}
     size = {"height_m": h, "total_height_m": h + rise + hn, "top_width_m": wt, "bottom_width_m": wb,
             "depth_m": d, "handle_span_m": 2 * a, "handle_rise_m": rise,
             "handle_thickness_m": 2 * hn, "handle_width_m": 2 * hy, "hole_height_m": rise - hn}

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -95,8 +95,13 @@ def make_mug(rng, p: MugParams, gp: GraspParams, cp: CollisionParams) -> FamilyB
 
     rim_z = b.height - gp.rim_depth_m
     grasps = {
-        "handle": make_grasp((x_bar, 0.0, zc), (0, 1, 0), (1, 0, 0), 2 * hn, gp.handle_clearance_m, gp),
-        "rim": rim_grasp(-(float(b.r(rim_z)) - 0.5 * b.wall), rim_z, b.wall, gp),
+        # Radial approach onto the outer bar, pinching it across its width (y). A
+        # tangential approach through the hole puts the Panda palm (20 cm wide, 3.75 cm
+        # behind G) into any mug wider than 7.5 cm, and the inner finger's corners catch
+        # the handle's curved arcs; this grasp touches only the bar.
+        "handle": make_grasp((x_bar, 0.0, zc), (-1, 0, 0), (0, 1, 0), 2 * hy, gp.handle_clearance_m, gp),
+        "rim": rim_grasp(-(float(b.r(rim_z)) - 0.5 * b.wall), rim_z, b.wall, gp,
+                         slope=float(b.r(rim_z + 1e-4) - b.r(rim_z - 1e-4)) / 2e-4),
     }
     size = {"height_m": b.height, "radius_m": b.radius, "wall_thickness_m": b.wall,
             "bottom_thickness_m": b.bottom, "handle_gap_m": gap, "handle_thickness_m": 2 * hn,
@@ -107,6 +112,8 @@ def make_mug(rng, p: MugParams, gp: GraspParams, cp: CollisionParams) -> FamilyB
 
 def cup_parts(b: Body, cp: CollisionParams, centre_xy=(0.0, 0.0)) -> list:
     """Convex parts of a cup body: wall wedges plus a bottom disc; the cavity stays empty."""
+    if getattr(b, "profile", "") == "straight":  # slabs of a straight wall are one wedge: 4x fewer parts, faster sim
+        cp = replace(cp, wall_slabs=1)
     z = np.linspace(b.bottom, b.height, 4 * cp.wall_slabs + 1)
     wall = col.wall_wedges(z, b.r(z), b.r(z) - b.wall, cp, centre_xy)
     phi = np.linspace(0.0, 2 * np.pi, 48, endpoint=False)

@@ -24,13 +24,13 @@ def _options(*names: str):
 class GraspParams:
     """How expert grasps are placed on the generated geometry."""
 
-    handle_clearance_m: float = 0.007  # free space each side of the bar: the inner finger must fit the hole
+    handle_clearance_m: float = 0.007  # free space each side of the handle bar's width (the closing axis)
     rim_clearance_m: float = 0.012  # free space each side of a rim wall
     cylinder_clearance_m: float = 0.007  # smaller: bodies up to 6.6 cm must fit 8 cm
     max_opening_m: float = 0.08  # Panda maximum finger opening
     rim_depth_m: float = 0.01  # rim grasp origin below the rim top
     cylinder_height_frac: float = 0.4  # side grasp height as a fraction of body height
-    side_reach_m: float = 0.04  # max depth of the origin past the near face (finger length)
+    side_reach_m: float = 0.03  # max depth of the origin past the near face: the palm front is 3.75 cm behind G
 
 
 @dataclass
@@ -56,7 +56,7 @@ class MugParams:
     handle_shapes: list[str] = _options("round", "d", "square")
     handle_span_m: Range = _range(0.045, 0.068)  # vertical span of the handle centreline
     handle_center_frac: Range = _range(0.45, 0.58)  # handle mid-height / body height
-    handle_gap_m: Range = _range(0.032, 0.04)  # wall-to-bar hole: a Panda finger is 1.4-2.6 cm thick plus 0.7 cm clearance
+    handle_gap_m: Range = _range(0.032, 0.04)  # wall-to-bar hole: room for two human fingers (the Panda pinches the bar from outside)
     handle_thickness_m: Range = _range(0.007, 0.012)  # bar thickness along x (closing axis)
     handle_width_m: Range = _range(0.008, 0.016)  # bar width along y
     angular_sections: int = 72

@@ -83,13 +83,21 @@ def _inertial_xml(com: np.ndarray, inertia: np.ndarray, mass_kg: float) -> str:
     )
 
 
+def write_obj(mesh: trimesh.Trimesh, path: Path) -> None:
+    """Minimal OBJ (vertices and triangles only); ~10x faster than trimesh's exporter,
+    which dominated the load time of objects with ~100 convex parts."""
+    v = "".join("v %.9g %.9g %.9g\n" % tuple(r) for r in mesh.vertices.tolist())
+    f = "".join("f %d %d %d\n" % tuple(r) for r in (mesh.faces + 1).tolist())
+    Path(path).write_text(v + f)
+
+
 def write_object_urdf(obj: SimObject, mass_kg: float, folder: Path) -> Path:
     """Write the object as OBJ files plus a one-link URDF with one collision element per
     convex part; the link frame is O. Returns the URDF path."""
-    obj.mesh.export(folder / "visual.obj")
+    write_obj(obj.mesh, folder / "visual.obj")
     cols = []
     for i, part in enumerate(obj.collision_parts):
-        part.export(folder / f"part_{i}.obj")
+        write_obj(part, folder / f"part_{i}.obj")
         cols.append(f'<collision><geometry><mesh filename="part_{i}.obj"/></geometry></collision>')
     com, inertia = mass_properties(obj.collision_parts, mass_kg)
     # One element per line: Bullet's URDF reader splits lines longer than its ~8 kB line

@@ -88,7 +88,9 @@ def test_mug_handle_grasp_and_hole(seed):
     o = obj("mug", seed)
     s, g = o.size, o.grasps["handle"]
     origin = g.T_obj_grasp[:3, 3]
-    assert np.allclose(g.T_obj_grasp[:3, 1], [1, 0, 0]) and abs(g.T_obj_grasp[2, 2]) < 1e-12
+    # Radial approach (-x) onto the outer bar, closing across its width (y).
+    assert np.allclose(g.T_obj_grasp[:3, 2], [-1, 0, 0]) and np.allclose(g.T_obj_grasp[:3, 1], [0, 1, 0])
+    assert np.isclose(g.opening_m, s["handle_width_m"] + 2 * FamilyParams().grasp.handle_clearance_m)
     assert o.mesh.contains(origin[None])[0]  # in the bar's material ...
     inner_x = origin[0] - 0.5 * s["handle_thickness_m"] - s["handle_gap_m"]
     assert np.hypot(origin[0], origin[1]) > inner_x + s["handle_gap_m"] - 1e-9  # ... not in the body
@@ -106,7 +108,9 @@ def test_mug_handle_grasp_and_hole(seed):
 def test_bag_handle_hole_is_free(seed):
     o = obj("bag", seed)
     s, g = o.size, o.grasps["handle"]
-    assert np.allclose(g.T_obj_grasp[:3, 2], [0, 1, 0]) and np.allclose(g.T_obj_grasp[:3, 1], [0, 0, 1])
+    # From above (-z) onto the strap's apex, closing across the strap's width (y).
+    assert np.allclose(g.T_obj_grasp[:3, 2], [0, 0, -1]) and np.allclose(g.T_obj_grasp[:3, 1], [0, 1, 0])
+    assert np.isclose(g.T_obj_grasp[2, 3], s["height_m"] + s["handle_rise_m"])
     assert s["hole_height_m"] >= 0.04
     hole = np.array([[x, 0.0, s["height_m"] + f * s["hole_height_m"]] for x in (-0.01, 0.0, 0.01) for f in (0.3, 0.6)])
     assert not o.mesh.contains(hole).any()
@@ -133,7 +137,10 @@ def test_cavity_free_and_rim_grasp_in_wall(family, seed):
     assert not o.mesh.contains(pts).any()
     assert not points_in_parts(o.collision_parts, pts).any()
     g = o.grasps["rim"]
-    assert np.allclose(g.T_obj_grasp[:3, 2], [0, 0, -1])
+    # From above, down along the wall: tilted from -z by the wall slope (barrel / tapered
+    # mugs, < 20 deg) and always in the xz plane, closing radially.
+    a = g.T_obj_grasp[:3, 2]
+    assert a[2] < -np.cos(np.radians(20)) and abs(a[1]) < 1e-12 and abs(g.T_obj_grasp[1, 1]) < 1e-12
     origin = g.T_obj_grasp[:3, 3]
     assert o.mesh.contains(origin[None])[0]
     wall = o.size.get("wall_thickness_m", o.size.get("cup_wall_m"))

@@ -187,7 +187,7 @@ grasp:
   max_opening_m: 0.08
   rim_depth_m: 0.01
   cylinder_height_frac: 0.4
-  side_reach_m: 0.04
+  side_reach_m: 0.03
 collision:
   wall_sectors: 16
   wall_slabs: 4

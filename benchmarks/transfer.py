@@ -1,0 +1,53 @@
+"""Wall time of the batched fitting (inference) optimisation vs the number of candidates.
+
+Uses the demo model size (untrained: the cost does not depend on the weights) and the
+synthetic handle cloud. Prints a summary, then on the last line one JSON object.
+Target: 12 candidates < 2 s on 2 CPU cores, and t(48) <= 2 t(12).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import torch
+
+from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
+from surfgrasp.training.fitting import FitConfig, PerturbConfig, fit_candidates, perturb_candidates
+from surfgrasp.training.synthetic import surface_points
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--threads", type=int, default=0, help="torch.set_num_threads (0: leave)")
+    ap.add_argument("--counts", default="4,8,12,24,48")
+    ap.add_argument("--steps", type=int, default=FitConfig.steps)
+    ap.add_argument("--n-surface", type=int, default=FitConfig.n_surface)
+    ap.add_argument("--n-free", type=int, default=FitConfig.n_free)
+    ap.add_argument("--repeats", type=int, default=2, help="best of N")
+    args = ap.parse_args()
+    if args.threads > 0:
+        torch.set_num_threads(args.threads)
+    model = LocalSurfaceModel(ModelConfig(), torch.Generator().manual_seed(0)).to(args.device)
+    cloud = surface_points(2000, np.random.default_rng(0), extent=0.9)
+    cfg = FitConfig(steps=args.steps, n_surface=args.n_surface, n_free=args.n_free)
+    pert = PerturbConfig(se3_std=0.2, scale_min=0.5, scale_max=2.0)
+    fit_candidates(model, cloud, torch.eye(4)[None], FitConfig(steps=3), torch.Generator(), device=args.device)
+    times = {}
+    for k in [int(c) for c in args.counts.split(",")]:
+        T, s0 = perturb_candidates(torch.eye(4)[None].expand(k, 4, 4), pert, torch.Generator().manual_seed(k))
+        best = min(fit_candidates(model, cloud, T, cfg, torch.Generator().manual_seed(0), s0,
+                                  args.device).wall_time_s for _ in range(args.repeats))
+        times[k] = best
+        print(f"{k:3d} candidates: {best:6.2f} s ({best / k * 1e3:6.1f} ms per candidate)")
+    out = {"device": args.device, "steps": cfg.steps, "points_per_candidate": cfg.n_surface + cfg.n_free,
+           "threads": torch.get_num_threads(), "times_s": {str(k): v for k, v in times.items()}}
+    if 12 in times:
+        out["ratio_to_12"] = {str(k): v / times[12] for k, v in times.items()}
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()

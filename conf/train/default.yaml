@@ -1,0 +1,44 @@
+# Stage train@<surface>: one local-surface model per surface type (METHOD.md section 4).
+defaults:
+  - loop@surfaces.handle.loop: default
+  - loop@surfaces.rim.loop: default
+  - loop@surfaces.cylinder.loop: default
+  - _self_
+
+seed: ${seed}
+snapshots: 5
+log_every: 10
+
+surfaces:
+  handle:
+    families: [mug]
+    anchor: mug_train_000
+    T_obj_grasp: null  # the anchor's expert handle grasp (data/meshes/<anchor>/meta.json)
+    pre_aligned: false
+    sphere_radius_m: 0.035  # r = 0.5 units of a ~7 cm mug radius, as the release
+    keep_radius_factor: 2.0
+    max_samples_per_shape: 30000
+    loop:
+      checkpoint_every: 500
+  rim:
+    families: [mug]
+    anchor: mug_train_000
+    T_obj_grasp: null
+    pre_aligned: false
+    sphere_radius_m: 0.035
+    keep_radius_factor: 2.0
+    max_samples_per_shape: 30000
+    loop:
+      checkpoint_every: 500
+  cylinder:
+    families: [prim_cylinder, prim_cuboid]
+    anchor: prim_cylinder_train_000
+    T_obj_grasp: null
+    # Primitives are expressed in their own side-grasp frames and their poses stay fixed.
+    pre_aligned: true
+    sphere_radius_m: 0.035
+    keep_radius_factor: 2.0
+    max_samples_per_shape: 30000
+    loop:
+      fix_pose: true
+      checkpoint_every: 500

@@ -1,0 +1,23 @@
+"""DVC stage `train@<surface>`: one self-aligning local-surface model -> artifacts/models/<surface>/."""
+
+import sys
+
+from surfgrasp.pipeline.session import stage_session
+from surfgrasp.pipeline.train import SURFACES, train_surface
+
+
+def main(surface: str) -> None:
+    if surface not in SURFACES:
+        raise SystemExit(f"unknown surface {surface!r}; expected one of {SURFACES}")
+    keys = ["seed", "device", "model", f"train.surfaces.{surface}", "train.snapshots", "train.log_every"]
+    with stage_session(f"train_{surface}", keys) as s:
+        t = s.cfg.train
+        metrics = train_surface(
+            surface, getattr(t.surfaces, surface), s.cfg.model, t.seed, s.ws, s.run, s.trace,
+            t.snapshots, t.log_every, s.cfg.device,
+        )
+        s.finish(metrics)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else "")

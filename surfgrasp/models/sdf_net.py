@@ -1,0 +1,65 @@
+"""Functional SDF-Net: an MLP evaluated with per-shape parameters by batched matmul.
+
+The net has ``n_layers`` linear layers; with the default 5 and width 256 this is
+``in -> 256, 256 -> 256, 256 -> 256, 256 -> 256, 256 -> 1`` (METHOD.md's "5 linear
+layers (3 hidden layers of 256)": the three 256 -> 256 layers), ReLU between layers and
+a linear output. The parameters of each layer come from the Hyper-Net as a
+:class:`LayerParams`; any field may be shared across shapes or per shape.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor
+
+
+@dataclass
+class LayerParams:
+    """Parameters of one linear layer ``y = x W (+ (x U) V) + b``, then FiLM.
+
+    weight: (in, out) shared or (B, in, out) per shape.
+    bias: (out,) shared or (B, out) per shape.
+    u, v: optional low-rank update factors (B, in, k) and (B, k, out).
+    scale, shift: optional FiLM modulation (B, out): ``y <- y (1 + scale) + shift``.
+    """
+
+    weight: Tensor
+    bias: Tensor
+    u: Tensor | None = None
+    v: Tensor | None = None
+    scale: Tensor | None = None
+    shift: Tensor | None = None
+
+
+SDFParams = list[LayerParams]
+
+
+def layer_dims(in_dim: int, hidden: int, n_layers: int) -> list[tuple[int, int]]:
+    """(in, out) of each linear layer: in -> hidden, (n_layers - 2) x hidden -> hidden, hidden -> 1."""
+    if n_layers < 2:
+        raise ValueError("the SDF-Net needs at least 2 linear layers")
+    widths = [in_dim] + [hidden] * (n_layers - 1) + [1]
+    return list(zip(widths[:-1], widths[1:]))
+
+
+def apply_layer(x: Tensor, p: LayerParams) -> Tensor:
+    """One linear layer on x (B, P, in) -> (B, P, out)."""
+    y = torch.bmm(x, p.weight) if p.weight.dim() == 3 else x @ p.weight
+    if p.u is not None:
+        y = y + torch.bmm(torch.bmm(x, p.u), p.v)
+    y = y + (p.bias[:, None] if p.bias.dim() == 2 else p.bias)
+    if p.scale is not None:
+        y = torch.addcmul(p.shift[:, None], y, 1.0 + p.scale[:, None])
+    return y
+
+
+def sdf_forward(params: SDFParams, x: Tensor) -> Tensor:
+    """Evaluate the SDF-Net on encoded points x (B, P, in) -> sdf (B, P)."""
+    h = x
+    for i, p in enumerate(params):
+        h = apply_layer(h, p)
+        if i < len(params) - 1:
+            h = torch.relu(h)
+    return h[..., 0]

@@ -1,0 +1,244 @@
+"""Inference: fit the frozen local-surface model to a point cloud from K candidate frames.
+
+All K candidates are optimised in one batch (tensor dim K). Per candidate the shape
+code z (zeros), pose code beta (zeros) and scale code C (``scale0``, default ones) are
+optimised so that the network's surface, seen through ``H = T_A_C`` (candidate-frame
+points -> aligned frame A), fits the cloud: observed points have target 0, points uniform
+in the padded bounding box have the unsigned distance to the cloud as target, and only
+samples inside the sphere of radius r around A's origin count. Candidate losses are
+summed, so (Adam being element-wise) each candidate evolves as if fitted alone.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from scipy.spatial import cKDTree
+from torch import Tensor
+
+from surfgrasp.geometry.se3 import se3_exp, transform_points
+from surfgrasp.models.local_surface import LocalSurfaceModel, refinement_matrix
+from surfgrasp.training.local_trainer import sdf_unit_factor
+
+
+@dataclass
+class FitConfig:
+    """Fitting (inference) of candidates; lengths in model units."""
+
+    steps: int = 100
+    """Adam steps (release: about 100)."""
+    lr: float = 1e-2
+    """Adam lr for shape, pose and scale codes (release: 1e-2)."""
+    n_surface: int = 128
+    """Observed points per candidate per step, a random subset of those in the sphere (cost is
+    linear in n_surface + n_free: 256 in all keeps 12 candidates near 2 s on 2 CPU cores)."""
+    n_free: int = 128
+    """Free-space points per candidate per step, a random subset of those in the sphere."""
+    n_free_pool: int = 8192
+    """Uniform points drawn once in the padded bounding box of the cloud."""
+    bbox_pad: float = 0.1
+    """Padding of the cloud's bounding box for the uniform points."""
+    reselect_every: int = 10
+    """Steps between re-picking each candidate's points in its current sphere (0: once)."""
+    sphere_radius: float = 0.5
+    """Radius r of the sphere around A's origin where the loss counts (release: 0.5)."""
+    clamp_delta: float = 0.5
+    """Distance clamp before the L1 (as in training)."""
+    sdf_scale_correction: bool = True
+    """Divide |pred| by cbrt(prod C) so it is in the candidate frame's units."""
+    w_sdf: float = 3e3
+    """w1 (paper)."""
+    w_code: float = 1e4
+    """w2 on mean(z^2) (paper)."""
+    w_trans: float = 1e2
+    """w3 on translation beyond ``trans_margin`` (paper)."""
+    trans_margin: float = 0.5
+    """Free translation radius (release: 0.5)."""
+    w_scale: float = 2.5e2
+    """w4 on ||C - 1||^2 (paper)."""
+    fix_scale: bool = False
+    """Keep C at its initial value. A free anisotropic C can trade off against rotation
+    about directions in which the surface is nearly symmetric (a torus arc's axis)."""
+    min_inside: int = 32
+    """Candidates with fewer samples inside the sphere get an infinite error."""
+
+
+@dataclass
+class PerturbConfig:
+    """Initial perturbation of base frames into candidates (release: 16, 0.2, [0.5, 2], flip)."""
+
+    n_per_base: int = 1
+    """Candidates drawn per base frame."""
+    se3_std: float = 0.0
+    """Std of the se(3) noise per twist dimension (release: 0.2)."""
+    scale_min: float = 1.0
+    """Lower bound of the uniform initial scale code (release: 0.5)."""
+    scale_max: float = 1.0
+    """Upper bound of the uniform initial scale code (release: 2.0)."""
+    isotropic_scale: bool = True
+    """One scale for all three axes."""
+    add_flip: bool = False
+    """Also add every candidate rotated 180 deg about its x axis (release: True)."""
+
+
+@dataclass
+class FitResult:
+    """Per-candidate outcome. ``H_A_C`` maps candidate-frame points into A (includes scale);
+    ``T_C0_A = T_C0_C @ inv(H_A_C)`` maps A-points into the cloud's frame C0."""
+
+    errors: Tensor  # (K,) mean L1 inside the sphere [model units]; inf if too few samples
+    n_inside: Tensor  # (K,) samples inside the sphere at the end
+    H_A_C: Tensor  # (K, 4, 4)
+    T_C0_A: Tensor  # (K, 4, 4)
+    T_C0_C: Tensor  # (K, 4, 4) candidate frames used
+    shape_codes: Tensor  # (K, code_dim)
+    beta: Tensor  # (K, 6)
+    scale: Tensor  # (K, 3)
+    best: int
+    wall_time_s: float
+
+
+def perturb_candidates(T_C0_B: Tensor, cfg: PerturbConfig, generator: torch.Generator) -> tuple[Tensor, Tensor]:
+    """Base frames (K0, 4, 4) -> candidate frames T_C0_C (K, 4, 4) and initial scales (K, 3).
+
+    Candidate = base @ se3_exp(noise); with ``add_flip`` each is repeated @ Rx(pi).
+    """
+    T = torch.as_tensor(T_C0_B, dtype=torch.float32).repeat_interleave(cfg.n_per_base, 0)
+    K = T.shape[0]
+    T = T @ se3_exp(torch.randn(K, 6, generator=generator) * cfg.se3_std)
+    u = torch.rand(K, 1 if cfg.isotropic_scale else 3, generator=generator)
+    scale = (cfg.scale_min + u * (cfg.scale_max - cfg.scale_min)).expand(K, 3).clone()
+    if cfg.add_flip:
+        flip = torch.diag(torch.tensor([1.0, -1.0, -1.0, 1.0]))
+        T, scale = torch.cat((T, T @ flip)), torch.cat((scale, scale))
+    return T, scale
+
+
+@contextlib.contextmanager
+def frozen(model: torch.nn.Module):
+    """Temporarily stop gradients into the network's own parameters."""
+    flags = [p.requires_grad for p in model.parameters()]
+    try:
+        for p in model.parameters():
+            p.requires_grad_(False)
+        yield model
+    finally:
+        for p, f in zip(model.parameters(), flags):
+            p.requires_grad_(f)
+
+
+def _free_pool(cloud: np.ndarray, cfg: FitConfig, generator: torch.Generator) -> tuple[Tensor, Tensor]:
+    """Uniform points (F, 3) in the padded bbox and their unsigned distance (F,) to the cloud."""
+    lo, hi = cloud.min(0) - cfg.bbox_pad, cloud.max(0) + cfg.bbox_pad
+    u = torch.rand(cfg.n_free_pool, 3, generator=generator, dtype=torch.float64).numpy()
+    pts = lo + u * (hi - lo)
+    dist = cKDTree(cloud).query(pts)[0]
+    return torch.tensor(pts, dtype=torch.float32), torch.tensor(dist, dtype=torch.float32)
+
+
+def _pick_inside(pts_C: Tensor, H: Tensor, priority: Tensor, n: int, radius: float) -> Tensor:
+    """Indices (K, n) of a random subset of the points (K, P, 3) inside the sphere under H.
+
+    ``priority`` (P,) is a fixed random permutation: each candidate takes the n
+    highest-priority points inside its sphere (then the nearest outside ones when short),
+    so the pick is uniform over the sphere and does not depend on the other candidates.
+    """
+    d = transform_points(H, pts_C).norm(dim=-1)
+    P = d.shape[1]
+    key = torch.where(d <= radius, priority.to(d), P + d * P)
+    return key.topk(min(n, P), dim=1, largest=False).indices
+
+
+class _Candidates(torch.nn.Module):
+    """Per-candidate codes: z (K, code), beta (K, 6), C (K, 3)."""
+
+    def __init__(self, K: int, code_dim: int, scale0: Tensor, fix_scale: bool):
+        super().__init__()
+        self.z = torch.nn.Parameter(torch.zeros(K, code_dim))
+        self.beta = torch.nn.Parameter(torch.zeros(K, 6))
+        self.scale = torch.nn.Parameter(scale0.clone(), requires_grad=not fix_scale)
+
+    def H(self) -> Tensor:
+        return refinement_matrix(self.beta, self.scale)
+
+
+def _per_candidate_l1(model: LocalSurfaceModel, c: _Candidates, pts: Tensor, target: Tensor,
+                      cfg: FitConfig) -> tuple[Tensor, Tensor]:
+    """Masked mean L1 (K,) of |pred| vs the unsigned target inside the sphere, and counts (K,)."""
+    XA = transform_points(c.H(), pts)
+    pred = model(c.z, XA, None).abs()
+    if cfg.sdf_scale_correction:
+        pred = pred / sdf_unit_factor(c.scale)
+    d = cfg.clamp_delta
+    inside = (XA.detach().norm(dim=-1) <= cfg.sphere_radius).float()
+    err = (pred.clamp(max=d) - target.clamp(max=d)).abs()
+    n = inside.sum(1)
+    return (err * inside).sum(1) / n.clamp_min(1.0), n
+
+
+def _regularisers(c: _Candidates, cfg: FitConfig) -> Tensor:
+    """(K,) weighted code, translation and scale terms."""
+    code = (c.z * c.z).mean(1)
+    trans = torch.relu(c.beta[:, 3:].norm(dim=-1) - cfg.trans_margin) ** 2
+    scale = ((c.scale - 1.0) ** 2).sum(1)
+    return cfg.w_code * code + cfg.w_trans * trans + cfg.w_scale * scale
+
+
+def fit_candidates(model: LocalSurfaceModel, cloud: np.ndarray | Tensor, T_C0_C: Tensor, cfg: FitConfig,
+                   generator: torch.Generator, scale0: Tensor | None = None,
+                   device: str | torch.device = "cpu") -> FitResult:
+    """Fit the frozen model to ``cloud`` (M, 3), given in frame C0 in model units, from
+    candidate frames ``T_C0_C`` (K, 4, 4); ``scale0`` (K, 3) initial scale codes (ones)."""
+    t0 = time.perf_counter()
+    device = torch.device(device)
+    cloud_np = np.asarray(torch.as_tensor(cloud).detach().cpu(), dtype=np.float64)
+    free, free_d = _free_pool(cloud_np, cfg, generator)
+    T = torch.as_tensor(T_C0_C, dtype=torch.float32).to(device)
+    K = T.shape[0]
+    T_C_C0 = torch.linalg.inv(T)
+    surf_C = transform_points(T_C_C0, torch.tensor(cloud_np, dtype=torch.float32, device=device).expand(K, -1, 3))
+    free_C = transform_points(T_C_C0, free.to(device).expand(K, -1, 3))
+    free_d = free_d.to(device).expand(K, -1)
+    s0 = torch.ones(K, 3) if scale0 is None else torch.as_tensor(scale0, dtype=torch.float32)
+    c = _Candidates(K, model.cfg.code_dim, s0.to(device), cfg.fix_scale).to(device)
+    opt = torch.optim.Adam([p for p in c.parameters() if p.requires_grad], lr=cfg.lr)
+    model.eval()
+
+    prio_s = torch.randperm(surf_C.shape[1], generator=generator).to(device)
+    prio_f = torch.randperm(free_C.shape[1], generator=generator).to(device)
+
+    def pick() -> tuple[Tensor, Tensor]:
+        with torch.no_grad():
+            H, r = c.H(), cfg.sphere_radius
+            i_s = _pick_inside(surf_C, H, prio_s, cfg.n_surface, r)
+            i_f = _pick_inside(free_C, H, prio_f, cfg.n_free, r)
+        k = torch.arange(K, device=device)[:, None]
+        pts = torch.cat((surf_C[k, i_s], free_C[k, i_f]), 1)
+        return pts, torch.cat((torch.zeros_like(i_s, dtype=torch.float32), free_d[k, i_f]), 1)
+
+    with frozen(model):
+        for step in range(cfg.steps):
+            if step == 0 or (cfg.reselect_every > 0 and step % cfg.reselect_every == 0):
+                pts, target = pick()
+            l1, _ = _per_candidate_l1(model, c, pts, target, cfg)
+            loss = (cfg.w_sdf * l1 + _regularisers(c, cfg)).sum()
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+        with torch.no_grad():
+            pts, target = pick()
+            err, n_in = _per_candidate_l1(model, c, pts, target, cfg)
+    return _fit_result(c, T, err, n_in, cfg, time.perf_counter() - t0)
+
+
+def _fit_result(c: _Candidates, T_C0_C: Tensor, err: Tensor, n_in: Tensor, cfg: FitConfig, wall: float) -> FitResult:
+    err = torch.where(n_in >= cfg.min_inside, err, torch.full_like(err, float("inf")))
+    H = c.H().detach()
+    return FitResult(errors=err.cpu(), n_inside=n_in.cpu(), H_A_C=H.cpu(),
+                     T_C0_A=(T_C0_C @ torch.linalg.inv(H)).cpu(), T_C0_C=T_C0_C.cpu(),
+                     shape_codes=c.z.detach().cpu(), beta=c.beta.detach().cpu(), scale=c.scale.detach().cpu(),
+                     best=int(torch.argmin(err)), wall_time_s=wall)

@@ -1,0 +1,239 @@
+"""Auto-decoder training of one local-surface model with self-aligning refinement codes.
+
+Each step: pick ``batch_shapes`` shapes, map their samples (frame D) into the aligned
+frame A with the current ``H_i = T_A_D``, draw a fixed, category-balanced count among
+the samples inside the sphere of radius r around A's origin (the selection is refreshed
+every ``reselect_every`` steps), and minimise
+``w_sdf L1(clamp(pred), clamp(sdf)) + w_code mean(z^2) + w_trans mean(relu(|t| - margin)^2)``.
+Independent of file formats: the caller passes a :class:`LocalSurfaceData`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import torch
+from torch import Tensor
+from tqdm.auto import tqdm
+
+from surfgrasp.geometry.se3 import transform_points
+from surfgrasp.models.local_surface import LatentCodes, LocalSurfaceModel
+from surfgrasp.training import checkpoint as ckpt
+from surfgrasp.training.sampling import (LocalSurfaceData, category_masks, draw_indices, inside_sphere,
+                                         split_counts)
+
+
+@dataclass
+class TrainConfig:
+    """Training loop of one surface model (lengths in model units)."""
+
+    total_steps: int = 2000
+    """Optimiser steps; progress p = step / total_steps drives the band window."""
+    max_steps: int = 0
+    """Stop after this many steps (0: run to total_steps); resume continues later."""
+    batch_shapes: int = 8
+    """Shapes per step (release: 16)."""
+    samples_per_shape: int = 1000
+    """Samples drawn per shape per step (release: 2000)."""
+    frac_surface: float = 0.5
+    """Fraction of on-surface samples (sdf 0) per shape (release: 1/2)."""
+    frac_positive: float = 0.25
+    """Fraction of positive (outside) samples; the rest are negative (release: 1/4)."""
+    sphere_radius: float = 0.5
+    """Radius r of the sampling sphere around A's origin (release: 0.5)."""
+    reselect_every: int = 0
+    """Steps between sphere re-selections; 0 = once per epoch (release), 1 = every step."""
+    clamp_delta: float = 0.5
+    """SDF clamp before the L1 (release: 0.5)."""
+    sdf_scale_correction: bool = True
+    """Divide the predicted SDF by the cube root of prod(C) so it is in D's units (release: False)."""
+    w_sdf: float = 3e3
+    """w1 (paper)."""
+    w_code: float = 1e4
+    """w2 on mean(z^2) (paper weight, release form)."""
+    w_trans: float = 1e2
+    """w3 on the translation beyond ``trans_margin`` (paper)."""
+    trans_margin: float = 0.5
+    """Translation norm below which beta's t is free (release: 0.5)."""
+    lr_net: float = 1e-4
+    """Adam lr of the networks (release: 1e-4)."""
+    lr_codes: float = 1e-4
+    """Adam lr of the shape codes (release: 1e-4)."""
+    lr_pose: float = 1e-3
+    """Adam lr of the pose and scale codes (release: 1e-3)."""
+    code_std: float = 0.01
+    """Initial shape-code std (release: 0.01)."""
+    fix_pose: bool = False
+    """Freeze beta (cylinder model: grasps pre-aligned)."""
+    fix_scale: bool = False
+    """Freeze C (whole-object alignment experiment)."""
+    anchor: int = 0
+    """Index of the anchor shape whose H stays the identity; -1 for none."""
+    checkpoint_every: int = 0
+    """Steps between checkpoints (0: only at the end, when a directory is given)."""
+    keep_checkpoints: int = 2
+    """Newest checkpoints kept on disk."""
+    snapshot_every: int = 0
+    """Steps between ``on_snapshot`` calls (0: never)."""
+    progress_bar: bool = True
+    """Show a tqdm bar."""
+
+
+@dataclass
+class TrainResult:
+    """Outcome of a run. H maps D-points into A: ``H = T_A_D`` (paper: ``T_DA = inv(H)``)."""
+
+    steps: int
+    metrics: dict[str, float]
+    shape_codes: Tensor  # (S, code_dim)
+    beta: Tensor  # (S, 6) effective [omega, t] (anchor: zeros)
+    scale: Tensor  # (S, 3) effective C (anchor: ones)
+    H: Tensor  # (S, 4, 4) T_A_D per shape
+    wall_time_s: float
+    codes: LatentCodes
+
+
+StepHook = Callable[[int, dict[str, float]], None]
+SnapshotHook = Callable[[int, LocalSurfaceModel, LatentCodes], None]
+
+
+def make_optimizer(model: LocalSurfaceModel, codes: LatentCodes, cfg: TrainConfig) -> torch.optim.Adam:
+    """One Adam with three lr groups: networks, shape codes, pose + scale codes."""
+    refine = [p for p in (codes.refine.beta, codes.refine.scale) if p.requires_grad]
+    groups = [{"params": list(model.parameters()), "lr": cfg.lr_net},
+              {"params": [codes.shape_codes], "lr": cfg.lr_codes},
+              {"params": refine, "lr": cfg.lr_pose}]
+    return torch.optim.Adam([g for g in groups if g["params"]])
+
+
+def sdf_unit_factor(scale: Tensor) -> Tensor:
+    """(B, 1): A-units per D-unit of an SDF under scale C (B, 3), the cube root of prod(C)."""
+    return scale.abs().prod(-1, keepdim=True).clamp_min(1e-12) ** (1.0 / 3.0)
+
+
+def loss_terms(model: LocalSurfaceModel, codes: LatentCodes, pts: Tensor, sdf: Tensor, idx: Tensor,
+               progress: float, cfg: TrainConfig) -> dict[str, Tensor]:
+    """Loss of shapes ``idx`` (B,) on samples pts (B, n, 3) in D with targets sdf (B, n)."""
+    beta, scale = codes.refine.effective(idx)
+    H = codes.refine.H(idx)
+    z = codes.shape_codes[idx]
+    pred = model(z, transform_points(H, pts), progress)
+    if cfg.sdf_scale_correction:
+        pred = pred / sdf_unit_factor(scale)
+    d = cfg.clamp_delta
+    l_sdf = (pred.clamp(-d, d) - sdf.clamp(-d, d)).abs().mean()
+    l_code = (z * z).mean()
+    l_trans = (torch.relu(beta[:, 3:].norm(dim=-1) - cfg.trans_margin) ** 2).mean()
+    total = cfg.w_sdf * l_sdf + cfg.w_code * l_code + cfg.w_trans * l_trans
+    return {"loss": total, "sdf_l1": l_sdf, "code_reg": l_code, "trans_reg": l_trans}
+
+
+class _Loop:
+    """Mutable state of one run (kept small so that a checkpoint captures all of it)."""
+
+    def __init__(self, model: LocalSurfaceModel, data: LocalSurfaceData, cfg: TrainConfig,
+                 generator: torch.Generator, device: torch.device):
+        self.model, self.cfg, self.gen, self.device = model, cfg, generator, device
+        self.data_cpu = data
+        self.data = data.to(device)
+        anchor = cfg.anchor if cfg.anchor >= 0 else None
+        self.codes = LatentCodes(data.n_shapes, model.cfg.code_dim, cfg.code_std, cfg.fix_pose,
+                                 cfg.fix_scale, anchor, generator).to(device)
+        self.opt = make_optimizer(model, self.codes, cfg)
+        self.masks = category_masks(data)
+        self.counts = split_counts(cfg.samples_per_shape, cfg.frac_surface, cfg.frac_positive)
+        epoch = math.ceil(data.n_shapes / cfg.batch_shapes)
+        self.reselect_every = cfg.reselect_every if cfg.reselect_every > 0 else epoch
+        self.inside = torch.zeros(data.sdf.shape, dtype=torch.bool)
+        self.step = 0
+
+    def modules(self) -> dict[str, torch.nn.Module]:
+        return {"model": self.model, "codes": self.codes}
+
+    def save(self, directory: Path) -> None:
+        ckpt.save_checkpoint(directory, self.step, self.modules(), {"opt": self.opt}, {"sampler": self.gen},
+                             {"inside": self.inside.to(torch.uint8)}, {"train_config": asdict(self.cfg)},
+                             self.cfg.keep_checkpoints)
+
+    def try_resume(self, directory: Path) -> bool:
+        c = ckpt.load_latest(directory)
+        if c is None:
+            return False
+        ckpt.restore(c, self.modules(), {"opt": self.opt}, {"sampler": self.gen})
+        self.inside = c.tensors["inside"].bool()
+        self.step = c.step
+        return True
+
+    def reselect(self) -> None:
+        with torch.no_grad():
+            H = self.codes.refine.H()
+            self.inside = (inside_sphere(self.data.points, H, self.cfg.sphere_radius) & self.data.valid).cpu()
+
+    def one_step(self) -> dict[str, float]:
+        cfg, S = self.cfg, self.data.n_shapes
+        if self.step % self.reselect_every == 0:
+            self.reselect()
+        idx = torch.randperm(S, generator=self.gen)[: min(cfg.batch_shapes, S)]
+        sel = draw_indices(self.inside, self.masks, self.counts, idx, self.data_cpu.valid, self.gen)
+        idx_d, sel_d = idx.to(self.device), sel.to(self.device)
+        pts = self.data.points[idx_d[:, None], sel_d]
+        sdf = self.data.sdf[idx_d[:, None], sel_d]
+        terms = loss_terms(self.model, self.codes, pts, sdf, idx_d, self.step / cfg.total_steps, cfg)
+        self.opt.zero_grad(set_to_none=True)
+        terms["loss"].backward()
+        self.opt.step()
+        self.step += 1
+        metrics = {k: float(v.detach()) for k, v in terms.items()}
+        metrics["frac_inside"] = float(self.inside.float().mean())
+        return metrics
+
+
+def train_local_surface(model: LocalSurfaceModel, data: LocalSurfaceData, cfg: TrainConfig,
+                        generator: torch.Generator, device: str | torch.device = "cpu",
+                        checkpoint_dir: str | Path | None = None, resume: bool = False,
+                        on_step: StepHook | None = None, on_snapshot: SnapshotHook | None = None) -> TrainResult:
+    """Train ``model`` (in place) and the per-shape codes on ``data`` (frame D, model units).
+
+    ``generator`` (CPU) seeds the code init and every random draw; with ``resume`` the run
+    continues from the newest checkpoint in ``checkpoint_dir`` and, on CPU, ends
+    bit-identical to an uninterrupted run. ``on_step(step, metrics)`` runs after each
+    step (step = steps done), ``on_snapshot(step, model, codes)`` every ``snapshot_every``.
+    """
+    t0 = time.perf_counter()
+    device = torch.device(device)
+    model.to(device).train()
+    loop = _Loop(model, data, cfg, generator, device)
+    ck_dir = Path(checkpoint_dir) if checkpoint_dir is not None else None
+    if resume and ck_dir is not None:
+        loop.try_resume(ck_dir)
+    end = min(cfg.total_steps, cfg.max_steps) if cfg.max_steps > 0 else cfg.total_steps
+    metrics: dict[str, float] = {}
+    bar = tqdm(total=end, initial=loop.step, disable=not cfg.progress_bar, desc="train")
+    while loop.step < end:
+        metrics = loop.one_step()
+        s = loop.step
+        if ck_dir is not None and cfg.checkpoint_every > 0 and s % cfg.checkpoint_every == 0:
+            loop.save(ck_dir)
+        if on_step is not None:
+            on_step(s, metrics)
+        if on_snapshot is not None and cfg.snapshot_every > 0 and s % cfg.snapshot_every == 0:
+            on_snapshot(s, model, loop.codes)
+        bar.update(1)
+        bar.set_postfix(loss=f"{metrics['loss']:.3g}", refresh=False)
+    bar.close()
+    if ck_dir is not None:
+        loop.save(ck_dir)
+    return _result(loop, metrics, time.perf_counter() - t0)
+
+
+def _result(loop: _Loop, metrics: dict[str, float], wall: float) -> TrainResult:
+    with torch.no_grad():
+        beta, scale = loop.codes.refine.effective()
+        H = loop.codes.refine.H()
+    return TrainResult(steps=loop.step, metrics=metrics, shape_codes=loop.codes.shape_codes.detach().clone(),
+                       beta=beta.detach().clone(), scale=scale.detach().clone(), H=H.detach().clone(),
+                       wall_time_s=wall, codes=loop.codes)

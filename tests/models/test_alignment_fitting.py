@@ -1,0 +1,93 @@
+"""Self-alignment recovers known perturbations; fitting recovers a known rigid transform.
+
+One small model is trained once for the module on the analytic handle seen under known
+rigid perturbations (shape 0, the anchor, unperturbed), so the aligned frame A is the
+shape's canonical frame and H_i = T_A_D should equal inv(T_i).
+"""
+
+import numpy as np
+import pytest
+import torch
+
+from surfgrasp.geometry.transforms import invert_T, rotation_error, translation_error
+from surfgrasp.models.hypernet import HyperConfig
+from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
+from surfgrasp.training.fitting import FitConfig, PerturbConfig, fit_candidates, perturb_candidates
+from surfgrasp.training.local_trainer import TrainConfig, train_local_surface
+from surfgrasp.training.synthetic import random_rigid, sample_shapes, surface_points
+
+ANGLE = np.deg2rad(8.0)
+TRANS = 0.04  # model units (sphere radius 0.5)
+
+
+@pytest.fixture(scope="module")
+def trained():
+    Ts = random_rigid(4, ANGLE, TRANS, np.random.default_rng(0))
+    data = sample_shapes(Ts, 3000, seed=1)
+    model = LocalSurfaceModel(ModelConfig(code_dim=8, hidden=64, hyper=HyperConfig(mode="film", hidden=64)),
+                              torch.Generator().manual_seed(0))
+    cfg = TrainConfig(total_steps=600, batch_shapes=4, samples_per_shape=400, lr_net=1e-3, lr_codes=1e-3,
+                      lr_pose=4e-3, fix_scale=True, reselect_every=4, progress_bar=False)
+    res = train_local_surface(model, data, cfg, torch.Generator().manual_seed(0))
+    return model, res, Ts
+
+
+def test_training_recovers_perturbations(trained):
+    _, res, Ts = trained
+    H = res.H.double().numpy()
+    expected = invert_T(Ts)
+    rot = np.rad2deg(rotation_error(H, expected))
+    trans = translation_error(H, expected)
+    assert rot[0] == 0 and trans[0] == 0  # anchor pinned
+    assert np.all(rot < 2.0), rot  # from 8 deg
+    assert np.all(trans < 0.01), trans  # from 0.04
+    assert res.metrics["sdf_l1"] < 0.01
+
+
+def _cloud(T_C0_A, seed=5):
+    pts = surface_points(2000, np.random.default_rng(seed), extent=0.9)
+    return pts @ T_C0_A[:3, :3].T + T_C0_A[:3, 3]
+
+
+def test_fitting_recovers_rigid_transform(trained):
+    model = trained[0]
+    T = random_rigid(2, np.deg2rad(15.0), 0.05, np.random.default_rng(3))[1]
+    cfg = FitConfig(fix_scale=True)
+    res = fit_candidates(model, _cloud(T), torch.eye(4)[None], cfg, torch.Generator().manual_seed(0))
+    T_C0_A = res.T_C0_A[0].double().numpy()
+    assert np.rad2deg(rotation_error(T_C0_A, T)) < 4.0
+    assert translation_error(T_C0_A, T) < 0.02
+    assert np.allclose(res.H_A_C[0].numpy() @ res.T_C0_A[0].numpy(), np.eye(4), atol=1e-5)  # T_C0_C = I
+
+
+def test_batched_equals_separate_and_best_is_right(trained):
+    model = trained[0]
+    T = random_rigid(2, np.deg2rad(10.0), 0.03, np.random.default_rng(4))[1]
+    cloud = _cloud(T)
+    base = torch.tensor(np.stack([np.eye(4), T, np.eye(4)]), dtype=torch.float32)
+    base[2, :3, 3] = torch.tensor([0.6, 0.0, 0.0])  # a candidate far off the surface part
+    cands, s0 = perturb_candidates(base, PerturbConfig(), torch.Generator())
+    cfg = FitConfig(steps=40, fix_scale=True)
+    batched = fit_candidates(model, cloud, cands, cfg, torch.Generator().manual_seed(0), s0)
+    for k in range(3):
+        one = fit_candidates(model, cloud, cands[k:k + 1], cfg, torch.Generator().manual_seed(0), s0[k:k + 1])
+        # Same maths per candidate; only float rounding of the batched matmuls differs,
+        # which Adam's normalised steps amplify a little.
+        a, b = one.H_A_C[0].double().numpy(), batched.H_A_C[k].double().numpy()
+        assert np.rad2deg(rotation_error(a, b)) < 0.5 and translation_error(a, b) < 5e-3
+        assert torch.allclose(one.errors[0], batched.errors[k], rtol=5e-2)
+    assert batched.best in (0, 1) and batched.errors[2] > batched.errors[batched.best]
+
+
+def test_perturbation_config():
+    base = torch.eye(4)[None].repeat(2, 1, 1)
+    pc = PerturbConfig(n_per_base=3, se3_std=0.2, scale_min=0.5, scale_max=2.0, add_flip=True)
+    T, s = perturb_candidates(base, pc, torch.Generator().manual_seed(0))
+    assert T.shape == (12, 4, 4) and s.shape == (12, 3)
+    assert torch.all((s >= 0.5) & (s <= 2.0)) and torch.allclose(s[:, 0], s[:, 1])
+    R = T[:, :3, :3]
+    assert torch.allclose(torch.linalg.det(R), torch.ones(12), atol=1e-5)
+    flip = torch.diag(torch.tensor([1.0, -1.0, -1.0, 1.0]))
+    assert torch.allclose(T[6:], T[:6] @ flip)
+    T0, s0 = perturb_candidates(base, PerturbConfig(), torch.Generator())
+    assert torch.equal(T0, base) and torch.all(s0 == 1)
