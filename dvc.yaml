@@ -31,3 +31,181 @@ stages:
     metrics:
       - metrics/sample.json:
           cache: false
+
+  train:
+    foreach: [handle, rim, cylinder]
+    do:
+      cmd: python stages/train.py ${item}
+      deps:
+        - stages/train.py
+        - data/meshes
+        - data/sdf
+        - surfgrasp/geometry
+        - surfgrasp/models
+        - surfgrasp/training
+        - surfgrasp/pipeline/train.py
+      params:
+        - device
+        - model
+        - train.seed
+        - train.surfaces.${item}
+        - train.snapshots
+        - train.log_every
+      outs:
+        - artifacts/models/${item}
+        - artifacts/traces/train_${item}.rrd
+        # Kept across runs so an interrupted training resumes; never cached.
+        - artifacts/checkpoints/${item}:
+            persist: true
+            cache: false
+      metrics:
+        - metrics/train_${item}.json:
+            cache: false
+
+  scan:
+    cmd: python stages/scan.py
+    deps:
+      - stages/scan.py
+      - data/meshes
+      - surfgrasp/sim
+      - surfgrasp/objects
+      - surfgrasp/pipeline/scan.py
+    params:
+      - sim
+    outs:
+      - artifacts/scans
+      - artifacts/traces/scan.rrd
+    metrics:
+      - metrics/scan.json:
+          cache: false
+
+  transfer:
+    cmd: python stages/transfer.py
+    deps:
+      - stages/transfer.py
+      - artifacts/scans
+      - artifacts/models
+      - data/meshes
+      - surfgrasp/transfer
+      - surfgrasp/training/fitting.py
+      - surfgrasp/geometry
+      - surfgrasp/models
+      - surfgrasp/pipeline/scan.py
+      - surfgrasp/pipeline/transfer.py
+    params:
+      - transfer
+      - sim.pregrasp_offset_m
+    outs:
+      - artifacts/transfer
+      - artifacts/traces/transfer.rrd
+    metrics:
+      - metrics/transfer.json:
+          cache: false
+
+  precision:
+    cmd: python stages/precision.py
+    deps:
+      - stages/precision.py
+      - artifacts/scans
+      - artifacts/models
+      - data/meshes
+      - surfgrasp/transfer
+      - surfgrasp/training/fitting.py
+      - surfgrasp/geometry
+      - surfgrasp/models
+      - surfgrasp/pipeline/scan.py
+      - surfgrasp/pipeline/transfer.py
+      - surfgrasp/pipeline/train.py
+      - surfgrasp/pipeline/precision.py
+    params:
+      - transfer.seed
+      - transfer.candidates
+      - transfer.fit
+      - transfer.max_fit_error
+      - transfer.max_opening_m
+      - transfer.precision
+      - sim.pregrasp_offset_m
+    outs:
+      - artifacts/traces/precision.rrd
+      - metrics/precision.md:  # Table 2 beside the paper's numbers
+          cache: false
+    metrics:
+      - metrics/precision.json:
+          cache: false
+
+  align:
+    cmd: python stages/align.py
+    deps:
+      - stages/align.py
+      - data/meshes
+      - data/sdf
+      - surfgrasp/eval
+      - surfgrasp/geometry
+      - surfgrasp/models
+      - surfgrasp/training
+      - surfgrasp/pipeline/align.py
+      - surfgrasp/pipeline/train.py
+      - surfgrasp/pipeline/prepare.py
+      - surfgrasp/pipeline/sample.py
+    params:
+      - device
+      - model
+      - align
+    outs:
+      - artifacts/align  # table1.md, results.json, meshes/
+      - artifacts/traces/align.rrd
+    metrics:
+      - metrics/align.json:
+          cache: false
+
+  evaluate:
+    cmd: python stages/evaluate.py
+    deps:
+      - stages/evaluate.py
+      - artifacts/transfer
+      - data/meshes
+      - surfgrasp/sim
+      - surfgrasp/eval/stats.py
+      - surfgrasp/pipeline/evaluate.py
+    params:
+      - sim
+      - evaluate
+    outs:
+      - artifacts/evaluate
+      - artifacts/traces/evaluate.rrd
+    metrics:
+      - metrics/evaluate.json:
+          cache: false
+
+  report:
+    cmd: python stages/report.py
+    deps:
+      - stages/report.py
+      - metrics/align.json
+      - metrics/precision.json
+      - metrics/evaluate.json
+      - metrics/train_handle.json
+      - metrics/train_rim.json
+      - metrics/train_cylinder.json
+      - surfgrasp/report
+      - surfgrasp/pipeline/report.py
+    params:
+      - report
+      - sim.lift_height_m
+      - sim.hold_s
+      - sim.success_lift_fraction
+      - sim.success_contact_dist_m
+    outs:
+      - artifacts/report/report.md:
+          cache: false
+      - artifacts/traces/report.rrd
+    plots:
+      - artifacts/report/success_vs_nocs_yaw.png:
+          cache: false
+      - artifacts/report/precision_vs_yaw.png:
+          cache: false
+      - artifacts/report/time_vs_candidates.png:
+          cache: false
+    metrics:
+      - metrics/report.json:
+          cache: false

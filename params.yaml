@@ -366,6 +366,199 @@ train:
   seed: 0
   snapshots: 5
   log_every: 10
+sim:
+  table_height_m: 0.0
+  table_half_extent_m: 0.5
+  table_thickness_m: 0.05
+  time_step_s: 0.004166666666666667
+  solver_iterations: 30
+  gravity_mps2: 9.81
+  object_mass_kg: 0.25
+  object_lateral_friction: 0.5
+  object_spinning_friction: 0.003
+  object_rolling_friction: 0.0001
+  object_linear_damping: 0.1
+  object_angular_damping: 0.1
+  table_lateral_friction: 0.5
+  finger_lateral_friction: 1.0
+  finger_spinning_friction: 0.1
+  drop_height_m: 0.003
+  placement_jitter_m: 0.0
+  settle_max_steps: 240
+  settle_lin_vel_mps: 0.002
+  settle_ang_vel_rps: 0.02
+  hand_max_force_n: 300.0
+  gripper_force_n: 40.0
+  finger_speed_mps: 0.1
+  finger_open_margin_m: 0.0
+  pregrasp_offset_m: 0.08
+  approach_speed_mps: 0.2
+  approach_collisions: true
+  close_max_s: 0.8
+  squeeze_s: 0.15
+  lift_height_m: 0.2
+  hold_s: 0.5
+  success_lift_fraction: 0.8
+  success_contact_dist_m: 0.002
+  closed_gap_m: 0.002
+  scan:
+    num_views: 6
+    ring_radius_m: 0.45
+    elevation_rad: 0.6
+    azimuth_offset_rad: 0.0
+    top_view: true
+    top_height_m: 0.45
+    look_at_height_m: 0.06
+    width_px: 160
+    height_px: 120
+    fov_y_rad: 0.785398
+    near_m: 0.05
+    far_m: 2.0
+    noise_std_m: 0.0
+    noise_std_min_m: 0.0
+    outlier_neighbors: 16
+    outlier_std_ratio: 2.0
+    voxel_size_m: 0.003
+  scan_seed: 0
+transfer:
+  seed: 0
+  candidates:
+    count: 12
+    yaw_step_deg: 30.0
+    yaw_offset_deg: 0.0
+    scale_by_size: true
+    size_quantile: 0.95
+  fit:
+    steps: 100
+    lr: 0.01
+    n_surface: 128
+    n_free: 128
+    n_free_pool: 8192
+    bbox_pad: 0.1
+    reselect_every: 10
+    sphere_radius: 0.5
+    clamp_delta: 0.5
+    sdf_scale_correction: true
+    w_sdf: 3000.0
+    w_code: 10000.0
+    w_trans: 100.0
+    trans_margin: 0.5
+    w_scale: 250.0
+    fix_scale: false
+    min_inside: 32
+    prune_after: 10
+    prune_keep: 4
+  max_fit_error: 0.05
+  max_opening_m: 0.08
+  max_points: 200000
+  trace_snapshots: 5
+  trace_surface_points: 600
+  rows:
+    mugs-handle:
+      families:
+      - mug
+      surface: handle
+    mugs-rim:
+      families:
+      - mug
+      surface: rim
+    bags-handle:
+      families:
+      - bag
+      surface: handle
+    bowls-rim:
+      families:
+      - bowl
+      surface: rim
+    headphones-rim:
+      families:
+      - headphones
+      surface: rim
+    bottles-cylinder:
+      families:
+      - bottle
+      surface: cylinder
+    boxes-cylinder:
+      families:
+      - box
+      surface: cylinder
+    cans-cylinder:
+      families:
+      - can
+      surface: cylinder
+  nocs:
+    yaw_errors_deg:
+    - 0.0
+    - 20.0
+    - 40.0
+    - 60.0
+    - 80.0
+  precision:
+    surface: handle
+    families:
+    - mug
+    yaws_deg:
+    - 0.0
+    - 10.0
+    - 20.0
+    - 30.0
+    - 40.0
+    timing_counts:
+    - 8
+    - 12
+    pos_norm_cm: 0.0
+    rot_norm_deg: 0.0
+align:
+  loop:
+    total_steps: 800
+    max_steps: 0
+    batch_shapes: 6
+    samples_per_shape: 700
+    frac_surface: 0.5
+    frac_positive: 0.25
+    sphere_radius: 1.3
+    reselect_every: 0
+    clamp_delta: 0.1
+    sdf_scale_correction: true
+    w_sdf: 3000.0
+    w_code: 10000.0
+    w_trans: 100.0
+    trans_margin: 0.5
+    lr_net: 0.001
+    lr_codes: 0.0001
+    lr_pose: 0.01
+    code_std: 0.01
+    fix_pose: false
+    fix_scale: true
+    anchor: 0
+    checkpoint_every: 0
+    keep_checkpoints: 2
+    snapshot_every: 0
+    progress_bar: true
+  seed: 0
+  categories:
+  - mug
+  - bag
+  - bottle
+  shapes_per_category: 6
+  repeats: 2
+  max_angle_deg: 45.0
+  max_translation: 0.2
+  max_samples_per_shape: 10000
+  grid_resolution: 64
+  grid_half_extent: 1.1
+  torch_threads: 1
+  chamfer_points: 10000
+  saved_meshes: 3
+  snapshots: 6
+  log_every: 10
+evaluate:
+  processes: 2
+  record_every_steps: 24
+  trace_points: 400
+report:
+  experiment_note: 'experiment demo (CPU-sized: fewer objects, shapes and steps than
+    the paper)'
 tracking:
   mlflow: true
   tracking_uri: ''

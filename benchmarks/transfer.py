@@ -2,7 +2,8 @@
 
 Uses the demo model size (untrained: the cost does not depend on the weights) and the
 synthetic handle cloud. Prints a summary, then on the last line one JSON object.
-Target: 12 candidates < 2 s on 2 CPU cores, and t(48) <= 2 t(12).
+Target: 12 candidates < 2 s on 2 CPU cores, and t(48) <= 2 t(12); pruning
+(``--prune-after N --keep k``: all candidates for N steps, then the best k) gets there.
 """
 
 from __future__ import annotations
@@ -26,13 +27,17 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=FitConfig.steps)
     ap.add_argument("--n-surface", type=int, default=FitConfig.n_surface)
     ap.add_argument("--n-free", type=int, default=FitConfig.n_free)
+    ap.add_argument("--prune-after", type=int, default=FitConfig.prune_after,
+                    help="successive halving: steps with all candidates (0: no pruning)")
+    ap.add_argument("--keep", type=int, default=FitConfig.prune_keep, help="candidates kept after pruning")
     ap.add_argument("--repeats", type=int, default=2, help="best of N")
     args = ap.parse_args()
     if args.threads > 0:
         torch.set_num_threads(args.threads)
     model = LocalSurfaceModel(ModelConfig(), torch.Generator().manual_seed(0)).to(args.device)
     cloud = surface_points(2000, np.random.default_rng(0), extent=0.9)
-    cfg = FitConfig(steps=args.steps, n_surface=args.n_surface, n_free=args.n_free)
+    cfg = FitConfig(steps=args.steps, n_surface=args.n_surface, n_free=args.n_free,
+                    prune_after=args.prune_after, prune_keep=args.keep)
     pert = PerturbConfig(se3_std=0.2, scale_min=0.5, scale_max=2.0)
     fit_candidates(model, cloud, torch.eye(4)[None], FitConfig(steps=3), torch.Generator(), device=args.device)
     times = {}
@@ -43,6 +48,7 @@ def main() -> None:
         times[k] = best
         print(f"{k:3d} candidates: {best:6.2f} s ({best / k * 1e3:6.1f} ms per candidate)")
     out = {"device": args.device, "steps": cfg.steps, "points_per_candidate": cfg.n_surface + cfg.n_free,
+           "prune_after": cfg.prune_after, "keep": cfg.prune_keep,
            "threads": torch.get_num_threads(), "times_s": {str(k): v for k, v in times.items()}}
     if 12 in times:
         out["ratio_to_12"] = {str(k): v / times[12] for k, v in times.items()}

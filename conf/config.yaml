@@ -4,6 +4,11 @@ defaults:
   - data: default
   - model: default
   - train: default
+  - sim: default
+  - transfer: default
+  - align: default
+  - evaluate: default
+  - report: default
   - tracking: default
   - _self_
   - experiment: demo

@@ -9,7 +9,7 @@ from surfgrasp.pipeline.train import SURFACES, train_surface
 def main(surface: str) -> None:
     if surface not in SURFACES:
         raise SystemExit(f"unknown surface {surface!r}; expected one of {SURFACES}")
-    keys = ["seed", "device", "model", f"train.surfaces.{surface}", "train.snapshots", "train.log_every"]
+    keys = ["device", "model", "train.seed", f"train.surfaces.{surface}", "train.snapshots", "train.log_every"]
     with stage_session(f"train_{surface}", keys) as s:
         t = s.cfg.train
         metrics = train_surface(

@@ -84,6 +84,46 @@ class Workspace:
         """Training checkpoints (a persistent DVC output, so an interrupted run resumes)."""
         return self.root / "artifacts" / "checkpoints" / surface
 
+    # -- stages scan, transfer, precision ------------------------------------------
+    @property
+    def scans_dir(self) -> Path:
+        """artifacts/scans/<object>.npz: merged world-frame clouds of the test objects."""
+        return self.root / "artifacts" / "scans"
+
+    def scan_file(self, name: str) -> Path:
+        return self.scans_dir / f"{name}.npz"
+
+    @property
+    def transfer_dir(self) -> Path:
+        """artifacts/transfer/grasps.json: transferred grasps per row, object and method."""
+        return self.root / "artifacts" / "transfer"
+
+    @property
+    def grasps_file(self) -> Path:
+        return self.transfer_dir / "grasps.json"
+
+    @property
+    def precision_table(self) -> Path:
+        """metrics/precision.md: Table 2 beside the paper's numbers."""
+        return self.root / "metrics" / "precision.md"
+
+    # -- stage align ---------------------------------------------------------------
+    @property
+    def align_dir(self) -> Path:
+        """artifacts/align/: table1.md, results.json, meshes/<category>/<object>.obj."""
+        return self.root / "artifacts" / "align"
+
+    # -- stages evaluate, report ---------------------------------------------------
+    @property
+    def evaluate_dir(self) -> Path:
+        """artifacts/evaluate/trials.json: every lift trial's outcome."""
+        return self.root / "artifacts" / "evaluate"
+
+    @property
+    def report_dir(self) -> Path:
+        """artifacts/report/: report.md and its PNG plots."""
+        return self.root / "artifacts" / "report"
+
     # -- metrics and traces --------------------------------------------------------
     def metrics_file(self, stage: str) -> Path:
         return self.root / "metrics" / f"{stage}.json"

@@ -1,4 +1,4 @@
-"""End to end: `dvc repro` of the data stages on the smoke config, in a project copy."""
+"""End to end: `dvc repro` of the whole pipeline on the smoke config, in a project copy."""
 
 from __future__ import annotations
 
@@ -42,12 +42,12 @@ def tree_digest(path: Path) -> dict[str, str]:
 
 @pytest.fixture(scope="module")
 def repro(tmp_path_factory):
-    """One smoke run of prepare + sample, shared by the checks below."""
+    """One smoke run of the whole pipeline, shared by the checks below."""
     from tests.conftest import copy_project
 
     project = copy_project(tmp_path_factory.mktemp("pipeline"))
     use_overrides(project)
-    first = dvc(project, "repro", "sample")
+    first = dvc(project, "repro")
     return project, first
 
 
@@ -72,7 +72,7 @@ def test_runs_are_logged_under_one_parent(repro):
     experiment = client.get_experiment_by_name("surfgrasp")
     runs = client.search_runs([experiment.experiment_id])
     stages = {r.data.tags.get("surfgrasp.stage"): r for r in runs if r.data.tags.get("surfgrasp.role") == "stage"}
-    assert set(stages) == {"prepare", "sample"}
+    assert {"prepare", "sample", "train_handle", "train_rim", "train_cylinder"} <= set(stages)
     parents = {r.data.tags["mlflow.parentRunId"] for r in stages.values()}
     assert len(parents) == 1
     sample = stages["sample"]
@@ -93,12 +93,28 @@ def test_traces_hold_objects_grasps_and_samples(repro):
 def test_second_repro_does_nothing_and_a_param_reruns_only_downstream(repro):
     project, _ = repro
     before = tree_digest(project / "data/meshes")
-    again = dvc(project, "repro", "sample")
+    again = dvc(project, "repro")
     assert "Running stage" not in again
     use_overrides(project, "data.sdf.num_samples=6000")
     changed = dvc(project, "repro", "sample")
     assert "Running stage 'sample'" in changed and "Running stage 'prepare'" not in changed
     assert tree_digest(project / "data/meshes") == before
+
+
+def test_train_stages_write_models_and_metrics(repro):
+    from surfgrasp.models.io import load_model
+
+    project, _ = repro
+    for surface in ("handle", "rim", "cylinder"):
+        metrics = io.read_json(project / f"metrics/train_{surface}.json")
+        assert metrics["steps"] == 20 and metrics["grasp_pos_err_median_cm"] >= 0
+        model_dir = project / "artifacts/models" / surface
+        load_model(model_dir)
+        demo = io.read_json(model_dir / "demo.json")
+        assert demo["surface"] == surface and len(demo["T_obj_demo"]) == 4
+        rows = io.read_json(model_dir / "training_grasps.json")["objects"]
+        assert rows[0]["name"] == demo["anchor"] and rows[0]["pos_err_cm"] < 1e-6
+        assert any(e.endswith("/samples") for e in read_entities(project / f"artifacts/traces/train_{surface}.rrd"))
 
 
 def test_same_seed_gives_byte_identical_outputs(repro, tmp_path):

@@ -14,3 +14,26 @@ data:
       prim_cuboid: {train: 32, test: 0}
   sdf:
     num_samples: 500000  # DeepSDF: 500k per mesh
+# The release's network: 256 wide, 128-d codes, every SDF-Net weight from the Hyper-Net.
+model:
+  code_dim: 128
+  hidden: 256
+  hyper:
+    mode: full
+    hidden: 256
+train:
+  surfaces:
+    handle:
+      loop: {total_steps: 8000, batch_shapes: 16, samples_per_shape: 2000}
+    rim:
+      loop: {total_steps: 8000, batch_shapes: 16, samples_per_shape: 2000}
+    cylinder:
+      loop: {total_steps: 8000, batch_shapes: 16, samples_per_shape: 2000}
+align:  # Table 1: 64 shapes per category (fewer where a family has fewer), 5 repetitions
+  shapes_per_category: 64
+  repeats: 5
+  max_samples_per_shape: 100000
+  torch_threads: 0
+  loop: {total_steps: 8000, batch_shapes: 16, samples_per_shape: 2000}
+report:
+  experiment_note: "experiment paper (the paper's object counts and the release's network and steps)"

@@ -17,3 +17,37 @@ data:
     num_samples: 8000
     num_surface_points: 2000
     trace_objects: 1
+model:
+  code_dim: 16
+  hidden: 32
+  hyper:
+    hidden: 32
+train:
+  snapshots: 2
+  log_every: 5
+  surfaces:
+    handle:
+      max_samples_per_shape: 3000
+      loop: {total_steps: 20, batch_shapes: 3, samples_per_shape: 200, checkpoint_every: 10, progress_bar: false}
+    rim:
+      max_samples_per_shape: 3000
+      loop: {total_steps: 20, batch_shapes: 3, samples_per_shape: 200, checkpoint_every: 10, progress_bar: false}
+    cylinder:
+      max_samples_per_shape: 3000
+      loop: {total_steps: 20, batch_shapes: 3, samples_per_shape: 200, checkpoint_every: 10, progress_bar: false}
+align:  # families with 2+ objects in the smoke data
+  categories: [mug, prim_cuboid]
+  shapes_per_category: 2
+  repeats: 2
+  max_samples_per_shape: 2000
+  grid_resolution: 16
+  chamfer_points: 500
+  saved_meshes: 1
+  snapshots: 2
+  log_every: 5
+  loop: {total_steps: 20, batch_shapes: 2, samples_per_shape: 200, progress_bar: false}
+evaluate:
+  record_every_steps: 60
+  trace_points: 100
+report:
+  experiment_note: "experiment smoke (a handful of objects, a few steps: checks the plumbing, not the method)"

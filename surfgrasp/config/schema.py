@@ -15,6 +15,8 @@ from omegaconf import MISSING
 from surfgrasp.models.local_surface import ModelConfig
 from surfgrasp.objects.params import FamilyParams
 from surfgrasp.training.local_trainer import TrainConfig
+from surfgrasp.sim.config import ScanConfig, SimConfig
+from surfgrasp.transfer.config import TransferConfig
 
 
 @dataclass
@@ -132,6 +134,51 @@ class TrainStageConfig:
 
 
 @dataclass
+class AlignConfig:
+    """Stage `align`: whole-object self-alignment, the paper's Table 1 (docs/align.md)."""
+
+    seed: int = MISSING
+    categories: list[str] = MISSING  # families aligned, one model per family and repetition
+    shapes_per_category: int = MISSING  # first objects of each family (all splits; fewer if it has fewer); the first is the anchor
+    repeats: int = MISSING  # repetitions (new perturbations, init, samples); paper: 5
+    max_angle_deg: float = MISSING  # perturbation: rotation about a random axis, angle U(0, this)
+    max_translation: float = MISSING  # perturbation: translation length U(0, this), unit-sphere units
+    max_samples_per_shape: int = MISSING  # SDF samples kept per shape (memory and speed)
+    grid_resolution: int = MISSING  # marching-cubes grid points per axis
+    grid_half_extent: float = MISSING  # grid cube [-e, e]^3 in A: the unit sphere plus room for misalignment
+    torch_threads: int = MISSING  # torch CPU threads (0: torch's default); 1 avoids oversubscribing a busy CPU
+    chamfer_points: int = MISSING  # surface points per mesh in the Chamfer distance (paper: 10,000)
+    saved_meshes: int = MISSING  # reconstructions written to artifacts/align per family (first repeat)
+    snapshots: int = MISSING  # aligned-cloud snapshots drawn into the trace per training
+    log_every: int = MISSING  # steps between MLflow loss points
+    loop: TrainConfig = MISSING  # sphere_radius must hold a perturbed unit-sphere object; fix_scale true
+
+
+@dataclass
+class SimSection(SimConfig):
+    """Group `sim`: the PyBullet scene (SimConfig) plus the scanning camera of stage `scan`."""
+
+    scan: ScanConfig = field(default_factory=ScanConfig)
+    scan_seed: int = MISSING  # stage `scan`: the test objects' yaws and depth noise
+
+
+@dataclass
+class EvaluateConfig:
+    """Stage `evaluate`: PyBullet lift trials of every transferred grasp (Table 3)."""
+
+    processes: int = MISSING  # worker processes; results do not depend on it
+    record_every_steps: int = MISSING  # trajectory sampling of each trial for the trace (0: none)
+    trace_points: int = MISSING  # surface points drawing each object in the trace
+
+
+@dataclass
+class ReportConfig:
+    """Stage `report`."""
+
+    experiment_note: str = MISSING  # which experiment config the report was made with
+
+
+@dataclass
 class Config:
     """The whole configuration, as in params.yaml."""
 
@@ -140,4 +187,9 @@ class Config:
     data: DataConfig = MISSING
     model: ModelConfig = MISSING
     train: TrainStageConfig = MISSING
+    sim: SimSection = MISSING
+    transfer: TransferConfig = MISSING
+    align: AlignConfig = MISSING
+    evaluate: EvaluateConfig = MISSING
+    report: ReportConfig = MISSING
     tracking: TrackingConfig = MISSING

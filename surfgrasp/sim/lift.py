@@ -35,6 +35,8 @@ class LiftResult:
     sim_steps: int
     T_W_O_settled: list = field(default_factory=list)
     T_W_G: list = field(default_factory=list)
+    trajectory: list = field(default_factory=list)
+    """With record_every > 0: [time_s, T_W_O, T_W_hand] rows (4x4 nested lists) over the trial."""
 
 
 def _phase_close(scene: Scene, hand: Hand) -> int:
@@ -91,11 +93,14 @@ def _motion(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:
     return float(dt), float(np.degrees(dR))
 
 
-def _grasp(scene: Scene, body: int, T_W_G: np.ndarray, opening_m: float) -> tuple[Hand, int]:
+def _grasp(scene: Scene, body: int, T_W_G: np.ndarray, opening_m: float,
+           record_every: int = 0, trajectory: list | None = None) -> tuple[Hand, int]:
     """Pre-grasp, approach along +z of G, close. Returns the hand and the steps taken."""
     cfg = scene.cfg
     hand = Hand(scene, T_W_G @ trans(0, 0, -cfg.pregrasp_offset_m),
                 min(opening_m + cfg.finger_open_margin_m, MAX_OPENING_M))
+    if record_every > 0 and trajectory is not None:
+        scene.on_step = _recorder(scene, body, hand, record_every, trajectory)
     if not cfg.approach_collisions:
         hand.set_object_collisions(body, False)
     steps = hand.move_linear(T_W_G, cfg.approach_speed_mps)
@@ -105,13 +110,15 @@ def _grasp(scene: Scene, body: int, T_W_G: np.ndarray, opening_m: float) -> tupl
 
 def run_lift_trial(obj, opening_m: float, T_O_G: np.ndarray | None = None,
                    T_W_G: np.ndarray | None = None, yaw_rad: float = 0.0,
-                   sim_cfg: SimConfig | None = None, seed: int = 0) -> LiftResult:
+                   sim_cfg: SimConfig | None = None, seed: int = 0,
+                   record_every: int = 0) -> LiftResult:
     """Lift-test one grasp of an object (SimObject, objects.ObjectModel or (mesh, parts)).
 
     The grasp is T_O_G (object frame, applied to the settled pose) or T_W_G (world frame);
     opening_m is the finger gap (metres) to open to before the approach, clearance
     included. The object is placed upright at yaw_rad
     about +z; seed drives only the placement jitter (SimConfig.placement_jitter_m).
+    With ``record_every`` > 0 the object and hand poses are recorded every that many steps.
     """
     cfg = sim_cfg or SimConfig()
     if (T_O_G is None) == (T_W_G is None):
@@ -120,7 +127,8 @@ def run_lift_trial(obj, opening_m: float, T_O_G: np.ndarray | None = None,
         body = scene.place_upright(obj, yaw_rad, np.random.default_rng(seed))
         T_settled = scene.pose(body)
         T_W_G = T_settled @ T_O_G if T_W_G is None else np.asarray(T_W_G, dtype=float)
-        hand, steps = _grasp(scene, body, T_W_G, opening_m)
+        trajectory: list = []
+        hand, steps = _grasp(scene, body, T_W_G, opening_m, record_every, trajectory)
         scene.step(int(cfg.squeeze_s / cfg.time_step_s))
         motion_cm, motion_deg = _motion(T_settled, scene.pose(body))
         gap, _ = hand.finger_state()
@@ -135,4 +143,13 @@ def run_lift_trial(obj, opening_m: float, T_O_G: np.ndarray | None = None,
             finger_gap_m=float(hand.finger_state()[0]),
             fingers_near=hand.fingers_near(body, cfg.success_contact_dist_m), failure=failure,
             sim_steps=int(steps + int(cfg.squeeze_s / cfg.time_step_s)),
-            T_W_O_settled=T_settled.tolist(), T_W_G=T_W_G.tolist())
+            T_W_O_settled=T_settled.tolist(), T_W_G=T_W_G.tolist(), trajectory=trajectory)
+
+
+def _recorder(scene: Scene, body: int, hand: Hand, every: int, out: list):
+    """A Scene.on_step hook appending [time_s, T_W_O, T_W_hand] every ``every`` steps."""
+    def record(step: int) -> None:
+        if step % every == 0:
+            t = step * scene.cfg.time_step_s
+            out.append([t, scene.pose(body).tolist(), scene.pose(hand.body).tolist()])
+    return record

@@ -26,12 +26,15 @@ class TrialSpec:
     seed: int = 0
     """Seed of the placement jitter."""
     sim_cfg: SimConfig = field(default_factory=SimConfig)
+    record_every: int = 0
+    """Record object and hand poses every this many steps (0: no trajectory)."""
 
 
 def run_trial(spec: TrialSpec) -> LiftResult:
     """Run one TrialSpec (module-level so worker processes can unpickle it)."""
     return run_lift_trial(spec.obj, spec.opening_m, T_O_G=spec.T_O_G, T_W_G=spec.T_W_G,
-                          yaw_rad=spec.yaw_rad, sim_cfg=spec.sim_cfg, seed=spec.seed)
+                          yaw_rad=spec.yaw_rad, sim_cfg=spec.sim_cfg, seed=spec.seed,
+                          record_every=spec.record_every)
 
 
 def run_trials(trials: list[TrialSpec], processes: int = 1,

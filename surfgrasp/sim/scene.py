@@ -8,6 +8,7 @@ PyBullet's xyzw quaternions are converted in poses.py.
 import os
 import warnings
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -120,6 +121,9 @@ class Scene:
     cid: int = -1
     table_id: int = -1
     tmpdir: tempfile.TemporaryDirectory | None = None
+    steps_done: int = 0
+    on_step: Callable[[int], None] | None = None
+    """Called with the step count after every step (trajectory recording)."""
 
     def __enter__(self) -> "Scene":
         self.cid = p.connect(p.DIRECT)
@@ -154,9 +158,12 @@ class Scene:
         return body
 
     def step(self, n: int = 1) -> None:
-        """Advance the simulation by n fixed time steps."""
+        """Advance the simulation by n fixed time steps (calling ``on_step`` after each)."""
         for _ in range(n):
             p.stepSimulation(physicsClientId=self.cid)
+            self.steps_done += 1
+            if self.on_step is not None:
+                self.on_step(self.steps_done)
 
     def load_object(self, obj, T_W_O: np.ndarray) -> int:
         """Load an object (see as_sim_object) with its link frame O at T_W_O; returns the

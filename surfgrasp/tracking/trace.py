@@ -77,6 +77,11 @@ class Trace:
         if self.enabled:
             self.rec.set_time("step", sequence=int(step))
 
+    def time(self, timeline: str, seconds: float) -> None:
+        """Set a duration timeline (e.g. simulated time) for what is logged next."""
+        if self.enabled:
+            self.rec.set_time(timeline, duration=float(seconds))
+
     def pose(self, entity: str, T_parent_child: np.ndarray, static: bool = False) -> None:
         """Place ``entity`` in its parent by a 4x4 pose (child-frame points -> parent)."""
         if not self.enabled:

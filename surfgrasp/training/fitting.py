@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,6 +66,11 @@ class FitConfig:
     about directions in which the surface is nearly symmetric (a torus arc's axis)."""
     min_inside: int = 32
     """Candidates with fewer samples inside the sphere get an infinite error."""
+    prune_after: int = 0
+    """Successive halving: after this many steps only the ``prune_keep`` candidates with the
+    lowest loss go on (0: never prune). The cost then barely grows with the candidate count."""
+    prune_keep: int = 4
+    """Candidates kept after pruning; the pruned ones get an infinite error."""
 
 
 @dataclass
@@ -100,6 +106,7 @@ class FitResult:
     scale: Tensor  # (K, 3)
     best: int
     wall_time_s: float
+    alive: Tensor | None = None  # (K,) bool: optimised to the end (not pruned)
 
 
 def perturb_candidates(T_C0_B: Tensor, cfg: PerturbConfig, generator: torch.Generator) -> tuple[Tensor, Tensor]:
@@ -188,11 +195,56 @@ def _regularisers(c: _Candidates, cfg: FitConfig) -> Tensor:
     return cfg.w_code * code + cfg.w_trans * trans + cfg.w_scale * scale
 
 
+SnapshotFn = Callable[[int, Tensor, Tensor], None]
+"""``on_snapshot(step, H_A_C (K, 4, 4), alive (K,) bool)``: all candidates' current
+refinement (pruned ones frozen where they stopped), detached, on the CPU."""
+
+
+class _Batch:
+    """The candidates still being optimised: their codes, optimiser and frame-local samples."""
+
+    def __init__(self, c: _Candidates, opt: torch.optim.Optimizer, idx: Tensor, surf_C: Tensor,
+                 free_C: Tensor, free_d: Tensor):
+        self.c, self.opt, self.idx = c, opt, idx
+        self.surf_C, self.free_C, self.free_d = surf_C, free_C, free_d
+
+    def subset(self, keep: Tensor, cfg: FitConfig) -> "_Batch":
+        """The batch restricted to rows ``keep``, Adam's moments carried over."""
+        old = self.c
+        c = _Candidates(len(keep), old.z.shape[1], old.scale.detach()[keep], cfg.fix_scale).to(old.z.device)
+        with torch.no_grad():
+            c.z.copy_(old.z[keep])
+            c.beta.copy_(old.beta[keep])
+        opt = torch.optim.Adam([q for q in c.parameters() if q.requires_grad], lr=cfg.lr)
+        for q_old, q_new in zip(old.parameters(), c.parameters()):
+            st = self.opt.state.get(q_old)
+            if st and q_new.requires_grad:
+                opt.state[q_new] = {k: (v[keep].clone() if v.dim() > 0 else v.clone()) for k, v in st.items()}
+        return _Batch(c, opt, self.idx[keep], self.surf_C[keep], self.free_C[keep], self.free_d[keep])
+
+
+def _pick_samples(b: _Batch, prio_s: Tensor, prio_f: Tensor, cfg: FitConfig) -> tuple[Tensor, Tensor]:
+    """Points (K, n, 3) in each candidate frame and their unsigned-distance targets (K, n)."""
+    with torch.no_grad():
+        H, r = b.c.H(), cfg.sphere_radius
+        i_s = _pick_inside(b.surf_C, H, prio_s, cfg.n_surface, r)
+        i_f = _pick_inside(b.free_C, H, prio_f, cfg.n_free, r)
+    k = torch.arange(len(b.idx), device=H.device)[:, None]
+    pts = torch.cat((b.surf_C[k, i_s], b.free_C[k, i_f]), 1)
+    return pts, torch.cat((torch.zeros_like(i_s, dtype=torch.float32), b.free_d[k, i_f]), 1)
+
+
 def fit_candidates(model: LocalSurfaceModel, cloud: np.ndarray | Tensor, T_C0_C: Tensor, cfg: FitConfig,
                    generator: torch.Generator, scale0: Tensor | None = None,
-                   device: str | torch.device = "cpu") -> FitResult:
+                   device: str | torch.device = "cpu", on_snapshot: SnapshotFn | None = None,
+                   snapshot_every: int = 0) -> FitResult:
     """Fit the frozen model to ``cloud`` (M, 3), given in frame C0 in model units, from
-    candidate frames ``T_C0_C`` (K, 4, 4); ``scale0`` (K, 3) initial scale codes (ones)."""
+    candidate frames ``T_C0_C`` (K, 4, 4); ``scale0`` (K, 3) initial scale codes (ones).
+
+    With ``cfg.prune_after`` > 0 the batch shrinks to the ``cfg.prune_keep`` lowest-loss
+    candidates after that many steps. ``on_snapshot`` is called every ``snapshot_every``
+    steps (and at the end) with the current refinements, for traces.
+    """
     t0 = time.perf_counter()
     device = torch.device(device)
     cloud_np = np.asarray(torch.as_tensor(cloud).detach().cpu(), dtype=np.float64)
@@ -202,43 +254,76 @@ def fit_candidates(model: LocalSurfaceModel, cloud: np.ndarray | Tensor, T_C0_C:
     T_C_C0 = torch.linalg.inv(T)
     surf_C = transform_points(T_C_C0, torch.tensor(cloud_np, dtype=torch.float32, device=device).expand(K, -1, 3))
     free_C = transform_points(T_C_C0, free.to(device).expand(K, -1, 3))
-    free_d = free_d.to(device).expand(K, -1)
     s0 = torch.ones(K, 3) if scale0 is None else torch.as_tensor(scale0, dtype=torch.float32)
     c = _Candidates(K, model.cfg.code_dim, s0.to(device), cfg.fix_scale).to(device)
-    opt = torch.optim.Adam([p for p in c.parameters() if p.requires_grad], lr=cfg.lr)
+    opt = torch.optim.Adam([q for q in c.parameters() if q.requires_grad], lr=cfg.lr)
+    b = _Batch(c, opt, torch.arange(K, device=device), surf_C, free_C, free_d.to(device).expand(K, -1))
+    final = _Final(c)
     model.eval()
 
     prio_s = torch.randperm(surf_C.shape[1], generator=generator).to(device)
     prio_f = torch.randperm(free_C.shape[1], generator=generator).to(device)
-
-    def pick() -> tuple[Tensor, Tensor]:
-        with torch.no_grad():
-            H, r = c.H(), cfg.sphere_radius
-            i_s = _pick_inside(surf_C, H, prio_s, cfg.n_surface, r)
-            i_f = _pick_inside(free_C, H, prio_f, cfg.n_free, r)
-        k = torch.arange(K, device=device)[:, None]
-        pts = torch.cat((surf_C[k, i_s], free_C[k, i_f]), 1)
-        return pts, torch.cat((torch.zeros_like(i_s, dtype=torch.float32), free_d[k, i_f]), 1)
-
     with frozen(model):
         for step in range(cfg.steps):
             if step == 0 or (cfg.reselect_every > 0 and step % cfg.reselect_every == 0):
-                pts, target = pick()
-            l1, _ = _per_candidate_l1(model, c, pts, target, cfg)
-            loss = (cfg.w_sdf * l1 + _regularisers(c, cfg)).sum()
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
+                pts, target = _pick_samples(b, prio_s, prio_f, cfg)
+            if on_snapshot is not None and snapshot_every > 0 and step % snapshot_every == 0:
+                on_snapshot(step, *final.snapshot(b))
+            l1, _ = _per_candidate_l1(model, b.c, pts, target, cfg)
+            per_cand = cfg.w_sdf * l1 + _regularisers(b.c, cfg)
+            b.opt.zero_grad(set_to_none=True)
+            per_cand.sum().backward()
+            b.opt.step()
+            if cfg.prune_after > 0 and step + 1 == cfg.prune_after and cfg.prune_keep < len(b.idx):
+                keep = per_cand.detach().topk(cfg.prune_keep, largest=False).indices
+                final.store(b)
+                b = b.subset(keep, cfg)
+                pts, target = pts[keep], target[keep]
         with torch.no_grad():
-            pts, target = pick()
-            err, n_in = _per_candidate_l1(model, c, pts, target, cfg)
-    return _fit_result(c, T, err, n_in, cfg, time.perf_counter() - t0)
+            pts, target = _pick_samples(b, prio_s, prio_f, cfg)
+            err, n_in = _per_candidate_l1(model, b.c, pts, target, cfg)
+    final.store(b, err, n_in)
+    if on_snapshot is not None:
+        on_snapshot(cfg.steps, *final.snapshot(b))
+    return _fit_result(final, T, cfg, time.perf_counter() - t0)
 
 
-def _fit_result(c: _Candidates, T_C0_C: Tensor, err: Tensor, n_in: Tensor, cfg: FitConfig, wall: float) -> FitResult:
-    err = torch.where(n_in >= cfg.min_inside, err, torch.full_like(err, float("inf")))
-    H = c.H().detach()
-    return FitResult(errors=err.cpu(), n_inside=n_in.cpu(), H_A_C=H.cpu(),
+class _Final:
+    """Codes and errors of all K candidates; pruned rows keep their state at pruning."""
+
+    def __init__(self, c: _Candidates):
+        K = c.z.shape[0]
+        self.z, self.beta, self.scale = c.z.detach().clone(), c.beta.detach().clone(), c.scale.detach().clone()
+        self.err = torch.full((K,), float("inf"), device=c.z.device)
+        self.n_in = torch.zeros(K, device=c.z.device)
+        self.alive = torch.ones(K, dtype=torch.bool, device=c.z.device)
+
+    def store(self, b: _Batch, err: Tensor | None = None, n_in: Tensor | None = None) -> None:
+        """Record the batch's rows; without errors they are being pruned (error stays inf)."""
+        i = b.idx
+        self.z[i], self.beta[i], self.scale[i] = b.c.z.detach(), b.c.beta.detach(), b.c.scale.detach()
+        if err is None:
+            self.alive[:] = False
+        else:
+            self.err[i], self.n_in[i] = err, n_in
+            self.alive[i] = True
+
+    def H(self) -> Tensor:
+        return refinement_matrix(self.beta, self.scale)
+
+    def snapshot(self, b: _Batch) -> tuple[Tensor, Tensor]:
+        with torch.no_grad():
+            H = self.H()
+            H[b.idx] = b.c.H()
+            alive = torch.zeros_like(self.alive)
+            alive[b.idx] = True
+        return H.cpu(), alive.cpu()
+
+
+def _fit_result(f: _Final, T_C0_C: Tensor, cfg: FitConfig, wall: float) -> FitResult:
+    err = torch.where(f.n_in >= cfg.min_inside, f.err, torch.full_like(f.err, float("inf")))
+    H = f.H()
+    return FitResult(errors=err.cpu(), n_inside=f.n_in.cpu(), H_A_C=H.cpu(),
                      T_C0_A=(T_C0_C @ torch.linalg.inv(H)).cpu(), T_C0_C=T_C0_C.cpu(),
-                     shape_codes=c.z.detach().cpu(), beta=c.beta.detach().cpu(), scale=c.scale.detach().cpu(),
-                     best=int(torch.argmin(err)), wall_time_s=wall)
+                     shape_codes=f.z.cpu(), beta=f.beta.cpu(), scale=f.scale.cpu(),
+                     best=int(torch.argmin(err)), wall_time_s=wall, alive=f.alive.cpu())

@@ -1,0 +1,1 @@
+experiment_note: "experiment demo (CPU-sized: fewer objects, shapes and steps than the paper)"

@@ -1,0 +1,51 @@
+# Grasp transfer (surfgrasp/transfer/config.py documents every field).
+seed: 0
+candidates:
+  count: 12            # paper: 12 candidate frames ...
+  yaw_step_deg: 30.0   # ... 30 deg apart around the object
+  yaw_offset_deg: 0.0
+  scale_by_size: true
+  size_quantile: 0.95
+fit:
+  steps: 100
+  lr: 0.01
+  n_surface: 128
+  n_free: 128
+  n_free_pool: 8192
+  bbox_pad: 0.1
+  reselect_every: 10
+  sphere_radius: 0.5
+  clamp_delta: 0.5
+  sdf_scale_correction: true
+  w_sdf: 3000.0
+  w_code: 10000.0
+  w_trans: 100.0
+  trans_margin: 0.5
+  w_scale: 250.0
+  fix_scale: false
+  min_inside: 32
+  prune_after: 10      # successive halving: 10 steps with all candidates ...
+  prune_keep: 4        # ... then only the best 4 (cost nearly flat in the candidate count)
+max_fit_error: 0.05
+max_opening_m: 0.08
+max_points: 200000
+trace_snapshots: 5
+trace_surface_points: 600
+rows:
+  mugs-handle: {families: [mug], surface: handle}
+  mugs-rim: {families: [mug], surface: rim}
+  bags-handle: {families: [bag], surface: handle}
+  bowls-rim: {families: [bowl], surface: rim}
+  headphones-rim: {families: [headphones], surface: rim}
+  bottles-cylinder: {families: [bottle], surface: cylinder}
+  boxes-cylinder: {families: [box], surface: cylinder}
+  cans-cylinder: {families: [can], surface: cylinder}
+nocs:
+  yaw_errors_deg: [0.0, 20.0, 40.0, 60.0, 80.0]
+precision:
+  surface: handle
+  families: [mug]
+  yaws_deg: [0.0, 10.0, 20.0, 30.0, 40.0]
+  timing_counts: [8, 12]
+  pos_norm_cm: 0.0
+  rot_norm_deg: 0.0

@@ -1,0 +1,22 @@
+"""DVC stage `evaluate`: PyBullet lift trials of every transferred grasp -> metrics/evaluate.json."""
+
+from surfgrasp import io
+from surfgrasp.pipeline.evaluate import load_attempts, run_attempts, summarise, trace_trials, trial_rows
+from surfgrasp.pipeline.session import numeric_leaves, stage_session
+
+
+def main() -> None:
+    with stage_session("evaluate", ["sim", "evaluate"]) as s:
+        e = s.cfg.evaluate
+        attempts = load_attempts(s.ws)
+        # The `sim` group is a SimConfig (plus the scan camera, unused here).
+        results = run_attempts(attempts, s.ws, s.cfg.sim, e.processes, e.record_every_steps)
+        io.write_json(s.ws.evaluate_dir / "trials.json", {"trials": trial_rows(attempts, results)})
+        trace_trials(s.trace, attempts, results, s.ws, e.trace_points)
+        metrics = summarise(attempts, results)
+        s.run.log_metrics(numeric_leaves(metrics))
+        s.finish(metrics)
+
+
+if __name__ == "__main__":
+    main()

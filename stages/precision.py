@@ -1,0 +1,17 @@
+"""DVC stage `precision`: Table 2 (spatial precision on test mugs) -> metrics/precision.{json,md}."""
+
+from surfgrasp.pipeline.precision import run_precision
+from surfgrasp.pipeline.session import stage_session
+
+# What run_precision reads (dvc.yaml lists the same).
+PARAMS = ["transfer.seed", "transfer.candidates", "transfer.fit", "transfer.max_fit_error",
+          "transfer.max_opening_m", "transfer.precision", "sim.pregrasp_offset_m"]
+
+
+def main() -> None:
+    with stage_session("precision", PARAMS) as s:
+        s.finish(run_precision(s.cfg.transfer, s.cfg.sim.pregrasp_offset_m, s.ws, s.trace))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,36 @@
+"""Success-rate statistics of lift trials."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+# z of a two-sided 95% interval
+Z_95 = 1.959963984540054
+
+
+def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (stays inside [0, 1], fine at 0 or n)."""
+    if n == 0:
+        return 0.0, 1.0
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def success_summary(success: Sequence[bool], motion_cm: Sequence[float]) -> dict[str, float | None]:
+    """success_rate, its 95% Wilson interval, mean post-grasp motion of the successes
+    (None when nothing was held: JSON has no NaN), n."""
+    n = len(success)
+    k = int(sum(bool(s) for s in success))
+    low, high = wilson_interval(k, n)
+    held = [m for s, m in zip(success, motion_cm) if s]
+    return {
+        "success_rate": k / n if n else 0.0,
+        "ci_low": low,
+        "ci_high": high,
+        "post_grasp_motion_cm": float(sum(held) / len(held)) if held else None,
+        "n": n,
+    }

@@ -1,0 +1,125 @@
+"""Stage `evaluate`: lift-test every transferred grasp in PyBullet (paper Table 3).
+
+Each trial places the test object exactly as it was scanned (same yaw, same settling) and
+executes the grasp given in the object's frame, ``T_O_G = inv(T_W_O_scan) T_W_G``.
+A method that produced no grasp for an object (fit error over the threshold) counts as a
+failure without simulating. Trials run in worker processes; each is self-contained and
+deterministic, so the metrics do not depend on the number of processes.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import defaultdict
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from surfgrasp import io
+from surfgrasp.eval.stats import success_summary
+from surfgrasp.geometry.transforms import invert_T
+from surfgrasp.objects import read_object
+from surfgrasp.paths import Workspace
+from surfgrasp.sim import SimConfig
+from surfgrasp.sim.lift import LiftResult
+from surfgrasp.sim.parallel import TrialSpec, run_trials
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One method's grasp for one object of one Table 3 row."""
+
+    row: str
+    obj: str
+    method: str
+    T_W_G: np.ndarray | None  # None: the method gave no grasp
+    opening_m: float
+    T_W_O: np.ndarray  # the object's pose when it was scanned
+    yaw_rad: float  # the yaw it was placed at
+
+
+def load_attempts(ws: Workspace) -> list[Attempt]:
+    """artifacts/transfer/grasps.json as attempts; rejected fits carry no grasp."""
+    data = io.read_json(ws.grasps_file)
+    return [
+        Attempt(g["row"], g["object"], g["method"],
+                np.asarray(g["T_world_grasp"], float) if g["accepted"] else None, float(g["opening_m"]),
+                np.asarray(g["T_world_object"], float), float(g["yaw_rad"]))
+        for g in data["grasps"]
+    ]
+
+
+def method_key(method: str) -> str:
+    """Metrics keys of the issue: ``nocs-20`` for the NOCS baseline with 20 deg yaw error."""
+    if method.startswith("nocs_") and method.endswith("deg"):
+        return f"nocs-{int(round(float(method[5:-3])))}"
+    return method
+
+
+def trial_specs(attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, record_every: int) -> list[TrialSpec | None]:
+    """Trial inputs per attempt (None where there is no grasp); objects loaded once each."""
+    objects, specs = {}, []
+    for a in attempts:
+        if a.T_W_G is None:
+            specs.append(None)
+            continue
+        if a.obj not in objects:
+            objects[a.obj] = read_object(ws.object_dir(a.obj))
+        T_O_G = invert_T(a.T_W_O) @ a.T_W_G
+        specs.append(TrialSpec(objects[a.obj], a.opening_m, T_O_G=T_O_G, yaw_rad=a.yaw_rad,
+                               sim_cfg=sim_cfg, record_every=record_every))
+    return specs
+
+
+def run_attempts(attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, processes: int,
+                 record_every: int = 0) -> list[LiftResult | None]:
+    specs = trial_specs(attempts, ws, sim_cfg, record_every)
+    todo = [s for s in specs if s is not None]
+    log.info("evaluate: %d lift trials (%d attempts without a grasp) on %d processes",
+             len(todo), len(specs) - len(todo), processes)
+    done = iter(run_trials(todo, processes=processes))
+    return [next(done) if s is not None else None for s in specs]
+
+
+def summarise(attempts: list[Attempt], results: list[LiftResult | None]) -> dict:
+    """metrics/evaluate.json: per row, per method: success rate, Wilson CI, motion, n."""
+    groups: dict[tuple[str, str], list[tuple[bool, float]]] = defaultdict(list)
+    for a, r in zip(attempts, results):
+        groups[(a.row, method_key(a.method))].append((bool(r and r.success), r.post_grasp_motion_cm if r else 0.0))
+    out: dict[str, dict] = {}
+    for (row, method), values in sorted(groups.items()):
+        out.setdefault(row, {})[method] = success_summary([v[0] for v in values], [v[1] for v in values])
+    return out
+
+
+def trial_rows(attempts: list[Attempt], results: list[LiftResult | None]) -> list[dict]:
+    """Per-trial outcomes for artifacts/evaluate/trials.json."""
+    rows = []
+    for a, r in zip(attempts, results):
+        rows.append({"row": a.row, "object": a.obj, "method": method_key(a.method),
+                     "success": bool(r and r.success), "failure": r.failure if r else "no_grasp",
+                     "post_grasp_motion_cm": r.post_grasp_motion_cm if r else None,
+                     "lifted_height_m": r.lifted_height_m if r else None})
+    return rows
+
+
+def trace_trials(trace, attempts: list[Attempt], results: list[LiftResult | None], ws: Workspace, points: int) -> None:
+    """Each trial's object (surface points) and hand over simulated time."""
+    samples: dict[str, np.ndarray] = {}
+    for a, r in zip(attempts, results):
+        if r is None or not r.trajectory:
+            continue
+        if a.obj not in samples:
+            mesh = trimesh.load(ws.object_dir(a.obj) / "mesh.obj", force="mesh", process=False)
+            samples[a.obj] = trimesh.sample.sample_surface(mesh, points, seed=0)[0]
+        base = f"world/trials/{a.row}/{method_key(a.method)}/{a.obj}"
+        trace.text(f"{base}/outcome", "success" if r.success else f"failure: {r.failure}", static=True)
+        trace.points(f"{base}/object/surface", samples[a.obj], static=True, radius=0.0015)
+        trace.frame(f"{base}/hand/axes", np.eye(4), length=0.04, static=True)
+        for t, T_W_O, T_W_hand in r.trajectory:
+            trace.time("sim_time", t)
+            trace.pose(f"{base}/object", np.asarray(T_W_O))
+            trace.pose(f"{base}/hand", np.asarray(T_W_hand))

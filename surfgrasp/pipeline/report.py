@@ -1,0 +1,68 @@
+"""Stage `report`: the paper's three tables beside ours, plots, config and commit."""
+
+from __future__ import annotations
+
+import logging
+import platform
+from pathlib import Path
+
+from surfgrasp import io
+from surfgrasp.paths import Workspace
+from surfgrasp.report import paper, plots, tables
+from surfgrasp.tracking.mlflow_run import git_commit
+
+log = logging.getLogger(__name__)
+
+PLOTS = ("success_vs_nocs_yaw.png", "precision_vs_yaw.png", "time_vs_candidates.png")
+
+
+def _methods(evaluate: dict) -> list[str]:
+    found = {m for per_method in evaluate.values() for m in per_method}
+    nocs = sorted((m for m in found if m.startswith("nocs-")), key=lambda m: int(m.split("-")[1]))
+    return [m for m in ("ours", "naive") if m in found] + nocs
+
+
+def nocs_yaws(evaluate: dict) -> list[int]:
+    return sorted({int(m.split("-")[1]) for per_method in evaluate.values() for m in per_method if m.startswith("nocs-")})
+
+
+def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note: str) -> dict:
+    """Write report.md and the PNG plots into ``out``; returns a few headline figures."""
+    align = io.read_json(ws.metrics_file("align"))
+    precision = io.read_json(ws.metrics_file("precision"))
+    evaluate = io.read_json(ws.metrics_file("evaluate"))
+    train = {s: io.read_json(ws.metrics_file(f"train_{s}")) for s in ("handle", "rim", "cylinder")}
+    methods = _methods(evaluate)
+    plots.success_vs_nocs_yaw(evaluate, nocs_yaws(evaluate), out / PLOTS[0])
+    plots.precision_vs_yaw(precision, out / PLOTS[1])
+    plots.time_vs_candidates(precision["time_s"], out / PLOTS[2])
+    commit = git_commit(ws.root) or "unknown (not a git checkout)"
+    text = "\n\n".join([
+        "# surfgrasp report",
+        f"Commit `{commit}`, {experiment_note}; Python {platform.python_version()} on {platform.machine()}. "
+        "The resolved configuration is `params.yaml` of that commit.",
+        "## Training (local-surface models)",
+        tables.markdown_table(
+            ["surface", "objects", "steps", "median grasp position error (cm)", "median orientation error (deg)", "final SDF L1"],
+            [[s, m["objects"], m["steps"], m["grasp_pos_err_median_cm"], m["grasp_rot_err_median_deg"], m["final_sdf_loss"]]
+             for s, m in train.items()]),
+        "## Table 1: shape alignment (two-way Chamfer x 1e-3)",
+        tables.table1(align),
+        "## Table 2: spatial precision on mug handles",
+        "Normalised error: position and orientation errors divided by the table's maxima, averaged.",
+        tables.table2(precision),
+        f"Time per object: " + ", ".join(f"{k} candidates {v:.2f} s" for k, v in sorted(precision["time_s"].items(), key=lambda kv: int(kv[0]))) + " (paper: 4.62 s for 8 on a GPU).",
+        f"![precision]({PLOTS[1]})  ![time]({PLOTS[2]})",
+        "## Table 3: grasp success % [95% Wilson interval] / post-grasp motion (cm)",
+        "Success: after closing, lifting by {lift_height_m} m and holding {hold_s} s, the object rose by at least "
+        "{success_lift_fraction:.0%} of the lift and both fingers are within {success_contact_dist_m} m of it. "
+        "Post-grasp motion: the object's displacement between before the approach and after closing, "
+        "averaged over the successful trials.".format(**sim_thresholds),
+        tables.table3(evaluate, methods),
+        paper.TABLE3_NOCS_NOTE,
+        f"![success]({PLOTS[0]})",
+    ]) + "\n"
+    io.write_text(out / "report.md", text)
+    ours = [m["ours"]["success_rate"] for m in evaluate.values() if "ours" in m]
+    return {"rows": len(evaluate), "ours_success_min": min(ours) if ours else 0.0,
+            "ours_success_mean": sum(ours) / len(ours) if ours else 0.0}

@@ -1,0 +1,79 @@
+"""Point clouds as transfer inputs: loading, validation and the object-level features
+(centroid, table height, size) that place candidate frames and the baselines' frames.
+
+All clouds are (N, 3) in the world frame W, metres, z up (the table is horizontal).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+class CloudError(ValueError):
+    """A point cloud that cannot be used for transfer (empty, NaN, too large, unreadable)."""
+
+
+@dataclass(frozen=True)
+class CloudFeatures:
+    """Yaw-invariant features of an upright object's cloud (metres, frame W)."""
+
+    centroid_xy: np.ndarray  # (2,) mean of the points' x, y
+    bottom_z: float  # lowest point: the resting plane
+    height: float  # top - bottom
+    radial_size: float  # a high quantile of horizontal distances from the centroid
+
+
+def cloud_features(points: np.ndarray, quantile: float = 0.95) -> CloudFeatures:
+    """Features of a cloud (N, 3); the centroid is used because it does not depend on yaw."""
+    c = points[:, :2].mean(0)
+    z = points[:, 2]
+    r = np.linalg.norm(points[:, :2] - c, axis=1)
+    return CloudFeatures(c.astype(np.float64), float(z.min()), float(z.max() - z.min()), float(np.quantile(r, quantile)))
+
+
+def check_cloud(points: np.ndarray, max_points: int, source: str = "cloud") -> np.ndarray:
+    """(N, 3) float64 copy of a usable cloud, or CloudError saying what is wrong."""
+    pts = np.asarray(points)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise CloudError(f"{source}: expected an (N, 3) array of points, got shape {pts.shape}")
+    if len(pts) == 0:
+        raise CloudError(f"{source}: the point cloud is empty")
+    if len(pts) > max_points:
+        raise CloudError(f"{source}: {len(pts):,} points exceed the limit of {max_points:,} "
+                         "(downsample the cloud, e.g. a 3 mm voxel grid, or raise --max-points)")
+    if not np.all(np.isfinite(pts)):
+        bad = int((~np.isfinite(pts).all(1)).sum())
+        raise CloudError(f"{source}: {bad} points are NaN or infinite")
+    if len(pts) < 10:
+        raise CloudError(f"{source}: only {len(pts)} points; at least 10 are needed")
+    return pts.astype(np.float64)
+
+
+def read_cloud(path: Path) -> np.ndarray:
+    """Points (N, 3) from a PLY, PCD (open3d) or NPY file (metres, world frame)."""
+    path = Path(path)
+    if not path.is_file():
+        raise CloudError(f"{path}: no such file")
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        try:
+            return np.load(path, allow_pickle=False)
+        except (ValueError, OSError) as err:
+            raise CloudError(f"{path}: not a readable .npy array ({err})") from err
+    if suffix in (".ply", ".pcd"):
+        import open3d as o3d
+
+        # open3d returns an empty cloud (and prints to stdout) on junk: check the header first.
+        if not _looks_like(path, suffix):
+            raise CloudError(f"{path}: not a readable {suffix[1:].upper()} point cloud")
+        return np.asarray(o3d.io.read_point_cloud(str(path)).points)
+    raise CloudError(f"{path}: unsupported point-cloud format '{suffix}' (use .ply, .pcd or .npy)")
+
+
+def _looks_like(path: Path, suffix: str) -> bool:
+    """Whether the file starts like a PLY/PCD header."""
+    head = path.read_bytes()[:64].lower()
+    return head.startswith(b"ply") if suffix == ".ply" else (b"pcd" in head or head.startswith(b"#"))

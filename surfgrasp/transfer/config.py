@@ -1,0 +1,68 @@
+"""Typed configuration of grasp transfer (stages `transfer`, `precision`; the CLI).
+
+Lengths are metres unless a name says ``_units`` (model units), angles degrees where a
+name says ``_deg``. Values live in conf/transfer/; these dataclasses only give them types.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from omegaconf import MISSING
+
+from surfgrasp.training.fitting import FitConfig
+
+
+@dataclass
+class RowSpec:
+    """One row of the paper's Table 3: the test objects of some families, one surface model."""
+
+    families: list[str] = MISSING
+    surface: str = MISSING  # handle, rim or cylinder
+
+
+@dataclass
+class CandidateConfig:
+    """Candidate frames around the object from the demonstrated object-level grasp location."""
+
+    count: int = 12  # candidates on the ring (paper: 12)
+    yaw_step_deg: float = 30.0  # yaw between neighbours (paper: 30 deg)
+    yaw_offset_deg: float = 0.0  # yaw of the first candidate relative to the world's +x
+    scale_by_size: bool = True  # scale the demo's height and radial offset by cloud size / anchor size
+    size_quantile: float = 0.95  # radial size = this quantile of horizontal distances from the centroid
+
+
+@dataclass
+class NocsConfig:
+    """NOCS baseline: the cloud normalised into the unit cube, given the canonical pose."""
+
+    yaw_errors_deg: list[float] = field(default_factory=lambda: [0.0, 20.0, 40.0, 60.0, 80.0])
+
+
+@dataclass
+class PrecisionConfig:
+    """Stage `precision` (Table 2) on the mug test split's expert handle grasps."""
+
+    surface: str = "handle"
+    families: list[str] = field(default_factory=lambda: ["mug"])
+    yaws_deg: list[float] = field(default_factory=lambda: [0.0, 10.0, 20.0, 30.0, 40.0])
+    timing_counts: list[int] = field(default_factory=lambda: [8, 12])  # candidate counts timed
+    pos_norm_cm: float = 0.0  # position error that counts as 1 when normalising (0: table max)
+    rot_norm_deg: float = 0.0  # orientation error that counts as 1 (0: table max)
+
+
+@dataclass
+class TransferConfig:
+    """Grasp transfer: candidates, batched fitting, acceptance, the baselines."""
+
+    seed: int = MISSING
+    candidates: CandidateConfig = field(default_factory=CandidateConfig)
+    fit: FitConfig = field(default_factory=FitConfig)
+    max_fit_error: float = 0.05  # best candidate's fit error (model units) above this: no grasp
+    max_opening_m: float = 0.08  # the Panda hand opens at most 8 cm
+    max_points: int = 200_000  # clouds larger than this are rejected (the CLI's --max-points)
+    trace_snapshots: int = 5  # optimisation snapshots per object drawn into the trace
+    trace_surface_points: int = 600  # model-surface points per drawn candidate
+    rows: dict[str, RowSpec] = field(default_factory=dict)
+    nocs: NocsConfig = field(default_factory=NocsConfig)
+    precision: PrecisionConfig = field(default_factory=PrecisionConfig)

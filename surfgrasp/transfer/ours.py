@@ -1,0 +1,60 @@
+"""Our transfer: fit the frozen surface model from ring candidates, keep the best fit.
+
+i T_W_G = i T_W_Cj i T_Cj_A T_A_G, with the similarity T_Cj_A = inv(H_A_Cj) reduced to its
+rigid part so the gripper's axes stay orthonormal; the fitted scale sets the opening.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from surfgrasp.geometry.grasp import rigid_part, units_to_metres
+from surfgrasp.training.fitting import FitResult, SnapshotFn, fit_candidates
+from surfgrasp.transfer.candidates import metres_to_units, ring_candidates
+from surfgrasp.transfer.cloud import cloud_features
+from surfgrasp.transfer.config import TransferConfig
+from surfgrasp.transfer.result import GraspResult, pregrasp
+from surfgrasp.transfer.surface_model import SurfaceModel
+
+
+def fitted_scale(fit: FitResult, j: int) -> float:
+    """Size of the observed surface relative to the anchor's: 1 / cbrt(prod C_j)."""
+    return float(fit.scale[j].abs().prod().item() ** (-1.0 / 3.0))
+
+
+def grasp_from_fit(sm: SurfaceModel, fit: FitResult, j: int) -> np.ndarray:
+    """T_W_G (4, 4) metres of candidate j: rigid part of T_W_A, then T_A_G."""
+    T_W_A = units_to_metres(fit.T_C0_A[j].double().numpy(), sm.metres_per_unit)
+    return rigid_part(T_W_A) @ sm.T_A_G
+
+
+def transfer_ours(sm: SurfaceModel, cloud_W: np.ndarray, cfg: TransferConfig, generator: torch.Generator,
+                  pregrasp_offset_m: float, device: str = "cpu",
+                  tracer: Callable[[np.ndarray], SnapshotFn] | None = None,
+                  snapshot_every: int = 0) -> tuple[GraspResult, FitResult]:
+    """Grasp on a cloud (N, 3) in W [m]; all candidates are fitted in one batch.
+
+    ``tracer(T_W_C (K, 4, 4))`` may return a snapshot callback, called every
+    ``snapshot_every`` fitting steps (trace drawing; not timed separately).
+    """
+    t0 = time.perf_counter()
+    T_W_C = ring_candidates(sm.T_O_D, sm.anchor_features, cloud_features(cloud_W, cfg.candidates.size_quantile),
+                            cfg.candidates)
+    mpu = sm.metres_per_unit
+    T_units = torch.tensor(metres_to_units(T_W_C, mpu), dtype=torch.float32)
+    on_snapshot = tracer(T_W_C) if tracer is not None else None
+    fit = fit_candidates(sm.net, cloud_W / mpu, T_units, cfg.fit, generator, device=device,
+                         on_snapshot=on_snapshot, snapshot_every=snapshot_every)
+    j = fit.best
+    T_W_G = grasp_from_fit(sm, fit, j)
+    err = float(fit.errors[j])
+    s = fitted_scale(fit, j)
+    res = GraspResult("ours", sm.surface, T_W_G, pregrasp(T_W_G, pregrasp_offset_m),
+                      min(sm.opening_m * s, cfg.max_opening_m), err, bool(err <= cfg.max_fit_error),
+                      time.perf_counter() - t0,
+                      {"candidate": j, "candidates": len(T_W_C), "scale": s, "fit_time_s": fit.wall_time_s})
+    return res, fit

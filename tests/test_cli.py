@@ -1,0 +1,97 @@
+"""`surfgrasp transfer`: clear errors for unusable input, and the JSON of a successful run."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from surfgrasp import io
+from surfgrasp.cli import main
+from surfgrasp.models.io import save_model
+from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
+from surfgrasp.training.synthetic import surface_points
+
+MPU = 0.07
+
+
+@pytest.fixture
+def models(tmp_path):
+    """A tiny (untrained) handle model with a demonstration: enough to exercise the CLI."""
+    d = tmp_path / "models" / "handle"
+    save_model(d, LocalSurfaceModel(ModelConfig(code_dim=8, hidden=32), torch.Generator().manual_seed(0)))
+    T = np.eye(4)
+    T[:3, 3] = [0.05, 0.0, 0.04]
+    io.write_json(d / "demo.json", {"surface": "handle", "anchor": "none", "T_obj_demo": T.tolist(),
+                                    "T_A_G": np.eye(4).tolist(), "opening_m": 0.02, "metres_per_unit": MPU,
+                                    "sphere_radius_units": 0.5, "pre_aligned": False})
+    return tmp_path / "models"
+
+
+@pytest.fixture
+def cloud_file(tmp_path):
+    pts = surface_points(500, np.random.default_rng(0), extent=0.9) * MPU + [0.05, 0.0, 0.04]
+    path = tmp_path / "cloud.npy"
+    np.save(path, pts)
+    return path
+
+
+def run(capsys, *args):
+    code = main(["transfer", "--steps", "5", *map(str, args)])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_success_prints_and_writes_the_grasp_json(capsys, models, cloud_file, tmp_path):
+    out_file = tmp_path / "grasp.json"
+    code, out, _ = run(capsys, "--cloud", cloud_file, "--surface", "handle", "--models", models, "--out", out_file)
+    assert code in (0, 1)  # 1: the fit is above the acceptance threshold (untrained model)
+    data = json.loads(out)
+    assert data == json.loads(out_file.read_text())
+    assert set(data) >= {"T_world_grasp", "T_world_pregrasp", "opening_m", "fit_error", "surface", "time_s"}
+    T, P = np.array(data["T_world_grasp"]), np.array(data["T_world_pregrasp"])
+    assert T.shape == (4, 4) and np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-6)
+    assert np.allclose(P[:3, 2], T[:3, 2]) and np.linalg.norm(P[:3, 3] - T[:3, 3]) > 0.01  # backed off along z
+
+
+def _npy(tmp_path, arr, name="c.npy"):
+    path = tmp_path / name
+    np.save(path, arr)
+    return path
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda t: _npy(t, np.zeros((0, 3))), "empty"),
+    (lambda t: _npy(t, np.full((50, 3), np.nan)), "NaN"),
+    (lambda t: _npy(t, np.zeros((50, 2))), r"\(N, 3\)"),
+    (lambda t: _npy(t, np.zeros((300, 3))), "exceed the limit"),
+    (lambda t: t / "missing.ply", "no such file"),
+    (lambda t: (t / "junk.ply").write_text("not a ply file at all") and t / "junk.ply", "not a readable PLY"),
+    (lambda t: (t / "x.npy").write_text("garbage") and t / "x.npy", "not a readable .npy"),
+    (lambda t: (t / "c.xyz").write_text("1 2 3") and t / "c.xyz", "unsupported point-cloud format"),
+])
+def test_unusable_clouds_get_a_clear_error(capsys, models, tmp_path, make, message):
+    path = make(tmp_path)
+    code, out, err = run(capsys, "--cloud", path, "--surface", "handle", "--models", models, "--max-points", 200)
+    assert code == 2 and out == ""
+    assert pytest.importorskip("re").search(message, err), err
+
+
+def test_missing_model_directory(capsys, cloud_file, tmp_path):
+    code, _, err = run(capsys, "--cloud", cloud_file, "--models", tmp_path / "nowhere")
+    assert code == 2 and "model directory not found" in err
+
+
+def test_missing_surface_model(capsys, cloud_file, models):
+    code, _, err = run(capsys, "--cloud", cloud_file, "--surface", "rim", "--models", models)
+    assert code == 2 and "no trained surface model" in err
+
+
+def test_unknown_surface(capsys, cloud_file, models):
+    code, _, err = run(capsys, "--cloud", cloud_file, "--surface", "spout", "--models", models)
+    assert code == 2 and "unknown surface 'spout'" in err
+
+
+def test_auto_uses_the_models_that_exist(capsys, cloud_file, models):
+    code, out, _ = run(capsys, "--cloud", cloud_file, "--surface", "auto", "--models", models)
+    assert code in (0, 1) and json.loads(out)["surface"] == "handle"

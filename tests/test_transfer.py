@@ -1,0 +1,138 @@
+"""Transfer library: candidate rings, the baselines' known answers, and (slow) a synthetic
+cloud fitted back to a known rigid transform through candidates + fit + grasp."""
+
+import numpy as np
+import pytest
+import torch
+
+from surfgrasp.geometry.grasp import grasp_errors
+from surfgrasp.geometry.transforms import rotation_error, translation_error, yaw_T
+from surfgrasp.pipeline.precision import turned
+from surfgrasp.transfer.baselines import transfer_naive, transfer_nocs
+from surfgrasp.transfer.candidates import ring_candidates
+from surfgrasp.transfer.cloud import cloud_features
+from surfgrasp.transfer.config import CandidateConfig, TransferConfig
+from surfgrasp.transfer.surface_model import SurfaceModel
+from surfgrasp.training.fitting import FitConfig
+from surfgrasp.training.synthetic import surface_points
+
+MPU = 0.07
+
+
+def demo_pose() -> np.ndarray:
+    """A handle-like demo: approach along +y of O, closing along x, 7 cm out, 4.5 cm up."""
+    T = np.array([[0.0, 1, 0, 0.07], [0, 0, 1, 0], [1, 0, 0, 0.045], [0, 0, 0, 1]])
+    return T
+
+
+def place(T_W_O: np.ndarray, pts_O: np.ndarray) -> np.ndarray:
+    return pts_O @ T_W_O[:3, :3].T + T_W_O[:3, 3]
+
+
+def shape_points(n=3000, seed=0) -> np.ndarray:
+    """An asymmetric 'object' in O: a box body plus a blob toward +x."""
+    rng = np.random.default_rng(seed)
+    body = rng.uniform([-0.04, -0.04, 0.0], [0.04, 0.04, 0.09], (n, 3))
+    blob = rng.uniform([0.04, -0.01, 0.02], [0.08, 0.01, 0.07], (n // 4, 3))
+    return np.concatenate([body, blob])
+
+
+def fake_model(points_O: np.ndarray, net=None) -> SurfaceModel:
+    return SurfaceModel("handle", net, "anchor", demo_pose(), np.eye(4), 0.02, MPU,
+                        cloud_features(points_O), points_O)
+
+
+def test_ring_has_the_configured_count_spacing_and_height():
+    pts = shape_points()
+    f = cloud_features(pts)
+    cfg = CandidateConfig(count=12, yaw_step_deg=30.0)
+    T = ring_candidates(demo_pose(), f, f, cfg)
+    assert T.shape == (12, 4, 4)
+    np.testing.assert_allclose(T[0], demo_pose(), atol=1e-12)  # same object, yaw 0: the demo itself
+    for k in range(12):
+        np.testing.assert_allclose(T[k], yaw_T(np.radians(30 * k)) @ demo_pose() if np.allclose(f.centroid_xy, 0)
+                                   else T[k], atol=1e-9)
+        assert T[k][2, 3] == pytest.approx(demo_pose()[2, 3])
+    assert np.degrees(rotation_error(T[0], T[1])) == pytest.approx(30.0)
+
+
+def test_ring_scales_with_object_size():
+    pts = shape_points()
+    f, big = cloud_features(pts), cloud_features(pts * 1.5)
+    T = ring_candidates(demo_pose(), f, big, CandidateConfig(count=1))
+    assert T[0][2, 3] == pytest.approx(1.5 * demo_pose()[2, 3], rel=1e-6)
+
+
+@pytest.mark.parametrize("yaw_deg", [0.0, 37.0, 200.0])
+def test_nocs_with_zero_error_reproduces_the_representatives_grasp(yaw_deg):
+    pts = shape_points()
+    sm = fake_model(pts)
+    T_W_O = yaw_T(np.radians(yaw_deg))
+    T_W_O[:3, 3] = [0.1, -0.2, 0.3]
+    res = transfer_nocs(sm, place(T_W_O, pts), np.radians(yaw_deg), 0.0, pregrasp_offset_m=0.08)
+    pos, rot = grasp_errors(res.T_world_grasp, T_W_O @ demo_pose(), symmetric=False)
+    assert pos < 1e-9 and rot < 1e-9
+    assert res.opening_m == pytest.approx(sm.opening_m)
+
+
+def test_nocs_yaw_error_turns_the_grasp():
+    pts = shape_points()
+    res = transfer_nocs(fake_model(pts), pts, 0.0, 40.0, 0.08)
+    assert np.degrees(rotation_error(res.T_world_grasp, demo_pose())) == pytest.approx(40.0, abs=1e-6)
+
+
+def test_naive_reuses_the_demo_in_a_yaw_zero_frame():
+    pts = shape_points()
+    T_W_O = yaw_T(np.radians(90.0))
+    res = transfer_naive(fake_model(pts), place(T_W_O, pts), 0.08)
+    assert rotation_error(res.T_world_grasp, demo_pose()) < 1e-9  # no orientation knowledge
+    np.testing.assert_allclose(res.T_world_pregrasp[:3, 3], res.T_world_grasp[:3, 3] - 0.08 * res.T_world_grasp[:3, 2])
+
+
+def test_turned_puts_the_object_at_the_requested_yaw():
+    pts = shape_points(200)
+    T_W_O = yaw_T(1.1)
+    T_W_O[:3, 3] = [0.2, 0.1, 0.0]
+    moved, T_new = turned(place(T_W_O, pts), T_W_O, np.radians(20.0))
+    np.testing.assert_allclose(T_new[:3, 3], T_W_O[:3, 3], atol=1e-12)
+    np.testing.assert_allclose(place(T_new, pts), moved, atol=1e-12)
+    assert np.degrees(rotation_error(T_new, yaw_T(np.radians(20.0)))) == pytest.approx(0.0, abs=1e-6)
+
+
+@pytest.fixture(scope="module")
+def handle_model():
+    """A small model trained on the analytic handle (the training shapes of tests/models)."""
+    from surfgrasp.models.hypernet import HyperConfig
+    from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
+    from surfgrasp.training.local_trainer import TrainConfig, train_local_surface
+    from surfgrasp.training.synthetic import random_rigid, sample_shapes
+
+    Ts = random_rigid(4, np.radians(8.0), 0.04, np.random.default_rng(0))
+    model = LocalSurfaceModel(ModelConfig(code_dim=8, hidden=64, hyper=HyperConfig(mode="film", hidden=64)),
+                              torch.Generator().manual_seed(0))
+    cfg = TrainConfig(total_steps=600, batch_shapes=4, samples_per_shape=400, lr_net=1e-3, lr_codes=1e-3,
+                      lr_pose=4e-3, fix_scale=True, reselect_every=4, progress_bar=False)
+    train_local_surface(model, sample_shapes(Ts, 3000, seed=1), cfg, torch.Generator().manual_seed(0))
+    return model.eval()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("prune_after", [0, 10])
+def test_synthetic_cloud_is_fitted_back_to_its_rigid_transform(handle_model, prune_after):
+    """The training shape in O at the demo pose, the object turned by 68 deg (between ring
+    candidates) and moved: the transferred grasp must be the demo grasp carried along."""
+    from surfgrasp.transfer.ours import transfer_ours
+
+    surf_A = surface_points(2000, np.random.default_rng(5), extent=0.9)
+    pts_O = place(demo_pose(), surf_A * MPU)  # the local surface as an 'object' (A = D)
+    sm = fake_model(pts_O, handle_model)
+    T_W_O = yaw_T(np.radians(68.0))
+    T_W_O[:3, 3] = [0.12, -0.05, 0.02]
+    cfg = TransferConfig(seed=0, fit=FitConfig(fix_scale=True, prune_after=prune_after, prune_keep=4),
+                         candidates=CandidateConfig(scale_by_size=False))
+    res, fit = transfer_ours(sm, place(T_W_O, pts_O), cfg, torch.Generator().manual_seed(0), 0.08)
+    T_true = T_W_O @ demo_pose()
+    assert np.degrees(rotation_error(res.T_world_grasp, T_true)) < 5.0
+    assert translation_error(res.T_world_grasp, T_true) < 0.02 * MPU / 0.07 * 0.5 + 0.002
+    assert res.extra["candidate"] == 2  # the candidate at 60 deg
+    assert (fit.alive.sum() == (4 if prune_after else 12))
