@@ -486,6 +486,13 @@ transfer:
       families:
       - can
       surface: cylinder
+  opening:
+    from_cloud: true
+    clearance_m: 0.007
+    finger_half_width_m: 0.011
+    finger_reach_m: 0.05
+    pad_half_length_m: 0.009
+    min_opening_m: 0.01
   nocs:
     yaw_errors_deg:
     - 0.0
@@ -547,6 +554,7 @@ align:
   max_samples_per_shape: 10000
   grid_resolution: 64
   grid_half_extent: 1.1
+  recon_radius: 1.05
   torch_threads: 1
   chamfer_points: 10000
   saved_meshes: 3

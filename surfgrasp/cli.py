@@ -90,25 +90,22 @@ def _load_models(models_dir: Path, surfaces: list[str], root: Path | None, auto:
     return out
 
 
-def _mesh_cloud(path: Path, sim_cfg, scan_cfg, seed: int) -> np.ndarray:
-    """Scan a mesh placed upright (bottom on the table, footprint centred) with the pipeline's cameras."""
-    import trimesh
+def load_user_mesh(path: Path, scale: float | None = None):
+    """A user's mesh as an ObjectModel placed like every test object: repaired if needed,
+    upright, lowest point at z = 0, footprint centred at the origin, V-HACD collision parts."""
+    from surfgrasp.objects import load_external
 
-    from surfgrasp.sim.camera import scan_object
-    from surfgrasp.sim.scene import SimObject
-
-    if not path.is_file():
-        raise CliError(f"{path}: no such file")
     try:
-        mesh = trimesh.load(path, force="mesh")
-    except Exception as err:  # trimesh raises many types on bad files
-        raise CliError(f"{path}: not a readable mesh ({err})") from err
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise CliError(f"{path}: the mesh has no faces")
-    lo, hi = mesh.bounds
-    mesh.apply_translation([-(lo[0] + hi[0]) / 2, -(lo[1] + hi[1]) / 2, -lo[2]])
-    # The convex hull is enough for the object to rest on its bottom; the camera sees the mesh.
-    return scan_object(SimObject(mesh, [mesh.convex_hull], path.stem), 0.0, sim_cfg, scan_cfg, seed).points
+        return load_external(path, scale=scale)
+    except (FileNotFoundError, ValueError) as err:
+        raise CliError(str(err)) from err
+
+
+def _mesh_cloud(path: Path, sim_cfg, scan_cfg, seed: int) -> np.ndarray:
+    """Scan a mesh placed upright at yaw 0 with the pipeline's cameras (world = mesh frame)."""
+    from surfgrasp.sim.camera import scan_object
+
+    return scan_object(load_user_mesh(path), 0.0, sim_cfg, scan_cfg, seed).points
 
 
 def _input_cloud(args, tcfg, sim_cfg, scan_cfg) -> np.ndarray:
@@ -166,10 +163,12 @@ def run_transfer_cmd(args) -> int:
 
 
 # -- registry -----------------------------------------------------------------------------
-SUBCOMMANDS: list[Callable] = [add_transfer]
+SUBCOMMANDS: list[Callable] = [add_transfer]  # cli_sim appends lift and try
 
 
 def build_parser() -> argparse.ArgumentParser:
+    import surfgrasp.cli_sim  # noqa: F401  (registers lift and try)
+
     parser = argparse.ArgumentParser(prog="surfgrasp", description=__doc__.splitlines()[0])
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
     sub = parser.add_subparsers(dest="command", required=True)

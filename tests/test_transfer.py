@@ -136,3 +136,17 @@ def test_synthetic_cloud_is_fitted_back_to_its_rigid_transform(handle_model, pru
     assert translation_error(res.T_world_grasp, T_true) < 0.02 * MPU / 0.07 * 0.5 + 0.002
     assert res.extra["candidate"] == 2  # the candidate at 60 deg
     assert (fit.alive.sum() == (4 if prune_after else 12))
+
+
+def test_opening_clears_the_material_between_the_fingers_only():
+    from surfgrasp.transfer.opening import OpeningConfig, cloud_opening
+
+    rng = np.random.default_rng(0)
+    # A 6 cm wide wall in the closing plane, and a far wall 10 cm away that must not count.
+    near = np.c_[rng.uniform(-0.005, 0.005, 500), rng.uniform(-0.03, 0.03, 500), rng.uniform(-0.02, 0.005, 500)]
+    far = near + [0.0, 0.10, 0.0]
+    cfg = OpeningConfig()
+    width = cloud_opening(np.vstack([near, far]), np.eye(4), cfg, 0.08)
+    assert width == pytest.approx(2 * np.abs(near[:, 1]).max() + 2 * cfg.clearance_m)
+    assert cloud_opening(far, np.eye(4), cfg, 0.08) is None  # nothing between the fingers
+    assert cloud_opening(near * [1, 3, 1], np.eye(4), cfg, 0.08) == 0.08  # capped at the hand's span

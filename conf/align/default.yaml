@@ -15,6 +15,10 @@ max_translation: 0.2
 max_samples_per_shape: 30000
 grid_resolution: 128
 grid_half_extent: 1.1  # aligned objects fill the unit sphere; 10 % for residual misalignment
+# Samples cover the unit sphere + data.sdf.uniform_padding (10 %); between that and the
+# training sphere (1.3) the SDF is unconstrained and grew spurious shells on demo bottles
+# and bags (Chamfer 16-31 with a cut at 1.3, 0.2-0.4 with 1.05, same model).
+recon_radius: 1.05
 # Threads of this stage's torch ops: small per-step work on a shared 2-core machine runs
 # several times faster on 1 thread than on 2 (measured: 0.2 vs 1.6 s per step under load).
 torch_threads: 1

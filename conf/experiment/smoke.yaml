@@ -51,3 +51,10 @@ evaluate:
   trace_points: 100
 report:
   experiment_note: "experiment smoke (a handful of objects, a few steps: checks the plumbing, not the method)"
+sim:
+  scan: {num_views: 3, width_px: 80, height_px: 60}
+transfer:
+  candidates: {count: 4, yaw_step_deg: 90.0}
+  fit: {steps: 10, prune_after: 3, prune_keep: 2}
+  nocs: {yaw_errors_deg: [0.0, 40.0]}
+  precision: {yaws_deg: [0.0, 20.0], timing_counts: [4]}

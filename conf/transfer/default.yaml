@@ -40,6 +40,13 @@ rows:
   bottles-cylinder: {families: [bottle], surface: cylinder}
   boxes-cylinder: {families: [box], surface: cylinder}
   cans-cylinder: {families: [can], surface: cylinder}
+opening:  # read off the cloud for every method (surfgrasp/transfer/opening.py)
+  from_cloud: true
+  clearance_m: 0.007
+  finger_half_width_m: 0.011
+  finger_reach_m: 0.05
+  pad_half_length_m: 0.009
+  min_opening_m: 0.01
 nocs:
   yaw_errors_deg: [0.0, 20.0, 40.0, 60.0, 80.0]
 precision:

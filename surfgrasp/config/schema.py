@@ -146,6 +146,7 @@ class AlignConfig:
     max_samples_per_shape: int = MISSING  # SDF samples kept per shape (memory and speed)
     grid_resolution: int = MISSING  # marching-cubes grid points per axis
     grid_half_extent: float = MISSING  # grid cube [-e, e]^3 in A: the unit sphere plus room for misalignment
+    recon_radius: float = MISSING  # reconstructions cut to this ball: outside it no sample constrains the SDF
     torch_threads: int = MISSING  # torch CPU threads (0: torch's default); 1 avoids oversubscribing a busy CPU
     chamfer_points: int = MISSING  # surface points per mesh in the Chamfer distance (paper: 10,000)
     saved_meshes: int = MISSING  # reconstructions written to artifacts/align per family (first repeat)

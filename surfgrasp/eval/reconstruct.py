@@ -41,11 +41,12 @@ def marching_cubes_mesh(sdf_fn: SdfFn, half_extent: float, resolution: int) -> t
 
 
 def model_sdf_fn(model: LocalSurfaceModel, code: torch.Tensor, sphere_radius: float) -> SdfFn:
-    """SDF of one shape code (code_dim,) at points in A [model units], cut to the sphere.
+    """SDF of one shape code (code_dim,) at points in A [model units], cut to a ball.
 
-    The network is trained only inside the sphere of radius ``sphere_radius`` around A's
-    origin, so its values outside are extrapolation: intersecting with the sphere,
-    ``max(sdf, |x| - r)``, keeps spurious surfaces there out of the reconstruction.
+    Outside the region its training samples covered (at most the training sphere around
+    A's origin) the network extrapolates: intersecting with the ball of radius
+    ``sphere_radius``, ``max(sdf, |x| - r)``, keeps spurious surfaces there out of the
+    reconstruction.
     """
     model.eval()
     with torch.no_grad():

@@ -208,7 +208,7 @@ def evaluate_set(model, result: TrainResult, aset: AlignSet, cfg: AlignConfig,
     initial = pose_errors(np.tile(np.eye(4), (len(aset.names), 1, 1)), aset.T_D_N)
     rows, meshes = [], []
     for i, name in enumerate(aset.names):
-        mesh = reconstruct_shape(model, result.shape_codes[i], cfg.loop.sphere_radius, cfg.grid_half_extent,
+        mesh = reconstruct_shape(model, result.shape_codes[i], cfg.recon_radius, cfg.grid_half_extent,
                                  cfg.grid_resolution)
         scores = shape_scores(mesh, aset.meshes_N[i], aset.T_D_N[i], cfg.chamfer_points,
                               chamfer_seed(cfg.seed, name, repeat))

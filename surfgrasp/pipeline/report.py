@@ -30,7 +30,8 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
     """Write report.md and the PNG plots into ``out``; returns a few headline figures."""
     align = io.read_json(ws.metrics_file("align"))
     precision = io.read_json(ws.metrics_file("precision"))
-    evaluate = io.read_json(ws.metrics_file("evaluate"))
+    # Rows only: the metrics file also holds the stage's wall time.
+    evaluate = {row: m for row, m in io.read_json(ws.metrics_file("evaluate")).items() if isinstance(m, dict)}
     train = {s: io.read_json(ws.metrics_file(f"train_{s}")) for s in ("handle", "rim", "cylinder")}
     methods = _methods(evaluate)
     plots.success_vs_nocs_yaw(evaluate, nocs_yaws(evaluate), out / PLOTS[0])

@@ -21,6 +21,7 @@ from surfgrasp.pipeline.prepare import read_index
 from surfgrasp.pipeline.scan import ScanRecord, load_scan, object_seed
 from surfgrasp.transfer.baselines import transfer_naive, transfer_nocs
 from surfgrasp.transfer.config import RowSpec, TransferConfig
+from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import transfer_ours
 from surfgrasp.transfer.result import GraspResult
 from surfgrasp.transfer.surface_model import ModelMissingError, SurfaceModel, load_surface_model
@@ -60,10 +61,11 @@ def transfer_all_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig,
     gen = torch.Generator().manual_seed(seed)
     every = max(1, cfg.fit.steps // max(1, cfg.trace_snapshots))
     ours, _ = transfer_ours(sm, cloud, cfg, gen, offset_m, tracer=tracer, snapshot_every=every)
-    out = [ours, transfer_naive(sm, cloud, offset_m)]
     yaw = true_yaw(rec.scan.T_W_O)
-    out += [transfer_nocs(sm, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
-    return out
+    baselines = [transfer_naive(sm, cloud, offset_m)]
+    baselines += [transfer_nocs(sm, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
+    # Every method opens the hand by the same rule (ours already did inside transfer_ours).
+    return [ours] + [with_cloud_opening(r, cloud, cfg.opening, cfg.max_opening_m) for r in baselines]
 
 
 def trace_object(trace, entity: str, rec: ScanRecord, results: list[GraspResult], i: int) -> None:

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from omegaconf import MISSING
 
 from surfgrasp.training.fitting import FitConfig
+from surfgrasp.transfer.opening import OpeningConfig
 
 
 @dataclass
@@ -64,5 +65,6 @@ class TransferConfig:
     trace_snapshots: int = 5  # optimisation snapshots per object drawn into the trace
     trace_surface_points: int = 600  # model-surface points per drawn candidate
     rows: dict[str, RowSpec] = field(default_factory=dict)
+    opening: OpeningConfig = field(default_factory=OpeningConfig)
     nocs: NocsConfig = field(default_factory=NocsConfig)
     precision: PrecisionConfig = field(default_factory=PrecisionConfig)

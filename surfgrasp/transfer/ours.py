@@ -17,6 +17,7 @@ from surfgrasp.training.fitting import FitResult, SnapshotFn, fit_candidates
 from surfgrasp.transfer.candidates import metres_to_units, ring_candidates
 from surfgrasp.transfer.cloud import cloud_features
 from surfgrasp.transfer.config import TransferConfig
+from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.result import GraspResult, pregrasp
 from surfgrasp.transfer.surface_model import SurfaceModel
 
@@ -57,4 +58,4 @@ def transfer_ours(sm: SurfaceModel, cloud_W: np.ndarray, cfg: TransferConfig, ge
                       min(sm.opening_m * s, cfg.max_opening_m), err, bool(err <= cfg.max_fit_error),
                       time.perf_counter() - t0,
                       {"candidate": j, "candidates": len(T_W_C), "scale": s, "fit_time_s": fit.wall_time_s})
-    return res, fit
+    return with_cloud_opening(res, cloud_W, cfg.opening, cfg.max_opening_m), fit

@@ -1,0 +1,53 @@
+"""Gripper opening from the observed cloud: wide enough for what lies between the fingers.
+
+A transferred pose says where the hand goes; how far to open it is read off the cloud,
+the same way for every method: the points the fingers would sweep on the approach (within
+a finger's width of the closing plane, from a finger length before the pads to the pads'
+far edge, and within the hand's maximum span) must fit between the pads with a clearance
+on each side. Points outside that slab (an opposite cup wall, the rest of the object) do
+not constrain the opening.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from surfgrasp.geometry.transforms import invert_T
+from surfgrasp.transfer.result import GraspResult
+
+
+@dataclass
+class OpeningConfig:
+    """How wide the hand opens before the approach (metres)."""
+
+    from_cloud: bool = True  # false: keep each method's own opening (the anchor's, scaled)
+    clearance_m: float = 0.007  # free space each side of the material, as the expert grasps
+    finger_half_width_m: float = 0.011  # the Panda pad is 2.2 cm wide along x of G
+    finger_reach_m: float = 0.05  # how far before the pads (along -z of G) the fingers sweep
+    pad_half_length_m: float = 0.009  # the pad spans +-9 mm along z of G around the origin
+    min_opening_m: float = 0.01  # never open less than this
+
+
+def cloud_opening(cloud_W: np.ndarray, T_W_G: np.ndarray, cfg: OpeningConfig, max_opening_m: float) -> float | None:
+    """Opening [m] (at most ``max_opening_m``) that clears the cloud's material between the
+    fingers; None when the slab between the fingers holds no point (closing on air)."""
+    T_G_W = invert_T(T_W_G)
+    p = cloud_W @ T_G_W[:3, :3].T + T_G_W[:3, 3]
+    half_span = max_opening_m / 2
+    slab = ((np.abs(p[:, 0]) <= cfg.finger_half_width_m) & (p[:, 2] >= -cfg.finger_reach_m)
+            & (p[:, 2] <= cfg.pad_half_length_m) & (np.abs(p[:, 1]) <= half_span))
+    if not slab.any():
+        return None
+    width = 2.0 * float(np.abs(p[slab, 1]).max()) + 2.0 * cfg.clearance_m
+    return float(np.clip(width, cfg.min_opening_m, max_opening_m))
+
+
+def with_cloud_opening(result: GraspResult, cloud_W: np.ndarray, cfg: OpeningConfig,
+                       max_opening_m: float) -> GraspResult:
+    """The result with its opening read off the cloud (unchanged when disabled or empty)."""
+    if not cfg.from_cloud:
+        return result
+    opening = cloud_opening(cloud_W, result.T_world_grasp, cfg, max_opening_m)
+    return result if opening is None else replace(result, opening_m=opening)

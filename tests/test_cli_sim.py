@@ -1,0 +1,58 @@
+"""`surfgrasp lift` and `surfgrasp try`: results on a known object, clear errors otherwise."""
+
+import json
+
+import numpy as np
+import pytest
+
+from surfgrasp.cli import main
+from surfgrasp.objects import generate_object
+
+
+@pytest.fixture
+def mug(tmp_path):
+    obj = generate_object("mug", 3)
+    path = tmp_path / "mug.obj"
+    obj.mesh.export(path)
+    return path, obj.grasps["handle"]
+
+
+def write_grasp(path, T, opening):
+    path.write_text(json.dumps({"T_world_grasp": np.asarray(T).tolist(), "opening_m": opening}))
+    return path
+
+
+@pytest.mark.sim
+def test_lift_of_the_expert_handle_grasp_succeeds_and_a_grasp_beside_fails(mug, tmp_path, capsys):
+    path, grasp = mug
+    good = write_grasp(tmp_path / "good.json", grasp.T_obj_grasp, grasp.opening_m)
+    assert main(["lift", "--mesh", str(path), "--grasp", str(good)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["success"] is True and out["post_grasp_motion_cm"] < 0.7
+    beside = grasp.T_obj_grasp.copy()
+    beside[:3, 3] += [0.0, 0.1, 0.0]
+    bad = write_grasp(tmp_path / "bad.json", beside, grasp.opening_m)
+    assert main(["lift", "--mesh", str(path), "--grasp", str(bad)]) == 0
+    assert json.loads(capsys.readouterr().out)["success"] is False
+
+
+def test_lift_errors_name_the_culprit(mug, tmp_path, capsys):
+    path, grasp = mug
+    good = write_grasp(tmp_path / "good.json", grasp.T_obj_grasp, grasp.opening_m)
+    assert main(["lift", "--mesh", str(tmp_path / "missing.obj"), "--grasp", str(good)]) == 2
+    assert "missing.obj" in capsys.readouterr().err
+    broken = tmp_path / "broken.json"
+    broken.write_text("{not json")
+    assert main(["lift", "--mesh", str(path), "--grasp", str(broken)]) == 2
+    assert "broken.json" in capsys.readouterr().err
+    wrong = write_grasp(tmp_path / "wrong.json", np.eye(3), 0.03)
+    assert main(["lift", "--mesh", str(path), "--grasp", str(wrong)]) == 2
+    assert "4x4" in capsys.readouterr().err
+
+
+def test_try_without_models_is_a_clear_error(mug, tmp_path, capsys):
+    path, _ = mug
+    assert main(["try", "--mesh", str(path), "--models", str(tmp_path / "nomodels")]) == 2
+    assert "nomodels" in capsys.readouterr().err
+    assert main(["try", "--mesh", str(path), "--surface", "spout"]) == 2
+    assert "unknown surface 'spout'" in capsys.readouterr().err
