@@ -45,7 +45,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
         "## Training (local-surface models)",
         tables.markdown_table(
             ["surface", "objects", "steps", "median grasp position error (cm)", "median orientation error (deg)", "final SDF L1"],
-            [[s, m["objects"], m["steps"], m["grasp_pos_err_median_cm"], m["grasp_rot_err_median_deg"], m["final_sdf_loss"]]
+            [[s, m["objects"], m["steps"], m["grasp_pos_err_median_cm"], m["grasp_rot_err_median_deg"], f"{m['final_sdf_loss']:.4f}"]
              for s, m in train.items()]),
         "## Table 1: shape alignment (two-way Chamfer x 1e-3)",
         tables.table1(align),
