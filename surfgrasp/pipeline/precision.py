@@ -27,6 +27,7 @@ from surfgrasp.pipeline.prepare import read_index
 from surfgrasp.pipeline.scan import load_scan, object_seed
 from surfgrasp.pipeline.train import read_grasp
 from surfgrasp.pipeline.transfer import true_yaw
+from surfgrasp.report.paper import TABLE2, TABLE2_YAWS
 from surfgrasp.transfer.baselines import transfer_naive
 from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.ours import transfer_ours
@@ -34,8 +35,6 @@ from surfgrasp.transfer.surface_model import SurfaceModel, load_surface_model
 
 log = logging.getLogger(__name__)
 
-PAPER = {"ours": [0.16, 0.15, 0.16, 0.16, 0.47], "naive": [0.18, None, None, None, 1.00]}
-PAPER_YAWS = [0, 10, 20, 30, 40]
 
 
 def turned(points: np.ndarray, T_W_O: np.ndarray, yaw_rad: float) -> tuple[np.ndarray, np.ndarray]:
@@ -111,7 +110,7 @@ def markdown_table(summary: dict, yaws: list[float]) -> str:
         cells = [summary[m][f"{y:g}"] for y in yaws]
         lines.append(f"| {m} (normalised) | " + " | ".join(f"{c['normalized_err_mean']:.2f} ± {c['normalized_err_std']:.2f}" for c in cells) + " |")
         lines.append(f"| {m} (median cm / deg) | " + " | ".join(f"{c['pos_err_median_cm']:.2f} / {c['rot_err_median_deg']:.1f}" for c in cells) + " |")
-        paper = [PAPER[m][PAPER_YAWS.index(int(y))] if int(y) in PAPER_YAWS else None for y in yaws]
+        paper = [TABLE2[m][TABLE2_YAWS.index(int(y))] if int(y) in TABLE2_YAWS else None for y in yaws]
         lines.append(f"| {m} (paper) | " + " | ".join("-" if v is None else f"{v:.2f}" for v in paper) + " |")
     return "\n".join(lines) + "\n"
 

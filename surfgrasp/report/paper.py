@@ -7,7 +7,7 @@ TABLE1 = {"mugs": (1.5, 17.5), "chairs": (5.8, 20.7), "planes": (7.8, 25.2), "ca
 TABLE2_YAWS = (0, 10, 20, 30, 40)
 TABLE2 = {
     "ours": (0.16, 0.15, 0.16, 0.16, 0.47),
-    "naive": (0.18, None, None, 1.00, 1.00),  # the paper gives 0.18 at 0 deg and 1.00 from 30 deg
+    "naive": (0.18, None, None, None, 1.00),  # the summary gives 0.18 at 0 deg rising to 1.00
 }
 TABLE2_SUCCESS_OURS = "100% up to 30 deg, 81% at 40 deg"
 

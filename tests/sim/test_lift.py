@@ -72,10 +72,9 @@ def _simple_mug_grasps():
 
 
 def _generated_mug_grasps():
-    objects = pytest.importorskip("surfgrasp.objects")
-    if not hasattr(objects, "generate_object"):
-        pytest.skip("surfgrasp.objects.generate_object not available")
-    model = objects.generate_object("mug", 0)
+    from surfgrasp.objects import generate_object
+
+    model = generate_object("mug", 0)
     return model, {k: (g.T_obj_grasp, g.opening_m) for k, g in model.grasps.items()}
 
 
