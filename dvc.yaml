@@ -54,10 +54,9 @@ stages:
       outs:
         - artifacts/models/${item}
         - artifacts/traces/train_${item}.rrd
-        # Kept across runs so an interrupted training resumes; never cached.
-        - artifacts/checkpoints/${item}:
-            persist: true
-            cache: false
+      # artifacts/checkpoints/${item} (resume after an interruption) is scratch, not an
+      # output: a persistent output would keep the stage out of DVC's run cache, which
+      # sweeps rely on to train each model once (docs/sweeps.md).
       metrics:
         - metrics/train_${item}.json:
             cache: false

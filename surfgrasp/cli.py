@@ -166,6 +166,21 @@ def run_transfer_cmd(args) -> int:
 SUBCOMMANDS: list[Callable] = [add_transfer]  # cli_sim appends lift and try
 
 
+def add_sweep(sub) -> None:
+    # Only for --help: `surfgrasp sweep ...` goes to Hydra before argparse sees it (main).
+    sub.add_parser("sweep", add_help=False, help="Hydra multirun over the pipeline (docs/sweeps.md)",
+                   description="surfgrasp sweep [-m] [hydra overrides]: see `surfgrasp sweep --help`.")
+
+
+def _add_compare(sub) -> None:
+    from surfgrasp.sweep.compare import add_compare
+
+    add_compare(sub)
+
+
+SUBCOMMANDS += [add_sweep, _add_compare]
+
+
 def build_parser() -> argparse.ArgumentParser:
     import surfgrasp.cli_sim  # noqa: F401  (registers lift and try)
 
@@ -178,6 +193,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    lead = next((i for i, a in enumerate(argv) if a not in ("-v", "--verbose")), len(argv))
+    if argv[lead : lead + 1] == ["sweep"]:  # Hydra parses its own command line (-m, overrides, --cfg)
+        from surfgrasp.sweep.app import main as sweep_main
+
+        return sweep_main(argv[lead + 1 :])
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)

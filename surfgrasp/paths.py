@@ -81,7 +81,8 @@ class Workspace:
         return self.root / "artifacts" / "models" / surface
 
     def checkpoint_dir(self, surface: str) -> Path:
-        """Training checkpoints (a persistent DVC output, so an interrupted run resumes)."""
+        """Training checkpoints, so an interrupted run resumes: scratch, not a DVC output
+        (keyed by params and data, see pipeline/train.py guard_checkpoints)."""
         return self.root / "artifacts" / "checkpoints" / surface
 
     # -- stages scan, transfer, precision ------------------------------------------
@@ -134,3 +135,9 @@ class Workspace:
 
     def trace_file(self, stage: str) -> Path:
         return self.traces_dir / f"{stage}.rrd"
+
+    # -- sweeps ----------------------------------------------------------------------
+    @property
+    def sweeps_dir(self) -> Path:
+        """artifacts/sweeps/<sweep>/job_<n>/: one `surfgrasp sweep` job's workspace and log."""
+        return self.root / "artifacts" / "sweeps"

@@ -8,29 +8,25 @@ from pathlib import Path
 
 import pytest
 
+from surfgrasp.sweep.workspace import copy_sources
+
 ROOT = Path(__file__).resolve().parents[1]
-# What a fresh clone needs to run stages: config, pipeline definition and entry points.
-PROJECT_FILES = ("dvc.yaml", "params.yaml", "pyproject.toml", ".dvc/config", ".dvcignore")
-PROJECT_DIRS = ("conf", "stages", "surfgrasp")
+
+
+def copy_project(dest: Path) -> Path:
+    """Copy the project's tracked inputs (what a sweep job copies, plus params.yaml) to
+    ``dest`` and make it a git + DVC repo."""
+    copy_sources(ROOT, dest)
+    shutil.copy2(ROOT / "params.yaml", dest / "params.yaml")
+    shutil.copy2(ROOT / ".gitignore", dest / ".gitignore")
+    (dest / ".dvc" / ".gitignore").write_text("/config.local\n/tmp\n/cache\n")
+    subprocess.run(["git", "init", "-q"], cwd=dest, check=True)
+    return dest
 
 
 @pytest.fixture
 def root() -> Path:
     return ROOT
-
-
-def copy_project(dest: Path) -> Path:
-    """Copy the project's tracked inputs to ``dest`` and make it a git + DVC repo."""
-    for name in PROJECT_FILES:
-        src = ROOT / name
-        if src.exists():
-            (dest / name).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, dest / name)
-    for name in PROJECT_DIRS:
-        shutil.copytree(ROOT / name, dest / name, ignore=shutil.ignore_patterns("__pycache__"))
-    (dest / ".dvc" / ".gitignore").write_text("/config.local\n/tmp\n/cache\n")
-    subprocess.run(["git", "init", "-q"], cwd=dest, check=True)
-    return dest
 
 
 @pytest.fixture

@@ -12,6 +12,7 @@ import logging
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
@@ -34,15 +35,20 @@ def validate(cfg: DictConfig, source: str) -> Config:
 
     Raises ConfigError naming ``source`` and the offending key.
     """
+    return typed(Config, cfg, source)
+
+
+def typed(schema: type, node: Any, source: str, prefix: str = "") -> Any:
+    """``node`` merged onto the dataclass ``schema`` and converted to it; ConfigError names
+    ``source`` and the offending key (``prefix`` + its path, e.g. 'sweep.')."""
     try:
-        merged = OmegaConf.merge(OmegaConf.structured(Config), cfg)
-        return OmegaConf.to_object(merged)  # type: ignore[return-value]
+        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), node))
     except ConfigKeyError as err:
-        raise ConfigError(f"{source}: unknown config key '{err.full_key}' ({err.msg})") from err
+        raise ConfigError(f"{source}: unknown config key '{prefix}{err.full_key}' ({err.msg})") from err
     except MissingMandatoryValue as err:
-        raise ConfigError(f"{source}: missing value for '{err.full_key}'") from err
+        raise ConfigError(f"{source}: missing value for '{prefix}{err.full_key}'") from err
     except ValidationError as err:
-        raise ConfigError(f"{source}: bad value for '{err.full_key}': {err.msg}") from err
+        raise ConfigError(f"{source}: bad value for '{prefix}{err.full_key}': {err.msg}") from err
 
 
 def compose_config(overrides: Sequence[str] = (), conf_dir: Path | None = None) -> DictConfig:

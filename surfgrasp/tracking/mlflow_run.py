@@ -19,6 +19,9 @@ from typing import Any
 log = logging.getLogger(__name__)
 
 GROUP_ENV = "SURFGRASP_RUN_GROUP"  # set it to group stages under a parent run yourself
+# Set by `surfgrasp sweep` for the stages of one job: they nest under this existing run,
+# which the job owns (stages never end it).
+PARENT_ENV = "SURFGRASP_PARENT_RUN_ID"
 _DVC_ENV = ("DVC_EXP_NAME", "DVC_EXP_BASELINE_REV", "DVC_ROOT", "DVC_STAGE")
 _PARAM_BATCH = 100  # MLflow's limit of params per log_batch call
 _PARAM_VALUE_MAX = 6000  # MLflow's limit on one param value
@@ -98,7 +101,9 @@ class MlflowRun:
         self.stage = stage
         self.root = root
         self._metrics: list[Any] = []
-        parent = self._parent_run_id()
+        explicit = os.environ.get(PARENT_ENV) or None
+        parent = explicit or self._parent_run_id()
+        self._owns_parent = explicit is None
         tags = {"surfgrasp.stage": stage, "surfgrasp.role": "stage"}
         tags.update(self._common_tags())
         if parent:
@@ -160,17 +165,23 @@ class MlflowRun:
     def end(self, status: str = "FINISHED") -> None:
         self.flush()
         self.client.set_terminated(self.run_id, status)
-        if self.parent_run_id:
+        if self.parent_run_id and self._owns_parent:
             self.client.set_terminated(self.parent_run_id, status)
 
 
 def ensure_experiment(client: Any, name: str, artifact_root: Path) -> str:
-    """Get or create the experiment; tolerate another process creating it first."""
+    """Get or create the experiment; tolerate another process creating it first.
+
+    A local store keeps artifacts in ``artifact_root``; a tracking server chooses its own
+    artifact location (proxied artifacts), which every client can reach through it.
+    """
     found = client.get_experiment_by_name(name)
     if found is not None:
         return found.experiment_id
+    remote = str(client.tracking_uri).startswith(("http://", "https://", "databricks"))
+    location = None if remote else artifact_root.resolve().as_uri()
     try:
-        return client.create_experiment(name, artifact_location=artifact_root.resolve().as_uri())
+        return client.create_experiment(name, artifact_location=location)
     except Exception:  # a concurrent creator won the race; its experiment is the one to use
         found = client.get_experiment_by_name(name)
         if found is None:

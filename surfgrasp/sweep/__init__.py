@@ -1,0 +1,1 @@
+"""Sweeps: Hydra multiruns of the DVC pipeline with a shared, content-addressed cache."""
