@@ -124,10 +124,11 @@ stages:
       - transfer.max_opening_m
       - transfer.precision
       - sim.pregrasp_offset_m
+    # Every output but metrics and plots is cached: DVC's run cache (which sweeps rely on)
+    # skips stages with uncached ordinary outputs.
     outs:
+      - artifacts/precision  # table2.md: Table 2 beside the paper's numbers
       - artifacts/traces/precision.rrd
-      - metrics/precision.md:  # Table 2 beside the paper's numbers
-          cache: false
     metrics:
       - metrics/precision.json:
           cache: false
@@ -195,8 +196,7 @@ stages:
       - sim.success_lift_fraction
       - sim.success_contact_dist_m
     outs:
-      - artifacts/report/report.md:
-          cache: false
+      - artifacts/report/report.md  # cached (run cache); the plots and metrics are in git
       - artifacts/traces/report.rrd
     plots:
       - artifacts/report/success_vs_nocs_yaw.png:

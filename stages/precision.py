@@ -1,4 +1,4 @@
-"""DVC stage `precision`: Table 2 (spatial precision on test mugs) -> metrics/precision.{json,md}."""
+"""DVC stage `precision`: Table 2 (spatial precision on test mugs) -> metrics/, artifacts/precision/."""
 
 from surfgrasp.pipeline.precision import run_precision
 from surfgrasp.pipeline.session import stage_session

@@ -184,7 +184,8 @@ SUBCOMMANDS += [add_sweep, _add_compare]
 def build_parser() -> argparse.ArgumentParser:
     import surfgrasp.cli_sim  # noqa: F401  (registers lift and try)
 
-    parser = argparse.ArgumentParser(prog="surfgrasp", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="surfgrasp", description="Grasp transfer with self-aligning local-surface models: one object, sweeps, runs.")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
     sub = parser.add_subparsers(dest="command", required=True)
     for add in SUBCOMMANDS:

@@ -105,8 +105,8 @@ class Workspace:
 
     @property
     def precision_table(self) -> Path:
-        """metrics/precision.md: Table 2 beside the paper's numbers."""
-        return self.root / "metrics" / "precision.md"
+        """artifacts/precision/table2.md: Table 2 beside the paper's numbers."""
+        return self.root / "artifacts" / "precision" / "table2.md"
 
     # -- stage align ---------------------------------------------------------------
     @property

@@ -188,3 +188,18 @@ def test_cluster_configs_compose(monkeypatch):
     pipeline, text, _ = split_config(OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"]), "test")
     assert pipeline.tracking.tracking_uri == "http://mlflow-host:5000"
     assert "mlflow-host" in text
+
+
+def test_every_stage_can_use_the_run_cache():
+    """DVC leaves a stage out of its run cache when an ordinary output is uncached or
+    persistent (dvc/stage/__init__.py, dvc/stage/cache.py); sweeps would then rerun it."""
+    import yaml
+
+    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    assert stages
+    for name, stage in stages.items():
+        stage = stage.get("do", stage)
+        for out in stage.get("outs", []):
+            if isinstance(out, dict):
+                ((path, opts),) = out.items()
+                assert opts.get("cache", True) and not opts.get("persist", False), f"{name}: {path}"
