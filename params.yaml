@@ -423,6 +423,8 @@ sim:
 transfer:
   seed: 0
   candidates:
+    pattern: ring
+    surface_band_m: 0.01
     count: 12
     yaw_step_deg: 30.0
     yaw_offset_deg: 0.0
@@ -435,6 +437,8 @@ transfer:
     n_free: 128
     n_free_pool: 8192
     bbox_pad: 0.1
+    n_free_ball: 1024
+    free_ball_factor: 1.5
     reselect_every: 10
     sphere_radius: 0.5
     clamp_delta: 0.5
@@ -466,6 +470,7 @@ transfer:
       families:
       - bag
       surface: handle
+      pattern: top
     bowls-rim:
       families:
       - bowl
@@ -482,6 +487,7 @@ transfer:
       families:
       - box
       surface: cylinder
+      pattern: side
     cans-cylinder:
       families:
       - can

@@ -1,6 +1,8 @@
 # Grasp transfer (surfgrasp/transfer/config.py documents every field).
 seed: 0
 candidates:
+  pattern: ring        # the demo frame around the vertical axis; rows may choose side / top (candidates.py)
+  surface_band_m: 0.01
   count: 12            # paper: 12 candidate frames ...
   yaw_step_deg: 30.0   # ... 30 deg apart around the object
   yaw_offset_deg: 0.0
@@ -13,6 +15,8 @@ fit:
   n_free: 128
   n_free_pool: 8192
   bbox_pad: 0.1
+  n_free_ball: 1024    # free-space points in each candidate's own ball: a sphere over empty space is not free of charge
+  free_ball_factor: 1.5
   reselect_every: 10
   sphere_radius: 0.5
   clamp_delta: 0.5
@@ -34,11 +38,11 @@ trace_surface_points: 600
 rows:
   mugs-handle: {families: [mug], surface: handle}
   mugs-rim: {families: [mug], surface: rim}
-  bags-handle: {families: [bag], surface: handle}
+  bags-handle: {families: [bag], surface: handle, pattern: top}  # the strap apex is the bag's top
   bowls-rim: {families: [bowl], surface: rim}
   headphones-rim: {families: [headphones], surface: rim}
   bottles-cylinder: {families: [bottle], surface: cylinder}
-  boxes-cylinder: {families: [box], surface: cylinder}
+  boxes-cylinder: {families: [box], surface: cylinder, pattern: side}  # slide to the demo depth behind the near face
   cans-cylinder: {families: [can], surface: cylinder}
 opening:  # read off the cloud for every method (surfgrasp/transfer/opening.py)
   from_cloud: true

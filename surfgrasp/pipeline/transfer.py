@@ -20,7 +20,7 @@ from surfgrasp.paths import Workspace
 from surfgrasp.pipeline.prepare import read_index
 from surfgrasp.pipeline.scan import ScanRecord, load_scan, object_seed
 from surfgrasp.transfer.baselines import transfer_naive, transfer_nocs
-from surfgrasp.transfer.config import RowSpec, TransferConfig
+from surfgrasp.transfer.config import RowSpec, TransferConfig, row_config
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import transfer_ours
 from surfgrasp.transfer.result import GraspResult
@@ -110,7 +110,7 @@ def run_transfer(cfg: Config, ws: Workspace, trace, progress: bool = True) -> di
             entity = f"world/transfer/{row}/{name}"
             tracer = partial(FitTracer, trace, entity, sm, surface_A_units=surf_pts[spec.surface])
             seed = object_seed(tc.seed, f"{row}/{name}")
-            results = transfer_all_methods(sm, rec, tc, seed, cfg.sim.pregrasp_offset_m, tracer)
+            results = transfer_all_methods(sm, rec, row_config(tc, spec), seed, cfg.sim.pregrasp_offset_m, tracer)
             trace_object(trace, entity, rec, results, i)
             records += [grasp_record(row, name, rec, seed, r) for r in results]
     ws.transfer_dir.mkdir(parents=True, exist_ok=True)

@@ -43,6 +43,14 @@ class FitConfig:
     """Uniform points drawn once in the padded bounding box of the cloud."""
     bbox_pad: float = 0.1
     """Padding of the cloud's bounding box for the uniform points."""
+    n_free_ball: int = 0
+    """Uniform points drawn once in a ball around each candidate's initial origin (the same
+    points in every candidate's frame), added to that candidate's free-space pool. The
+    bounding-box pool leaves a sphere that reaches out of the cloud's box nearly empty of
+    free points, so a model surface hallucinated there costs nothing and a candidate over
+    empty space can win with a low error (0: bounding-box pool only)."""
+    free_ball_factor: float = 1.5
+    """Radius of that ball relative to ``sphere_radius`` (room for the sphere to move)."""
     reselect_every: int = 10
     """Steps between re-picking each candidate's points in its current sphere (0: once)."""
     sphere_radius: float = 0.5
@@ -147,6 +155,22 @@ def _free_pool(cloud: np.ndarray, cfg: FitConfig, generator: torch.Generator) ->
     return torch.tensor(pts, dtype=torch.float32), torch.tensor(dist, dtype=torch.float32)
 
 
+def _free_ball(T_C0_C: Tensor, cloud: np.ndarray, cfg: FitConfig,
+               generator: torch.Generator) -> tuple[Tensor, Tensor]:
+    """Points (K, B, 3) uniform in a ball around each candidate's origin, in its own frame C,
+    and their unsigned distance (K, B) to the cloud (M, 3) given in C0."""
+    B, K = cfg.n_free_ball, T_C0_C.shape[0]
+    u = torch.randn(B, 3, generator=generator)
+    r = cfg.free_ball_factor * cfg.sphere_radius * torch.rand(B, 1, generator=generator) ** (1 / 3)
+    ball_C = (u / u.norm(dim=1, keepdim=True).clamp_min(1e-9) * r).to(T_C0_C)
+    ball_C0 = transform_points(T_C0_C, ball_C.expand(K, -1, 3))
+    # Targets are clamped at clamp_delta anyway; the bound keeps the search short for
+    # points deep inside a hollow scan (a bag's body), which otherwise dominate the cost.
+    dist = cKDTree(cloud).query(ball_C0.reshape(-1, 3).cpu().double().numpy(), distance_upper_bound=cfg.clamp_delta)[0]
+    dist = np.minimum(dist, cfg.clamp_delta)
+    return ball_C.expand(K, -1, 3), torch.tensor(dist, dtype=torch.float32, device=T_C0_C.device).reshape(K, B)
+
+
 def _pick_inside(pts_C: Tensor, H: Tensor, priority: Tensor, n: int, radius: float) -> Tensor:
     """Indices (K, n) of a random subset of the points (K, P, 3) inside the sphere under H.
 
@@ -193,6 +217,14 @@ def _regularisers(c: _Candidates, cfg: FitConfig) -> Tensor:
     trans = torch.relu(c.beta[:, 3:].norm(dim=-1) - cfg.trans_margin) ** 2
     scale = ((c.scale - 1.0) ** 2).sum(1)
     return cfg.w_code * code + cfg.w_trans * trans + cfg.w_scale * scale
+
+
+def _prune_rank(per_cand: Tensor, n_in: Tensor, cfg: FitConfig) -> Tensor:
+    """(K,) pruning keys: the loss, but +inf where the sphere holds fewer than ``min_inside``
+    samples. A sphere over empty space averages its L1 over a few free-space points and
+    scores low, yet such a candidate is rejected at the end anyway; ranked by the raw loss
+    it would push the candidates that sit on the surface out of the batch."""
+    return torch.where(n_in >= cfg.min_inside, per_cand, torch.full_like(per_cand, float("inf")))
 
 
 SnapshotFn = Callable[[int, Tensor, Tensor], None]
@@ -254,10 +286,14 @@ def fit_candidates(model: LocalSurfaceModel, cloud: np.ndarray | Tensor, T_C0_C:
     T_C_C0 = torch.linalg.inv(T)
     surf_C = transform_points(T_C_C0, torch.tensor(cloud_np, dtype=torch.float32, device=device).expand(K, -1, 3))
     free_C = transform_points(T_C_C0, free.to(device).expand(K, -1, 3))
+    free_d = free_d.to(device).expand(K, -1)
+    if cfg.n_free_ball > 0:
+        ball_C, ball_d = _free_ball(T, cloud_np, cfg, generator)
+        free_C, free_d = torch.cat((free_C, ball_C), 1), torch.cat((free_d, ball_d), 1)
     s0 = torch.ones(K, 3) if scale0 is None else torch.as_tensor(scale0, dtype=torch.float32)
     c = _Candidates(K, model.cfg.code_dim, s0.to(device), cfg.fix_scale).to(device)
     opt = torch.optim.Adam([q for q in c.parameters() if q.requires_grad], lr=cfg.lr)
-    b = _Batch(c, opt, torch.arange(K, device=device), surf_C, free_C, free_d.to(device).expand(K, -1))
+    b = _Batch(c, opt, torch.arange(K, device=device), surf_C, free_C, free_d)
     final = _Final(c)
     model.eval()
 
@@ -269,13 +305,13 @@ def fit_candidates(model: LocalSurfaceModel, cloud: np.ndarray | Tensor, T_C0_C:
                 pts, target = _pick_samples(b, prio_s, prio_f, cfg)
             if on_snapshot is not None and snapshot_every > 0 and step % snapshot_every == 0:
                 on_snapshot(step, *final.snapshot(b))
-            l1, _ = _per_candidate_l1(model, b.c, pts, target, cfg)
+            l1, n_in = _per_candidate_l1(model, b.c, pts, target, cfg)
             per_cand = cfg.w_sdf * l1 + _regularisers(b.c, cfg)
             b.opt.zero_grad(set_to_none=True)
             per_cand.sum().backward()
             b.opt.step()
             if cfg.prune_after > 0 and step + 1 == cfg.prune_after and cfg.prune_keep < len(b.idx):
-                keep = per_cand.detach().topk(cfg.prune_keep, largest=False).indices
+                keep = _prune_rank(per_cand.detach(), n_in, cfg).topk(cfg.prune_keep, largest=False).indices
                 final.store(b)
                 b = b.subset(keep, cfg)
                 pts, target = pts[keep], target[keep]

@@ -1,9 +1,21 @@
-"""Candidate frames around an object from the demonstrated object-level grasp location.
+"""Candidate frames on a cloud from the demonstrated object-level grasp location.
 
-The demonstration T_O_D sits at some height above the anchor's table plane and some
-horizontal offset from the vertical axis through the anchor's centroid. Candidates put the
-same frame at the same (size-scaled) height and offset around the new cloud's vertical
-axis, turned about it by yaw angles (paper: 12 at 30 deg): the object's yaw is unknown.
+Two patterns (``CandidateConfig.pattern``; a Table 3 row may choose its own):
+
+- ``ring``: the demonstration T_O_D sits at some height above the anchor's table plane and
+  some horizontal offset from the vertical axis through the anchor's centroid. Candidates
+  put the same frame at the same (size-scaled) height and offset around the new cloud's
+  vertical axis, turned about it by yaw angles (paper: 12 at 30 deg): the object's yaw is
+  unknown.
+- ``side``: the ring, each candidate then slid along its approach so that its origin lies
+  as far behind the first material on its approach line as the demo's origin lies behind
+  the anchor's surface (at most half the material's depth along the line). On an object
+  much longer than the anchor (a 20 cm box for a model demonstrated on a 2.6 cm cylinder)
+  the centroid is far from any graspable end; the surface is not.
+- ``top``: for categories whose grasped part is the object's top (a bag's strap apex), the
+  demo frame is turned so the hand approaches straight down, put at the cloud's highest
+  point (as deep below it as the demo's origin lies behind the anchor's surface) and turned
+  about the vertical by the same yaw angles.
 """
 
 from __future__ import annotations
@@ -11,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from surfgrasp.geometry.transforms import yaw_T
-from surfgrasp.transfer.cloud import CloudFeatures
+from surfgrasp.transfer.cloud import CloudFeatures, cloud_features
 from surfgrasp.transfer.config import CandidateConfig
 
 
@@ -46,6 +58,100 @@ def ring_candidates(T_O_D: np.ndarray, anchor: CloudFeatures | None, cloud: Clou
     base = np.eye(4)
     base[:2, 3], base[2, 3] = cloud.centroid_xy, cloud.bottom_z
     return np.stack([base @ yaw_T(a) @ T_Ohat_C for a in yaw_angles(cfg)])
+
+
+def minimal_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation (3, 3) that turns direction ``a`` (3,) into ``b`` (3,)."""
+    a, b = np.asarray(a, float) / np.linalg.norm(a), np.asarray(b, float) / np.linalg.norm(b)
+    v, c = np.cross(a, b), float(a @ b)
+    if c < -1.0 + 1e-9:  # opposite: half turn about any axis normal to a
+        n = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+        n /= np.linalg.norm(n)
+        return 2.0 * np.outer(n, n) - np.eye(3)
+    V = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return np.eye(3) + V + V @ V / (1.0 + c)
+
+
+def approach_direction(T_O_D: np.ndarray, T_A_G: np.ndarray) -> np.ndarray:
+    """(3,) unit approach (+z of G) of the demonstrated grasp, in O (A = D)."""
+    z = (np.asarray(T_O_D, float) @ np.asarray(T_A_G, float))[:3, 2]
+    return z / np.linalg.norm(z)
+
+
+def demo_depth(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor_points: np.ndarray | None, radius_m: float) -> float:
+    """How far [m] the demo origin lies behind the first material on its approach: the
+    farthest anchor surface point before the origin within ``radius_m`` of the approach
+    line (0 when the anchor is unknown or nothing lies there)."""
+    if anchor_points is None:
+        return 0.0
+    a, o = approach_direction(T_O_D, T_A_G), np.asarray(T_O_D, float)[:3, 3]
+    d = np.asarray(anchor_points, float) - o
+    along = d @ a
+    off_axis = np.linalg.norm(d - along[:, None] * a, axis=1)
+    before = (along < 0) & (off_axis <= radius_m)
+    return float(-along[before].min()) if before.any() else 0.0
+
+
+def top_point(cloud_W: np.ndarray, band_m: float) -> np.ndarray:
+    """(3,) the cloud's highest point: x, y the mean of the points within ``band_m`` of the
+    top (robust to one noisy point), z the top."""
+    z = cloud_W[:, 2]
+    top = z.max()
+    return np.append(cloud_W[z >= top - band_m, :2].mean(0), top)
+
+
+def top_candidates(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor_points: np.ndarray | None,
+                   cloud_W: np.ndarray, cfg: CandidateConfig) -> np.ndarray:
+    """Candidate frames T_W_C (K, 4, 4) in metres: the demo frame approaching straight down
+    at the cloud's highest point, turned about the vertical by the candidate yaws."""
+    R_down = minimal_rotation(approach_direction(T_O_D, T_A_G), [0.0, 0.0, -1.0]) @ np.asarray(T_O_D, float)[:3, :3]
+    origin = top_point(cloud_W, cfg.surface_band_m)
+    origin[2] -= demo_depth(T_O_D, T_A_G, anchor_points, cfg.surface_band_m)
+    T_C = np.eye(4)
+    T_C[:3, :3] = R_down
+    base = np.eye(4)
+    base[:3, 3] = origin
+    return np.stack([base @ yaw_T(a) @ T_C for a in yaw_angles(cfg)])
+
+
+def material_on_line(cloud_W: np.ndarray, origin: np.ndarray, direction: np.ndarray,
+                     radius_m: float) -> tuple[float, float] | None:
+    """(first, last) positions [m] along ``direction`` from ``origin`` of the cloud points
+    within ``radius_m`` of that line; None when no point lies there."""
+    d = cloud_W - origin
+    along = d @ direction
+    near = np.linalg.norm(d - along[:, None] * direction, axis=1) <= radius_m
+    return (float(along[near].min()), float(along[near].max())) if near.any() else None
+
+
+def side_candidates(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor: CloudFeatures | None,
+                    anchor_points: np.ndarray | None, cloud_W: np.ndarray, cfg: CandidateConfig) -> np.ndarray:
+    """Candidate frames T_W_C (K, 4, 4) [m]: the ring, each slid along its approach to the
+    demo's depth behind the first material met (unchanged where its line meets none)."""
+    T = ring_candidates(T_O_D, anchor, cloud_features(cloud_W, cfg.size_quantile), cfg)
+    depth = demo_depth(T_O_D, T_A_G, anchor_points, cfg.surface_band_m)
+    for T_k in T:
+        a = (T_k @ np.asarray(T_A_G, float))[:3, 2]
+        span = material_on_line(cloud_W, T_k[:3, 3], a, cfg.surface_band_m)
+        if span is not None:
+            first, last = span
+            T_k[:3, 3] += (first + min(depth, 0.5 * (last - first))) * a
+    return T
+
+
+PATTERNS = ("ring", "side", "top")
+
+
+def candidate_frames(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor: CloudFeatures | None,
+                     anchor_points: np.ndarray | None, cloud_W: np.ndarray, cfg: CandidateConfig) -> np.ndarray:
+    """Candidate frames T_W_C (K, 4, 4) [m] of the configured pattern on a cloud (N, 3) in W."""
+    if cfg.pattern == "ring":
+        return ring_candidates(T_O_D, anchor, cloud_features(cloud_W, cfg.size_quantile), cfg)
+    if cfg.pattern == "side":
+        return side_candidates(T_O_D, T_A_G, anchor, anchor_points, cloud_W, cfg)
+    if cfg.pattern == "top":
+        return top_candidates(T_O_D, T_A_G, anchor_points, cloud_W, cfg)
+    raise ValueError(f"unknown candidate pattern '{cfg.pattern}' (expected one of {PATTERNS})")
 
 
 def metres_to_units(T: np.ndarray, metres_per_unit: float) -> np.ndarray:

@@ -6,7 +6,8 @@ name says ``_deg``. Values live in conf/transfer/; these dataclasses only give t
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Optional
 
 from omegaconf import MISSING
 
@@ -20,12 +21,15 @@ class RowSpec:
 
     families: list[str] = MISSING
     surface: str = MISSING  # handle, rim or cylinder
+    pattern: Optional[str] = None  # candidate pattern of this row ("ring", "side", "top"); None: transfer.candidates.pattern
 
 
 @dataclass
 class CandidateConfig:
     """Candidate frames around the object from the demonstrated object-level grasp location."""
 
+    pattern: str = "ring"  # "ring", "side" or "top" (surfgrasp/transfer/candidates.py explains each)
+    surface_band_m: float = 0.01  # "side"/"top": radius of an approach line that meets material; depth of the top band
     count: int = 12  # candidates on the ring (paper: 12)
     yaw_step_deg: float = 30.0  # yaw between neighbours (paper: 30 deg)
     yaw_offset_deg: float = 0.0  # yaw of the first candidate relative to the world's +x
@@ -68,3 +72,10 @@ class TransferConfig:
     opening: OpeningConfig = field(default_factory=OpeningConfig)
     nocs: NocsConfig = field(default_factory=NocsConfig)
     precision: PrecisionConfig = field(default_factory=PrecisionConfig)
+
+
+def row_config(cfg: TransferConfig, row: RowSpec) -> TransferConfig:
+    """The transfer config of one Table 3 row: its own candidate pattern, if it sets one."""
+    if row.pattern is None:
+        return cfg
+    return replace(cfg, candidates=replace(cfg.candidates, pattern=row.pattern))

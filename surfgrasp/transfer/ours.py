@@ -1,4 +1,4 @@
-"""Our transfer: fit the frozen surface model from ring candidates, keep the best fit.
+"""Our transfer: fit the frozen surface model from candidate frames, keep the best fit.
 
 i T_W_G = i T_W_Cj i T_Cj_A T_A_G, with the similarity T_Cj_A = inv(H_A_Cj) reduced to its
 rigid part so the gripper's axes stay orthonormal; the fitted scale sets the opening.
@@ -14,8 +14,7 @@ import torch
 
 from surfgrasp.geometry.grasp import rigid_part, units_to_metres
 from surfgrasp.training.fitting import FitResult, SnapshotFn, fit_candidates
-from surfgrasp.transfer.candidates import metres_to_units, ring_candidates
-from surfgrasp.transfer.cloud import cloud_features
+from surfgrasp.transfer.candidates import candidate_frames, metres_to_units
 from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.result import GraspResult, pregrasp
@@ -43,8 +42,7 @@ def transfer_ours(sm: SurfaceModel, cloud_W: np.ndarray, cfg: TransferConfig, ge
     ``snapshot_every`` fitting steps (trace drawing; not timed separately).
     """
     t0 = time.perf_counter()
-    T_W_C = ring_candidates(sm.T_O_D, sm.anchor_features, cloud_features(cloud_W, cfg.candidates.size_quantile),
-                            cfg.candidates)
+    T_W_C = candidate_frames(sm.T_O_D, sm.T_A_G, sm.anchor_features, sm.anchor_points, cloud_W, cfg.candidates)
     mpu = sm.metres_per_unit
     T_units = torch.tensor(metres_to_units(T_W_C, mpu), dtype=torch.float32)
     on_snapshot = tracer(T_W_C) if tracer is not None else None

@@ -91,3 +91,26 @@ def test_perturbation_config():
     assert torch.allclose(T[6:], T[:6] @ flip)
     T0, s0 = perturb_candidates(base, PerturbConfig(), torch.Generator())
     assert torch.equal(T0, base) and torch.all(s0 == 1)
+
+
+def test_free_ball_points_lie_around_each_candidate_with_clamped_distances():
+    from surfgrasp.training.fitting import _free_ball
+
+    cloud = np.random.default_rng(0).uniform(-0.3, 0.3, (500, 3))
+    T = torch.eye(4).repeat(2, 1, 1)
+    T[1, :3, 3] = torch.tensor([3.0, 0.0, 0.0])  # far from the cloud: every distance clamped
+    cfg = FitConfig(n_free_ball=200, free_ball_factor=1.5, sphere_radius=0.5, clamp_delta=0.5)
+    ball_C, d = _free_ball(T, cloud, cfg, torch.Generator().manual_seed(0))
+    assert ball_C.shape == (2, 200, 3) and d.shape == (2, 200)
+    assert torch.all(ball_C.norm(dim=-1) <= 0.75 + 1e-6)  # in each candidate's own frame
+    brute = np.linalg.norm(ball_C[0].numpy()[:, None] - cloud[None], axis=-1).min(1)
+    np.testing.assert_allclose(d[0].numpy(), np.minimum(brute, 0.5), atol=1e-5)
+    assert torch.all(d[1] == 0.5)
+
+
+def test_pruning_never_keeps_a_sphere_over_empty_space():
+    from surfgrasp.training.fitting import _prune_rank
+
+    loss = torch.tensor([5.0, 1.0, 3.0])  # candidate 1 scores best on 10 samples only
+    rank = _prune_rank(loss, torch.tensor([256.0, 10.0, 200.0]), FitConfig(min_inside=32))
+    assert rank.topk(2, largest=False).indices.tolist() == [2, 0]

@@ -1,0 +1,112 @@
+"""Candidate patterns (ring / side / top) on synthetic clouds: where the candidates start."""
+
+import numpy as np
+import pytest
+
+from surfgrasp.geometry.transforms import yaw_T
+from surfgrasp.transfer.candidates import (approach_direction, candidate_frames, demo_depth, minimal_rotation,
+                                           ring_candidates, top_point)
+from surfgrasp.transfer.cloud import cloud_features
+from surfgrasp.transfer.config import CandidateConfig, RowSpec, TransferConfig, row_config
+
+# The mug-handle demo of conf (artifacts/models/handle/demo.json): the hand approaches along
+# -x of O onto a vertical bar 7.6 cm out, closing along y.
+HANDLE_DEMO = np.array([[0.0, 0, -1, 0.076], [0, 1, 0, 0], [1, 0, 0, 0.046], [0, 0, 0, 1]])
+BAR_HALF_THICKNESS = 0.005
+
+
+def handle_anchor(rng) -> np.ndarray:
+    """Points of a vertical bar (the anchor's handle) around the demo origin."""
+    n = 2000
+    return np.c_[rng.uniform(0.076 - BAR_HALF_THICKNESS, 0.076 + BAR_HALF_THICKNESS, n),
+                 rng.uniform(-0.006, 0.006, n), rng.uniform(0.02, 0.07, n)]
+
+
+def synthetic_bag(rng, yaw: float, centre=(0.1, -0.2)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(cloud (N, 3), strap apex (3,), strap direction (3,)) of a box body 25 x 10 x 20 cm
+    with a half-elliptic strap (9 cm rise, 7 cm half span) in its xz plane, turned by yaw."""
+    body = rng.uniform([-0.125, -0.05, 0.0], [0.125, 0.05, 0.20], (6000, 3))
+    t = rng.uniform(0.0, np.pi, 1500)
+    strap = np.c_[0.07 * np.cos(t), rng.uniform(-0.012, 0.012, t.size), 0.19 + 0.10 * np.sin(t)]
+    pts = np.vstack([body, strap])
+    T = yaw_T(yaw)
+    T[:2, 3] = centre
+    return pts @ T[:3, :3].T + T[:3, 3], T[:3, :3] @ [0, 0, 0.29] + T[:3, 3], T[:3, :3] @ [1.0, 0, 0]
+
+
+def test_minimal_rotation_turns_a_into_b():
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        a, b = rng.normal(size=3), rng.normal(size=3)
+        R = minimal_rotation(a, b)
+        np.testing.assert_allclose(R @ (a / np.linalg.norm(a)), b / np.linalg.norm(b), atol=1e-9)
+        np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-9)
+        assert np.linalg.det(R) == pytest.approx(1.0)
+    R = minimal_rotation([1.0, 0, 0], [-1.0, 0, 0])  # opposite directions
+    np.testing.assert_allclose(R @ [1.0, 0, 0], [-1.0, 0, 0], atol=1e-12)
+    assert np.linalg.det(R) == pytest.approx(1.0)
+
+
+def test_demo_depth_is_the_material_before_the_origin():
+    pts = handle_anchor(np.random.default_rng(1))
+    np.testing.assert_allclose(approach_direction(HANDLE_DEMO, np.eye(4)), [-1.0, 0, 0])
+    assert demo_depth(HANDLE_DEMO, np.eye(4), pts, 0.01) == pytest.approx(BAR_HALF_THICKNESS, abs=5e-4)
+    assert demo_depth(HANDLE_DEMO, np.eye(4), None, 0.01) == 0.0
+
+
+@pytest.mark.parametrize("yaw_deg", [0.0, 47.0, 130.0])
+def test_top_pattern_starts_at_a_bags_strap_apex(yaw_deg):
+    rng = np.random.default_rng(2)
+    cloud, apex, strap_dir = synthetic_bag(rng, np.radians(yaw_deg))
+    cfg = CandidateConfig(pattern="top")
+    T = candidate_frames(HANDLE_DEMO, np.eye(4), None, handle_anchor(rng), cloud, cfg)
+    assert T.shape == (12, 4, 4)
+    for T_k in T:  # every candidate approaches straight down onto the apex
+        np.testing.assert_allclose(T_k[:3, 2], [0.0, 0.0, -1.0], atol=1e-9)
+        assert np.linalg.norm(T_k[:3, 3] - apex) < 0.01
+    # The demo's bar axis (x of D) lies along the strap for the best-yawed candidate (30 deg steps).
+    off = [np.degrees(np.arccos(min(1.0, abs(T_k[:3, 0] @ strap_dir)))) for T_k in T]
+    assert min(off) <= 15.0 + 1e-6
+
+
+def test_top_point_ignores_a_single_high_outlier_in_xy():
+    pts = np.r_[np.c_[np.zeros(100), np.zeros(100), np.full(100, 0.3)], [[0.05, 0.0, 0.305]]]
+    p = top_point(pts, 0.01)
+    assert p[2] == pytest.approx(0.305) and abs(p[0]) < 0.001
+
+
+def test_side_pattern_slides_candidates_to_the_surface_of_a_long_box():
+    """A 20 x 5 x 15 cm box and a cylinder demo on the axis of a 2.6 cm anchor: the ring puts
+    every candidate at the box centre, 10 cm behind the near face; side puts the ones
+    approaching along the length 1.3 cm behind it (the anchor's radius)."""
+    rng = np.random.default_rng(3)
+    box = rng.uniform([-0.10, -0.025, 0.0], [0.10, 0.025, 0.15], (20000, 3))
+    demo = np.array([[0.0, 0, 1, 0], [0, 1, 0, 0], [-1, 0, 0, 0.06], [0, 0, 0, 1]])  # approach +x, close y
+    t = rng.uniform(0, 2 * np.pi, 3000)
+    anchor = np.c_[0.013 * np.cos(t), 0.013 * np.sin(t), rng.uniform(0, 0.15, t.size)]
+    af = cloud_features(anchor)
+    ring = candidate_frames(demo, np.eye(4), af, anchor, box, CandidateConfig(pattern="ring"))
+    side = candidate_frames(demo, np.eye(4), af, anchor, box, CandidateConfig(pattern="side"))
+    np.testing.assert_allclose(ring[0][:2, 3], box[:, :2].mean(0), atol=0.005)  # the anchor centroid is on its axis
+    for k, (depth_m, T_k) in enumerate([(0.1 - 0.013, side[0]), (0.1 - 0.013, side[6])]):
+        assert np.linalg.norm(T_k[:3, 3] - ring[6 * k][:3, 3]) == pytest.approx(depth_m, abs=0.003)
+        np.testing.assert_allclose(T_k[:3, :3], ring[6 * k][:3, :3])  # slid, not turned
+    # Approaching across the 5 cm width (along +y at yaw 90 deg): 1.3 cm behind that face.
+    assert side[3][1, 3] == pytest.approx(-0.025 + 0.013, abs=0.002)
+    thin = candidate_frames(demo, np.eye(4), af, anchor, box * [1, 0.4, 1], CandidateConfig(pattern="side"))
+    assert thin[3][1, 3] == pytest.approx(0.0, abs=0.002)  # 2 cm of material: no deeper than its middle
+
+
+def test_ring_is_the_default_and_rows_choose_their_own_pattern():
+    cfg = TransferConfig(seed=0)
+    assert cfg.candidates.pattern == "ring"
+    assert row_config(cfg, RowSpec(families=["mug"], surface="handle")) is cfg
+    bag = row_config(cfg, RowSpec(families=["bag"], surface="handle", pattern="top"))
+    assert bag.candidates.pattern == "top" and cfg.candidates.pattern == "ring"
+    f = cloud_features(handle_anchor(np.random.default_rng(4)))
+    with pytest.raises(ValueError, match="unknown candidate pattern"):
+        candidate_frames(HANDLE_DEMO, np.eye(4), f, None, np.zeros((20, 3)), CandidateConfig(pattern="spiral"))
+    np.testing.assert_allclose(candidate_frames(HANDLE_DEMO, np.eye(4), f, None, handle_anchor(np.random.default_rng(4)),
+                                                CandidateConfig()),
+                               ring_candidates(HANDLE_DEMO, f, cloud_features(handle_anchor(np.random.default_rng(4))),
+                                               CandidateConfig()))
