@@ -21,6 +21,6 @@ TABLE3_OURS = {
     "bottles-cylinder": (94, 0.59, 35),
 }
 TABLE3_NOCS_NOTE = (
-    "NOCS with 0 deg yaw error is about as good as ours; with 20/40/60/80 deg error it degrades, "
+    "Paper: NOCS with 0 deg yaw error is about as good as ours; with 20/40/60/80 deg error it degrades, "
     "worst on non-symmetric objects (mug handles fail from 20 deg on)."
 )
