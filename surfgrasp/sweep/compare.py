@@ -52,13 +52,15 @@ def _row(run: Any) -> RunRow:
 
 def find_sweep(client: Any, experiment_ids: list[str], sweep: str | None) -> Any:
     """The sweep's parent run: by run id, by sweep id (its directory name), or the latest."""
+    from mlflow.exceptions import MlflowException
+
     if sweep:
         try:
             run = client.get_run(sweep)
-            if run.data.tags.get("surfgrasp.role") == "sweep":
-                return run
-        except Exception:  # not a run id: look it up as a sweep id
-            pass
+        except MlflowException:  # not a run id: look it up as a sweep id below
+            run = None
+        if run is not None and run.data.tags.get("surfgrasp.role") == "sweep":
+            return run
         filt = f"tags.`surfgrasp.role` = 'sweep' and tags.`surfgrasp.sweep` = '{sweep}'"
     else:
         filt = "tags.`surfgrasp.role` = 'sweep'"
@@ -83,11 +85,13 @@ def sweep_runs(client: Any, experiment_ids: list[str], parent: Any) -> list[RunR
 
 
 def named_runs(client: Any, run_ids: Sequence[str]) -> list[RunRow]:
+    from mlflow.exceptions import MlflowException
+
     rows = []
     for run_id in run_ids:
         try:
             rows.append(_row(client.get_run(run_id)))
-        except Exception as err:
+        except MlflowException as err:
             raise CompareError(f"run {run_id}: not found in the tracking store ({err.__class__.__name__})") from err
     return rows
 

@@ -124,9 +124,8 @@ class _JobRun:
         self.client = MlflowClient(tracking_uri=self.uri)
         experiment_id = ensure_experiment(self.client, cfg.tracking.experiment, root / "mlartifacts")
         tags = {"surfgrasp.role": "job", "surfgrasp.job": str(num), "surfgrasp.overrides": " ".join(overrides)}
-        for key in ("DVC_EXP_NAME",):
-            if os.environ.get(key):
-                tags["dvc.exp_name"] = os.environ[key]
+        if os.environ.get("DVC_EXP_NAME"):
+            tags["dvc.exp_name"] = os.environ["DVC_EXP_NAME"]
         if sweep:
             tags["surfgrasp.sweep"] = sweep["sweep_id"]
             tags["mlflow.parentRunId"] = sweep["parent_run_id"]
