@@ -42,7 +42,7 @@ def mlflow_server(tmp_path):
                 with urllib.request.urlopen(f"{url}/health", timeout=2) as r:
                     if r.status == 200:
                         break
-            except OSError:
+            except OSError:  # not listening yet; the deadline below ends the wait
                 pass
             if proc.poll() is not None or time.time() > deadline:
                 raise RuntimeError("mlflow server did not start:\n" + (tmp_path / "server.log").read_text()[-3000:])

@@ -1,6 +1,6 @@
 """Candidate frames on a cloud from the demonstrated object-level grasp location.
 
-Two patterns (``CandidateConfig.pattern``; a Table 3 row may choose its own):
+Three patterns (``CandidateConfig.pattern``; a Table 3 row may choose its own):
 
 - ``ring``: the demonstration T_O_D sits at some height above the anchor's table plane and
   some horizontal offset from the vertical axis through the anchor's centroid. Candidates
