@@ -195,6 +195,7 @@ stages:
       - sim.hold_s
       - sim.success_lift_fraction
       - sim.success_contact_dist_m
+      - transfer.opening.surfaces
     outs:
       - artifacts/report/report.md  # cached (run cache); the plots and metrics are in git
       - artifacts/traces/report.rrd

@@ -475,10 +475,16 @@ transfer:
       families:
       - bowl
       surface: rim
+      fit:
+        sphere_radius: 0.25
     headphones-rim:
       families:
       - headphones
       surface: rim
+      pattern: radial
+      fit:
+        sphere_radius: 0.25
+        prune_keep: 6
     bottles-cylinder:
       families:
       - bottle
@@ -493,7 +499,8 @@ transfer:
       - can
       surface: cylinder
   opening:
-    from_cloud: true
+    surfaces:
+    - cylinder
     clearance_m: 0.007
     finger_half_width_m: 0.011
     finger_reach_m: 0.05

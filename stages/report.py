@@ -7,11 +7,13 @@ from surfgrasp.pipeline.session import stage_session
 
 
 def main() -> None:
-    keys = ["report", "sim.lift_height_m", "sim.hold_s", "sim.success_lift_fraction", "sim.success_contact_dist_m"]
+    keys = ["report", "sim.lift_height_m", "sim.hold_s", "sim.success_lift_fraction", "sim.success_contact_dist_m",
+            "transfer.opening.surfaces"]
     with stage_session("report", keys) as s:
         out = s.ws.report_dir
         out.mkdir(parents=True, exist_ok=True)
-        metrics = build_report(s.ws, out, asdict(s.cfg.sim), s.cfg.report.experiment_note)
+        metrics = build_report(s.ws, out, asdict(s.cfg.sim), s.cfg.report.experiment_note,
+                               tuple(s.cfg.transfer.opening.surfaces))
         for name in ("report.md", *PLOTS):
             s.run.log_artifact(out / name, "report")
         s.finish(metrics)

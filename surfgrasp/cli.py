@@ -57,7 +57,27 @@ def add_transfer(sub) -> None:
     p.add_argument("--device", default="cpu")
     p.add_argument("--seed", type=int, default=None, help="fitting seed (default: config)")
     p.add_argument("--steps", type=int, default=None, help="fitting steps (default: config transfer.fit.steps)")
+    add_row_option(p)
     p.set_defaults(handler=run_transfer_cmd)
+
+
+def add_row_option(p) -> None:
+    p.add_argument("--row", default=None,
+                   help="fit with a Table 3 row's settings (transfer.rows: candidate pattern, fit), e.g. "
+                        "headphones-rim; with --surface auto, also its surface")
+
+
+def with_row(tcfg, row: str | None, surface: str):
+    """(transfer config, surface argument) for ``--row``: the row's pattern and fitting
+    settings, and its surface where the surface is left to ``auto``."""
+    from surfgrasp.transfer.config import row_config
+
+    if row is None:
+        return tcfg, surface
+    if row not in tcfg.rows:
+        raise CliError(f"unknown row '{row}': choose one of {', '.join(tcfg.rows) or '(none configured)'}")
+    spec = tcfg.rows[row]
+    return row_config(tcfg, spec), spec.surface if surface == "auto" else surface
 
 
 def _surfaces(arg: str) -> list[str]:
@@ -126,13 +146,14 @@ def run_transfer_cmd(args) -> int:
     from surfgrasp.transfer.ours import transfer_ours
 
     t0 = time.perf_counter()
-    surfaces = _surfaces(args.surface)
     root, tcfg, sim_cfg, scan_cfg = _project_config()
+    tcfg, surface = with_row(tcfg, args.row, args.surface)
+    surfaces = _surfaces(surface)
     models_dir = args.models or (root / "artifacts" / "models" if root else Path("artifacts/models"))
     if not models_dir.is_dir():  # before scanning a mesh, which takes seconds
         raise CliError(f"{models_dir}: model directory not found (train models with `dvc repro` or pass --models)")
     cloud = _input_cloud(args, tcfg, sim_cfg, scan_cfg)
-    models = _load_models(models_dir, surfaces, root, args.surface == "auto", tcfg.candidates.size_quantile)
+    models = _load_models(models_dir, surfaces, root, surface == "auto", tcfg.candidates.size_quantile)
     seed = tcfg.seed if args.seed is None else args.seed
     if args.steps is not None:
         from dataclasses import replace

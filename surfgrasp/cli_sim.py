@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from surfgrasp.cli import SUBCOMMANDS, CliError, _load_models, _project_config, _surfaces, load_user_mesh
+from surfgrasp.cli import (SUBCOMMANDS, CliError, _load_models, _project_config, _surfaces, add_row_option,
+                           load_user_mesh, with_row)
 
 
 def _read_grasp(path: Path) -> tuple[np.ndarray, float]:
@@ -70,6 +71,7 @@ def add_try(sub) -> None:
     p.add_argument("--models", type=Path, default=None, help="folder of surface models (default artifacts/models)")
     p.add_argument("--trace", type=Path, default=None, help="write a Rerun trace (.rrd) of scan, grasp and lift")
     p.add_argument("--device", default="cpu")
+    add_row_option(p)
     p.set_defaults(handler=run_try_cmd)
 
 
@@ -82,10 +84,11 @@ def run_try_cmd(args) -> int:
     from surfgrasp.transfer.ours import transfer_ours
 
     t0 = time.perf_counter()
-    surfaces = _surfaces(args.surface)
     root, tcfg, sim_cfg, scan_cfg = _project_config()
+    tcfg, surface = with_row(tcfg, args.row, args.surface)
+    surfaces = _surfaces(surface)
     models_dir = args.models or (root / "artifacts" / "models" if root else Path("artifacts/models"))
-    models = _load_models(models_dir, surfaces, root, args.surface == "auto", tcfg.candidates.size_quantile)
+    models = _load_models(models_dir, surfaces, root, surface == "auto", tcfg.candidates.size_quantile)
     obj = load_user_mesh(args.mesh, args.scale)
     yaw = float(np.radians(args.yaw))
     scan = scan_object(obj, yaw, sim_cfg, scan_cfg, args.seed)

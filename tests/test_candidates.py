@@ -1,4 +1,4 @@
-"""Candidate patterns (ring / side / top) on synthetic clouds: where the candidates start."""
+"""Candidate patterns (ring / radial / side / top) on synthetic clouds: where the candidates start."""
 
 import numpy as np
 import pytest
@@ -7,7 +7,7 @@ from surfgrasp.geometry.transforms import yaw_T
 from surfgrasp.transfer.candidates import (approach_direction, candidate_frames, demo_depth, minimal_rotation,
                                            ring_candidates, top_point)
 from surfgrasp.transfer.cloud import cloud_features
-from surfgrasp.transfer.config import CandidateConfig, RowSpec, TransferConfig, row_config
+from surfgrasp.transfer.config import CandidateConfig, RowFit, RowSpec, TransferConfig, row_config
 
 # The mug-handle demo of conf (artifacts/models/handle/demo.json): the hand approaches along
 # -x of O onto a vertical bar 7.6 cm out, closing along y.
@@ -110,3 +110,58 @@ def test_ring_is_the_default_and_rows_choose_their_own_pattern():
                                                 CandidateConfig()),
                                ring_candidates(HANDLE_DEMO, f, cloud_features(handle_anchor(np.random.default_rng(4))),
                                                CandidateConfig()))
+
+
+# The mug-rim demo of conf (artifacts/models/rim/demo.json): straight down onto the wall
+# opposite the handle, 3.3 cm from the axis, closing radially (along x of O).
+RIM_DEMO = np.array([[0.0, 1, 0, -0.033], [1, 0, 0, 0], [0, 0, -1, 0.076], [0, 0, 0, 1]])
+
+
+def shell(rng, centre_xy, r_in: float, r_out: float, height: float, n: int) -> np.ndarray:
+    """Points of a vertical cylindrical wall (a cup without its bottom)."""
+    t, r = rng.uniform(0, 2 * np.pi, n), rng.uniform(r_in, r_out, n)
+    return np.c_[centre_xy[0] + r * np.cos(t), centre_xy[1] + r * np.sin(t), rng.uniform(0.0, height, n)]
+
+
+def test_radial_pattern_meets_off_axis_cup_rims_square():
+    """Headphones lying flat: two 4 cm cups 7 cm either side of the axis and a low band
+    arching to +y. The ring from the centroid mostly misses the cup walls; radial slides
+    every candidate onto material on its line and turns it to close across that wall."""
+    rng = np.random.default_rng(5)
+    cups = [(0.07, 0.0), (-0.07, 0.0)]
+    t = rng.uniform(0.0, np.pi, 3000)
+    band = np.c_[0.07 * np.cos(t), 0.1 * np.sin(t), rng.uniform(0.0, 0.015, t.size)]
+    cloud = np.vstack([shell(rng, c, 0.036, 0.042, 0.04, 6000) for c in cups] + [band])
+    anchor = shell(rng, (0.0, 0.0), 0.044, 0.050, 0.086, 6000)  # radial size with a handle
+    af = cloud_features(anchor)
+    cfg = CandidateConfig(pattern="radial")
+    ring = candidate_frames(RIM_DEMO, np.eye(4), af, anchor, cloud, CandidateConfig())
+    radial = candidate_frames(RIM_DEMO, np.eye(4), af, anchor, cloud, cfg)
+
+    def on_a_cup(p):
+        d = [abs(np.hypot(p[0] - c[0], p[1] - c[1]) - 0.039) for c in cups]
+        return int(np.argmin(d)), min(d)
+
+    assert sum(on_a_cup(T[:3, 3])[1] < 0.004 for T in ring) == 0
+    met = 0
+    for T_r, T in zip(ring, radial):
+        np.testing.assert_allclose(T[2, 3], T_r[2, 3])  # slid horizontally only
+        np.testing.assert_allclose(T[:3, 2], T_r[:3, 2], atol=1e-9)  # still approaching straight down
+        k, dist = on_a_cup(T[:3, 3])
+        if dist < 0.004:  # on the middle of a cup's wall
+            met += 1
+            normal = np.append(T[:2, 3] - cups[k], 0.0)
+            assert abs(T[:3, 1] @ normal / np.linalg.norm(normal)) > 0.99  # closes across the wall
+        elif not np.allclose(T, T_r):  # or on the band, if it moved
+            assert abs(np.hypot(T[0, 3] / 0.07, T[1, 3] / 0.1) - 1.0) < 0.1
+    assert met == 6  # the two candidates nearest each side of each cup
+
+
+def test_rows_set_their_own_fitting():
+    cfg = TransferConfig(seed=0)
+    row = RowSpec(families=["headphones"], surface="rim", pattern="radial", fit=RowFit(sphere_radius=0.25, prune_keep=6))
+    rc = row_config(cfg, row)
+    assert (rc.candidates.pattern, rc.fit.sphere_radius, rc.fit.prune_keep) == ("radial", 0.25, 6)
+    assert (cfg.fit.sphere_radius, cfg.fit.prune_keep) == (0.5, 4) and rc.fit.steps == cfg.fit.steps
+    only_fit = row_config(cfg, RowSpec(families=["bowl"], surface="rim", fit=RowFit(sphere_radius=0.25)))
+    assert only_fit.candidates is cfg.candidates and only_fit.fit.prune_keep == 4

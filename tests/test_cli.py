@@ -95,3 +95,23 @@ def test_unknown_surface(capsys, cloud_file, models):
 def test_auto_uses_the_models_that_exist(capsys, cloud_file, models):
     code, out, _ = run(capsys, "--cloud", cloud_file, "--surface", "auto", "--models", models)
     assert code in (0, 1) and json.loads(out)["surface"] == "handle"
+
+
+def test_row_settings_and_surface(capsys, cloud_file, models):
+    """--row takes a Table 3 row's pattern, fit settings and (with auto) its surface from the
+    project's params.yaml; an unknown row is named."""
+    from surfgrasp.cli import _project_config, with_row
+
+    _, tcfg, _, _ = _project_config()
+    rc, surface = with_row(tcfg, "headphones-rim", "auto")
+    spec = tcfg.rows["headphones-rim"]
+    assert surface == "rim" and rc.candidates.pattern == spec.pattern
+    assert rc.fit.sphere_radius == (spec.fit.sphere_radius or tcfg.fit.sphere_radius)
+    assert with_row(tcfg, "headphones-rim", "handle")[1] == "handle"
+    assert with_row(tcfg, None, "auto") == (tcfg, "auto")
+    code, _, err = run(capsys, "--cloud", cloud_file, "--row", "teapots-spout", "--models", models)
+    assert code == 2 and "unknown row 'teapots-spout'" in err and "mugs-handle" in err
+    code, _, err = run(capsys, "--cloud", cloud_file, "--row", "mugs-rim", "--models", models)
+    assert code == 2 and "no trained surface model" in err  # the row's surface, rim, is not in `models`
+    code, out, _ = run(capsys, "--cloud", cloud_file, "--row", "mugs-handle", "--models", models)
+    assert code in (0, 1) and json.loads(out)["surface"] == "handle"

@@ -17,3 +17,9 @@ def test_summary_counts_motion_of_held_objects_only():
     assert s["success_rate"] == pytest.approx(2 / 3)
     assert s["post_grasp_motion_cm"] == pytest.approx(0.3)
     assert s["n"] == 3 and s["ci_low"] < 2 / 3 < s["ci_high"]
+
+
+@pytest.mark.parametrize("n", [1, 4, 6, 9, 23, 65])
+def test_wilson_bounds_are_exact_at_none_and_all(n):
+    assert wilson_interval(0, n)[0] == 0.0 and wilson_interval(n, n)[1] == 1.0
+    assert 0.0 < wilson_interval(0, n)[1] < 1.0 and 0.0 < wilson_interval(n, n)[0] < 1.0

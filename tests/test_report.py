@@ -39,3 +39,6 @@ def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
     for name in PLOTS:
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert summary["ours_success_min"] == 1.0
+    assert "except for cylinder grasps" in text  # the opening rule of the evaluation
+    build_report(ws, out, SIM, "experiment test", ("handle", "cylinder"))
+    assert "except for handle, cylinder grasps" in (out / "report.md").read_text()

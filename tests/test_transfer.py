@@ -150,3 +150,21 @@ def test_opening_clears_the_material_between_the_fingers_only():
     assert width == pytest.approx(2 * np.abs(near[:, 1]).max() + 2 * cfg.clearance_m)
     assert cloud_opening(far, np.eye(4), cfg, 0.08) is None  # nothing between the fingers
     assert cloud_opening(near * [1, 3, 1], np.eye(4), cfg, 0.08) == 0.08  # capped at the hand's span
+
+
+def test_only_the_configured_surfaces_open_by_the_cloud():
+    from surfgrasp.transfer.opening import OpeningConfig, with_cloud_opening
+    from surfgrasp.transfer.result import GraspResult
+
+    rng = np.random.default_rng(1)
+    body = np.c_[rng.uniform(-0.005, 0.005, 500), rng.uniform(-0.03, 0.03, 500), rng.uniform(-0.02, 0.005, 500)]
+    cfg = OpeningConfig()
+    assert cfg.surfaces == ["cylinder"]
+    for method in ("ours", "naive", "nocs_20deg"):  # the rule does not depend on the method
+        for surface, opened in (("cylinder", True), ("handle", False), ("rim", False)):
+            r = GraspResult(method, surface, np.eye(4), np.eye(4), 0.024, float("nan"), True, 0.0)
+            out = with_cloud_opening(r, body, cfg, 0.08)
+            assert out.opening_m == (pytest.approx(2 * np.abs(body[:, 1]).max() + 2 * cfg.clearance_m) if opened else 0.024)
+    every = OpeningConfig(surfaces=["handle", "rim", "cylinder"])
+    r = GraspResult("ours", "handle", np.eye(4), np.eye(4), 0.024, 0.01, True, 0.0)
+    assert with_cloud_opening(r, body, every, 0.08).opening_m > 0.07

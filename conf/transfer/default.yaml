@@ -1,7 +1,7 @@
 # Grasp transfer (surfgrasp/transfer/config.py documents every field).
 seed: 0
 candidates:
-  pattern: ring        # the demo frame around the vertical axis; rows may choose side / top (candidates.py)
+  pattern: ring        # the demo frame around the vertical axis; rows may choose radial / side / top (candidates.py)
   surface_band_m: 0.01
   count: 12            # paper: 12 candidate frames ...
   yaw_step_deg: 30.0   # ... 30 deg apart around the object
@@ -35,17 +35,23 @@ max_opening_m: 0.08
 max_points: 200000
 trace_snapshots: 5
 trace_surface_points: 600
-rows:
+rows:  # a row may set its own candidate pattern and fit: {sphere_radius, prune_keep} (transfer/config.py)
   mugs-handle: {families: [mug], surface: handle}
   mugs-rim: {families: [mug], surface: rim}
   bags-handle: {families: [bag], surface: handle, pattern: top}  # the strap apex is the bag's top
-  bowls-rim: {families: [bowl], surface: rim}
-  headphones-rim: {families: [headphones], surface: rim}
+  # A bowl's wall curves inward within the model's sphere below the rim: fitted over the
+  # whole sphere, the grasp tilts 10-30 deg and the squeeze tips the bowl; a smaller sphere
+  # fits the wall the pads touch.
+  bowls-rim: {families: [bowl], surface: rim, fit: {sphere_radius: 0.25}}
+  # Ear cups sit off the object's axis: the ring passes over their open middles unless each
+  # candidate slides to the material on its radial line; the headband, a low thin wall,
+  # wins early pruning unless more candidates go on.
+  headphones-rim: {families: [headphones], surface: rim, pattern: radial, fit: {sphere_radius: 0.25, prune_keep: 6}}
   bottles-cylinder: {families: [bottle], surface: cylinder}
   boxes-cylinder: {families: [box], surface: cylinder, pattern: side}  # slide to the demo depth behind the near face
   cans-cylinder: {families: [can], surface: cylinder}
-opening:  # read off the cloud for every method (surfgrasp/transfer/opening.py)
-  from_cloud: true
+opening:  # each method's own opening, except on these surfaces: read off the cloud, for every method (transfer/opening.py)
+  surfaces: [cylinder]
   clearance_m: 0.007
   finger_half_width_m: 0.011
   finger_reach_m: 0.05

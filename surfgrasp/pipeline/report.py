@@ -26,8 +26,10 @@ def nocs_yaws(evaluate: dict) -> list[int]:
     return sorted({int(m.split("-")[1]) for per_method in evaluate.values() for m in per_method if m.startswith("nocs-")})
 
 
-def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note: str) -> dict:
-    """Write report.md and the PNG plots into ``out``; returns a few headline figures."""
+def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note: str,
+                 cloud_opening_surfaces: tuple[str, ...] = ("cylinder",)) -> dict:
+    """Write report.md and the PNG plots into ``out``; returns a few headline figures.
+    ``cloud_opening_surfaces``: ``transfer.opening.surfaces``, stated under Table 3."""
     align = io.read_json(ws.metrics_file("align"))
     precision = io.read_json(ws.metrics_file("precision"))
     # Rows only: the metrics file also holds the stage's wall time.
@@ -58,7 +60,9 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
         "Success: after closing, lifting by {lift_height_m} m and holding {hold_s} s, the object rose by at least "
         "{success_lift_fraction:.0%} of the lift and both fingers are within {success_contact_dist_m} m of it. "
         "Post-grasp motion: the object's displacement between before the approach and after closing, "
-        "averaged over the successful trials.".format(**sim_thresholds),
+        "averaged over the successful trials. Gripper opening: each method's own (the anchor's, scaled by the "
+        "method's size estimate), except for {surfaces} grasps, which every method opens as wide as the cloud's "
+        "material between the fingers needs.".format(surfaces=", ".join(cloud_opening_surfaces) or "no", **sim_thresholds),
         tables.table3(evaluate, methods),
         paper.TABLE3_NOCS_NOTE,
         f"![success]({PLOTS[0]})",

@@ -1,6 +1,6 @@
 """Candidate frames on a cloud from the demonstrated object-level grasp location.
 
-Three patterns (``CandidateConfig.pattern``; a Table 3 row may choose its own):
+Four patterns (``CandidateConfig.pattern``; a Table 3 row may choose its own):
 
 - ``ring``: the demonstration T_O_D sits at some height above the anchor's table plane and
   some horizontal offset from the vertical axis through the anchor's centroid. Candidates
@@ -12,6 +12,12 @@ Three patterns (``CandidateConfig.pattern``; a Table 3 row may choose its own):
   the anchor's surface (at most half the material's depth along the line). On an object
   much longer than the anchor (a 20 cm box for a model demonstrated on a 2.6 cm cylinder)
   the centroid is far from any graspable end; the surface is not.
+- ``radial``: the ring, each candidate then slid horizontally along its line from the
+  cloud's vertical axis to the nearest material at its own height (within
+  ``surface_band_m`` of the line in width and height), centred on that material and turned
+  to face it square (its normal from the points within twice that distance). A rim that is not centred on the
+  object's axis (a headphone's ear cup beside the headband) is then met wherever the ring
+  crosses its cup, instead of the ring passing over the cup's open middle.
 - ``top``: for categories whose grasped part is the object's top (a bag's strap apex), the
   demo frame is turned so the hand approaches straight down, put at the cloud's highest
   point (as deep below it as the demo's origin lies behind the anchor's surface) and turned
@@ -139,7 +145,53 @@ def side_candidates(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor: CloudFeatures 
     return T
 
 
-PATTERNS = ("ring", "side", "top")
+def horizontal_normal(points_xy: np.ndarray, toward: np.ndarray) -> np.ndarray | None:
+    """(2,) unit normal of the curve a set of horizontal positions (M, 2) traces (the
+    direction of least spread), turned to point along ``toward`` (2,); None when too few."""
+    if len(points_xy) < 3:
+        return None
+    q = points_xy - points_xy.mean(0)
+    w, v = np.linalg.eigh(q.T @ q)
+    if w[1] <= 0.0:
+        return None
+    n = v[:, 0]
+    return n if n @ toward >= 0 else -n
+
+
+def radial_candidates(T_O_D: np.ndarray, anchor: CloudFeatures | None, cloud_W: np.ndarray,
+                      cfg: CandidateConfig) -> np.ndarray:
+    """Candidate frames T_W_C (K, 4, 4) [m]: the ring, each slid along its horizontal line
+    from the cloud's axis to the nearest material at its height, centred on that material
+    along its horizontal normal and turned about the vertical so that its radial direction
+    is that normal (unchanged where the line meets no material)."""
+    feats = cloud_features(cloud_W, cfg.size_quantile)
+    T = ring_candidates(T_O_D, anchor, feats, cfg)
+    band = cfg.surface_band_m
+    for T_k in T:
+        o = T_k[:3, 3]
+        u = o[:2] - feats.centroid_xy
+        if np.linalg.norm(u) < 1e-9:
+            continue
+        u = np.append(u / np.linalg.norm(u), 0.0)
+        d = cloud_W - o
+        along = d @ u
+        lateral = d - along[:, None] * u
+        level = np.abs(lateral[:, 2]) <= band
+        near = level & (np.linalg.norm(lateral[:, :2], axis=1) <= band)
+        if not near.any():
+            continue
+        T_k[:3, 3] += along[near][np.argmin(np.abs(along[near]))] * u
+        hood = level & (np.linalg.norm(cloud_W[:, :2] - T_k[:2, 3], axis=1) <= 2.0 * band)
+        n = horizontal_normal(cloud_W[hood, :2], u[:2])
+        if n is not None:  # onto the middle of the material along its normal, then square to it
+            T_k[:2, 3] += ((cloud_W[hood, :2].mean(0) - T_k[:2, 3]) @ n) * n
+            turn = np.arctan2(u[0] * n[1] - u[1] * n[0], u[:2] @ n)
+            R = yaw_T(turn)[:3, :3]
+            T_k[:3, :3] = R @ T_k[:3, :3]
+    return T
+
+
+PATTERNS = ("ring", "radial", "side", "top")
 
 
 def candidate_frames(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor: CloudFeatures | None,
@@ -147,6 +199,8 @@ def candidate_frames(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor: CloudFeatures
     """Candidate frames T_W_C (K, 4, 4) [m] of the configured pattern on a cloud (N, 3) in W."""
     if cfg.pattern == "ring":
         return ring_candidates(T_O_D, anchor, cloud_features(cloud_W, cfg.size_quantile), cfg)
+    if cfg.pattern == "radial":
+        return radial_candidates(T_O_D, anchor, cloud_W, cfg)
     if cfg.pattern == "side":
         return side_candidates(T_O_D, T_A_G, anchor, anchor_points, cloud_W, cfg)
     if cfg.pattern == "top":

@@ -16,20 +16,29 @@ from surfgrasp.transfer.opening import OpeningConfig
 
 
 @dataclass
+class RowFit:
+    """A Table 3 row's own fitting settings; None keeps ``transfer.fit``'s value."""
+
+    sphere_radius: Optional[float] = None  # a smaller sphere fits only the surface near the grasp
+    prune_keep: Optional[int] = None  # candidates kept after successive halving
+
+
+@dataclass
 class RowSpec:
     """One row of the paper's Table 3: the test objects of some families, one surface model."""
 
     families: list[str] = MISSING
     surface: str = MISSING  # handle, rim or cylinder
-    pattern: Optional[str] = None  # candidate pattern of this row ("ring", "side", "top"); None: transfer.candidates.pattern
+    pattern: Optional[str] = None  # candidate pattern of this row ("ring", "radial", "side", "top"); None: transfer.candidates.pattern
+    fit: RowFit = field(default_factory=RowFit)
 
 
 @dataclass
 class CandidateConfig:
     """Candidate frames around the object from the demonstrated object-level grasp location."""
 
-    pattern: str = "ring"  # "ring", "side" or "top" (surfgrasp/transfer/candidates.py explains each)
-    surface_band_m: float = 0.01  # "side"/"top": radius of an approach line that meets material; depth of the top band
+    pattern: str = "ring"  # "ring", "radial", "side" or "top" (surfgrasp/transfer/candidates.py explains each)
+    surface_band_m: float = 0.01  # "side"/"radial": radius of a line that meets material; "top": depth of the top band
     count: int = 12  # candidates on the ring (paper: 12)
     yaw_step_deg: float = 30.0  # yaw between neighbours (paper: 30 deg)
     yaw_offset_deg: float = 0.0  # yaw of the first candidate relative to the world's +x
@@ -75,7 +84,10 @@ class TransferConfig:
 
 
 def row_config(cfg: TransferConfig, row: RowSpec) -> TransferConfig:
-    """The transfer config of one Table 3 row: its own candidate pattern, if it sets one."""
-    if row.pattern is None:
+    """The transfer config of one Table 3 row: its own candidate pattern and fitting
+    settings, where it sets them (``cfg`` itself when it sets none)."""
+    fit = {k: v for k, v in vars(row.fit).items() if v is not None}
+    if row.pattern is None and not fit:
         return cfg
-    return replace(cfg, candidates=replace(cfg.candidates, pattern=row.pattern))
+    candidates = cfg.candidates if row.pattern is None else replace(cfg.candidates, pattern=row.pattern)
+    return replace(cfg, candidates=candidates, fit=replace(cfg.fit, **fit))

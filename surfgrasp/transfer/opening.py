@@ -1,16 +1,20 @@
-"""Gripper opening from the observed cloud: wide enough for what lies between the fingers.
+"""Gripper opening: each method's own, or read off the observed cloud.
 
-A transferred pose says where the hand goes; how far to open it is read off the cloud,
-the same way for every method: the points the fingers would sweep on the approach (within
-a finger's width of the closing plane, from a finger length before the pads to the pads'
-far edge, and within the hand's maximum span) must fit between the pads with a clearance
-on each side. Points outside that slab (an opposite cup wall, the rest of the object) do
-not constrain the opening.
+A transferred grasp carries an opening: the anchor's, scaled by the method's size
+estimate (ours: the fitted scale; NOCS: the unit-cube scale; naive: none). That holds for
+pinches of thin parts whose width the demonstration fixes (a handle bar, a rim wall). A
+cylinder model's scale does not follow a body's width (a 2.6 cm anchor cylinder and an
+8 cm bottle), so for the surfaces in ``OpeningConfig.surfaces`` the opening is read off
+the cloud instead, the same way for every method: the points the fingers would sweep on
+the approach (within a finger's width of the closing plane, from a finger length before
+the pads to the pads' far edge, and within the hand's maximum span) must fit between the
+pads with a clearance on each side. Points outside that slab (an opposite cup wall, the
+rest of the object) do not constrain the opening.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -22,7 +26,7 @@ from surfgrasp.transfer.result import GraspResult
 class OpeningConfig:
     """How wide the hand opens before the approach (metres)."""
 
-    from_cloud: bool = True  # false: keep each method's own opening (the anchor's, scaled)
+    surfaces: list[str] = field(default_factory=lambda: ["cylinder"])  # opened by the cloud; others keep their own
     clearance_m: float = 0.007  # free space each side of the material, as the expert grasps
     finger_half_width_m: float = 0.011  # the Panda pad is 2.2 cm wide along x of G
     finger_reach_m: float = 0.05  # how far before the pads (along -z of G) the fingers sweep
@@ -46,8 +50,9 @@ def cloud_opening(cloud_W: np.ndarray, T_W_G: np.ndarray, cfg: OpeningConfig, ma
 
 def with_cloud_opening(result: GraspResult, cloud_W: np.ndarray, cfg: OpeningConfig,
                        max_opening_m: float) -> GraspResult:
-    """The result with its opening read off the cloud (unchanged when disabled or empty)."""
-    if not cfg.from_cloud:
+    """The result with its opening read off the cloud where its surface is one of
+    ``cfg.surfaces`` (unchanged otherwise, or when the slab holds no point)."""
+    if result.surface not in cfg.surfaces:
         return result
     opening = cloud_opening(cloud_W, result.T_world_grasp, cfg, max_opening_m)
     return result if opening is None else replace(result, opening_m=opening)
