@@ -213,7 +213,7 @@ def train_surface(surface: str, spec: SurfaceSpec, model_cfg: ModelConfig, seed:
     trace_demo(trace, tset)
     result = train_local_surface(
         model, data, loop, gen, device=device, checkpoint_dir=ws.checkpoint_dir(surface), resume=True,
-        on_step=monitor.on_step, on_snapshot=monitor.on_snapshot,
+        on_step=monitor.on_step, on_snapshot=monitor.on_snapshot, state={"alignment_history": monitor.history},
     )
     model.cpu()
     with io.atomic_dir(ws.model_dir(surface)) as out:

@@ -136,8 +136,10 @@ class _Loop:
     """Mutable state of one run (kept small so that a checkpoint captures all of it)."""
 
     def __init__(self, model: LocalSurfaceModel, data: LocalSurfaceData, cfg: TrainConfig,
-                 generator: torch.Generator, device: torch.device):
+                 generator: torch.Generator, device: torch.device, state: dict[str, list] | None = None):
         self.model, self.cfg, self.gen, self.device = model, cfg, generator, device
+        self.state = state if state is not None else {}
+        self.last_metrics: dict[str, float] = {}
         self.data_cpu = data
         self.data = data.to(device)
         anchor = cfg.anchor if cfg.anchor >= 0 else None
@@ -156,7 +158,9 @@ class _Loop:
 
     def save(self, directory: Path) -> None:
         ckpt.save_checkpoint(directory, self.step, self.modules(), {"opt": self.opt}, {"sampler": self.gen},
-                             {"inside": self.inside.to(torch.uint8)}, {"train_config": asdict(self.cfg)},
+                             {"inside": self.inside.to(torch.uint8)},
+                             {"train_config": asdict(self.cfg), "last_metrics": self.last_metrics,
+                              "caller_state": self.state},
                              self.cfg.keep_checkpoints)
 
     def try_resume(self, directory: Path) -> bool:
@@ -166,6 +170,11 @@ class _Loop:
         ckpt.restore(c, self.modules(), {"opt": self.opt}, {"sampler": self.gen})
         self.inside = c.tensors["inside"].bool()
         self.step = c.step
+        scalars = c.meta.get("scalars", {})
+        self.last_metrics = dict(scalars.get("last_metrics", {}))
+        for key, saved in scalars.get("caller_state", {}).items():
+            if isinstance(self.state.get(key), list):
+                self.state[key][:] = saved
         return True
 
     def reselect(self) -> None:
@@ -189,39 +198,44 @@ class _Loop:
         self.step += 1
         metrics = {k: float(v.detach()) for k, v in terms.items()}
         metrics["frac_inside"] = float(self.inside.float().mean())
+        self.last_metrics = metrics
         return metrics
 
 
 def train_local_surface(model: LocalSurfaceModel, data: LocalSurfaceData, cfg: TrainConfig,
                         generator: torch.Generator, device: str | torch.device = "cpu",
                         checkpoint_dir: str | Path | None = None, resume: bool = False,
-                        on_step: StepHook | None = None, on_snapshot: SnapshotHook | None = None) -> TrainResult:
+                        on_step: StepHook | None = None, on_snapshot: SnapshotHook | None = None,
+                        state: dict[str, list] | None = None) -> TrainResult:
     """Train ``model`` (in place) and the per-shape codes on ``data`` (frame D, model units).
 
     ``generator`` (CPU) seeds the code init and every random draw; with ``resume`` the run
     continues from the newest checkpoint in ``checkpoint_dir`` and, on CPU, ends
     bit-identical to an uninterrupted run. ``on_step(step, metrics)`` runs after each
     step (step = steps done), ``on_snapshot(step, model, codes)`` every ``snapshot_every``.
+    ``state``: the caller's JSON-serialisable lists (a monitor's history), saved with every
+    checkpoint and restored in place on resume, so that a resumed run (even one with no
+    steps left) reports what an uninterrupted one would; so are the last step's metrics.
     """
     t0 = time.perf_counter()
     device = torch.device(device)
     model.to(device).train()
-    loop = _Loop(model, data, cfg, generator, device)
+    loop = _Loop(model, data, cfg, generator, device, state)
     ck_dir = Path(checkpoint_dir) if checkpoint_dir is not None else None
     if resume and ck_dir is not None:
         loop.try_resume(ck_dir)
     end = min(cfg.total_steps, cfg.max_steps) if cfg.max_steps > 0 else cfg.total_steps
-    metrics: dict[str, float] = {}
+    metrics: dict[str, float] = dict(loop.last_metrics)
     bar = tqdm(total=end, initial=loop.step, disable=not cfg.progress_bar, desc="train")
     while loop.step < end:
         metrics = loop.one_step()
         s = loop.step
-        if ck_dir is not None and cfg.checkpoint_every > 0 and s % cfg.checkpoint_every == 0:
-            loop.save(ck_dir)
         if on_step is not None:
             on_step(s, metrics)
         if on_snapshot is not None and cfg.snapshot_every > 0 and s % cfg.snapshot_every == 0:
             on_snapshot(s, model, loop.codes)
+        if ck_dir is not None and cfg.checkpoint_every > 0 and s % cfg.checkpoint_every == 0:
+            loop.save(ck_dir)  # after the hooks: the snapshot of step s is in the saved state
         bar.update(1)
         bar.set_postfix(loss=f"{metrics['loss']:.3g}", refresh=False)
     bar.close()

@@ -126,3 +126,29 @@ def test_snapshot_hook(data):
     train_local_surface(tiny_model(), data, tiny_cfg(total_steps=6, snapshot_every=3), torch.Generator().manual_seed(0),
                         on_snapshot=lambda s, m, c: snaps.append((s, c.n)))
     assert snaps == [(3, 3), (6, 3)]
+
+
+def test_resuming_a_finished_or_interrupted_run_reports_the_same(data, tmp_path):
+    """The last step's metrics and the caller's state (a snapshot history) travel with the
+    checkpoints: resuming a finished run (no steps left) or an interrupted one reports what
+    the uninterrupted run did."""
+    cfg = tiny_cfg(total_steps=12, checkpoint_every=4, snapshot_every=3)
+
+    def run(d, c, history, resume=False, model_seed=0):
+        hook = lambda s, m, codes: history.append({"step": s, "h00": float(codes.refine.H()[1, 0, 0].detach())})  # noqa: E731
+        return train_local_surface(tiny_model(seed=model_seed), data, c, torch.Generator().manual_seed(3),
+                                   checkpoint_dir=d, resume=resume, on_snapshot=hook,
+                                   state={"history": history})
+
+    ref_history: list = []
+    ref = run(tmp_path / "a", cfg, ref_history)
+    assert [h["step"] for h in ref_history] == [3, 6, 9, 12]
+    again: list = []
+    done = run(tmp_path / "a", cfg, again, resume=True, model_seed=5)
+    assert done.steps == 12 and done.metrics == ref.metrics and np.isfinite(done.metrics["loss"])
+    assert again == ref_history
+    part_history: list = []
+    run(tmp_path / "b", tiny_cfg(total_steps=12, checkpoint_every=4, snapshot_every=3, max_steps=7), part_history)
+    resumed: list = []  # continues from step 7 (saved on stopping): snapshots 3 and 6 come from the checkpoint
+    res = run(tmp_path / "b", cfg, resumed, resume=True, model_seed=5)
+    assert res.metrics == ref.metrics and resumed == ref_history
