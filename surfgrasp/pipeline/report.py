@@ -62,7 +62,8 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
         "Post-grasp motion: the object's displacement between before the approach and after closing, "
         "averaged over the successful trials. Gripper opening: each method's own (the anchor's, scaled by the "
         "method's size estimate), except for {surfaces} grasps, which every method opens as wide as the cloud's "
-        "material between the fingers needs.".format(surfaces=", ".join(cloud_opening_surfaces) or "no", **sim_thresholds),
+        "material between the fingers needs.".format(surfaces=", ".join(cloud_opening_surfaces) or "no",
+                                                      **sim_thresholds),
         tables.table3(evaluate, methods),
         paper.TABLE3_NOCS_NOTE,
         f"![success]({PLOTS[0]})",

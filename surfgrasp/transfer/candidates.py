@@ -14,10 +14,11 @@ Four patterns (``CandidateConfig.pattern``; a Table 3 row may choose its own):
   the centroid is far from any graspable end; the surface is not.
 - ``radial``: the ring, each candidate then slid horizontally along its line from the
   cloud's vertical axis to the nearest material at its own height (within
-  ``surface_band_m`` of the line in width and height), centred on that material and turned
-  to face it square (its normal from the points within twice that distance). A rim that is not centred on the
-  object's axis (a headphone's ear cup beside the headband) is then met wherever the ring
-  crosses its cup, instead of the ring passing over the cup's open middle.
+  ``surface_band_m`` of the line in width and height), centred on that material and
+  turned to face it square (its normal from the points within twice that distance). A rim
+  that is not centred on the object's axis (a headphone's ear cup beside the headband) is
+  then met wherever the ring crosses its cup, instead of the ring passing over the cup's
+  open middle.
 - ``top``: for categories whose grasped part is the object's top (a bag's strap apex), the
   demo frame is turned so the hand approaches straight down, put at the cloud's highest
   point (as deep below it as the demo's origin lies behind the anchor's surface) and turned
@@ -84,17 +85,23 @@ def approach_direction(T_O_D: np.ndarray, T_A_G: np.ndarray) -> np.ndarray:
     return z / np.linalg.norm(z)
 
 
+def line_coordinates(points: np.ndarray, origin: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points (N, 3) relative to the line through ``origin`` along unit ``direction``:
+    (position along it (N,), offset from it (N, 3), normal to ``direction``)."""
+    d = points - origin
+    along = d @ direction
+    return along, d - along[:, None] * direction
+
+
 def demo_depth(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor_points: np.ndarray | None, radius_m: float) -> float:
     """How far [m] the demo origin lies behind the first material on its approach: the
     farthest anchor surface point before the origin within ``radius_m`` of the approach
     line (0 when the anchor is unknown or nothing lies there)."""
     if anchor_points is None:
         return 0.0
-    a, o = approach_direction(T_O_D, T_A_G), np.asarray(T_O_D, float)[:3, 3]
-    d = np.asarray(anchor_points, float) - o
-    along = d @ a
-    off_axis = np.linalg.norm(d - along[:, None] * a, axis=1)
-    before = (along < 0) & (off_axis <= radius_m)
+    along, offset = line_coordinates(np.asarray(anchor_points, float), np.asarray(T_O_D, float)[:3, 3],
+                                     approach_direction(T_O_D, T_A_G))
+    before = (along < 0) & (np.linalg.norm(offset, axis=1) <= radius_m)
     return float(-along[before].min()) if before.any() else 0.0
 
 
@@ -124,9 +131,8 @@ def material_on_line(cloud_W: np.ndarray, origin: np.ndarray, direction: np.ndar
                      radius_m: float) -> tuple[float, float] | None:
     """(first, last) positions [m] along ``direction`` from ``origin`` of the cloud points
     within ``radius_m`` of that line; None when no point lies there."""
-    d = cloud_W - origin
-    along = d @ direction
-    near = np.linalg.norm(d - along[:, None] * direction, axis=1) <= radius_m
+    along, offset = line_coordinates(cloud_W, origin, direction)
+    near = np.linalg.norm(offset, axis=1) <= radius_m
     return (float(along[near].min()), float(along[near].max())) if near.any() else None
 
 
@@ -173,9 +179,7 @@ def radial_candidates(T_O_D: np.ndarray, anchor: CloudFeatures | None, cloud_W: 
         if np.linalg.norm(u) < 1e-9:
             continue
         u = np.append(u / np.linalg.norm(u), 0.0)
-        d = cloud_W - o
-        along = d @ u
-        lateral = d - along[:, None] * u
+        along, lateral = line_coordinates(cloud_W, o, u)
         level = np.abs(lateral[:, 2]) <= band
         near = level & (np.linalg.norm(lateral[:, :2], axis=1) <= band)
         if not near.any():

@@ -29,7 +29,8 @@ class RowSpec:
 
     families: list[str] = MISSING
     surface: str = MISSING  # handle, rim or cylinder
-    pattern: Optional[str] = None  # candidate pattern of this row ("ring", "radial", "side", "top"); None: transfer.candidates.pattern
+    # candidate pattern of this row ("ring", "radial", "side", "top"); None: transfer.candidates.pattern
+    pattern: Optional[str] = None
     fit: RowFit = field(default_factory=RowFit)
 
 
