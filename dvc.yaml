@@ -78,10 +78,11 @@ stages:
       - metrics/scan.json:
           cache: false
 
-  transfer:
-    cmd: python stages/transfer.py
+  # Every transfer setting is chosen here, on the val split (pipeline/tune.py).
+  tune:
+    cmd: python stages/tune.py
     deps:
-      - stages/transfer.py
+      - stages/tune.py
       - artifacts/scans
       - artifacts/models
       - data/meshes
@@ -89,11 +90,43 @@ stages:
       - surfgrasp/training/fitting.py
       - surfgrasp/geometry
       - surfgrasp/models
+      - surfgrasp/sim
+      - surfgrasp/eval/stats.py
       - surfgrasp/pipeline/scan.py
+      - surfgrasp/pipeline/prepare.py
+      - surfgrasp/pipeline/transfer.py
+      - surfgrasp/pipeline/evaluate.py
+      - surfgrasp/pipeline/tune.py
+    params:
+      - tune
+      - transfer
+      - sim
+    outs:
+      - artifacts/tune  # choices.json (read by transfer), trials.json
+      - artifacts/traces/tune.rrd
+    metrics:
+      - metrics/tune.json:
+          cache: false
+
+  transfer:
+    cmd: python stages/transfer.py
+    deps:
+      - stages/transfer.py
+      - artifacts/scans
+      - artifacts/models
+      - artifacts/tune  # choices.json: the settings chosen on val
+      - data/meshes
+      - surfgrasp/transfer
+      - surfgrasp/training/fitting.py
+      - surfgrasp/geometry
+      - surfgrasp/models
+      - surfgrasp/pipeline/scan.py
+      - surfgrasp/pipeline/prepare.py
       - surfgrasp/pipeline/transfer.py
     params:
       - transfer
       - sim.pregrasp_offset_m
+      - sim.scan_yaws
     outs:
       - artifacts/transfer
       - artifacts/traces/transfer.rrd
@@ -182,6 +215,8 @@ stages:
     deps:
       - stages/report.py
       - metrics/align.json
+      - metrics/prepare.json
+      - metrics/tune.json
       - metrics/precision.json
       - metrics/evaluate.json
       - metrics/train_handle.json
@@ -195,7 +230,10 @@ stages:
       - sim.hold_s
       - sim.success_lift_fraction
       - sim.success_contact_dist_m
-      - transfer.opening.surfaces
+      - data.prepare.seed
+      - data.prepare.test_seed
+      - sim.scan_seed
+      - sim.scan_yaws
     outs:
       - artifacts/report/report.md  # cached (run cache); the plots and metrics are in git
       - artifacts/traces/report.rrd

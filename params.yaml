@@ -194,34 +194,54 @@ data:
         wall_slabs: 4
         tube_segments: 12
     seed: 0
+    test_seed: 1000
     counts:
       mug:
         train: 12
-        test: 8
+        val: 6
+        test: 15
       bowl:
         train: 0
-        test: 6
+        val: 6
+        test: 65
       bottle:
         train: 0
-        test: 6
+        val: 6
+        test: 35
       can:
         train: 0
-        test: 4
+        val: 6
+        test: 16
       box:
         train: 0
-        test: 4
+        val: 6
+        test: 16
       bag:
         train: 0
-        test: 6
+        val: 6
+        test: 23
       headphones:
         train: 0
-        test: 6
+        val: 6
+        test: 22
       prim_cylinder:
         train: 8
+        val: 0
         test: 0
       prim_cuboid:
         train: 8
+        val: 0
         test: 0
+    grasp_locations:
+      mug: ring
+      bowl: ring
+      bottle: ring
+      can: ring
+      box: side
+      bag: top
+      headphones: radial
+      prim_cylinder: ring
+      prim_cuboid: ring
     external:
     - path: pybullet_data:objects/mug.obj
       family: mug
@@ -420,6 +440,7 @@ sim:
     outlier_std_ratio: 2.0
     voxel_size_m: 0.003
   scan_seed: 0
+  scan_yaws: 3
 transfer:
   seed: 0
   candidates:
@@ -455,6 +476,7 @@ transfer:
   max_fit_error: 0.05
   max_opening_m: 0.08
   max_points: 200000
+  processes: 2
   trace_snapshots: 5
   trace_surface_points: 600
   rows:
@@ -470,21 +492,14 @@ transfer:
       families:
       - bag
       surface: handle
-      pattern: top
     bowls-rim:
       families:
       - bowl
       surface: rim
-      fit:
-        sphere_radius: 0.25
     headphones-rim:
       families:
       - headphones
       surface: rim
-      pattern: radial
-      fit:
-        sphere_radius: 0.25
-        prune_keep: 6
     bottles-cylinder:
       families:
       - bottle
@@ -493,7 +508,6 @@ transfer:
       families:
       - box
       surface: cylinder
-      pattern: side
     cans-cylinder:
       families:
       - can
@@ -577,6 +591,18 @@ evaluate:
   processes: 2
   record_every_steps: 24
   trace_points: 400
+tune:
+  yaws: 0
+  sphere_radius:
+  - 0.25
+  - 0.5
+  prune_keep:
+  - 4
+  - 6
+  max_fit_error:
+  - 0.05
+  - 0.1
+  processes: 2
 report:
   experiment_note: 'experiment demo (CPU-sized: fewer objects, shapes and steps than
     the paper)'

@@ -8,6 +8,7 @@ defaults:
   - transfer: default
   - align: default
   - evaluate: default
+  - tune: default
   - report: default
   - tracking: default
   - _self_

@@ -63,21 +63,33 @@ def add_transfer(sub) -> None:
 
 def add_row_option(p) -> None:
     p.add_argument("--row", default=None,
-                   help="fit with a Table 3 row's settings (transfer.rows: candidate pattern, fit), e.g. "
-                        "headphones-rim; with --surface auto, also its surface")
+                   help="fit with a Table 3 row's settings (those stage `tune` chose on val, "
+                        "artifacts/tune/choices.json: candidate pattern, fit), e.g. headphones-rim; "
+                        "with --surface auto, also its surface")
 
 
-def with_row(tcfg, row: str | None, surface: str):
-    """(transfer config, surface argument) for ``--row``: the row's pattern and fitting
-    settings, and its surface where the surface is left to ``auto``."""
-    from surfgrasp.transfer.config import row_config
+def with_row(tcfg, row: str | None, surface: str, root: Path | None = None):
+    """(transfer config, surface argument) for ``--row``: the row's candidate pattern and
+    its surface's fitting settings as chosen on val (the ring and ``transfer.fit`` where the
+    project has no artifacts/tune/choices.json), and its surface where that is ``auto``."""
+    from surfgrasp.transfer.choices import Choices, chosen_config, read_choices
 
     if row is None:
         return tcfg, surface
     if row not in tcfg.rows:
         raise CliError(f"unknown row '{row}': choose one of {', '.join(tcfg.rows) or '(none configured)'}")
     spec = tcfg.rows[row]
-    return row_config(tcfg, spec), spec.surface if surface == "auto" else surface
+    choices, location = Choices(), "ring"
+    if root is not None:
+        from surfgrasp.config.compose import load_params
+        from surfgrasp.paths import Workspace
+
+        ws = Workspace(root)
+        if ws.choices_file.is_file():
+            choices = read_choices(ws.choices_file)
+        locations = vars(load_params(ws.params_file).data.prepare.grasp_locations)
+        location = locations.get(spec.families[0], "ring")
+    return chosen_config(tcfg, choices, row, spec.surface, location), spec.surface if surface == "auto" else surface
 
 
 def _surfaces(arg: str) -> list[str]:
@@ -147,7 +159,7 @@ def run_transfer_cmd(args) -> int:
 
     t0 = time.perf_counter()
     root, tcfg, sim_cfg, scan_cfg = _project_config()
-    tcfg, surface = with_row(tcfg, args.row, args.surface)
+    tcfg, surface = with_row(tcfg, args.row, args.surface, root)
     surfaces = _surfaces(surface)
     models_dir = args.models or (root / "artifacts" / "models" if root else Path("artifacts/models"))
     if not models_dir.is_dir():  # before scanning a mesh, which takes seconds

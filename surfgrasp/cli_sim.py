@@ -85,7 +85,7 @@ def run_try_cmd(args) -> int:
 
     t0 = time.perf_counter()
     root, tcfg, sim_cfg, scan_cfg = _project_config()
-    tcfg, surface = with_row(tcfg, args.row, args.surface)
+    tcfg, surface = with_row(tcfg, args.row, args.surface, root)
     surfaces = _surfaces(surface)
     models_dir = args.models or (root / "artifacts" / "models" if root else Path("artifacts/models"))
     models = _load_models(models_dir, surfaces, root, surface == "auto", tcfg.candidates.size_quantile)

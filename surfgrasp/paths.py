@@ -88,11 +88,23 @@ class Workspace:
     # -- stages scan, transfer, precision ------------------------------------------
     @property
     def scans_dir(self) -> Path:
-        """artifacts/scans/<object>.npz: merged world-frame clouds of the test objects."""
+        """artifacts/scans/<object>__yaw<k>.npz: merged world-frame clouds of the val and test
+        objects, each at ``sim.scan_yaws`` seeded yaws."""
         return self.root / "artifacts" / "scans"
 
-    def scan_file(self, name: str) -> Path:
-        return self.scans_dir / f"{name}.npz"
+    def scan_file(self, name: str, yaw_index: int = 0) -> Path:
+        """The scan of object ``name`` at its ``yaw_index``-th seeded yaw."""
+        return self.scans_dir / f"{name}__yaw{yaw_index}.npz"
+
+    # -- stage tune ----------------------------------------------------------------
+    @property
+    def tune_dir(self) -> Path:
+        """artifacts/tune/: choices.json (the val-chosen transfer settings), trials.json."""
+        return self.root / "artifacts" / "tune"
+
+    @property
+    def choices_file(self) -> Path:
+        return self.tune_dir / "choices.json"
 
     @property
     def transfer_dir(self) -> Path:

@@ -7,7 +7,9 @@ from surfgrasp.geometry.transforms import yaw_T
 from surfgrasp.transfer.candidates import (approach_direction, candidate_frames, demo_depth, minimal_rotation,
                                            ring_candidates, top_point)
 from surfgrasp.transfer.cloud import cloud_features
-from surfgrasp.transfer.config import CandidateConfig, RowFit, RowSpec, TransferConfig, row_config
+from surfgrasp import io
+from surfgrasp.transfer.choices import Choices, ChoicesError, chosen_config, read_choices, ring_config
+from surfgrasp.transfer.config import CandidateConfig, TransferConfig
 
 # The mug-handle demo of conf (artifacts/models/handle/demo.json): the hand approaches along
 # -x of O onto a vertical bar 7.6 cm out, closing along y.
@@ -97,12 +99,18 @@ def test_side_pattern_slides_candidates_to_the_surface_of_a_long_box():
     assert thin[3][1, 3] == pytest.approx(0.0, abs=0.002)  # 2 cm of material: no deeper than its middle
 
 
-def test_ring_is_the_default_and_rows_choose_their_own_pattern():
+def test_ring_is_the_default_and_the_type_location_comes_from_data():
+    """A row chosen as `location` takes each object's declared grasp location (index data),
+    not a pattern named in code; without val choices every row uses the ring."""
     cfg = TransferConfig(seed=0)
     assert cfg.candidates.pattern == "ring"
-    assert row_config(cfg, RowSpec(families=["mug"], surface="handle")) is cfg
-    bag = row_config(cfg, RowSpec(families=["bag"], surface="handle", pattern="top"))
+    assert chosen_config(cfg, Choices(), "bags-handle", "handle", "top").candidates.pattern == "ring"
+    choices = Choices(patterns={"bags-handle": "location"})
+    bag = chosen_config(cfg, choices, "bags-handle", "handle", "top")
     assert bag.candidates.pattern == "top" and cfg.candidates.pattern == "ring"
+    assert chosen_config(cfg, choices, "bags-handle", "handle", "side").candidates.pattern == "side"
+    with pytest.raises(ChoicesError, match="grasp location 'spiral'"):
+        chosen_config(cfg, choices, "bags-handle", "handle", "spiral")
     f = cloud_features(handle_anchor(np.random.default_rng(4)))
     with pytest.raises(ValueError, match="unknown candidate pattern"):
         candidate_frames(HANDLE_DEMO, np.eye(4), f, None, np.zeros((20, 3)), CandidateConfig(pattern="spiral"))
@@ -157,11 +165,23 @@ def test_radial_pattern_meets_off_axis_cup_rims_square():
     assert met == 6  # the two candidates nearest each side of each cup
 
 
-def test_rows_set_their_own_fitting():
+def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
     cfg = TransferConfig(seed=0)
-    row = RowSpec(families=["headphones"], surface="rim", pattern="radial", fit=RowFit(sphere_radius=0.25, prune_keep=6))
-    rc = row_config(cfg, row)
+    choices = Choices(patterns={"headphones-rim": "location"}, surfaces={"rim": {"sphere_radius": 0.25, "prune_keep": 6}},
+                      max_fit_error=0.1, cloud_opening_surfaces=["cylinder", "rim"])
+    rc = chosen_config(cfg, choices, "headphones-rim", "rim", "radial")
     assert (rc.candidates.pattern, rc.fit.sphere_radius, rc.fit.prune_keep) == ("radial", 0.25, 6)
+    assert rc.max_fit_error == 0.1 and rc.opening.surfaces == ["cylinder", "rim"]
     assert (cfg.fit.sphere_radius, cfg.fit.prune_keep) == (0.5, 4) and rc.fit.steps == cfg.fit.steps
-    only_fit = row_config(cfg, RowSpec(families=["bowl"], surface="rim", fit=RowFit(sphere_radius=0.25)))
-    assert only_fit.candidates is cfg.candidates and only_fit.fit.prune_keep == 4
+    bowl = chosen_config(cfg, choices, "bowls-rim", "rim", "ring")  # the surface's fit, the row's (ring) pattern
+    assert bowl.candidates.pattern == "ring" and bowl.fit.sphere_radius == 0.25
+    handle = chosen_config(cfg, choices, "mugs-handle", "handle", "ring")
+    assert handle.fit == cfg.fit
+    ring = ring_config(cfg)  # ablation ours-ring: nothing chosen on val
+    assert ring.candidates.pattern == "ring" and ring.fit == cfg.fit and ring.opening == cfg.opening
+    io.write_json(tmp_path / "choices.json", choices.to_json())
+    assert read_choices(tmp_path / "choices.json") == choices
+    bad = {**choices.to_json(), "patterns": {"bags-handle": "top"}}
+    io.write_json(tmp_path / "bad.json", bad)
+    with pytest.raises(ChoicesError, match=r"bad.json: row 'bags-handle' pattern 'top'; allowed: ring, location"):
+        read_choices(tmp_path / "bad.json")

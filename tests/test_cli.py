@@ -97,16 +97,22 @@ def test_auto_uses_the_models_that_exist(capsys, cloud_file, models):
     assert code in (0, 1) and json.loads(out)["surface"] == "handle"
 
 
-def test_row_settings_and_surface(capsys, cloud_file, models):
-    """--row takes a Table 3 row's pattern, fit settings and (with auto) its surface from the
-    project's params.yaml; an unknown row is named."""
+def test_row_settings_and_surface(capsys, cloud_file, models, tmp_path):
+    """--row takes a Table 3 row's surface and the settings chosen on val (the ring and
+    transfer.fit without artifacts/tune/choices.json); an unknown row is named."""
+    from surfgrasp import io
     from surfgrasp.cli import _project_config, with_row
+    from surfgrasp.transfer.choices import Choices
 
-    _, tcfg, _, _ = _project_config()
+    root, tcfg, _, _ = _project_config()
     rc, surface = with_row(tcfg, "headphones-rim", "auto")
-    spec = tcfg.rows["headphones-rim"]
-    assert surface == "rim" and rc.candidates.pattern == spec.pattern
-    assert rc.fit.sphere_radius == (spec.fit.sphere_radius or tcfg.fit.sphere_radius)
+    assert surface == "rim" and rc.candidates.pattern == "ring" and rc.fit == tcfg.fit
+    (tmp_path / "artifacts/tune").mkdir(parents=True)
+    io.write_json(tmp_path / "artifacts/tune/choices.json",
+                  Choices({"headphones-rim": "location"}, {"rim": {"sphere_radius": 0.25, "prune_keep": 6}}).to_json())
+    (tmp_path / "params.yaml").write_text((root / "params.yaml").read_text())
+    rc, _ = with_row(tcfg, "headphones-rim", "auto", tmp_path)
+    assert rc.candidates.pattern == "radial" and (rc.fit.sphere_radius, rc.fit.prune_keep) == (0.25, 6)
     assert with_row(tcfg, "headphones-rim", "handle")[1] == "handle"
     assert with_row(tcfg, None, "auto") == (tcfg, "auto")
     code, _, err = run(capsys, "--cloud", cloud_file, "--row", "teapots-spout", "--models", models)

@@ -11,7 +11,11 @@ def cell(rate, motion, n=4):
     return {"success_rate": rate, "ci_low": 0.1, "ci_high": 1.0, "post_grasp_motion_cm": motion, "n": n}
 
 
-def write_metrics(ws: Workspace) -> None:
+SEEDS = {"seed": 0, "test_seed": 1000, "scan_seed": 0, "scan_yaws": 3}
+
+
+def write_metrics(ws: Workspace, cloud_surfaces=("cylinder",)) -> None:
+    cloud_surfaces = list(cloud_surfaces)
     io.write_json(ws.metrics_file("align"), {"mug": {"recon_chamfer_mean": 3.0, "recon_chamfer_std": 0.1,
                                                      "perturbed_chamfer_mean": 21.5, "perturbed_chamfer_std": 1.0}})
     per_yaw = {str(y): {"pos_err_median_cm": 0.3, "rot_err_median_deg": 3.0, "normalized_err_mean": 0.1,
@@ -19,7 +23,14 @@ def write_metrics(ws: Workspace) -> None:
     io.write_json(ws.metrics_file("precision"), {"ours": per_yaw, "naive": per_yaw, "time_s": {"8": 1.1, "12": 1.2}})
     io.write_json(ws.metrics_file("evaluate"), {
         "mugs-handle": {"ours": cell(1.0, 0.2), "naive": cell(0.25, 0.5), "nocs-0": cell(1.0, 0.2),
-                        "nocs-20": cell(0.5, 0.3), "nocs-40": cell(0.0, None)}, "wall_s": 12.0})
+                        "nocs-20": cell(0.5, 0.3), "nocs-40": cell(0.0, None), "ours-yaw0": cell(1.0, 0.2, 2),
+                        "ours-ring": cell(0.5, 0.4, 2), "candidates-only": cell(0.0, None, 2)}, "wall_s": 12.0})
+    io.write_json(ws.metrics_file("prepare"), {"objects_per_split": {"train": {"mug": 12}, "val": {"mug": 6},
+                                                                     "test": {"mug": 16}}})
+    io.write_json(ws.metrics_file("tune"), {
+        "objects": {"mugs-handle": 6}, "yaws": 3, "settings_tried": 5,
+        "chosen": {"patterns": {"mugs-handle": "ring"}, "surfaces": {"handle": {"sphere_radius": 0.5, "prune_keep": 4}},
+                   "max_fit_error": 0.05, "cloud_opening_surfaces": cloud_surfaces}})
     for s in ("handle", "rim", "cylinder"):
         io.write_json(ws.metrics_file(f"train_{s}"), {"objects": 12, "steps": 2000, "grasp_pos_err_median_cm": 0.1,
                                                       "grasp_rot_err_median_deg": 1.0, "final_sdf_loss": 0.003})
@@ -29,16 +40,27 @@ def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
     ws = Workspace(tmp_path)
     write_metrics(ws)
     out = tmp_path / "report"
-    summary = build_report(ws, out, SIM, "experiment test")
+    summary = build_report(ws, out, SIM, "experiment test", SEEDS)
     text = (out / "report.md").read_text()
-    for heading in ("Table 1", "Table 2", "Table 3"):
+    for heading in ("Table 1", "Table 2", "Table 3", "Ablations", "Data splits"):
         assert heading in text
-    assert "17.5" in text and "0.47" in text and "100 / 0.2 (n=16)" in text  # the paper's numbers
+    assert "17.5" in text and "0.47" in text  # the paper's numbers
+    # the paper's full Table 3, its NOCS mug-handle row quoted as METHOD.md has it
+    assert "| mugs-handle | 16 | 100 / 0.20 | 100 / 0.58 | 100 / 0.70 | 12 / 1.66 | 0 / - | 0 / - |" in text
     assert "100 [10, 100] / 0.20" in text  # ours, mugs-handle
-    assert "nocs-40" in text and "| - |" not in text.split("Table 3")[1].split("\n")[3]
+    table3 = text.split("## Table 3")[1].split("\n\n")[3]
+    assert "nocs-40" in table3 and "ours-ring" not in table3  # ablations have their own table
+    assert "| mugs-handle | 4 |" in table3  # n = trials
+    assert "mugs-handle nocs-20: 50% (n=4) below the paper's 100%" in text
+    assert "mugs-handle nocs-40: 0% (n=4) below the paper's 12% (within our 95% interval)" in text
+    ablations = text.split("## Ablations")[1]
+    assert "| mugs-handle | 2 | 100 [10, 100] / 0.20 | 50 [10, 100] / 0.40 | 0 [10, 100] / - |" in ablations
+    assert "Tuned on val" in text and "mugs-handle ring" in text and "max_fit_error 0.05" in text
+    assert "test objects from their own stream, seed 1000" in text and "val: mug 6" in text
     for name in PLOTS:
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert summary["ours_success_min"] == 1.0
     assert "except for cylinder grasps" in text  # the opening rule of the evaluation
-    build_report(ws, out, SIM, "experiment test", ("handle", "cylinder"))
+    write_metrics(ws, ("handle", "cylinder"))  # the opening rule chosen on val
+    build_report(ws, out, SIM, "experiment test", SEEDS)
     assert "except for handle, cylinder grasps" in (out / "report.md").read_text()

@@ -3,18 +3,31 @@ defaults:
   - _self_
 
 prepare:
-  seed: ${seed}
-  # Objects per family; the experiment (demo, smoke, paper) sets these.
+  seed: ${seed}  # train and val objects
+  test_seed: 1000  # test objects: their own seed stream (surfgrasp/pipeline/prepare.py split_seed)
+  # Objects per family and split; the experiment (demo, smoke, paper) sets these.
   counts:
-    mug: {train: 0, test: 0}
-    bowl: {train: 0, test: 0}
-    bottle: {train: 0, test: 0}
-    can: {train: 0, test: 0}
-    box: {train: 0, test: 0}
-    bag: {train: 0, test: 0}
-    headphones: {train: 0, test: 0}
-    prim_cylinder: {train: 0, test: 0}
-    prim_cuboid: {train: 0, test: 0}
+    mug: {train: 0, val: 0, test: 0}
+    bowl: {train: 0, val: 0, test: 0}
+    bottle: {train: 0, val: 0, test: 0}
+    can: {train: 0, val: 0, test: 0}
+    box: {train: 0, val: 0, test: 0}
+    bag: {train: 0, val: 0, test: 0}
+    headphones: {train: 0, val: 0, test: 0}
+    prim_cylinder: {train: 0, val: 0, test: 0}
+    prim_cuboid: {train: 0, val: 0, test: 0}
+  # Where each object type's demonstrated grasp sits (the candidate pattern that carries
+  # it; config/schema.py GraspLocations). Declared, like the paper's per-type grasp pose.
+  grasp_locations:
+    mug: ring
+    bowl: ring
+    bottle: ring
+    can: ring
+    box: side  # the box's side grasp, behind its near face
+    bag: top  # the strap apex is the bag's top
+    headphones: radial  # on the ear cups, off the object's axis
+    prim_cylinder: ring
+    prim_cuboid: ring
   external:
     # pybullet_data's mug, imported as an unseen real-world-style test object.
     - path: pybullet_data:objects/mug.obj

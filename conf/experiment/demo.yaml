@@ -2,16 +2,18 @@
 # The default run: CPU-sized, the whole pipeline finishes on 2 cores.
 data:
   prepare:
+    # Table 2/3 test sets at the paper's sizes (mugs: 15 procedural + pybullet's mug = 16);
+    # val: 6 per family, where the transfer settings are chosen (stage `tune`).
     counts:
-      mug: {train: 12, test: 8}
-      bowl: {train: 0, test: 6}
-      bottle: {train: 0, test: 6}
-      can: {train: 0, test: 4}
-      box: {train: 0, test: 4}
-      bag: {train: 0, test: 6}
-      headphones: {train: 0, test: 6}
-      prim_cylinder: {train: 8, test: 0}
-      prim_cuboid: {train: 8, test: 0}
+      mug: {train: 12, val: 6, test: 15}
+      bowl: {train: 0, val: 6, test: 65}
+      bottle: {train: 0, val: 6, test: 35}
+      can: {train: 0, val: 6, test: 16}
+      box: {train: 0, val: 6, test: 16}
+      bag: {train: 0, val: 6, test: 23}
+      headphones: {train: 0, val: 6, test: 22}
+      prim_cylinder: {train: 8, val: 0, test: 0}
+      prim_cuboid: {train: 8, val: 0, test: 0}
   sdf:
     num_samples: 100000
 align:  # Table 1 on 2 cores: 3 categories x 2 repetitions, about 1 minute each

@@ -3,15 +3,15 @@
 data:
   prepare:
     counts:
-      mug: {train: 64, test: 16}  # 64 training shapes; Table 2/3: 16 test mugs
-      bowl: {train: 0, test: 65}
-      bottle: {train: 0, test: 35}
-      can: {train: 0, test: 16}
-      box: {train: 0, test: 16}
-      bag: {train: 0, test: 23}
-      headphones: {train: 0, test: 22}
-      prim_cylinder: {train: 32, test: 0}
-      prim_cuboid: {train: 32, test: 0}
+      mug: {train: 64, val: 6, test: 15}  # 64 training shapes; Table 2/3: 16 test mugs (15 + pybullet's mug)
+      bowl: {train: 0, val: 6, test: 65}
+      bottle: {train: 0, val: 6, test: 35}
+      can: {train: 0, val: 6, test: 16}
+      box: {train: 0, val: 6, test: 16}
+      bag: {train: 0, val: 6, test: 23}
+      headphones: {train: 0, val: 6, test: 22}
+      prim_cylinder: {train: 32, val: 0, test: 0}
+      prim_cuboid: {train: 32, val: 0, test: 0}
   sdf:
     num_samples: 500000  # DeepSDF: 500k per mesh
 # The release's network: 256 wide, 128-d codes, every SDF-Net weight from the Hyper-Net.

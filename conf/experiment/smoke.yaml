@@ -3,15 +3,15 @@
 data:
   prepare:
     counts:
-      mug: {train: 3, test: 2}
-      bowl: {train: 0, test: 1}
-      bottle: {train: 0, test: 1}
-      can: {train: 0, test: 1}
-      box: {train: 0, test: 1}
-      bag: {train: 0, test: 1}
-      headphones: {train: 0, test: 1}
-      prim_cylinder: {train: 2, test: 0}
-      prim_cuboid: {train: 2, test: 0}
+      mug: {train: 3, val: 1, test: 2}
+      bowl: {train: 0, val: 1, test: 1}
+      bottle: {train: 0, val: 1, test: 1}
+      can: {train: 0, val: 1, test: 1}
+      box: {train: 0, val: 1, test: 1}
+      bag: {train: 0, val: 1, test: 1}
+      headphones: {train: 0, val: 1, test: 1}
+      prim_cylinder: {train: 2, val: 0, test: 0}
+      prim_cuboid: {train: 2, val: 0, test: 0}
     trace_objects: 1
   sdf:
     num_samples: 8000
@@ -46,6 +46,8 @@ align:  # families with 2+ objects in the smoke data
   snapshots: 2
   log_every: 5
   loop: {total_steps: 20, batch_shapes: 2, samples_per_shape: 200, progress_bar: false}
+tune:  # a handful of trials: worker start-up would cost more than it saves
+  processes: 1
 evaluate:
   record_every_steps: 60
   trace_points: 100
@@ -54,6 +56,7 @@ report:
 sim:
   scan: {num_views: 3, width_px: 80, height_px: 60}
 transfer:
+  processes: 1
   candidates: {count: 4, yaw_step_deg: 90.0}
   fit: {steps: 10, prune_after: 3, prune_keep: 2}
   nocs: {yaw_errors_deg: [0.0, 40.0]}

@@ -1,5 +1,5 @@
 # PyBullet scene (surfgrasp.sim.config.SimConfig) and the scanning camera (ScanConfig).
-# Field docs: surfgrasp/sim/config.py. scan_seed drives the test objects' yaws and depth noise.
+# Field docs: surfgrasp/sim/config.py. scan_seed drives the val/test objects' yaws and depth noise.
 table_height_m: 0.0
 table_half_extent_m: 0.5
 table_thickness_m: 0.05
@@ -53,3 +53,6 @@ scan:
   outlier_std_ratio: 2.0
   voxel_size_m: 0.003
 scan_seed: 0
+# Every val and test object is scanned (and lifted) at this many seeded random yaws:
+# Table 3's n per row is objects x scan_yaws.
+scan_yaws: 3

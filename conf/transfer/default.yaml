@@ -1,7 +1,7 @@
 # Grasp transfer (surfgrasp/transfer/config.py documents every field).
 seed: 0
 candidates:
-  pattern: ring        # the demo frame around the vertical axis; rows may choose radial / side / top (candidates.py)
+  pattern: ring        # the demo frame around the vertical axis; `tune` chooses per row (choices.py)
   surface_band_m: 0.01
   count: 12            # paper: 12 candidate frames ...
   yaw_step_deg: 30.0   # ... 30 deg apart around the object
@@ -33,22 +33,20 @@ fit:
 max_fit_error: 0.05
 max_opening_m: 0.08
 max_points: 200000
+processes: 2  # stage transfer: one single-threaded worker per core (transfer/pool.py); results do not depend on it
 trace_snapshots: 5
 trace_surface_points: 600
-rows:  # a row may set its own candidate pattern and fit: {sphere_radius, prune_keep} (transfer/config.py)
+# Table 3 rows. Each row's candidate pattern (the ring, or the object type's declared grasp
+# location: data.prepare.grasp_locations) and each surface's sphere_radius / prune_keep are
+# chosen on the val split by stage `tune` (conf/tune/, artifacts/tune/choices.json).
+rows:
   mugs-handle: {families: [mug], surface: handle}
   mugs-rim: {families: [mug], surface: rim}
-  bags-handle: {families: [bag], surface: handle, pattern: top}  # the strap apex is the bag's top
-  # A bowl's wall curves inward within the model's sphere below the rim: fitted over the
-  # whole sphere, the grasp tilts 10-30 deg and the squeeze tips the bowl; a smaller sphere
-  # fits the wall the pads touch.
-  bowls-rim: {families: [bowl], surface: rim, fit: {sphere_radius: 0.25}}
-  # Ear cups sit off the object's axis: the ring passes over their open middles unless each
-  # candidate slides to the material on its radial line; the headband, a low thin wall,
-  # wins early pruning unless more candidates go on.
-  headphones-rim: {families: [headphones], surface: rim, pattern: radial, fit: {sphere_radius: 0.25, prune_keep: 6}}
+  bags-handle: {families: [bag], surface: handle}
+  bowls-rim: {families: [bowl], surface: rim}
+  headphones-rim: {families: [headphones], surface: rim}
   bottles-cylinder: {families: [bottle], surface: cylinder}
-  boxes-cylinder: {families: [box], surface: cylinder, pattern: side}  # slide to the demo depth behind the near face
+  boxes-cylinder: {families: [box], surface: cylinder}
   cans-cylinder: {families: [can], surface: cylinder}
 opening:  # each method's own opening, except on these surfaces: read off the cloud, for every method (transfer/opening.py)
   surfaces: [cylinder]

@@ -21,15 +21,16 @@ from surfgrasp.transfer.config import TransferConfig
 
 @dataclass
 class SplitCount:
-    """How many objects of one family to generate for training and for testing."""
+    """How many objects of one family to generate for training, validation and testing."""
 
     train: int = 0
-    test: int = 0
+    val: int = 0  # transfer settings are chosen on these (stage `tune`)
+    test: int = 0  # Table 2/3 objects, from their own seed stream (PrepareConfig.test_seed)
 
 
 @dataclass
 class SplitCounts:
-    """Objects per family and split; train and test objects never share a seed."""
+    """Objects per family and split; no two objects share a seed (prepare checks it)."""
 
     mug: SplitCount = MISSING
     bowl: SplitCount = MISSING
@@ -48,7 +49,7 @@ class ExternalSource:
 
     path: str = MISSING  # relative to the project root, or "pybullet_data:<relative path>"
     family: str = MISSING  # the family the objects stand in for (selects Table 3 rows)
-    split: str = "test"  # "train" or "test"
+    split: str = "test"  # "train", "val" or "test"
     name: Optional[str] = None  # object name; a folder source appends the file stem
     scale: Optional[float] = None  # metres per mesh unit; exclusive with target_height_m
     target_height_m: Optional[float] = None  # rescale so the upright height is this
@@ -57,11 +58,34 @@ class ExternalSource:
 
 
 @dataclass
+class GraspLocations:
+    """Where the demonstrated object-level grasp sits on each object type: the candidate
+    pattern of surfgrasp/transfer/candidates.py that carries it ("ring": around the vertical
+    axis at the demo's height and offset; "top": at the object's top, approaching down, as a
+    bag's strap apex; "side": behind the near face met along the approach, as a box's side;
+    "radial": on the material met along the radial line, as a headphone's ear cups). The paper
+    gives its method "the provided grasp pose for each object type"; this is that input.
+    Whether the transfer uses it or the plain ring is decided on val (stage `tune`)."""
+
+    mug: str = "ring"
+    bowl: str = "ring"
+    bottle: str = "ring"
+    can: str = "ring"
+    box: str = "ring"
+    bag: str = "ring"
+    headphones: str = "ring"
+    prim_cylinder: str = "ring"
+    prim_cuboid: str = "ring"
+
+
+@dataclass
 class PrepareConfig:
     """Stage `prepare`: procedural and external object meshes."""
 
-    seed: int = MISSING
+    seed: int = MISSING  # seed stream of the train and val objects
+    test_seed: int = MISSING  # seed stream of the test objects (their own, see prepare.split_seed)
     counts: SplitCounts = MISSING
+    grasp_locations: GraspLocations = field(default_factory=GraspLocations)
     families: FamilyParams = MISSING
     external: list[ExternalSource] = field(default_factory=list)
     trace_objects: int = MISSING  # objects drawn into the trace per family
@@ -160,7 +184,8 @@ class SimSection(SimConfig):
     """Group `sim`: the PyBullet scene (SimConfig) plus the scanning camera of stage `scan`."""
 
     scan: ScanConfig = field(default_factory=ScanConfig)
-    scan_seed: int = MISSING  # stage `scan`: the test objects' yaws and depth noise
+    scan_seed: int = MISSING  # stage `scan`: the val/test objects' yaws and depth noise
+    scan_yaws: int = MISSING  # stage `scan`: seeded random yaws per val/test object (Table 3 n = objects x this)
 
 
 @dataclass
@@ -170,6 +195,17 @@ class EvaluateConfig:
     processes: int = MISSING  # worker processes; results do not depend on it
     record_every_steps: int = MISSING  # trajectory sampling of each trial for the trace (0: none)
     trace_points: int = MISSING  # surface points drawing each object in the trace
+
+
+@dataclass
+class TuneConfig:
+    """Stage `tune`: the transfer settings chosen on the val split (pipeline/tune.py)."""
+
+    yaws: int = MISSING  # val yaws per object used (0: all sim.scan_yaws)
+    sphere_radius: list[float] = MISSING  # per surface; model units (transfer.fit.sphere_radius)
+    prune_keep: list[int] = MISSING  # per surface; candidates kept after pruning
+    max_fit_error: list[float] = MISSING  # acceptance thresholds, model units
+    processes: int = MISSING  # lift-trial worker processes
 
 
 @dataclass
@@ -192,5 +228,6 @@ class Config:
     transfer: TransferConfig = MISSING
     align: AlignConfig = MISSING
     evaluate: EvaluateConfig = MISSING
+    tune: TuneConfig = MISSING
     report: ReportConfig = MISSING
     tracking: TrackingConfig = MISSING

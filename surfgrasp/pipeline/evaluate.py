@@ -39,6 +39,7 @@ class Attempt:
     opening_m: float
     T_W_O: np.ndarray  # the object's pose when it was scanned
     yaw_rad: float  # the yaw it was placed at
+    yaw_index: int = 0  # which of the object's scanned yaws
 
 
 def load_attempts(ws: Workspace) -> list[Attempt]:
@@ -47,7 +48,7 @@ def load_attempts(ws: Workspace) -> list[Attempt]:
     return [
         Attempt(g["row"], g["object"], g["method"],
                 np.asarray(g["T_world_grasp"], float) if g["accepted"] else None, float(g["opening_m"]),
-                np.asarray(g["T_world_object"], float), float(g["yaw_rad"]))
+                np.asarray(g["T_world_object"], float), float(g["yaw_rad"]), int(g.get("yaw_index", 0)))
         for g in data["grasps"]
     ]
 
@@ -69,8 +70,9 @@ def trial_specs(attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, reco
         if a.obj not in objects:
             objects[a.obj] = read_object(ws.object_dir(a.obj))
         T_O_G = invert_T(a.T_W_O) @ a.T_W_G
+        # Trajectories (for the trace) of each object's first yaw only: the trace stays small.
         specs.append(TrialSpec(objects[a.obj], a.opening_m, T_O_G=T_O_G, yaw_rad=a.yaw_rad,
-                               sim_cfg=sim_cfg, record_every=record_every))
+                               sim_cfg=sim_cfg, record_every=record_every if a.yaw_index == 0 else 0))
     return specs
 
 
@@ -84,11 +86,19 @@ def run_attempts(attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, pro
     return [next(done) if s is not None else None for s in specs]
 
 
+# ``ours`` on the first yaw of each object only: the trials the ablations run on (transfer.py)
+OURS_ABLATION_KEY = "ours-yaw0"
+
+
 def summarise(attempts: list[Attempt], results: list[LiftResult | None]) -> dict:
-    """metrics/evaluate.json: per row, per method: success rate, Wilson CI, motion, n."""
+    """metrics/evaluate.json: per row, per method: success rate, Wilson CI, motion, n
+    (n = trials = objects x yaws; the ablations and ``ours-yaw0``: objects x 1)."""
     groups: dict[tuple[str, str], list[tuple[bool, float]]] = defaultdict(list)
     for a, r in zip(attempts, results):
-        groups[(a.row, method_key(a.method))].append((bool(r and r.success), r.post_grasp_motion_cm if r else 0.0))
+        value = (bool(r and r.success), r.post_grasp_motion_cm if r else 0.0)
+        groups[(a.row, method_key(a.method))].append(value)
+        if a.method == "ours" and a.yaw_index == 0:
+            groups[(a.row, OURS_ABLATION_KEY)].append(value)
     out: dict[str, dict] = {}
     for (row, method), values in sorted(groups.items()):
         out.setdefault(row, {})[method] = success_summary([v[0] for v in values], [v[1] for v in values])
@@ -99,7 +109,7 @@ def trial_rows(attempts: list[Attempt], results: list[LiftResult | None]) -> lis
     """Per-trial outcomes for artifacts/evaluate/trials.json."""
     rows = []
     for a, r in zip(attempts, results):
-        rows.append({"row": a.row, "object": a.obj, "method": method_key(a.method),
+        rows.append({"row": a.row, "object": a.obj, "yaw_index": a.yaw_index, "method": method_key(a.method),
                      "success": bool(r and r.success), "failure": r.failure if r else "no_grasp",
                      "post_grasp_motion_cm": r.post_grasp_motion_cm if r else None,
                      "lifted_height_m": r.lifted_height_m if r else None})
@@ -115,7 +125,7 @@ def trace_trials(trace, attempts: list[Attempt], results: list[LiftResult | None
         if a.obj not in samples:
             mesh = trimesh.load(ws.object_dir(a.obj) / "mesh.obj", force="mesh", process=False)
             samples[a.obj] = trimesh.sample.sample_surface(mesh, points, seed=0)[0]
-        base = f"world/trials/{a.row}/{method_key(a.method)}/{a.obj}"
+        base = f"world/trials/{a.row}/{method_key(a.method)}/{a.obj}/yaw{a.yaw_index}"
         trace.text(f"{base}/outcome", "success" if r.success else f"failure: {r.failure}", static=True)
         trace.points(f"{base}/object/surface", samples[a.obj], static=True, radius=0.0015)
         trace.frame(f"{base}/hand/axes", np.eye(4), length=0.04, static=True)

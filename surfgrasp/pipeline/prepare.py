@@ -19,7 +19,7 @@ from surfgrasp.tracking.trace import Trace
 
 log = logging.getLogger(__name__)
 
-SPLITS = ("train", "test")
+SPLITS = ("train", "val", "test")
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".glb")
 PYBULLET_PREFIX = "pybullet_data:"
 # Traced objects are laid out on a grid, one row per family, this far apart (metres).
@@ -43,14 +43,33 @@ def object_seed(base_seed: int, family: str, split: str, index: int) -> int:
     return int(np.random.SeedSequence(words).generate_state(1)[0])
 
 
+def split_seed(cfg: PrepareConfig, split: str) -> int:
+    """The seed stream of a split: test objects come from ``test_seed``, train and val from ``seed``.
+    A different base seed and split word make the test stream independent of how many train
+    or val objects there are; `procedural_entries` checks that no seed is shared."""
+    return cfg.test_seed if split == "test" else cfg.seed
+
+
 def procedural_entries(cfg: PrepareConfig) -> list[ObjectEntry]:
     entries = []
     for family, count in asdict(cfg.counts).items():
         for split in SPLITS:
             for i in range(count[split]):
-                seed = object_seed(cfg.seed, family, split, i)
+                seed = object_seed(split_seed(cfg, split), family, split, i)
                 entries.append(ObjectEntry(f"{family}_{split}_{i:03d}", family, split, seed, "procedural"))
+    check_disjoint(entries)
     return entries
+
+
+def check_disjoint(entries: list[ObjectEntry]) -> None:
+    """Raise ValueError if two objects of a family share a seed (they would be the same
+    geometry; across splits a test result would be a training result)."""
+    seen: dict[tuple[str, int], str] = {}
+    for e in entries:
+        other = seen.setdefault((e.family, e.seed), e.name)
+        if other != e.name:
+            raise ValueError(f"prepare: objects {other} and {e.name} share seed {e.seed}; "
+                             "change data.prepare.seed or data.prepare.test_seed")
 
 
 def resolve_source(path: str, root: Path) -> Path:
@@ -145,8 +164,10 @@ def prepare_objects(cfg: PrepareConfig, ws: Workspace, trace: Trace, progress: b
             write_object(obj, out / entry.name)
             repairs += len(obj.repairs)
             written.append((entry, obj))
+        locations = asdict(cfg.grasp_locations)
         for entry, obj in written:
-            index.append({**asdict(entry), "grasps": sorted(obj.grasps)})
+            index.append({**asdict(entry), "grasps": sorted(obj.grasps),
+                          "grasp_location": locations.get(entry.family, "ring")})
             faces.append(len(obj.mesh.faces))
         io.write_json(out / "index.json", {"objects": index})
     trace_objects(trace, written, cfg.trace_objects)
@@ -164,5 +185,13 @@ def prepare_objects(cfg: PrepareConfig, ws: Workspace, trace: Trace, progress: b
 
 
 def read_index(ws: Workspace) -> list[dict]:
-    """The object index written by `prepare` (name, family, split, seed, source, grasps)."""
+    """The object index written by `prepare` (name, family, split, seed, source, grasps,
+    grasp_location: where the type's demonstrated grasp sits, see GraspLocations)."""
     return io.read_json(ws.index_file)["objects"]
+
+
+def split_names(index: list[dict], split: str, families: list[str] | None = None) -> list[str]:
+    """Names of one split's objects (of some families), in index order."""
+    if split not in SPLITS:
+        raise ValueError(f"unknown split {split!r}; expected one of {SPLITS}")
+    return [e["name"] for e in index if e["split"] == split and (families is None or e["family"] in families)]

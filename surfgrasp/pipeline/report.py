@@ -17,20 +17,48 @@ PLOTS = ("success_vs_nocs_yaw.png", "precision_vs_yaw.png", "time_vs_candidates.
 
 
 def _methods(evaluate: dict) -> list[str]:
+    """Table 3's methods (the ablations have their own table)."""
     found = {m for per_method in evaluate.values() for m in per_method}
     nocs = sorted((m for m in found if m.startswith("nocs-")), key=lambda m: int(m.split("-")[1]))
     return [m for m in ("ours", "naive") if m in found] + nocs
+
+
+def splits_text(prepare: dict, seeds: dict) -> str:
+    """Objects per split and family, and the seeds each split comes from."""
+    per = prepare.get("objects_per_split", {})
+    parts = [f"{split}: " + ", ".join(f"{f} {n}" for f, n in sorted(per[split].items()))
+             for split in ("train", "val", "test") if split in per]
+    return ("Objects per split (data/meshes/index.json): " + "; ".join(parts) + ". "
+            f"Train and val objects come from seed {seeds['seed']}, test objects from their own stream, seed "
+            f"{seeds['test_seed']} (no two objects share a seed: stage prepare checks it). Val and test objects are "
+            f"scanned and lifted at {seeds['scan_yaws']} seeded random yaws each (scan seed {seeds['scan_seed']}).")
+
+
+def tune_text(tune: dict) -> str:
+    """Which choices were made on val, and the values chosen."""
+    c = tune["chosen"]
+    pats = ", ".join(f"{r} {p}" for r, p in sorted(c["patterns"].items()))
+    fits = ", ".join(f"{s}: sphere_radius {v['sphere_radius']:g}, prune_keep {v['prune_keep']}"
+                     for s, v in sorted(c["surfaces"].items()))
+    n = sum(tune["objects"].values())
+    return (f"Tuned on val (stage `tune`, {n} val objects x {tune['yaws']} yaws, {tune['settings_tried']} row settings "
+            f"tried; metrics/tune.json holds every setting's val success): each row's candidate pattern "
+            f"(`location` = the object type's declared grasp location) - {pats}; per surface - {fits}; "
+            f"opening read off the cloud on: {', '.join(c['cloud_opening_surfaces'] or []) or 'no surface'}; "
+            f"max_fit_error {c['max_fit_error']:g}. No setting was chosen on test objects.")
 
 
 def nocs_yaws(evaluate: dict) -> list[int]:
     return sorted({int(m.split("-")[1]) for per_method in evaluate.values() for m in per_method if m.startswith("nocs-")})
 
 
-def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note: str,
-                 cloud_opening_surfaces: tuple[str, ...] = ("cylinder",)) -> dict:
+def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note: str, seeds: dict) -> dict:
     """Write report.md and the PNG plots into ``out``; returns a few headline figures.
-    ``cloud_opening_surfaces``: ``transfer.opening.surfaces``, stated under Table 3."""
+    ``seeds``: data.prepare.seed, test_seed, sim.scan_seed, scan_yaws (stated with the splits)."""
     align = io.read_json(ws.metrics_file("align"))
+    prepare = io.read_json(ws.metrics_file("prepare"))
+    tune = io.read_json(ws.metrics_file("tune"))
+    cloud_opening_surfaces = tuple(tune["chosen"]["cloud_opening_surfaces"] or ())
     precision = io.read_json(ws.metrics_file("precision"))
     # Rows only: the metrics file also holds the stage's wall time.
     evaluate = {row: m for row, m in io.read_json(ws.metrics_file("evaluate")).items() if isinstance(m, dict)}
@@ -44,6 +72,9 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
         "# surfgrasp report",
         f"Commit `{commit}`, {experiment_note}; Python {platform.python_version()} on {platform.machine()}. "
         "The resolved configuration is `params.yaml` of that commit.",
+        "## Data splits and the validation pass",
+        splits_text(prepare, seeds),
+        tune_text(tune),
         "## Training (local-surface models)",
         tables.markdown_table(
             ["surface", "objects", "steps", "median grasp position error (cm)", "median orientation error (deg)", "final SDF L1"],
@@ -57,6 +88,8 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
         f"Time per object: " + ", ".join(f"{k} candidates {v:.2f} s" for k, v in sorted(precision["time_s"].items(), key=lambda kv: int(kv[0]))) + " (paper: 4.62 s for 8 on a GPU).",
         f"![precision]({PLOTS[1]})  ![time]({PLOTS[2]})",
         "## Table 3: grasp success % [95% Wilson interval] / post-grasp motion (cm)",
+        "Test split; n = trials = test objects x yaws per row; the interval is over those trials. "
+        "Settings: those chosen on val (above).",
         "Success: after closing, lifting by {lift_height_m} m and holding {hold_s} s, the object rose by at least "
         "{success_lift_fraction:.0%} of the lift and both fingers are within {success_contact_dist_m} m of it. "
         "Post-grasp motion: the object's displacement between before the approach and after closing, "
@@ -65,7 +98,12 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
         "material between the fingers needs.".format(surfaces=", ".join(cloud_opening_surfaces) or "no",
                                                       **sim_thresholds),
         tables.table3(evaluate, methods),
+        "The paper's Table 3 (success % / motion cm; 0 deg to 80 deg yaw error for NOCS):",
+        tables.table3_paper(),
         paper.TABLE3_NOCS_NOTE,
+        "Below the paper:\n" + ("\n".join(tables.below_paper(evaluate)) or "- none (every row and method at or above the paper's success)"),
+        "## Ablations (test split, each object's first yaw)",
+        tables.ablation_table(evaluate),
         f"![success]({PLOTS[0]})",
     ]) + "\n"
     io.write_text(out / "report.md", text)

@@ -1,7 +1,8 @@
-"""Stage `scan`: every test object upright on the PyBullet table at a seeded random yaw,
-dropped and settled, scanned from the fixed wrist-camera viewpoints (surfgrasp.sim.camera).
+"""Stage `scan`: every val and test object upright on the PyBullet table at ``scan_yaws``
+seeded random yaws, dropped and settled, scanned from the fixed wrist-camera viewpoints
+(surfgrasp.sim.camera).
 
-Output per object: artifacts/scans/<name>.npz with ``points`` (N, 3) float32 in W [m],
+Output per object and yaw k: artifacts/scans/<name>__yaw<k>.npz with ``points`` (N, 3) float32 in W [m],
 ``K`` (V, 3, 3), ``T_W_Cam`` (V, 4, 4), ``image_size`` (2,) = (width, height),
 ``T_W_O`` (4, 4) the settled true pose (evaluation only) and ``yaw`` (the commanded yaw, rad).
 """
@@ -42,8 +43,17 @@ def object_seed(base_seed: int, name: str) -> int:
     return int(np.random.SeedSequence([base_seed, zlib.crc32(name.encode())]).generate_state(1)[0])
 
 
-def test_names(ws: Workspace) -> list[str]:
-    return [e["name"] for e in read_index(ws) if e["split"] == "test"]
+SCANNED_SPLITS = ("val", "test")
+
+
+def scanned_names(ws: Workspace) -> list[str]:
+    """The objects the scan stage scans: val (stage `tune`) and test (Tables 2, 3)."""
+    return [e["name"] for e in read_index(ws) if e["split"] in SCANNED_SPLITS]
+
+
+def yaw_seed(base_seed: int, name: str, yaw_index: int) -> int:
+    """Seed of one object's ``yaw_index``-th scan (yaw and depth noise)."""
+    return object_seed(base_seed, name if yaw_index == 0 else f"{name}/yaw{yaw_index}")
 
 
 def save_scan(path, rec: ScanRecord) -> None:
@@ -59,9 +69,10 @@ def load_scan(path) -> ScanRecord:
     return ScanRecord(scan, float(np.asarray(d["yaw"]).reshape(-1)[0]))
 
 
-def scan_one(ws: Workspace, name: str, sim_cfg: SimConfig, scan_cfg: ScanConfig, seed: int) -> ScanRecord:
-    """Scan one test object at a yaw drawn from its seed (uniform in [0, 2 pi))."""
-    s = object_seed(seed, name)
+def scan_one(ws: Workspace, name: str, sim_cfg: SimConfig, scan_cfg: ScanConfig, seed: int,
+             yaw_index: int = 0) -> ScanRecord:
+    """Scan one object at a yaw drawn from its seed and yaw index (uniform in [0, 2 pi))."""
+    s = yaw_seed(seed, name, yaw_index)
     yaw = float(np.random.default_rng(s).uniform(0.0, 2 * np.pi))
     obj = read_object(ws.object_dir(name))
     return ScanRecord(scan_object(obj, yaw, sim_cfg, scan_cfg, seed=s), yaw)
@@ -84,20 +95,25 @@ def trace_scan(trace, ws: Workspace, name: str, rec: ScanRecord, i: int) -> None
 
 
 def scan_objects(sim_cfg: SimConfig, scan_cfg: ScanConfig, seed: int, ws: Workspace, trace,
-                 progress: bool = True) -> dict:
-    """Scan every test object into artifacts/scans (rewritten completely)."""
-    names = test_names(ws)
+                 yaws: int = 1, progress: bool = True) -> dict:
+    """Scan every val and test object at ``yaws`` yaws into artifacts/scans (rewritten
+    completely; the first yaw of each object goes into the trace)."""
+    if yaws < 1:
+        raise ValueError(f"sim.scan_yaws must be at least 1, got {yaws}")
+    names = scanned_names(ws)
     if ws.scans_dir.exists():
         shutil.rmtree(ws.scans_dir)
     ws.scans_dir.mkdir(parents=True)
     counts = {}
-    for i, name in enumerate(tqdm(names, desc="scan", disable=not progress)):
-        rec = scan_one(ws, name, sim_cfg, scan_cfg, seed)
-        save_scan(ws.scan_file(name), rec)
-        trace_scan(trace, ws, name, rec, i)
-        counts[name] = len(rec.scan.points)
-        if counts[name] == 0:
-            log.warning("scan: %s gave an empty cloud", name)
+    jobs = [(name, k) for name in names for k in range(yaws)]
+    for name, k in tqdm(jobs, desc="scan", disable=not progress):
+        rec = scan_one(ws, name, sim_cfg, scan_cfg, seed, k)
+        save_scan(ws.scan_file(name, k), rec)
+        if k == 0:
+            trace_scan(trace, ws, name, rec, len(counts))
+        counts[f"{name}/{k}"] = len(rec.scan.points)
+        if counts[f"{name}/{k}"] == 0:
+            log.warning("scan: %s at yaw %d gave an empty cloud", name, k)
     n = np.array(list(counts.values()) or [0])
-    return {"objects": len(names), "points_mean": float(n.mean()), "points_min": int(n.min()),
-            "points_per_object": counts}
+    return {"objects": len(names), "yaws_per_object": yaws, "scans": len(jobs), "points_mean": float(n.mean()),
+            "points_min": int(n.min()), "points_per_scan": counts}

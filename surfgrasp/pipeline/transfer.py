@@ -1,30 +1,42 @@
-"""Stage `transfer`: grasps on the scanned test objects, per Table 3 row and method.
+"""Stage `transfer`: grasps on the scanned test objects, per Table 3 row, yaw and method.
 
-Methods: ``ours`` (batched candidate fitting), ``naive`` (the demo grasp reused in a
-yaw-0 frame at the cloud's centroid) and ``nocs_<e>deg`` (unit-cube normalisation given
-the canonical yaw with error e). Output artifacts/transfer/grasps.json (README: format).
+Methods on every scan (each test object at ``sim.scan_yaws`` yaws): ``ours`` (batched
+candidate fitting with the settings chosen on val, artifacts/tune/choices.json), ``naive``
+(the demo grasp reused in a yaw-0 frame at the cloud's centroid) and ``nocs_<e>deg``
+(unit-cube normalisation given the canonical yaw with error e). Ablations on the first
+yaw of each object: ``ours-ring`` (the ring and ``transfer.fit`` for every row, none of
+the val choices) and ``candidates-only`` (the chosen candidates, unfitted; ablations.py).
+Output artifacts/transfer/grasps.json (README: format).
 """
 
 from __future__ import annotations
 
 import logging
+from dataclasses import dataclass
 from functools import partial
+from pathlib import Path
 
 import numpy as np
 import torch
-from tqdm import tqdm
 
 from surfgrasp import io
 from surfgrasp.config.schema import Config
 from surfgrasp.paths import Workspace
 from surfgrasp.pipeline.prepare import read_index
 from surfgrasp.pipeline.scan import ScanRecord, load_scan, object_seed
+from surfgrasp.transfer.ablations import transfer_candidates_only
 from surfgrasp.transfer.baselines import transfer_naive, transfer_nocs
-from surfgrasp.transfer.config import RowSpec, TransferConfig, row_config
+from surfgrasp.transfer.choices import chosen_config, read_choices, ring_config
+from surfgrasp.transfer.config import RowSpec, TransferConfig
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import transfer_ours
+from surfgrasp.transfer.pool import SnapshotRecorder, map_jobs
 from surfgrasp.transfer.result import GraspResult
-from surfgrasp.transfer.surface_model import ModelMissingError, SurfaceModel, load_surface_model
+from surfgrasp.transfer.surface_model import (
+    ModelMissingError,
+    SurfaceModel,
+    load_surface_model,
+)
 from surfgrasp.transfer.tracing import FitTracer, model_surface_points
 
 log = logging.getLogger(__name__)
@@ -50,8 +62,17 @@ def load_models(ws: Workspace, surfaces: set[str], quantile: float) -> dict[str,
     return out
 
 
-def row_objects(index: list[dict], row: RowSpec) -> list[str]:
-    return [e["name"] for e in index if e["split"] == "test" and e["family"] in row.families]
+ABLATION_YAWS = 1  # ablations run on each object's first yaw only (the issue: one yaw is enough)
+
+
+def row_objects(index: list[dict], row: RowSpec, split: str = "test") -> list[dict]:
+    """Index entries of one split's objects of the row's families."""
+    return [e for e in index if e["split"] == split and e["family"] in row.families]
+
+
+def fit_seed(base_seed: int, row: str, name: str, yaw_index: int) -> int:
+    """Seed of the fitting of one object of a row at one yaw (split-independent)."""
+    return object_seed(base_seed, f"{row}/{name}" if yaw_index == 0 else f"{row}/{name}/yaw{yaw_index}")
 
 
 def transfer_all_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig, seed: int,
@@ -68,6 +89,40 @@ def transfer_all_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig,
     return [ours] + [with_cloud_opening(r, cloud, cfg.opening, cfg.max_opening_m) for r in baselines]
 
 
+@dataclass(frozen=True)
+class TransferJob:
+    """One scan of one row's object: everything a worker needs (picklable)."""
+
+    row: str
+    name: str
+    yaw_index: int
+    surface: str
+    scan_file: str
+    chosen: TransferConfig  # the val choices applied
+    base: TransferConfig  # transfer as configured (ablation ours-ring)
+    seed: int
+    offset_m: float
+    ablate: bool  # also the ablations (first yaw)
+    trace: bool  # record the fit's snapshots
+
+
+def load_state(root: Path, surfaces: tuple[str, ...], quantile: float, radius: dict, points: int) -> dict:
+    """Per worker: the surface models and each one's surface points inside its chosen sphere."""
+    models = load_models(Workspace(root), set(surfaces), quantile)
+    return {"models": models, "abl_pts": {s: model_surface_points(m, radius[s], points) for s, m in models.items()}}
+
+
+def run_job(state: dict, job: TransferJob) -> tuple[list[GraspResult], SnapshotRecorder | None]:
+    """Every method on one scan (and the ablations where ``job.ablate``)."""
+    sm = state["models"][job.surface]
+    rec = load_scan(Path(job.scan_file))
+    recorder = SnapshotRecorder() if job.trace else None
+    results = transfer_all_methods(sm, rec, job.chosen, job.seed, job.offset_m, recorder)
+    if job.ablate:
+        results += ablation_methods(sm, rec, job.base, job.chosen, job.seed, job.offset_m, state["abl_pts"][job.surface])
+    return results, recorder
+
+
 def trace_object(trace, entity: str, rec: ScanRecord, results: list[GraspResult], i: int) -> None:
     offset = np.eye(4)
     offset[1, 3] = TRACE_SPACING_M * i
@@ -78,9 +133,26 @@ def trace_object(trace, entity: str, rec: ScanRecord, results: list[GraspResult]
             trace.frame(f"{entity}/grasps/{r.method}", r.T_world_grasp, static=True, label=r.method)
 
 
-def grasp_record(row: str, name: str, rec: ScanRecord, seed: int, r: GraspResult) -> dict:
-    return {"row": row, "object": name, "object_seed": seed, "yaw_rad": rec.yaw,
-            "T_world_object": rec.scan.T_W_O.tolist(), **r.to_json()}
+def ablation_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig, chosen: TransferConfig, seed: int,
+                     offset_m: float, surface_A_units: np.ndarray) -> list[GraspResult]:
+    """``ours-ring`` (ring, ``transfer.fit``) and ``candidates-only`` (the chosen candidates, unfitted)."""
+    cloud = rec.scan.points.astype(np.float64)
+    ring, _ = transfer_ours(sm, cloud, ring_config(cfg), torch.Generator().manual_seed(seed), offset_m)
+    ring.method = "ours-ring"
+    return [ring, transfer_candidates_only(sm, cloud, chosen, surface_A_units, offset_m)]
+
+
+def load_yaw(job: TransferJob) -> tuple[float, np.ndarray]:
+    """(commanded yaw [rad], settled T_W_O) of a job's scan."""
+    rec = load_scan(Path(job.scan_file))
+    return rec.yaw, rec.scan.T_W_O
+
+
+def grasp_record(row: str, name: str, yaw_index: int, pose: tuple[float, np.ndarray], seed: int,
+                 r: GraspResult) -> dict:
+    yaw, T_W_O = pose
+    return {"row": row, "object": name, "yaw_index": yaw_index, "object_seed": seed, "yaw_rad": yaw,
+            "T_world_object": T_W_O.tolist(), **r.to_json()}
 
 
 def timing_stats(records: list[dict]) -> dict:
@@ -93,26 +165,45 @@ def timing_stats(records: list[dict]) -> dict:
                   for m, v in methods.items()} for row, methods in out.items()}
 
 
-def run_transfer(cfg: Config, ws: Workspace, trace, progress: bool = True) -> dict:
-    """Every row's test objects through every method -> artifacts/transfer/grasps.json."""
+def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
+    """Every row's test objects at every scanned yaw through every method, with the val
+    choices of artifacts/tune/choices.json -> artifacts/transfer/grasps.json."""
     tc = cfg.transfer
     index = read_index(ws)
-    models = load_models(ws, {r.surface for r in tc.rows.values()}, tc.candidates.size_quantile)
+    choices = read_choices(ws.choices_file)
+    surfaces = {r.surface for r in tc.rows.values()}
+    models = load_models(ws, surfaces, tc.candidates.size_quantile)
     surf_pts = {s: model_surface_points(m, tc.fit.sphere_radius, tc.trace_surface_points) for s, m in models.items()}
-    records, skipped = [], []
+    # candidates-only scores the model surface inside the sphere the chosen fit would use
+    radius = {s: choices.surfaces.get(s, {}).get("sphere_radius") or tc.fit.sphere_radius for s in surfaces}
+    jobs, skipped = [], []
     for row, spec in tc.rows.items():
         if spec.surface not in models:
             skipped.append(row)
             continue
-        sm = models[spec.surface]
-        for i, name in enumerate(tqdm(row_objects(index, spec), desc=f"transfer {row}", disable=not progress)):
-            rec = load_scan(ws.scan_file(name))
-            entity = f"world/transfer/{row}/{name}"
-            tracer = partial(FitTracer, trace, entity, sm, surface_A_units=surf_pts[spec.surface])
-            seed = object_seed(tc.seed, f"{row}/{name}")
-            results = transfer_all_methods(sm, rec, row_config(tc, spec), seed, cfg.sim.pregrasp_offset_m, tracer)
-            trace_object(trace, entity, rec, results, i)
-            records += [grasp_record(row, name, rec, seed, r) for r in results]
+        for e in row_objects(index, spec):
+            chosen = chosen_config(tc, choices, row, spec.surface, e["grasp_location"])
+            for k in range(cfg.sim.scan_yaws):
+                jobs.append(TransferJob(row, e["name"], k, spec.surface, str(ws.scan_file(e["name"], k)), chosen, tc,
+                                        fit_seed(tc.seed, row, e["name"], k), cfg.sim.pregrasp_offset_m,
+                                        ablate=k < ABLATION_YAWS, trace=k == 0))
+    log.info("transfer: %d scans on %d processes", len(jobs), tc.processes)
+    loader = partial(load_state, surfaces=tuple(sorted(models)), quantile=tc.candidates.size_quantile,
+                     radius=radius, points=tc.trace_surface_points)
+    outputs = map_jobs(run_job, jobs, loader, ws.root, tc.processes)
+    records, drawn = [], {}
+    for job, (results, recorder) in zip(jobs, outputs):
+        entity = f"world/transfer/{job.row}/{job.name}"
+        if recorder is not None:
+            sm = models[job.surface]
+            recorder.replay(partial(FitTracer, trace, entity, sm, surface_A_units=surf_pts[job.surface]))
+            rec = load_scan(Path(job.scan_file))
+            trace_object(trace, entity, rec, results, drawn.setdefault(job.row, 0))
+            drawn[job.row] += 1
+        pose = load_yaw(job)
+        records += [grasp_record(job.row, job.name, job.yaw_index, pose, job.seed, r) for r in results]
     ws.transfer_dir.mkdir(parents=True, exist_ok=True)
-    io.write_json(ws.grasps_file, {"format": "surfgrasp.transfer.grasps/1", "grasps": records})
-    return {"rows": timing_stats(records), "skipped_rows": skipped, "grasps": len(records)}
+    io.write_json(ws.grasps_file, {"format": "surfgrasp.transfer.grasps/2", "choices": choices.to_json(),
+                                   "grasps": records})
+    return {"rows": timing_stats(records), "skipped_rows": skipped, "grasps": len(records),
+            "scans": len(jobs), "processes": tc.processes}

@@ -54,20 +54,74 @@ def table2(precision: Mapping[str, Any]) -> str:
     return markdown_table(header, rows)
 
 
+def _cell(m: Mapping[str, Any] | None) -> str:
+    if m is None:
+        return "-"
+    return (f"{100 * m['success_rate']:.0f} [{100 * m['ci_low']:.0f}, {100 * m['ci_high']:.0f}] / "
+            f"{_fmt(m['post_grasp_motion_cm'])}")
+
+
+def _rows(evaluate: Mapping[str, Any]):
+    return [(row, pm) for row, pm in evaluate.items() if isinstance(pm, Mapping)]
+
+
 def table3(evaluate: Mapping[str, Any], methods: list[str]) -> str:
-    """Grasp success (% with 95% Wilson interval) / post-grasp motion (cm) per row and method."""
-    header = ["row", "n"] + methods + ["paper ours"]
+    """Grasp success (% with 95% Wilson interval) / post-grasp motion (cm) per row and method;
+    n is the number of trials (objects x yaws) of ours."""
+    header = ["row", "n"] + methods
     rows = []
-    for row, per_method in evaluate.items():
-        if not isinstance(per_method, Mapping):
-            continue
-        n = next((m["n"] for m in per_method.values() if isinstance(m, Mapping) and "n" in m), 0)
-        cells = []
-        for method in methods:
-            m = per_method.get(method)
-            cells.append("-" if m is None else
-                         f"{100 * m['success_rate']:.0f} [{100 * m['ci_low']:.0f}, {100 * m['ci_high']:.0f}] / "
-                         f"{_fmt(m['post_grasp_motion_cm'])}")
-        ref = paper.TABLE3_OURS.get(row)
-        rows.append([row, n] + cells + [f"{ref[0]} / {ref[1]} (n={ref[2]})" if ref else "-"])
+    for row, per_method in _rows(evaluate):
+        first = per_method.get("ours") or next(iter(per_method.values()), {})
+        rows.append([row, first.get("n", 0)] + [_cell(per_method.get(m)) for m in methods])
     return markdown_table(header, rows)
+
+
+def _paper_cell(v) -> str:
+    return f"{v[0]} / {_fmt(v[1])}"
+
+
+def table3_paper() -> str:
+    """The paper's full Table 3: ours and NOCS at every yaw error, success % / motion cm."""
+    header = ["row (paper)", "objects", "ours"] + [f"NOCS-{y}" for y in paper.TABLE3_NOCS_YAWS]
+    return markdown_table(header, [[row, v["n"], _paper_cell(v["ours"])] + [_paper_cell(c) for c in v["nocs"]]
+                                   for row, v in paper.TABLE3.items()])
+
+
+def below_paper(evaluate: Mapping[str, Any]) -> list[str]:
+    """One line per row and method (ours, NOCS-e) whose success is below the paper's, naming
+    whether the paper's figure lies outside our 95% interval."""
+    lines = []
+    for row, per_method in _rows(evaluate):
+        ref = paper.TABLE3.get(row)
+        if ref is None:
+            continue
+        pairs = [("ours", ref["ours"])] + [(f"nocs-{y}", c) for y, c in zip(paper.TABLE3_NOCS_YAWS, ref["nocs"])]
+        for method, (pct, _) in pairs:
+            m = per_method.get(method)
+            if m is None or 100 * m["success_rate"] >= pct:
+                continue
+            outside = 100 * m["ci_high"] < pct
+            lines.append(f"- {row} {method}: {100 * m['success_rate']:.0f}% (n={m['n']}) below the paper's {pct}%"
+                         + (" (outside our 95% interval)" if outside else " (within our 95% interval)"))
+    return lines
+
+
+ABLATIONS = ("ours-yaw0", "ours-ring", "candidates-only", "ours-full")
+ABLATION_NOTES = {
+    "ours-yaw0": "ours (the settings chosen on val), on the same trials as the ablations",
+    "ours-ring": "ours with the ring for every row and transfer.fit as configured: none of the val choices",
+    "candidates-only": "the chosen candidate frames without any fitting (best by distance to the cloud)",
+    "ours-full": "ours with a surface model trained with model.hyper.mode full (ours: film)",
+}
+
+
+def ablation_table(evaluate: Mapping[str, Any]) -> str:
+    """The ablation methods per row (each object's first yaw), success % [CI] / motion cm."""
+    present = [m for m in ABLATIONS if any(m in pm for _, pm in _rows(evaluate))]
+    header = ["row", "n"] + present
+    rows = []
+    for row, per_method in _rows(evaluate):
+        first = per_method.get("ours-yaw0") or {}
+        rows.append([row, first.get("n", 0)] + [_cell(per_method.get(m)) for m in present])
+    legend = "\n".join(f"- `{m}`: {ABLATION_NOTES[m]}" for m in present)
+    return markdown_table(header, rows) + "\n\n" + legend

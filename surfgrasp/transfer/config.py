@@ -6,8 +6,7 @@ name says ``_deg``. Values live in conf/transfer/; these dataclasses only give t
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from typing import Optional
+from dataclasses import dataclass, field
 
 from omegaconf import MISSING
 
@@ -16,29 +15,20 @@ from surfgrasp.transfer.opening import OpeningConfig
 
 
 @dataclass
-class RowFit:
-    """A Table 3 row's own fitting settings; None keeps ``transfer.fit``'s value."""
-
-    sphere_radius: Optional[float] = None  # a smaller sphere fits only the surface near the grasp
-    prune_keep: Optional[int] = None  # candidates kept after successive halving
-
-
-@dataclass
 class RowSpec:
-    """One row of the paper's Table 3: the test objects of some families, one surface model."""
+    """One row of the paper's Table 3: the test objects of some families, one surface model.
+    Its candidate pattern and the surface's fitting settings are chosen on val (stage
+    `tune`, surfgrasp/transfer/choices.py), not here."""
 
     families: list[str] = MISSING
     surface: str = MISSING  # handle, rim or cylinder
-    # candidate pattern of this row ("ring", "radial", "side", "top"); None: transfer.candidates.pattern
-    pattern: Optional[str] = None
-    fit: RowFit = field(default_factory=RowFit)
 
 
 @dataclass
 class CandidateConfig:
     """Candidate frames around the object from the demonstrated object-level grasp location."""
 
-    pattern: str = "ring"  # "ring", "radial", "side" or "top" (surfgrasp/transfer/candidates.py explains each)
+    pattern: str = "ring"  # "ring", "radial", "side" or "top" (candidates.py); per object from the val choices
     surface_band_m: float = 0.01  # "side"/"radial": radius of a line that meets material; "top": depth of the top band
     count: int = 12  # candidates on the ring (paper: 12)
     yaw_step_deg: float = 30.0  # yaw between neighbours (paper: 30 deg)
@@ -76,6 +66,7 @@ class TransferConfig:
     max_fit_error: float = 0.05  # best candidate's fit error (model units) above this: no grasp
     max_opening_m: float = 0.08  # the Panda hand opens at most 8 cm
     max_points: int = 200_000  # clouds larger than this are rejected (the CLI's --max-points)
+    processes: int = 1  # stage transfer: single-threaded worker processes (results do not depend on it; pool.py)
     trace_snapshots: int = 5  # optimisation snapshots per object drawn into the trace
     trace_surface_points: int = 600  # model-surface points per drawn candidate
     rows: dict[str, RowSpec] = field(default_factory=dict)
@@ -83,12 +74,3 @@ class TransferConfig:
     nocs: NocsConfig = field(default_factory=NocsConfig)
     precision: PrecisionConfig = field(default_factory=PrecisionConfig)
 
-
-def row_config(cfg: TransferConfig, row: RowSpec) -> TransferConfig:
-    """The transfer config of one Table 3 row: its own candidate pattern and fitting
-    settings, where it sets them (``cfg`` itself when it sets none)."""
-    fit = {k: v for k, v in vars(row.fit).items() if v is not None}
-    if row.pattern is None and not fit:
-        return cfg
-    candidates = cfg.candidates if row.pattern is None else replace(cfg.candidates, pattern=row.pattern)
-    return replace(cfg, candidates=candidates, fit=replace(cfg.fit, **fit))

@@ -1,0 +1,9 @@
+# Stage `tune`: the transfer settings are chosen on the val split (surfgrasp/pipeline/tune.py),
+# one after the other: each row's candidate pattern (ring or the type's grasp location), then
+# per surface sphere_radius, prune_keep and the opening rule, then max_fit_error. A tie keeps
+# transfer's configured value. Small grids: every setting is fitted and lifted on val.
+yaws: 0  # all sim.scan_yaws
+sphere_radius: [0.25, 0.5]
+prune_keep: [4, 6]
+max_fit_error: [0.05, 0.1]
+processes: 2  # one per core of the 2-core default machine

@@ -1,0 +1,259 @@
+"""Stage `tune`: choose the transfer settings on the val split (never on test objects).
+
+Our transfer runs on every val object of every Table 3 row at ``tune.yaws`` of its scanned
+yaws, and every best grasp is lift-tested in PyBullet (whatever its fit error, so that the
+acceptance threshold can be chosen from the same trials). The choices are made one after
+the other, each keeping the ones before it (a small coordinate-wise search, sized for a CPU):
+
+1. per row, the candidate pattern: the ring, or the object type's declared grasp location
+   (``grasp_location`` in data/meshes/index.json; only where that is not the ring);
+2. per surface, ``sphere_radius`` from ``tune.sphere_radius``, pooled over the surface's rows;
+3. per surface, ``prune_keep`` from ``tune.prune_keep``;
+4. per surface, the opening rule: the method's own opening or the one read off the cloud;
+5. ``max_fit_error`` from ``tune.max_fit_error`` (a threshold on the same fits).
+
+The score is the number of successful val trials; a tie keeps the value in force before the
+step (``transfer``'s configured value, the ring, the configured opening rule), so a setting
+changes only when val shows it helps. Outputs: artifacts/tune/choices.json (read by stage
+`transfer`), artifacts/tune/trials.json and metrics/tune.json (row -> setting -> success_rate,
+ci_low, ci_high, post_grasp_motion_cm, n; plus the choices).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, replace
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from surfgrasp.config.schema import Config
+from surfgrasp.eval.stats import success_summary
+from surfgrasp.paths import Workspace
+from surfgrasp.pipeline.evaluate import Attempt, run_attempts
+from surfgrasp.pipeline.prepare import read_index
+from surfgrasp.pipeline.scan import load_scan
+from surfgrasp.pipeline.transfer import fit_seed, load_models, row_objects
+from surfgrasp.transfer.choices import Choices, object_config, resolve_pattern
+from surfgrasp.transfer.config import TransferConfig
+from surfgrasp.transfer.opening import with_cloud_opening
+from surfgrasp.transfer.ours import transfer_ours
+from surfgrasp.transfer.pool import map_jobs
+from surfgrasp.transfer.result import GraspResult
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One candidate setting of a row: pattern choice and the surface's fitting values."""
+
+    pattern: str  # "ring" or "location"
+    sphere_radius: float
+    prune_keep: int
+
+    def label(self) -> str:
+        return f"{self.pattern}/r{self.sphere_radius:g}/keep{self.prune_keep}"
+
+
+@dataclass
+class Outcome:
+    """One val trial of one setting: the fit and both openings' lift results."""
+
+    obj: str
+    yaw_index: int
+    fit_error: float
+    success: dict  # opening rule ("own", "cloud") -> bool
+    motion_cm: dict  # opening rule -> cm (0 on failure)
+
+
+@dataclass(frozen=True)
+class TuneJob:
+    """One fit of one setting on one val scan (picklable, for transfer/pool.py)."""
+
+    row: str
+    setting: Setting
+    name: str
+    yaw_index: int
+    surface: str
+    scan_file: str
+    cfg: TransferConfig
+    seed: int
+    offset_m: float
+
+
+def load_models_at(root: Path, surfaces: tuple[str, ...], quantile: float) -> dict:
+    return load_models(Workspace(root), set(surfaces), quantile)
+
+
+def tune_fit(models: dict, job: TuneJob) -> tuple[GraspResult, GraspResult, np.ndarray, float]:
+    """Ours on one val scan: (result with our own opening, the same grasp with the cloud's
+    opening, the scan's T_W_O, its yaw)."""
+    sm = models[job.surface]
+    rec = load_scan(Path(job.scan_file))
+    cloud = rec.scan.points.astype(np.float64)
+    oc = job.cfg
+    own, _ = transfer_ours(sm, cloud, replace(oc, opening=replace(oc.opening, surfaces=[])),
+                           torch.Generator().manual_seed(job.seed), job.offset_m)
+    cloud_open = with_cloud_opening(own, cloud, replace(oc.opening, surfaces=[sm.surface]), oc.max_opening_m)
+    return own, cloud_open, rec.scan.T_W_O, rec.yaw
+
+
+class ValRunner:
+    """Runs (and caches) our transfer plus lift trials of a setting on a row's val objects."""
+
+    def __init__(self, cfg: Config, ws: Workspace):
+        self.cfg, self.ws = cfg, ws
+        self.index = read_index(ws)
+        tc = cfg.transfer
+        self.models = load_models(ws, {r.surface for r in tc.rows.values()}, tc.candidates.size_quantile)
+        self.cache: dict[tuple[str, Setting], list[Outcome]] = {}
+        yaws = cfg.tune.yaws or cfg.sim.scan_yaws
+        if yaws > cfg.sim.scan_yaws:
+            raise ValueError(f"tune.yaws = {yaws}: only sim.scan_yaws = {cfg.sim.scan_yaws} yaws are scanned")
+        self.yaws = yaws
+
+    def rows(self) -> list[str]:
+        return [r for r, s in self.cfg.transfer.rows.items() if s.surface in self.models]
+
+    def locations(self, row: str) -> set[str]:
+        return {e["grasp_location"] for e in row_objects(self.index, self.cfg.transfer.rows[row], "val")}
+
+    def run(self, jobs: list[tuple[str, Setting]]) -> None:
+        """Fit every (row, setting) not cached yet on the val objects, then lift all at once."""
+        todo = [j for j in dict.fromkeys(jobs) if j not in self.cache]
+        if not todo:
+            return
+        tc = self.cfg.transfer
+        fits = []
+        for row, st in todo:
+            spec = tc.rows[row]
+            for e in row_objects(self.index, spec, "val"):
+                oc = object_config(tc, resolve_pattern(st.pattern, e["grasp_location"]),
+                                   {"sphere_radius": st.sphere_radius, "prune_keep": st.prune_keep}, None)
+                for k in range(self.yaws):
+                    fits.append(TuneJob(row, st, e["name"], k, spec.surface, str(self.ws.scan_file(e["name"], k)), oc,
+                                        fit_seed(tc.seed, row, e["name"], k), self.cfg.sim.pregrasp_offset_m))
+        log.info("tune: %d fits of %d settings on %d processes", len(fits), len(todo), self.cfg.tune.processes)
+        loader = partial(load_models_at, surfaces=tuple(sorted(self.models)), quantile=tc.candidates.size_quantile)
+        done = map_jobs(tune_fit, fits, loader, self.ws.root, self.cfg.tune.processes)
+        attempts = []
+        for job, (own, cloud_open, T_W_O, yaw) in zip(fits, done):
+            for rule, r in (("own", own), ("cloud", cloud_open)):
+                attempts.append(Attempt(job.row, job.name, f"tune/{rule}", r.T_world_grasp, r.opening_m, T_W_O, yaw,
+                                        job.yaw_index))
+        results = run_attempts(attempts, self.ws, self.cfg.sim, self.cfg.tune.processes)
+        for i, (job, (own_fit, _, _, _)) in enumerate(zip(fits, done)):
+            own, cl = results[2 * i], results[2 * i + 1]
+            self.cache.setdefault((job.row, job.setting), []).append(Outcome(
+                job.name, job.yaw_index, own_fit.fit_error,
+                {"own": bool(own and own.success), "cloud": bool(cl and cl.success)},
+                {"own": own.post_grasp_motion_cm if own and own.success else 0.0,
+                 "cloud": cl.post_grasp_motion_cm if cl and cl.success else 0.0}))
+
+    def outcomes(self, row: str, st: Setting) -> list[Outcome]:
+        return self.cache[(row, st)]
+
+
+def successes(outcomes: list[Outcome], rule: str, max_fit_error: float) -> list[bool]:
+    """Per trial: held by ``rule``'s opening and accepted under the threshold."""
+    return [o.success[rule] and o.fit_error <= max_fit_error for o in outcomes]
+
+
+def summary(outcomes: list[Outcome], rule: str, max_fit_error: float) -> dict:
+    ok = successes(outcomes, rule, max_fit_error)
+    return success_summary(ok, [o.motion_cm[rule] for o in outcomes])
+
+
+def pick(evidence: dict, current) -> object:
+    """The option whose summary has the most successes; a tie keeps ``current`` (else the
+    first listed)."""
+    scores = {k: round(v["success_rate"] * v["n"]) for k, v in evidence.items()}
+    best = max(scores.values())
+    if current in scores and scores[current] == best:
+        return current
+    return next(k for k, v in scores.items() if v == best)
+
+
+def run_tune(cfg: Config, ws: Workspace) -> tuple[Choices, dict, list[dict]]:
+    """The val search of the module docstring -> (choices, metrics, trial rows)."""
+    tc, tu = cfg.transfer, cfg.tune
+    vr = ValRunner(cfg, ws)
+    rows = vr.rows()
+    surfaces = sorted({tc.rows[r].surface for r in rows})
+    rule0 = {s: "cloud" if s in tc.opening.surfaces else "own" for s in surfaces}
+    fit0 = {s: (tc.fit.sphere_radius, tc.fit.prune_keep) for s in surfaces}
+    evidence: dict[str, dict] = {"pattern": {}, "sphere_radius": {}, "prune_keep": {}, "opening": {}, "max_fit_error": {}}
+
+    def setting(row: str, pattern: str, radius=None, keep=None) -> Setting:
+        r0, k0 = fit0[tc.rows[row].surface]
+        return Setting(pattern, r0 if radius is None else radius, k0 if keep is None else keep)
+
+    # 1. pattern per row, at the configured fit
+    options = {r: ["ring"] + (["location"] if vr.locations(r) - {"ring"} else []) for r in rows}
+    vr.run([(r, setting(r, p)) for r in rows for p in options[r]])
+    patterns = {}
+    for r in rows:
+        rule = rule0[tc.rows[r].surface]
+        ev = {p: summary(vr.outcomes(r, setting(r, p)), rule, tc.max_fit_error) for p in options[r]}
+        evidence["pattern"][r] = ev
+        patterns[r] = pick(ev, "ring")
+
+    def pooled(surface: str, make, rule: str, max_err: float) -> dict:
+        outs = [o for r in rows if tc.rows[r].surface == surface for o in vr.outcomes(r, make(r))]
+        return summary(outs, rule, max_err)
+
+    # 2. sphere radius per surface; 3. prune_keep per surface (each step's fits in one batch)
+    srows = {s: [r for r in rows if tc.rows[r].surface == s] for s in surfaces}
+    vr.run([(r, setting(r, patterns[r], radius=x)) for r in rows for x in tu.sphere_radius])
+    radius = {}
+    for s in surfaces:
+        ev = {x: pooled(s, lambda r, x=x: setting(r, patterns[r], radius=x), rule0[s], tc.max_fit_error)
+              for x in tu.sphere_radius}
+        evidence["sphere_radius"][s] = {f"{x:g}": v for x, v in ev.items()}
+        radius[s] = pick(ev, fit0[s][0])
+    vr.run([(r, setting(r, patterns[r], radius=radius[s], keep=k)) for s in surfaces for r in srows[s]
+            for k in tu.prune_keep])
+    chosen_fit = {}
+    for s in surfaces:
+        ev = {k: pooled(s, lambda r, k=k, x=radius[s]: setting(r, patterns[r], radius=x, keep=k), rule0[s],
+                        tc.max_fit_error) for k in tu.prune_keep}
+        evidence["prune_keep"][s] = {str(k): v for k, v in ev.items()}
+        chosen_fit[s] = (radius[s], pick(ev, fit0[s][1]))
+
+    def final(r: str) -> Setting:
+        return setting(r, patterns[r], *chosen_fit[tc.rows[r].surface])
+
+    # 4. opening rule per surface (the same fits, lifted with each opening)
+    rules = {}
+    for s in surfaces:
+        ev = {rule: pooled(s, final, rule, tc.max_fit_error) for rule in ("own", "cloud")}
+        evidence["opening"][s] = ev
+        rules[s] = pick(ev, rule0[s])
+
+    # 5. the acceptance threshold, over every row
+    outs = [(o, rules[tc.rows[r].surface]) for r in rows for o in vr.outcomes(r, final(r))]
+    ev = {}
+    for t in tu.max_fit_error:
+        ok = [o.success[rule] and o.fit_error <= t for o, rule in outs]
+        ev[t] = success_summary(ok, [o.motion_cm[rule] for o, rule in outs])
+    evidence["max_fit_error"] = {f"{t:g}": v for t, v in ev.items()}
+    max_err = pick(ev, tc.max_fit_error)
+
+    choices = Choices(patterns=patterns,
+                      surfaces={s: {"sphere_radius": float(chosen_fit[s][0]), "prune_keep": int(chosen_fit[s][1])}
+                                for s in surfaces},
+                      max_fit_error=float(max_err),
+                      cloud_opening_surfaces=[s for s in surfaces if rules[s] == "cloud"])
+    per_row = {r: {**summary(vr.outcomes(r, final(r)), rules[tc.rows[r].surface], max_err), "setting": final(r).label()}
+               for r in rows}
+    metrics = {"split": "val", "objects": {r: len(row_objects(vr.index, tc.rows[r], "val")) for r in rows},
+               "yaws": vr.yaws, "settings_tried": len(vr.cache), "chosen": choices.to_json(), "rows": per_row,
+               "evidence": evidence}
+    trials = [{"row": r, "setting": st.label(), "object": o.obj, "yaw_index": o.yaw_index,
+               "fit_error": o.fit_error if np.isfinite(o.fit_error) else None,
+               "success_own_opening": o.success["own"], "success_cloud_opening": o.success["cloud"]}
+              for (r, st), outs_ in vr.cache.items() for o in outs_]
+    return choices, metrics, trials

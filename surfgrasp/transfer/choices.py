@@ -1,0 +1,98 @@
+"""The transfer settings chosen on the val split (stage `tune`), and how a row applies them.
+
+Stage `tune` writes artifacts/tune/choices.json; stage `transfer` reads it, so every
+choice below is made on val objects and none on test objects:
+
+- ``patterns``: per Table 3 row, ``"ring"`` (the demo frame carried around the object's
+  axis) or ``"location"`` (the object type's declared grasp location, ``grasp_location``
+  of data/meshes/index.json, which `prepare` takes from ``data.prepare.grasp_locations``);
+- ``surfaces``: per surface model, the fitting settings ``sphere_radius`` and ``prune_keep``;
+- ``max_fit_error``: the fit error above which ours gives no grasp;
+- ``cloud_opening_surfaces``: the surfaces whose grasps open as wide as the cloud's material
+  needs (transfer/opening.py), for every method; the others keep each method's own opening.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from surfgrasp import io
+from surfgrasp.transfer.candidates import PATTERNS
+from surfgrasp.transfer.config import TransferConfig
+
+FORMAT = "surfgrasp.tune.choices/1"
+ROW_PATTERNS = ("ring", "location")
+FIT_KEYS = ("sphere_radius", "prune_keep")
+
+
+class ChoicesError(ValueError):
+    """artifacts/tune/choices.json is missing a field or holds a value that is not allowed."""
+
+
+@dataclass
+class Choices:
+    patterns: dict[str, str] = field(default_factory=dict)  # row -> "ring" | "location"
+    surfaces: dict[str, dict] = field(default_factory=dict)  # surface -> {sphere_radius, prune_keep}
+    max_fit_error: float | None = None  # None: transfer.max_fit_error
+    cloud_opening_surfaces: list[str] | None = None  # None: transfer.opening.surfaces
+
+    def to_json(self) -> dict:
+        return {"format": FORMAT, "patterns": dict(self.patterns),
+                "surfaces": {s: dict(v) for s, v in self.surfaces.items()}, "max_fit_error": self.max_fit_error,
+                "cloud_opening_surfaces": None if self.cloud_opening_surfaces is None else list(self.cloud_opening_surfaces)}
+
+
+def read_choices(path: Path) -> Choices:
+    """Load and check choices.json (a ChoicesError names the file and the bad value)."""
+    d = io.read_json(path)
+    if d.get("format") != FORMAT:
+        raise ChoicesError(f"{path}: format {d.get('format')!r}, expected {FORMAT!r}")
+    for row, p in d.get("patterns", {}).items():
+        if p not in ROW_PATTERNS:
+            raise ChoicesError(f"{path}: row {row!r} pattern {p!r}; allowed: {', '.join(ROW_PATTERNS)}")
+    for surface, fit in d.get("surfaces", {}).items():
+        bad = set(fit) - set(FIT_KEYS)
+        if bad:
+            raise ChoicesError(f"{path}: surface {surface!r} sets {sorted(bad)}; allowed: {', '.join(FIT_KEYS)}")
+    m = d.get("max_fit_error")
+    if m is not None and not (isinstance(m, (int, float)) and m > 0):
+        raise ChoicesError(f"{path}: max_fit_error {m!r}; expected a positive number or null")
+    cloud = d.get("cloud_opening_surfaces")
+    if cloud is not None and not (isinstance(cloud, list) and all(isinstance(x, str) for x in cloud)):
+        raise ChoicesError(f"{path}: cloud_opening_surfaces {cloud!r}; expected a list of surface names or null")
+    return Choices(dict(d.get("patterns", {})), {s: dict(v) for s, v in d.get("surfaces", {}).items()},
+                   None if m is None else float(m), cloud)
+
+
+def resolve_pattern(choice: str, grasp_location: str) -> str:
+    """The candidate pattern of one object: its type's declared location, or the ring."""
+    if choice == "ring":
+        return "ring"
+    if choice != "location":
+        raise ChoicesError(f"row pattern {choice!r}; allowed: {', '.join(ROW_PATTERNS)}")
+    if grasp_location not in PATTERNS:
+        raise ChoicesError(f"grasp location {grasp_location!r} of the object's type; allowed: {', '.join(PATTERNS)}")
+    return grasp_location
+
+
+def object_config(cfg: TransferConfig, pattern: str, fit: dict, max_fit_error: float | None,
+                  cloud_opening_surfaces: list[str] | None = None) -> TransferConfig:
+    """``cfg`` with one candidate pattern, fitting overrides, threshold and opening rule applied."""
+    fit = {k: v for k, v in fit.items() if v is not None}
+    opening = cfg.opening if cloud_opening_surfaces is None else replace(cfg.opening, surfaces=list(cloud_opening_surfaces))
+    return replace(cfg, candidates=replace(cfg.candidates, pattern=pattern), fit=replace(cfg.fit, **fit),
+                   max_fit_error=cfg.max_fit_error if max_fit_error is None else max_fit_error, opening=opening)
+
+
+def chosen_config(cfg: TransferConfig, choices: Choices, row: str, surface: str,
+                  grasp_location: str) -> TransferConfig:
+    """The transfer config of one object of ``row`` under the val choices."""
+    pattern = resolve_pattern(choices.patterns.get(row, "ring"), grasp_location)
+    return object_config(cfg, pattern, choices.surfaces.get(surface, {}), choices.max_fit_error,
+                         choices.cloud_opening_surfaces)
+
+
+def ring_config(cfg: TransferConfig) -> TransferConfig:
+    """Ablation ``ours-ring``: the ring for every row and ``transfer.fit`` as configured."""
+    return object_config(cfg, "ring", {}, None)

@@ -1,0 +1,97 @@
+"""Train / val / test splits, the yaws per scanned object, n = objects x yaws, the val choice rule."""
+
+import hashlib
+
+import numpy as np
+import pytest
+
+from surfgrasp.config.schema import GraspLocations, PrepareConfig, SplitCount, SplitCounts
+from surfgrasp.objects import generate_object
+from surfgrasp.objects.params import FamilyParams
+from surfgrasp.pipeline.evaluate import OURS_ABLATION_KEY, Attempt, summarise
+from surfgrasp.pipeline.prepare import ObjectEntry, check_disjoint, procedural_entries, split_names
+from surfgrasp.pipeline.scan import yaw_seed
+from surfgrasp.pipeline.tune import pick
+from surfgrasp.sim.lift import LiftResult
+
+FAMILIES = ("mug", "bowl", "bottle", "can", "box", "bag", "headphones", "prim_cylinder", "prim_cuboid")
+
+
+def prepare_cfg(train=3, val=2, test=4, seed=0, test_seed=1000) -> PrepareConfig:
+    counts = SplitCounts(**{f: SplitCount(train, val, test) for f in FAMILIES})
+    return PrepareConfig(seed=seed, test_seed=test_seed, counts=counts, families=FamilyParams(),
+                         grasp_locations=GraspLocations(), trace_objects=0)
+
+
+def test_splits_are_disjoint_and_test_has_its_own_seed_stream():
+    entries = procedural_entries(prepare_cfg())
+    by_split = {s: {(e.family, e.seed) for e in entries if e.split == s} for s in ("train", "val", "test")}
+    assert [len(v) for v in by_split.values()] == [27, 18, 36]
+    assert not (by_split["train"] & by_split["val"]) and not (by_split["test"] & (by_split["train"] | by_split["val"]))
+    # the test stream does not move with the train/val counts or the train/val seed ...
+    test = {e.name: e.seed for e in entries if e.split == "test"}
+    other = procedural_entries(prepare_cfg(train=7, val=6, seed=5))
+    assert {e.name: e.seed for e in other if e.split == "test"} == test
+    # ... and changes with its own seed
+    moved = procedural_entries(prepare_cfg(test_seed=1001))
+    assert not set(test.values()) & {e.seed for e in moved if e.split == "test"}
+
+
+def test_no_shared_geometry_across_splits():
+    """Objects of different splits are different meshes (cans: quick to generate)."""
+    entries = [e for e in procedural_entries(prepare_cfg(train=2, val=2, test=2)) if e.family == "can"]
+    digests = {}
+    for e in entries:
+        mesh = generate_object("can", e.seed).mesh
+        digests[e.name] = hashlib.sha256(np.round(mesh.vertices, 6).tobytes()).hexdigest()
+    assert len(set(digests.values())) == len(entries) == 6
+
+
+def test_a_shared_seed_is_an_error_naming_both_objects():
+    a, b = ObjectEntry("can_train_000", "can", "train", 7, "procedural"), ObjectEntry("can_test_003", "can", "test", 7, "p")
+    with pytest.raises(ValueError, match="can_train_000 and can_test_003 share seed 7"):
+        check_disjoint([a, b])
+    check_disjoint([a, ObjectEntry("mug_test_000", "mug", "test", 7, "procedural")])  # other family: other geometry
+
+
+def test_split_names_and_unknown_split():
+    index = [{"name": "a", "split": "val", "family": "mug"}, {"name": "b", "split": "test", "family": "mug"},
+             {"name": "c", "split": "val", "family": "bag"}]
+    assert split_names(index, "val") == ["a", "c"] and split_names(index, "val", ["bag"]) == ["c"]
+    with pytest.raises(ValueError, match="unknown split 'holdout'"):
+        split_names(index, "holdout")
+
+
+def test_each_yaw_of_an_object_has_its_own_seed():
+    seeds = {yaw_seed(0, "mug_test_000", k) for k in range(3)}
+    assert len(seeds) == 3 and yaw_seed(0, "mug_test_000", 1) == yaw_seed(0, "mug_test_000", 1)
+
+
+def lift(success: bool) -> LiftResult:
+    return LiftResult(success, 0.1, 0.0, 0.2 if success else 0.0, 0.01, (success, success), "" if success else "x", 10)
+
+
+def test_n_is_objects_times_yaws_and_ablations_run_on_the_first_yaw():
+    eye = np.eye(4)
+    attempts, results = [], []
+    for obj in ("m0", "m1"):
+        for k in range(3):
+            attempts.append(Attempt("mugs-handle", obj, "ours", eye, 0.03, eye, 0.0, k))
+            results.append(lift(k != 2))
+        attempts.append(Attempt("mugs-handle", obj, "ours-ring", eye, 0.03, eye, 0.0, 0))
+        results.append(lift(obj == "m0"))
+    m = summarise(attempts, results)["mugs-handle"]
+    assert m["ours"]["n"] == 6 and m["ours"]["success_rate"] == pytest.approx(4 / 6)
+    assert m[OURS_ABLATION_KEY]["n"] == 2 and m[OURS_ABLATION_KEY]["success_rate"] == 1.0
+    assert m["ours-ring"]["n"] == 2 and m["ours-ring"]["success_rate"] == 0.5
+
+
+def cell(k: int, n: int) -> dict:
+    return {"success_rate": k / n, "n": n}
+
+
+def test_val_pick_takes_the_most_successes_and_a_tie_keeps_the_current_value():
+    assert pick({0.25: cell(5, 6), 0.5: cell(4, 6)}, 0.5) == 0.25
+    assert pick({0.25: cell(5, 6), 0.5: cell(5, 6)}, 0.5) == 0.5
+    assert pick({"ring": cell(3, 6), "location": cell(3, 6)}, "ring") == "ring"
+    assert pick({4: cell(2, 6), 6: cell(2, 6)}, 8) == 4  # current not tried: the first listed
