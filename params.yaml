@@ -592,7 +592,7 @@ evaluate:
   record_every_steps: 24
   trace_points: 400
 tune:
-  yaws: 0
+  yaws: 1
   sphere_radius:
   - 0.25
   - 0.5

@@ -4,6 +4,12 @@ Uses the demo model size (untrained: the cost does not depend on the weights) an
 synthetic handle cloud. Prints a summary, then on the last line one JSON object.
 Target: 12 candidates < 2 s on 2 CPU cores, and t(48) <= 2 t(12); pruning
 (``--prune-after N --keep k``: all candidates for N steps, then the best k) gets there.
+
+``--objects N``: instead, the throughput of stage transfer's fitting: N synthetic objects,
+12 candidates each, with the project's ``transfer.fit`` (params.yaml), on ``--processes``
+single-threaded workers (surfgrasp/transfer/pool.py) and, for comparison, in this process
+with ``--threads``. Target: about 0.5 s per object on 2 cores (Table 3's ~600 trials per
+method). Last line: one JSON object.
 """
 
 from __future__ import annotations
@@ -15,8 +21,57 @@ import numpy as np
 import torch
 
 from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
-from surfgrasp.training.fitting import FitConfig, PerturbConfig, fit_candidates, perturb_candidates
+from surfgrasp.training.fitting import (
+    FitConfig,
+    PerturbConfig,
+    fit_candidates,
+    perturb_candidates,
+)
 from surfgrasp.training.synthetic import surface_points
+
+
+def _throughput_model(root) -> LocalSurfaceModel:
+    return LocalSurfaceModel(ModelConfig(), torch.Generator().manual_seed(0))
+
+
+def _throughput_fit(model: LocalSurfaceModel, job: tuple) -> float:
+    """Fit 12 perturbed candidates to the synthetic cloud of seed ``job[0]``; wall time [s]."""
+    seed, cfg = job
+    cloud = surface_points(2000, np.random.default_rng(seed), extent=0.9)
+    pert = PerturbConfig(se3_std=0.2, scale_min=0.5, scale_max=2.0)
+    T, s0 = perturb_candidates(torch.eye(4)[None].expand(12, 4, 4), pert, torch.Generator().manual_seed(seed))
+    return fit_candidates(model, cloud, T, cfg, torch.Generator().manual_seed(seed), s0).wall_time_s
+
+
+def object_throughput(objects: int, processes: int, threads: int, params: str = "") -> dict:
+    """Seconds per object of the fitting of stage transfer: in this process with ``threads``
+    torch threads, and on ``processes`` single-threaded workers (wall time / objects)."""
+    import time
+    from pathlib import Path
+
+    from surfgrasp.config.compose import load_params
+    from surfgrasp.paths import find_root
+    from surfgrasp.transfer.pool import map_jobs
+
+    root = find_root(Path(__file__).resolve().parent)
+    cfg = load_params(Path(params) if params else root / "params.yaml").transfer.fit
+    jobs = [(i, cfg) for i in range(objects)]
+    if threads > 0:
+        torch.set_num_threads(threads)
+    model = _throughput_model(root)
+    _throughput_fit(model, (objects, cfg))  # warm-up
+    t0 = time.perf_counter()
+    serial = [_throughput_fit(model, j) for j in jobs]
+    serial_s = (time.perf_counter() - t0) / objects
+    t0 = time.perf_counter()
+    map_jobs(_throughput_fit, jobs, _throughput_model, root, processes)
+    pooled_s = (time.perf_counter() - t0) / objects
+    print(f"{objects} objects x 12 candidates: {serial_s:.2f} s per object in-process "
+          f"({torch.get_num_threads()} threads, fit alone {np.mean(serial):.2f} s), "
+          f"{pooled_s:.2f} s per object on {processes} workers (worker start-up included)")
+    return {"objects": objects, "candidates": 12, "steps": cfg.steps, "prune_after": cfg.prune_after,
+            "prune_keep": cfg.prune_keep, "threads": torch.get_num_threads(), "processes": processes,
+            "s_per_object_in_process": serial_s, "s_per_object_workers": pooled_s}
 
 
 def main() -> None:
@@ -31,7 +86,13 @@ def main() -> None:
                     help="successive halving: steps with all candidates (0: no pruning)")
     ap.add_argument("--keep", type=int, default=FitConfig.prune_keep, help="candidates kept after pruning")
     ap.add_argument("--repeats", type=int, default=2, help="best of N")
+    ap.add_argument("--objects", type=int, default=0, help="throughput of stage transfer's fitting (0: off)")
+    ap.add_argument("--processes", type=int, default=2, help="workers for --objects")
+    ap.add_argument("--params", default="", help="params.yaml whose transfer.fit --objects uses (default: the project's)")
     args = ap.parse_args()
+    if args.objects > 0:
+        print(json.dumps(object_throughput(args.objects, args.processes, args.threads, args.params)))
+        return
     if args.threads > 0:
         torch.set_num_threads(args.threads)
     model = LocalSurfaceModel(ModelConfig(), torch.Generator().manual_seed(0)).to(args.device)

@@ -3,12 +3,24 @@
 import numpy as np
 import pytest
 
-from surfgrasp.geometry.transforms import yaw_T
-from surfgrasp.transfer.candidates import (approach_direction, candidate_frames, demo_depth, minimal_rotation,
-                                           ring_candidates, top_point)
-from surfgrasp.transfer.cloud import cloud_features
 from surfgrasp import io
-from surfgrasp.transfer.choices import Choices, ChoicesError, chosen_config, read_choices, ring_config
+from surfgrasp.geometry.transforms import yaw_T
+from surfgrasp.transfer.candidates import (
+    approach_direction,
+    candidate_frames,
+    demo_depth,
+    minimal_rotation,
+    ring_candidates,
+    top_point,
+)
+from surfgrasp.transfer.choices import (
+    Choices,
+    ChoicesError,
+    chosen_config,
+    read_choices,
+    ring_config,
+)
+from surfgrasp.transfer.cloud import cloud_features
 from surfgrasp.transfer.config import CandidateConfig, TransferConfig
 
 # The mug-handle demo of conf (artifacts/models/handle/demo.json): the hand approaches along

@@ -66,6 +66,33 @@ def test_stages_write_their_outputs(repro):
     assert metrics["objects"] == len(index) and metrics["samples_per_s"] > 0
 
 
+def test_val_metrics_splits_yaws_and_ablations(repro):
+    """tune writes the val metrics (documented layout, also to MLflow); evaluate's n is
+    test objects x scanned yaws; the ablations run on the same objects' first yaw."""
+    project, _ = repro
+    index = io.read_json(project / "data/meshes/index.json")["objects"]
+    seeds = {s: {(e["family"], e["seed"]) for e in index if e["split"] == s and e["source"] == "procedural"}
+             for s in ("train", "val", "test")}
+    assert seeds["val"] and seeds["test"] and not (seeds["test"] & (seeds["train"] | seeds["val"]))
+    tune = io.read_json(project / "metrics/tune.json")
+    assert tune["split"] == "val" and set(tune["chosen"]) >= {"patterns", "surfaces", "max_fit_error"}
+    for row, m in tune["rows"].items():
+        assert {"success_rate", "ci_low", "ci_high", "post_grasp_motion_cm", "n"} <= set(m)
+        assert m["n"] == tune["objects"][row] * tune["yaws"]
+    assert io.read_json(project / "artifacts/tune/choices.json") == tune["chosen"]
+    evaluate = io.read_json(project / "metrics/evaluate.json")
+    yaws = 3  # conf/sim: sim.scan_yaws
+    mugs = sum(e["family"] == "mug" and e["split"] == "test" for e in index)
+    handle = evaluate["mugs-handle"]
+    assert handle["ours"]["n"] == mugs * yaws and handle["nocs-0"]["n"] == mugs * yaws
+    for method in ("ours-ring", "candidates-only", "ours-yaw0"):
+        assert handle[method]["n"] == mugs
+    client = MlflowClient(f"sqlite:///{project}/mlflow.db")
+    runs = client.search_runs([client.get_experiment_by_name("surfgrasp").experiment_id])
+    tune_run = next(r for r in runs if r.data.tags.get("surfgrasp.stage") == "tune")
+    assert "rows.mugs-handle.success_rate" in tune_run.data.metrics
+
+
 def test_runs_are_logged_under_one_parent(repro):
     project, _ = repro
     client = MlflowClient(f"sqlite:///{project}/mlflow.db")

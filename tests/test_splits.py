@@ -5,11 +5,21 @@ import hashlib
 import numpy as np
 import pytest
 
-from surfgrasp.config.schema import GraspLocations, PrepareConfig, SplitCount, SplitCounts
+from surfgrasp.config.schema import (
+    GraspLocations,
+    PrepareConfig,
+    SplitCount,
+    SplitCounts,
+)
 from surfgrasp.objects import generate_object
 from surfgrasp.objects.params import FamilyParams
 from surfgrasp.pipeline.evaluate import OURS_ABLATION_KEY, Attempt, summarise
-from surfgrasp.pipeline.prepare import ObjectEntry, check_disjoint, procedural_entries, split_names
+from surfgrasp.pipeline.prepare import (
+    ObjectEntry,
+    check_disjoint,
+    procedural_entries,
+    split_names,
+)
 from surfgrasp.pipeline.scan import yaw_seed
 from surfgrasp.pipeline.tune import pick
 from surfgrasp.sim.lift import LiftResult
@@ -95,3 +105,15 @@ def test_val_pick_takes_the_most_successes_and_a_tie_keeps_the_current_value():
     assert pick({0.25: cell(5, 6), 0.5: cell(5, 6)}, 0.5) == 0.5
     assert pick({"ring": cell(3, 6), "location": cell(3, 6)}, "ring") == "ring"
     assert pick({4: cell(2, 6), 6: cell(2, 6)}, 8) == 4  # current not tried: the first listed
+
+
+def test_candidates_only_scores_the_candidate_that_puts_the_surface_on_the_cloud():
+    from surfgrasp.geometry.transforms import yaw_T
+    from surfgrasp.transfer.ablations import candidate_distances
+
+    rng = np.random.default_rng(0)
+    surface = rng.uniform(-0.02, 0.02, (300, 3)) * [1, 1, 0.1] + [0.05, 0, 0]  # a small patch off the axis
+    T = np.stack([yaw_T(a) for a in np.radians(np.arange(0, 360, 30))])
+    cloud = surface @ T[4][:3, :3].T + T[4][:3, 3]
+    d = candidate_distances(T, surface, cloud)
+    assert int(np.argmin(d)) == 4 and d[4] < 1e-9 and np.all(np.delete(d, 4) > 0.005)

@@ -16,6 +16,8 @@ data:
       prim_cuboid: {train: 8, val: 0, test: 0}
   sdf:
     num_samples: 100000
+tune:  # the val pass on each val object's first yaw: its grid costs about as much as transfer itself
+  yaws: 1
 align:  # Table 1 on 2 cores: 3 categories x 2 repetitions, about 1 minute each
   shapes_per_category: 6
   repeats: 2

@@ -185,7 +185,8 @@ def run_tune(cfg: Config, ws: Workspace) -> tuple[Choices, dict, list[dict]]:
     surfaces = sorted({tc.rows[r].surface for r in rows})
     rule0 = {s: "cloud" if s in tc.opening.surfaces else "own" for s in surfaces}
     fit0 = {s: (tc.fit.sphere_radius, tc.fit.prune_keep) for s in surfaces}
-    evidence: dict[str, dict] = {"pattern": {}, "sphere_radius": {}, "prune_keep": {}, "opening": {}, "max_fit_error": {}}
+    evidence: dict[str, dict] = {"pattern": {}, "sphere_radius": {}, "sphere_radius_by_row": {}, "prune_keep": {},
+                                 "opening": {}, "max_fit_error": {}}
 
     def setting(row: str, pattern: str, radius=None, keep=None) -> Setting:
         r0, k0 = fit0[tc.rows[row].surface]
@@ -214,6 +215,11 @@ def run_tune(cfg: Config, ws: Workspace) -> tuple[Choices, dict, list[dict]]:
               for x in tu.sphere_radius}
         evidence["sphere_radius"][s] = {f"{x:g}": v for x, v in ev.items()}
         radius[s] = pick(ev, fit0[s][0])
+        # per row too, so that a row that would need its own radius shows in the val numbers
+        for r in srows[s]:
+            evidence["sphere_radius_by_row"][r] = {
+                f"{x:g}": summary(vr.outcomes(r, setting(r, patterns[r], radius=x)), rule0[s], tc.max_fit_error)
+                for x in tu.sphere_radius}
     vr.run([(r, setting(r, patterns[r], radius=radius[s], keep=k)) for s in surfaces for r in srows[s]
             for k in tu.prune_keep])
     chosen_fit = {}

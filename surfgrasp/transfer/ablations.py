@@ -1,8 +1,9 @@
 """Ablation ``candidates-only``: the initial candidate frames, without any fitting.
 
-Each candidate puts the model's own surface (its zero level set with shape code 0, points
-in A) where the candidate frame puts A; the candidate whose surface lies closest to the
-cloud (mean nearest-neighbour distance) gives the grasp ``T_W_G = T_W_C T_A_G``. What the
+Each candidate puts the demonstrated local surface (the anchor's surface points within the
+model's sphere around the demo frame D = A; without an anchor mesh, the model's zero level
+set with shape code 0) where the candidate frame puts A; the candidate whose surface lies
+closest to the cloud (mean nearest-neighbour distance) gives the grasp ``T_W_G = T_W_C T_A_G``. What the
 fit adds over this is what `ours` shows beyond `candidates-only` on the same objects.
 """
 
@@ -20,6 +21,7 @@ from surfgrasp.transfer.result import GraspResult, pregrasp
 from surfgrasp.transfer.surface_model import SurfaceModel
 
 METHOD = "candidates-only"
+MAX_POINTS = 1000  # the anchor's points are a random sample: the first ones are a uniform subset
 
 
 def candidate_distances(T_W_C: np.ndarray, surface_A_m: np.ndarray, cloud_W: np.ndarray) -> np.ndarray:
@@ -29,15 +31,29 @@ def candidate_distances(T_W_C: np.ndarray, surface_A_m: np.ndarray, cloud_W: np.
     return d.reshape(len(T_W_C), -1).mean(1)
 
 
-def transfer_candidates_only(sm: SurfaceModel, cloud_W: np.ndarray, cfg: TransferConfig, surface_A_units: np.ndarray,
-                             pregrasp_offset_m: float) -> GraspResult:
-    """The best unfitted candidate's grasp on a cloud (N, 3) in W [m]; ``surface_A_units``
-    (P, 3): points on the model's surface in A [model units] (tracing.model_surface_points)."""
+def demo_surface(sm: SurfaceModel, radius_units: float, model_points_A_units: np.ndarray) -> np.ndarray:
+    """(P, 3) points of the demonstrated local surface in A [m]: the anchor's surface within
+    the sphere around D (A = D), else the model's zero level set."""
+    if sm.anchor_points is not None:
+        T_D_O = np.linalg.inv(sm.T_O_D)
+        pts = sm.anchor_points @ T_D_O[:3, :3].T + T_D_O[:3, 3]
+        pts = pts[np.linalg.norm(pts, axis=1) <= radius_units * sm.metres_per_unit][:MAX_POINTS]
+        if len(pts):
+            return pts
+    if len(model_points_A_units) == 0:
+        raise ValueError(f"{sm.surface} model: no anchor mesh and no model surface inside its sphere "
+                         "for the candidates-only ablation")
+    return np.asarray(model_points_A_units, float) * sm.metres_per_unit
+
+
+def transfer_candidates_only(sm: SurfaceModel, cloud_W: np.ndarray, cfg: TransferConfig,
+                             model_points_A_units: np.ndarray, pregrasp_offset_m: float) -> GraspResult:
+    """The best unfitted candidate's grasp on a cloud (N, 3) in W [m]; ``model_points_A_units``
+    (P, 3): the model's surface in A [model units] (tracing.model_surface_points), used
+    only without an anchor mesh."""
     t0 = time.perf_counter()
-    if len(surface_A_units) == 0:
-        raise ValueError(f"{sm.surface} model: no surface points inside its sphere for the candidates-only ablation")
     T_W_C = candidate_frames(sm.T_O_D, sm.T_A_G, sm.anchor_features, sm.anchor_points, cloud_W, cfg.candidates)
-    dist = candidate_distances(T_W_C, np.asarray(surface_A_units, float) * sm.metres_per_unit, cloud_W)
+    dist = candidate_distances(T_W_C, demo_surface(sm, cfg.fit.sphere_radius, model_points_A_units), cloud_W)
     j = int(np.argmin(dist))
     T_W_G = T_W_C[j] @ sm.T_A_G
     res = GraspResult(METHOD, sm.surface, T_W_G, pregrasp(T_W_G, pregrasp_offset_m),
