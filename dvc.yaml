@@ -61,6 +61,34 @@ stages:
         - metrics/train_${item}.json:
             cache: false
 
+  # The model.hyper.mode ablation: the handle and rim models again with ablation.hyper_mode.
+  train_ablation:
+    foreach: [handle, rim]
+    do:
+      cmd: python stages/train_ablation.py ${item}
+      deps:
+        - stages/train_ablation.py
+        - data/meshes
+        - data/sdf
+        - surfgrasp/geometry
+        - surfgrasp/models
+        - surfgrasp/training
+        - surfgrasp/pipeline/train.py
+      params:
+        - device
+        - model
+        - ablation
+        - train.seed
+        - train.surfaces.${item}
+        - train.snapshots
+        - train.log_every
+      outs:
+        - artifacts/ablation_models/${item}
+        - artifacts/traces/train_ablation_${item}.rrd
+      metrics:
+        - metrics/train_ablation_${item}.json:
+            cache: false
+
   scan:
     cmd: python stages/scan.py
     deps:
@@ -115,6 +143,7 @@ stages:
       - artifacts/scans
       - artifacts/models
       - artifacts/tune  # choices.json: the settings chosen on val
+      - artifacts/ablation_models
       - data/meshes
       - surfgrasp/transfer
       - surfgrasp/training/fitting.py
@@ -127,6 +156,8 @@ stages:
       - transfer
       - sim.pregrasp_offset_m
       - sim.scan_yaws
+      - ablation.hyper_mode
+      - ablation.rows
     outs:
       - artifacts/transfer
       - artifacts/traces/transfer.rrd

@@ -603,6 +603,14 @@ tune:
   - 0.05
   - 0.1
   processes: 2
+ablation:
+  hyper_mode: full
+  surfaces:
+  - handle
+  - rim
+  rows:
+  - mugs-handle
+  - mugs-rim
 report:
   experiment_note: 'experiment demo (CPU-sized: fewer objects, shapes and steps than
     the paper)'

@@ -9,6 +9,7 @@ defaults:
   - align: default
   - evaluate: default
   - tune: default
+  - ablation: default
   - report: default
   - tracking: default
   - _self_

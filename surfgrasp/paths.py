@@ -85,6 +85,15 @@ class Workspace:
         (keyed by params and data, see pipeline/train.py guard_checkpoints)."""
         return self.root / "artifacts" / "checkpoints" / surface
 
+    # -- stage train_ablation@<surface> ----------------------------------------------
+    def ablation_model_dir(self, surface: str) -> Path:
+        """The surface model trained with ``ablation.hyper_mode`` (the film/full ablation;
+        its config.json names the mode)."""
+        return self.root / "artifacts" / "ablation_models" / surface
+
+    def ablation_checkpoint_dir(self, surface: str) -> Path:
+        return self.root / "artifacts" / "checkpoints" / f"ablation_{surface}"
+
     # -- stages scan, transfer, precision ------------------------------------------
     @property
     def scans_dir(self) -> Path:

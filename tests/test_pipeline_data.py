@@ -85,8 +85,11 @@ def test_val_metrics_splits_yaws_and_ablations(repro):
     mugs = sum(e["family"] == "mug" and e["split"] == "test" for e in index)
     handle = evaluate["mugs-handle"]
     assert handle["ours"]["n"] == mugs * yaws and handle["nocs-0"]["n"] == mugs * yaws
-    for method in ("ours-ring", "candidates-only", "ours-yaw0"):
+    for method in ("ours-ring", "candidates-only", "ours-yaw0", "ours-full"):  # conf/ablation: hyper_mode full
         assert handle[method]["n"] == mugs
+    assert "ours-full" in evaluate["mugs-rim"] and "ours-full" not in evaluate["bags-handle"]
+    full = io.read_json(project / "artifacts/ablation_models/handle/config.json")
+    assert full["hyper"]["mode"] == "full"
     client = MlflowClient(f"sqlite:///{project}/mlflow.db")
     runs = client.search_runs([client.get_experiment_by_name("surfgrasp").experiment_id])
     tune_run = next(r for r in runs if r.data.tags.get("surfgrasp.stage") == "tune")

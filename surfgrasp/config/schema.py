@@ -209,6 +209,17 @@ class TuneConfig:
 
 
 @dataclass
+class AblationConfig:
+    """Ablation ``model.hyper.mode``: a second model of each of ``surfaces`` trained exactly
+    as stage train does but with this Hyper-Net mode (stage `train_ablation`); stage
+    transfer runs it as method ``ours-<mode>`` on ``rows`` (each object's first yaw)."""
+
+    hyper_mode: str = MISSING  # "full" (the release's), "film" or "lowrank" (models/hypernet.py)
+    surfaces: list[str] = MISSING  # dvc.yaml's train_ablation items
+    rows: list[str] = MISSING  # Table 3 rows that run it
+
+
+@dataclass
 class ReportConfig:
     """Stage `report`."""
 
@@ -229,5 +240,6 @@ class Config:
     align: AlignConfig = MISSING
     evaluate: EvaluateConfig = MISSING
     tune: TuneConfig = MISSING
+    ablation: AblationConfig = MISSING
     report: ReportConfig = MISSING
     tracking: TrackingConfig = MISSING

@@ -13,6 +13,7 @@ import logging
 import shutil
 import zlib
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -198,8 +199,12 @@ class TrainingMonitor:
 
 
 def train_surface(surface: str, spec: SurfaceSpec, model_cfg: ModelConfig, seed: int, ws: Workspace,
-                  run, trace, snapshots: int, log_every: int, device: str = "cpu") -> dict:
-    """Train one surface model end to end; returns the metrics of metrics/train_<surface>.json."""
+                  run, trace, snapshots: int, log_every: int, device: str = "cpu",
+                  out_dir: Path | None = None, checkpoint_dir: Path | None = None) -> dict:
+    """Train one surface model end to end; returns the metrics of metrics/train_<surface>.json.
+    ``out_dir``, ``checkpoint_dir``: default ``ws.model_dir(surface)``, ``ws.checkpoint_dir(surface)``."""
+    out_dir = out_dir or ws.model_dir(surface)
+    checkpoint_dir = checkpoint_dir or ws.checkpoint_dir(surface)
     tset = build_training_set(ws, surface, spec, seed)
     metres_per_unit = spec.sphere_radius_m / spec.loop.sphere_radius
     data = tset.data_m.scaled(1.0 / metres_per_unit)
@@ -208,15 +213,15 @@ def train_surface(surface: str, spec: SurfaceSpec, model_cfg: ModelConfig, seed:
     snapshot_every = max(1, loop.total_steps // max(1, snapshots))
     loop = replace(loop, snapshot_every=snapshot_every, anchor=0)
     model, gen = new_model(model_cfg, seed)
-    guard_checkpoints(ws.checkpoint_dir(surface), [spec, model_cfg, seed, tset.names, data.points.sum().item()])
+    guard_checkpoints(checkpoint_dir, [spec, model_cfg, seed, tset.names, data.points.sum().item()])
     monitor = TrainingMonitor(tset, run, trace, log_every, metres_per_unit, loop.sphere_radius)
     trace_demo(trace, tset)
     result = train_local_surface(
-        model, data, loop, gen, device=device, checkpoint_dir=ws.checkpoint_dir(surface), resume=True,
+        model, data, loop, gen, device=device, checkpoint_dir=checkpoint_dir, resume=True,
         on_step=monitor.on_step, on_snapshot=monitor.on_snapshot, state={"alignment_history": monitor.history},
     )
     model.cpu()
-    with io.atomic_dir(ws.model_dir(surface)) as out:
+    with io.atomic_dir(out_dir) as out:
         grasps = save_surface_model(out, surface, spec, tset, model, result.codes.cpu(), result, metres_per_unit)
     stats = grasp_error_stats(grasps, tset.expert)
     trace_grasps(trace, ws, tset, grasps)

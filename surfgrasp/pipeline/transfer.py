@@ -5,7 +5,9 @@ candidate fitting with the settings chosen on val, artifacts/tune/choices.json),
 (the demo grasp reused in a yaw-0 frame at the cloud's centroid) and ``nocs_<e>deg``
 (unit-cube normalisation given the canonical yaw with error e). Ablations on the first
 yaw of each object: ``ours-ring`` (the ring and ``transfer.fit`` for every row, none of
-the val choices) and ``candidates-only`` (the chosen candidates, unfitted; ablations.py).
+the val choices), ``candidates-only`` (the chosen candidates, unfitted; ablations.py) and,
+on ``ablation.rows``, ``ours-<ablation.hyper_mode>`` (ours with the model of stage
+train_ablation, trained with that Hyper-Net mode).
 Output artifacts/transfer/grasps.json (README: format).
 """
 
@@ -49,16 +51,18 @@ def true_yaw(T_W_O: np.ndarray) -> float:
     return float(np.arctan2(T_W_O[1, 0], T_W_O[0, 0]))
 
 
-def load_models(ws: Workspace, surfaces: set[str], quantile: float) -> dict[str, SurfaceModel]:
-    """The trained surface models among ``surfaces``; missing ones are skipped with a warning."""
+def load_models(ws: Workspace, surfaces: set[str], quantile: float, ablation: bool = False) -> dict[str, SurfaceModel]:
+    """The trained surface models among ``surfaces`` (``ablation``: those of stage
+    train_ablation); missing ones are skipped with a warning."""
     out = {}
     for s in sorted(surfaces):
+        d = ws.ablation_model_dir(s) if ablation else ws.model_dir(s)
         try:
-            sm = load_surface_model(ws.model_dir(s), quantile=quantile)
+            sm = load_surface_model(d, quantile=quantile)
         except ModelMissingError as err:
             log.warning("transfer: %s; its rows are skipped", err)
             continue
-        out[s] = load_surface_model(ws.model_dir(s), ws.object_dir(sm.anchor) / "mesh.obj", quantile=quantile)
+        out[s] = load_surface_model(d, ws.object_dir(sm.anchor) / "mesh.obj", quantile=quantile)
     return out
 
 
@@ -104,12 +108,16 @@ class TransferJob:
     offset_m: float
     ablate: bool  # also the ablations (first yaw)
     trace: bool  # record the fit's snapshots
+    hyper_method: str = ""  # also ours with the train_ablation model under this method name ("": no)
 
 
-def load_state(root: Path, surfaces: tuple[str, ...], quantile: float, radius: dict, points: int) -> dict:
-    """Per worker: the surface models and each one's surface points inside its chosen sphere."""
+def load_state(root: Path, surfaces: tuple[str, ...], quantile: float, radius: dict, points: int,
+               ablation_surfaces: tuple[str, ...] = ()) -> dict:
+    """Per worker: the surface models, each one's surface points inside its chosen sphere,
+    and the train_ablation models."""
     models = load_models(Workspace(root), set(surfaces), quantile)
-    return {"models": models, "abl_pts": {s: model_surface_points(m, radius[s], points) for s, m in models.items()}}
+    return {"models": models, "abl_pts": {s: model_surface_points(m, radius[s], points) for s, m in models.items()},
+            "hyper": load_models(Workspace(root), set(ablation_surfaces), quantile, ablation=True)}
 
 
 def run_job(state: dict, job: TransferJob) -> tuple[list[GraspResult], SnapshotRecorder | None]:
@@ -120,6 +128,11 @@ def run_job(state: dict, job: TransferJob) -> tuple[list[GraspResult], SnapshotR
     results = transfer_all_methods(sm, rec, job.chosen, job.seed, job.offset_m, recorder)
     if job.ablate:
         results += ablation_methods(sm, rec, job.base, job.chosen, job.seed, job.offset_m, state["abl_pts"][job.surface])
+    if job.hyper_method and job.surface in state["hyper"]:
+        other, _ = transfer_ours(state["hyper"][job.surface], rec.scan.points.astype(np.float64), job.chosen,
+                                 torch.Generator().manual_seed(job.seed), job.offset_m)
+        other.method = job.hyper_method
+        results.append(other)
     return results, recorder
 
 
@@ -168,7 +181,8 @@ def timing_stats(records: list[dict]) -> dict:
 def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
     """Every row's test objects at every scanned yaw through every method, with the val
     choices of artifacts/tune/choices.json -> artifacts/transfer/grasps.json."""
-    tc = cfg.transfer
+    tc, ab = cfg.transfer, cfg.ablation
+    hyper_method = f"ours-{ab.hyper_mode}"
     index = read_index(ws)
     choices = read_choices(ws.choices_file)
     surfaces = {r.surface for r in tc.rows.values()}
@@ -186,10 +200,12 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
             for k in range(cfg.sim.scan_yaws):
                 jobs.append(TransferJob(row, e["name"], k, spec.surface, str(ws.scan_file(e["name"], k)), chosen, tc,
                                         fit_seed(tc.seed, row, e["name"], k), cfg.sim.pregrasp_offset_m,
-                                        ablate=k < ABLATION_YAWS, trace=k == 0))
+                                        ablate=k < ABLATION_YAWS, trace=k == 0,
+                                        hyper_method=hyper_method if k < ABLATION_YAWS and row in ab.rows else ""))
     log.info("transfer: %d scans on %d processes", len(jobs), tc.processes)
+    ablation_surfaces = tuple(sorted({tc.rows[r].surface for r in ab.rows if r in tc.rows}))
     loader = partial(load_state, surfaces=tuple(sorted(models)), quantile=tc.candidates.size_quantile,
-                     radius=radius, points=tc.trace_surface_points)
+                     radius=radius, points=tc.trace_surface_points, ablation_surfaces=ablation_surfaces)
     outputs = map_jobs(run_job, jobs, loader, ws.root, tc.processes)
     records, drawn = [], {}
     for job, (results, recorder) in zip(jobs, outputs):
