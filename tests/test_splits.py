@@ -117,3 +117,37 @@ def test_candidates_only_scores_the_candidate_that_puts_the_surface_on_the_cloud
     cloud = surface @ T[4][:3, :3].T + T[4][:3, 3]
     d = candidate_distances(T, surface, cloud)
     assert int(np.argmin(d)) == 4 and d[4] < 1e-9 and np.all(np.delete(d, 4) > 0.005)
+
+
+def _tiny_model(root):
+    import torch
+
+    from surfgrasp.models.hypernet import HyperConfig
+    from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
+
+    return LocalSurfaceModel(ModelConfig(code_dim=8, hidden=16, hyper=HyperConfig(hidden=16)),
+                             torch.Generator().manual_seed(0))
+
+
+def _tiny_fit(model, seed):
+    import torch
+
+    from surfgrasp.training.fitting import FitConfig, fit_candidates
+
+    cloud = np.random.default_rng(seed).uniform(-0.3, 0.3, (200, 3))
+    T = torch.eye(4).repeat(3, 1, 1)
+    T[:, 0, 3] = torch.tensor([0.0, 0.1, -0.1])
+    fit = fit_candidates(model, cloud, T, FitConfig(steps=4, n_free_pool=256), torch.Generator().manual_seed(seed))
+    return fit.errors.numpy(), fit.T_C0_A.numpy()
+
+
+@pytest.mark.slow
+def test_transfer_workers_give_the_serial_results_in_order(tmp_path):
+    """Stage transfer's worker pool (single-threaded workers) returns what a serial run does."""
+    from surfgrasp.transfer.pool import map_jobs
+
+    serial = map_jobs(_tiny_fit, [0, 1, 2], _tiny_model, tmp_path, processes=1)
+    pooled = map_jobs(_tiny_fit, [0, 1, 2], _tiny_model, tmp_path, processes=2)
+    for (e1, T1), (e2, T2) in zip(serial, pooled):
+        np.testing.assert_allclose(e1, e2, rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(T1, T2, rtol=1e-5, atol=1e-6)

@@ -40,8 +40,9 @@ def tune_text(tune: dict) -> str:
     pats = ", ".join(f"{r} {p}" for r, p in sorted(c["patterns"].items()))
     fits = ", ".join(f"{s}: sphere_radius {v['sphere_radius']:g}, prune_keep {v['prune_keep']}"
                      for s, v in sorted(c["surfaces"].items()))
-    n = sum(tune["objects"].values())
-    return (f"Tuned on val (stage `tune`, {n} val objects x {tune['yaws']} yaws, {tune['settings_tried']} row settings "
+    per_row = ", ".join(f"{r} {k}" for r, k in sorted(tune["objects"].items()))
+    return (f"Tuned on val (stage `tune`; val objects per row: {per_row}; {tune['yaws']} yaw(s) each; "
+            f"{tune['settings_tried']} row settings "
             f"tried; metrics/tune.json holds every setting's val success): each row's candidate pattern "
             f"(`location` = the object type's declared grasp location) - {pats}; per surface - {fits}; "
             f"opening read off the cloud on: {', '.join(c['cloud_opening_surfaces'] or []) or 'no surface'}; "
