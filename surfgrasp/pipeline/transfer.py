@@ -14,7 +14,7 @@ Output artifacts/transfer/grasps.json (README: format).
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 
@@ -127,7 +127,8 @@ def run_job(state: dict, job: TransferJob) -> tuple[list[GraspResult], SnapshotR
     recorder = SnapshotRecorder() if job.trace else None
     results = transfer_all_methods(sm, rec, job.chosen, job.seed, job.offset_m, recorder)
     if job.ablate:
-        results += ablation_methods(sm, rec, job.base, job.chosen, job.seed, job.offset_m, state["abl_pts"][job.surface])
+        results += ablation_methods(sm, rec, job.base, job.chosen, job.seed, job.offset_m, state["abl_pts"][job.surface],
+                                    results[0])
     if job.hyper_method and job.surface in state["hyper"]:
         other, _ = transfer_ours(state["hyper"][job.surface], rec.scan.points.astype(np.float64), job.chosen,
                                  torch.Generator().manual_seed(job.seed), job.offset_m)
@@ -147,11 +148,17 @@ def trace_object(trace, entity: str, rec: ScanRecord, results: list[GraspResult]
 
 
 def ablation_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig, chosen: TransferConfig, seed: int,
-                     offset_m: float, surface_A_units: np.ndarray) -> list[GraspResult]:
-    """``ours-ring`` (ring, ``transfer.fit``) and ``candidates-only`` (the chosen candidates, unfitted)."""
+                     offset_m: float, surface_A_units: np.ndarray, ours: GraspResult) -> list[GraspResult]:
+    """``ours-ring`` (ring, ``transfer.fit``) and ``candidates-only`` (the chosen candidates,
+    unfitted). Where val chose nothing else for the row, ours-ring is ``ours`` itself (the
+    same config and seed give the same fit), so it is not fitted twice."""
     cloud = rec.scan.points.astype(np.float64)
-    ring, _ = transfer_ours(sm, cloud, ring_config(cfg), torch.Generator().manual_seed(seed), offset_m)
-    ring.method = "ours-ring"
+    ring_cfg = ring_config(cfg)
+    if ring_cfg == chosen:
+        ring = replace(ours, method="ours-ring", extra={**ours.extra, "same_as": "ours"})
+    else:
+        ring, _ = transfer_ours(sm, cloud, ring_cfg, torch.Generator().manual_seed(seed), offset_m)
+        ring.method = "ours-ring"
     return [ring, transfer_candidates_only(sm, cloud, chosen, surface_A_units, offset_m)]
 
 
