@@ -67,6 +67,7 @@ def load_models(ws: Workspace, surfaces: set[str], quantile: float, ablation: bo
 
 
 ABLATION_YAWS = 1  # ablations run on each object's first yaw only (the issue: one yaw is enough)
+TRACED_PER_ROW = 4  # objects per row whose fits go into the trace (all 200 would make it ~100 MB)
 
 
 def row_objects(index: list[dict], row: RowSpec, split: str = "test") -> list[dict]:
@@ -202,12 +203,12 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
         if spec.surface not in models:
             skipped.append(row)
             continue
-        for e in row_objects(index, spec):
+        for i, e in enumerate(row_objects(index, spec)):
             chosen = chosen_config(tc, choices, row, spec.surface, e["grasp_location"])
             for k in range(cfg.sim.scan_yaws):
                 jobs.append(TransferJob(row, e["name"], k, spec.surface, str(ws.scan_file(e["name"], k)), chosen, tc,
                                         fit_seed(tc.seed, row, e["name"], k), cfg.sim.pregrasp_offset_m,
-                                        ablate=k < ABLATION_YAWS, trace=k == 0,
+                                        ablate=k < ABLATION_YAWS, trace=k == 0 and i < TRACED_PER_ROW,
                                         hyper_method=hyper_method if k < ABLATION_YAWS and row in ab.rows else ""))
     log.info("transfer: %d scans on %d processes", len(jobs), tc.processes)
     ablation_surfaces = tuple(sorted({tc.rows[r].surface for r in ab.rows if r in tc.rows}))
