@@ -151,3 +151,59 @@ def test_transfer_workers_give_the_serial_results_in_order(tmp_path):
     for (e1, T1), (e2, T2) in zip(serial, pooled):
         np.testing.assert_allclose(e1, e2, rtol=1e-5, atol=1e-6)
         np.testing.assert_allclose(T1, T2, rtol=1e-5, atol=1e-6)
+
+
+class FakeRunner:
+    """ValRunner with known val outcomes: success by (row, setting) and opening rule."""
+
+    def __init__(self, rows, locations, outcome):
+        self._rows, self._loc, self._outcome, self.cache, self.yaws = rows, locations, outcome, {}, 1
+
+    def rows(self):
+        return list(self._rows)
+
+    def objects(self, row):
+        return 4
+
+    def locations(self, row):
+        return self._loc[row]
+
+    def run(self, jobs):
+        from surfgrasp.pipeline.tune import Outcome
+
+        for row, st in jobs:
+            self.cache[(row, st)] = [Outcome(f"o{i}", 0, *self._outcome(row, st, i)) for i in range(4)]
+
+    def outcomes(self, row, st):
+        return self.cache[(row, st)]
+
+
+def test_tune_changes_a_setting_only_where_val_shows_it_helps():
+    from omegaconf import OmegaConf
+
+    from surfgrasp.config.compose import compose_config
+    from surfgrasp.config.schema import Config
+    from surfgrasp.pipeline.tune import run_tune
+
+    cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(Config), compose_config([])))
+    rows = {"mugs-handle": "handle", "bags-handle": "handle", "bowls-rim": "rim"}
+
+    def outcome(row, st, i):
+        ok = True
+        if row == "bags-handle":  # the bag's declared location (top) lifts 4/4, the ring 1/4
+            ok = st.pattern == "location" or i == 0
+        if row == "bowls-rim":  # the smaller sphere lifts 4/4, the default 2/4; prune_keep ties
+            ok = st.sphere_radius == 0.25 or i < 2
+        err = 0.07 if i == 3 else 0.01  # one fit per row between the two thresholds
+        return err, {"own": ok, "cloud": ok and i > 0}, {"own": 0.2, "cloud": 0.2}
+
+    runner = FakeRunner(rows, {"mugs-handle": {"ring"}, "bags-handle": {"top"}, "bowls-rim": {"ring"}}, outcome)
+    choices, metrics, trials = run_tune(cfg, None, runner)
+    assert choices.patterns == {"mugs-handle": "ring", "bags-handle": "location", "bowls-rim": "ring"}
+    assert choices.surfaces == {"handle": {"sphere_radius": 0.5, "prune_keep": 4},
+                                "rim": {"sphere_radius": 0.25, "prune_keep": 4}}
+    assert choices.max_fit_error == 0.1 and choices.cloud_opening_surfaces == []  # own opening holds more
+    assert metrics["evidence"]["pattern"]["bags-handle"]["ring"]["success_rate"] == 0.25
+    assert metrics["evidence"]["sphere_radius_by_row"]["bowls-rim"]["0.5"]["success_rate"] == 0.5
+    assert metrics["rows"]["bowls-rim"]["n"] == 4 and metrics["rows"]["bowls-rim"]["success_rate"] == 1.0
+    assert trials and {"row", "setting", "fit_error", "success_own_opening"} <= set(trials[0])

@@ -118,6 +118,9 @@ class ValRunner:
     def rows(self) -> list[str]:
         return [r for r, s in self.cfg.transfer.rows.items() if s.surface in self.models]
 
+    def objects(self, row: str) -> int:
+        return len(row_objects(self.index, self.cfg.transfer.rows[row], "val"))
+
     def locations(self, row: str) -> set[str]:
         return {e["grasp_location"] for e in row_objects(self.index, self.cfg.transfer.rows[row], "val")}
 
@@ -177,10 +180,11 @@ def pick(evidence: dict, current) -> object:
     return next(k for k, v in scores.items() if v == best)
 
 
-def run_tune(cfg: Config, ws: Workspace) -> tuple[Choices, dict, list[dict]]:
-    """The val search of the module docstring -> (choices, metrics, trial rows)."""
+def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tuple[Choices, dict, list[dict]]:
+    """The val search of the module docstring -> (choices, metrics, trial rows);
+    ``runner``: the ValRunner (tests pass one with known outcomes)."""
     tc, tu = cfg.transfer, cfg.tune
-    vr = ValRunner(cfg, ws)
+    vr = runner or ValRunner(cfg, ws)
     rows = vr.rows()
     surfaces = sorted({tc.rows[r].surface for r in rows})
     rule0 = {s: "cloud" if s in tc.opening.surfaces else "own" for s in surfaces}
@@ -255,7 +259,7 @@ def run_tune(cfg: Config, ws: Workspace) -> tuple[Choices, dict, list[dict]]:
                       cloud_opening_surfaces=[s for s in surfaces if rules[s] == "cloud"])
     per_row = {r: {**summary(vr.outcomes(r, final(r)), rules[tc.rows[r].surface], max_err), "setting": final(r).label()}
                for r in rows}
-    metrics = {"split": "val", "objects": {r: len(row_objects(vr.index, tc.rows[r], "val")) for r in rows},
+    metrics = {"split": "val", "objects": {r: vr.objects(r) for r in rows},
                "yaws": vr.yaws, "settings_tried": len(vr.cache), "chosen": choices.to_json(), "rows": per_row,
                "evidence": evidence}
     trials = [{"row": r, "setting": st.label(), "object": o.obj, "yaw_index": o.yaw_index,
