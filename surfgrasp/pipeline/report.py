@@ -82,8 +82,11 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
             [[s, m["objects"], m["steps"], m["grasp_pos_err_median_cm"], m["grasp_rot_err_median_deg"], f"{m['final_sdf_loss']:.4f}"]
              for s, m in train.items()]),
         "## Table 1: shape alignment (two-way Chamfer x 1e-3)",
+        "Objects: the first `align.shapes_per_category` of each family in data/meshes/index.json order "
+        "(train, then val, then test); Table 1 scores shape alignment, not grasp transfer, and chooses nothing.",
         tables.table1(align),
         "## Table 2: spatial precision on mug handles",
+        "Test split: the test mugs (seed stream data.prepare.test_seed), each one's first scanned yaw.",
         "Normalised error: position and orientation errors divided by the table's maxima, averaged.",
         tables.table2(precision),
         f"Time per object: " + ", ".join(f"{k} candidates {v:.2f} s" for k, v in sorted(precision["time_s"].items(), key=lambda kv: int(kv[0]))) + " (paper: 4.62 s for 8 on a GPU).",
