@@ -1,10 +1,14 @@
-# Stages read only their deps and params and write only their outs (see surfgrasp/paths.py).
+# Stages read only their deps and params and write only their outs (see surfgrasp/artifacts.py).
+# Deps list every package module a stage imports; tests/test_architecture.py checks them
+# against the imports (and documents the few logging and config modules left out).
 # `tracking` params never change an artifact and are deliberately not stage params.
 stages:
   prepare:
     cmd: python stages/prepare.py
     deps:
       - stages/prepare.py
+      - surfgrasp/artifacts.py
+      - surfgrasp/io.py
       - surfgrasp/objects
       - surfgrasp/pipeline/prepare.py
     params:
@@ -20,8 +24,12 @@ stages:
     cmd: python stages/sample.py
     deps:
       - stages/sample.py
+      - surfgrasp/artifacts.py
+      - surfgrasp/io.py
       - data/meshes
       - surfgrasp/sdf
+      - surfgrasp/objects/io.py
+      - surfgrasp/objects/spec.py
       - surfgrasp/pipeline/sample.py
     params:
       - data.sdf
@@ -38,6 +46,8 @@ stages:
       cmd: python stages/train.py ${item}
       deps:
         - stages/train.py
+        - surfgrasp/artifacts.py
+        - surfgrasp/io.py
         - data/meshes
         - data/sdf
         - surfgrasp/geometry
@@ -65,6 +75,8 @@ stages:
     cmd: python stages/scan.py
     deps:
       - stages/scan.py
+      - surfgrasp/artifacts.py
+      - surfgrasp/io.py
       - data/meshes
       - surfgrasp/sim
       - surfgrasp/objects
@@ -82,6 +94,8 @@ stages:
     cmd: python stages/transfer.py
     deps:
       - stages/transfer.py
+      - surfgrasp/artifacts.py
+      - surfgrasp/io.py
       - artifacts/scans
       - artifacts/models
       - data/meshes
@@ -89,7 +103,6 @@ stages:
       - surfgrasp/training/fitting.py
       - surfgrasp/geometry
       - surfgrasp/models
-      - surfgrasp/pipeline/scan.py
       - surfgrasp/pipeline/transfer.py
     params:
       - transfer
@@ -105,6 +118,8 @@ stages:
     cmd: python stages/precision.py
     deps:
       - stages/precision.py
+      - surfgrasp/artifacts.py
+      - surfgrasp/io.py
       - artifacts/scans
       - artifacts/models
       - data/meshes
@@ -112,10 +127,8 @@ stages:
       - surfgrasp/training/fitting.py
       - surfgrasp/geometry
       - surfgrasp/models
-      - surfgrasp/pipeline/scan.py
-      - surfgrasp/pipeline/transfer.py
-      - surfgrasp/pipeline/train.py
       - surfgrasp/pipeline/precision.py
+      - surfgrasp/report/paper.py
     params:
       - transfer.seed
       - transfer.candidates
@@ -137,6 +150,8 @@ stages:
     cmd: python stages/align.py
     deps:
       - stages/align.py
+      - surfgrasp/artifacts.py
+      - surfgrasp/io.py
       - data/meshes
       - data/sdf
       - surfgrasp/eval
@@ -144,9 +159,6 @@ stages:
       - surfgrasp/models
       - surfgrasp/training
       - surfgrasp/pipeline/align.py
-      - surfgrasp/pipeline/train.py
-      - surfgrasp/pipeline/prepare.py
-      - surfgrasp/pipeline/sample.py
     params:
       - device
       - model
@@ -162,9 +174,14 @@ stages:
     cmd: python stages/evaluate.py
     deps:
       - stages/evaluate.py
+      - surfgrasp/artifacts.py
+      - surfgrasp/io.py
       - artifacts/transfer
       - data/meshes
       - surfgrasp/sim
+      - surfgrasp/geometry/transforms.py
+      - surfgrasp/objects/io.py
+      - surfgrasp/objects/spec.py
       - surfgrasp/eval/stats.py
       - surfgrasp/pipeline/evaluate.py
     params:
@@ -181,6 +198,8 @@ stages:
     cmd: python stages/report.py
     deps:
       - stages/report.py
+      - surfgrasp/artifacts.py
+      - surfgrasp/io.py
       - metrics/align.json
       - metrics/precision.json
       - metrics/evaluate.json

@@ -267,12 +267,13 @@ train:
         frac_positive: 0.25
         sphere_radius: 0.5
         reselect_every: 0
-        clamp_delta: 0.5
-        sdf_scale_correction: true
-        w_sdf: 3000.0
-        w_code: 10000.0
-        w_trans: 100.0
-        trans_margin: 0.5
+        loss:
+          clamp_delta: 0.5
+          sdf_scale_correction: true
+          w_sdf: 3000.0
+          w_code: 10000.0
+          w_trans: 100.0
+          trans_margin: 0.5
         lr_net: 0.0001
         lr_codes: 0.0001
         lr_pose: 0.001
@@ -302,12 +303,13 @@ train:
         frac_positive: 0.25
         sphere_radius: 0.5
         reselect_every: 0
-        clamp_delta: 0.5
-        sdf_scale_correction: true
-        w_sdf: 3000.0
-        w_code: 10000.0
-        w_trans: 100.0
-        trans_margin: 0.5
+        loss:
+          clamp_delta: 0.5
+          sdf_scale_correction: true
+          w_sdf: 3000.0
+          w_code: 10000.0
+          w_trans: 100.0
+          trans_margin: 0.5
         lr_net: 0.0001
         lr_codes: 0.0001
         lr_pose: 0.001
@@ -337,12 +339,13 @@ train:
         frac_positive: 0.25
         sphere_radius: 0.5
         reselect_every: 0
-        clamp_delta: 0.5
-        sdf_scale_correction: true
-        w_sdf: 3000.0
-        w_code: 10000.0
-        w_trans: 100.0
-        trans_margin: 0.5
+        loss:
+          clamp_delta: 0.5
+          sdf_scale_correction: true
+          w_sdf: 3000.0
+          w_code: 10000.0
+          w_trans: 100.0
+          trans_margin: 0.5
         lr_net: 0.0001
         lr_codes: 0.0001
         lr_pose: 0.001
@@ -441,12 +444,13 @@ transfer:
     free_ball_factor: 1.5
     reselect_every: 10
     sphere_radius: 0.5
-    clamp_delta: 0.5
-    sdf_scale_correction: true
-    w_sdf: 3000.0
-    w_code: 10000.0
-    w_trans: 100.0
-    trans_margin: 0.5
+    loss:
+      clamp_delta: 0.5
+      sdf_scale_correction: true
+      w_sdf: 3000.0
+      w_code: 10000.0
+      w_trans: 100.0
+      trans_margin: 0.5
     w_scale: 250.0
     fix_scale: false
     min_inside: 32
@@ -538,12 +542,13 @@ align:
     frac_positive: 0.25
     sphere_radius: 1.3
     reselect_every: 0
-    clamp_delta: 0.1
-    sdf_scale_correction: true
-    w_sdf: 3000.0
-    w_code: 10000.0
-    w_trans: 100.0
-    trans_margin: 0.5
+    loss:
+      clamp_delta: 0.1
+      sdf_scale_correction: true
+      w_sdf: 3000.0
+      w_code: 10000.0
+      w_trans: 100.0
+      trans_margin: 0.5
     lr_net: 0.001
     lr_codes: 0.0001
     lr_pose: 0.01

@@ -9,7 +9,8 @@ import json
 import sys
 import time
 
-from surfgrasp.sim import SimConfig, run_lift_trial
+from surfgrasp.sim.config import SimConfig
+from surfgrasp.sim.lift import run_lift_trial
 from surfgrasp.sim.poses import grasp_frame
 from surfgrasp.sim.primitives import box_object
 
@@ -35,7 +36,7 @@ def main(n: int = 20) -> dict:
     print(f"box: {figures['trials_per_s']:.2f} trials/s, {s_per_trial:.3f} s/trial "
           f"({successes}/{n} lifted)")
     try:
-        from surfgrasp.objects import generate_object
+        from surfgrasp.objects.registry import generate_object
     except ImportError:  # objects package absent: box figures only
         generate_object = None
     if generate_object is not None:

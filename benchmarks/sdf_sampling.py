@@ -16,7 +16,7 @@ import time
 import numpy as np
 import trimesh
 
-from surfgrasp.objects import generate_object
+from surfgrasp.objects.registry import generate_object
 from surfgrasp.sdf.sampler import MeshSdf, SampleSpec, sample_sdf
 
 

@@ -13,8 +13,10 @@ import json
 import numpy as np
 import torch
 
-from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig, paper_model_config
-from surfgrasp.training.local_trainer import TrainConfig, _Loop
+from surfgrasp.models.config import ModelConfig, paper_model_config
+from surfgrasp.models.local_surface import LocalSurfaceModel
+from surfgrasp.training.config import TrainConfig
+from surfgrasp.training.local_trainer import _Loop
 from surfgrasp.training.synthetic import random_rigid, sample_shapes
 
 SIZES = {

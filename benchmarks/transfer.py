@@ -14,8 +14,10 @@ import json
 import numpy as np
 import torch
 
-from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
-from surfgrasp.training.fitting import FitConfig, PerturbConfig, fit_candidates, perturb_candidates
+from surfgrasp.models.config import ModelConfig
+from surfgrasp.models.local_surface import LocalSurfaceModel
+from surfgrasp.training.config import FitConfig
+from surfgrasp.training.fitting import PerturbConfig, fit_candidates, perturb_candidates
 from surfgrasp.training.synthetic import surface_points
 
 

@@ -1,6 +1,6 @@
 """DVC stage `evaluate`: PyBullet lift trials of every transferred grasp -> metrics/evaluate.json."""
 
-from surfgrasp import io
+from surfgrasp.artifacts import write_trials
 from surfgrasp.pipeline.evaluate import load_attempts, run_attempts, summarise, trace_trials, trial_rows
 from surfgrasp.pipeline.session import numeric_leaves, stage_session
 
@@ -11,7 +11,7 @@ def main() -> None:
         attempts = load_attempts(s.ws)
         # The `sim` group is a SimConfig (plus the scan camera, unused here).
         results = run_attempts(attempts, s.ws, s.cfg.sim, e.processes, e.record_every_steps)
-        io.write_json(s.ws.evaluate_dir / "trials.json", {"trials": trial_rows(attempts, results)})
+        write_trials(s.ws, trial_rows(attempts, results))
         trace_trials(s.trace, attempts, results, s.ws, e.trace_points)
         metrics = summarise(attempts, results)
         s.run.log_metrics(numeric_leaves(metrics))

@@ -2,6 +2,7 @@
 
 from dataclasses import asdict
 
+from surfgrasp.artifacts import REPORT_FILE
 from surfgrasp.pipeline.report import PLOTS, build_report
 from surfgrasp.pipeline.session import stage_session
 
@@ -14,7 +15,7 @@ def main() -> None:
         out.mkdir(parents=True, exist_ok=True)
         metrics = build_report(s.ws, out, asdict(s.cfg.sim), s.cfg.report.experiment_note,
                                tuple(s.cfg.transfer.opening.surfaces))
-        for name in ("report.md", *PLOTS):
+        for name in (REPORT_FILE, *PLOTS):
             s.run.log_artifact(out / name, "report")
         s.finish(metrics)
         print(f"report: {out / 'report.md'}")

@@ -2,8 +2,9 @@
 
 import sys
 
+from surfgrasp.artifacts import SURFACES
 from surfgrasp.pipeline.session import stage_session
-from surfgrasp.pipeline.train import SURFACES, train_surface
+from surfgrasp.pipeline.train import train_surface
 
 
 def main(surface: str) -> None:

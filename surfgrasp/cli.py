@@ -25,8 +25,8 @@ class CliError(Exception):
 
 def _project_config():
     """The project's transfer and sim config (params.yaml), or library defaults outside one."""
+    from surfgrasp.artifacts import find_root
     from surfgrasp.config.compose import load_params
-    from surfgrasp.paths import find_root
 
     for start in (Path.cwd(), Path(__file__).resolve().parent):
         try:
@@ -81,7 +81,7 @@ def with_row(tcfg, row: str | None, surface: str):
 
 
 def _surfaces(arg: str) -> list[str]:
-    from surfgrasp.transfer.surface_model import SURFACES
+    from surfgrasp.artifacts import SURFACES
 
     if arg == "auto":
         return list(SURFACES)
@@ -91,6 +91,7 @@ def _surfaces(arg: str) -> list[str]:
 
 
 def _load_models(models_dir: Path, surfaces: list[str], root: Path | None, auto: bool, quantile: float):
+    from surfgrasp.artifacts import Workspace
     from surfgrasp.transfer.surface_model import ModelMissingError, load_surface_model
 
     if not models_dir.is_dir():
@@ -98,13 +99,12 @@ def _load_models(models_dir: Path, surfaces: list[str], root: Path | None, auto:
     out = {}
     for s in surfaces:
         try:
-            sm = load_surface_model(models_dir / s, quantile=quantile)
+            out[s] = load_surface_model(Workspace(root) if root else None, s, quantile=quantile,
+                                        models_dir=models_dir)
         except ModelMissingError as err:
             if auto:
                 continue
             raise CliError(str(err)) from err
-        anchor = root / "data" / "meshes" / sm.anchor / "mesh.obj" if root else None
-        out[s] = load_surface_model(models_dir / s, anchor, quantile=quantile)
     if not out:
         raise CliError(f"{models_dir}: no trained surface model among {', '.join(surfaces)}")
     return out
@@ -113,7 +113,7 @@ def _load_models(models_dir: Path, surfaces: list[str], root: Path | None, auto:
 def load_user_mesh(path: Path, scale: float | None = None):
     """A user's mesh as an ObjectModel placed like every test object: repaired if needed,
     upright, lowest point at z = 0, footprint centred at the origin, V-HACD collision parts."""
-    from surfgrasp.objects import load_external
+    from surfgrasp.objects.external import load_external
 
     try:
         return load_external(path, scale=scale)

@@ -12,10 +12,11 @@ import torch
 from surfgrasp.eval.alignment import reconstruct_shape, shape_scores, summarise_repeats
 from surfgrasp.eval.chamfer import chamfer_meshes, chamfer_points
 from surfgrasp.eval.reconstruct import marching_cubes_mesh
-from surfgrasp.models.hypernet import HyperConfig
-from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
+from surfgrasp.models.config import HyperConfig, ModelConfig
+from surfgrasp.models.local_surface import LocalSurfaceModel
 from surfgrasp.pipeline.align import pose_errors, random_perturbations
-from surfgrasp.training.local_trainer import TrainConfig, train_local_surface
+from surfgrasp.training.config import LossWeights, TrainConfig
+from surfgrasp.training.local_trainer import train_local_surface
 from surfgrasp.training.synthetic import handle_sdf, random_rigid, sample_shapes
 
 
@@ -81,7 +82,7 @@ def aligned_synthetic():
     model = LocalSurfaceModel(ModelConfig(code_dim=8, hidden=64, hyper=HyperConfig(mode="film", hidden=64)),
                               torch.Generator().manual_seed(0))
     cfg = TrainConfig(total_steps=500, batch_shapes=4, samples_per_shape=400, sphere_radius=0.8, lr_net=1e-3,
-                      lr_codes=1e-4, lr_pose=1e-2, fix_scale=True, reselect_every=4, clamp_delta=0.1,
+                      lr_codes=1e-4, lr_pose=1e-2, fix_scale=True, reselect_every=4, loss=LossWeights(clamp_delta=0.1),
                       progress_bar=False)
     return model, train_local_surface(model, data, cfg, torch.Generator().manual_seed(0)), T
 
@@ -117,8 +118,8 @@ def test_reconstruction_is_far_closer_than_the_perturbed_truth(aligned_synthetic
 def test_align_runs_on_the_smoke_config(tmp_path: Path):
     """prepare + sample + align as library calls on a tmp workspace with the smoke config."""
     from surfgrasp import io
+    from surfgrasp.artifacts import Workspace
     from surfgrasp.config.compose import compose_config, validate
-    from surfgrasp.paths import Workspace
     from surfgrasp.pipeline.align import run_align
     from surfgrasp.pipeline.prepare import prepare_objects
     from surfgrasp.pipeline.sample import sample_all

@@ -8,8 +8,9 @@ import torch
 
 from surfgrasp import io
 from surfgrasp.cli import main
+from surfgrasp.models.config import ModelConfig
 from surfgrasp.models.io import save_model
-from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
+from surfgrasp.models.local_surface import LocalSurfaceModel
 from surfgrasp.training.synthetic import surface_points
 
 MPU = 0.07

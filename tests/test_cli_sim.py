@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from surfgrasp.cli import main
-from surfgrasp.objects import generate_object
+from surfgrasp.objects.registry import generate_object
 
 
 @pytest.fixture

@@ -3,11 +3,12 @@
 import numpy as np
 import pytest
 
+from surfgrasp.artifacts import Workspace
 from surfgrasp.geometry.transforms import make_T
-from surfgrasp.objects import generate_object, write_object
-from surfgrasp.paths import Workspace
+from surfgrasp.objects.io import write_object
+from surfgrasp.objects.registry import generate_object
 from surfgrasp.pipeline.evaluate import Attempt, method_key, run_attempts, summarise, trial_rows
-from surfgrasp.sim import SimConfig
+from surfgrasp.sim.config import SimConfig
 from surfgrasp.sim.lift import LiftResult
 
 

@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mlflow.tracking import MlflowClient
 
@@ -107,13 +108,18 @@ def test_train_stages_write_models_and_metrics(repro):
     project, _ = repro
     for surface in ("handle", "rim", "cylinder"):
         metrics = io.read_json(project / f"metrics/train_{surface}.json")
-        assert metrics["steps"] == 20 and metrics["grasp_pos_err_median_cm"] >= 0
+        assert metrics["steps"] == 20
         model_dir = project / "artifacts/models" / surface
         load_model(model_dir)
         demo = io.read_json(model_dir / "demo.json")
         assert demo["surface"] == surface and len(demo["T_obj_demo"]) == 4
         rows = io.read_json(model_dir / "training_grasps.json")["objects"]
         assert rows[0]["name"] == demo["anchor"] and rows[0]["pos_err_cm"] < 1e-6
+        # The metrics are those of the written grasps: the median over the non-anchor objects.
+        assert metrics["objects"] == len(rows) >= 2
+        others = rows[1:]
+        assert metrics["grasp_pos_err_median_cm"] == pytest.approx(np.median([r["pos_err_cm"] for r in others]))
+        assert metrics["grasp_rot_err_median_deg"] == pytest.approx(np.median([r["rot_err_deg"] for r in others]))
         assert any(e.endswith("/samples") for e in read_entities(project / f"artifacts/traces/train_{surface}.rrd"))
 
 

@@ -1,7 +1,7 @@
 """Stage `report` on small hand-made metrics: tables with the paper's numbers, PNG plots."""
 
 from surfgrasp import io
-from surfgrasp.paths import Workspace
+from surfgrasp.artifacts import Workspace
 from surfgrasp.pipeline.report import PLOTS, build_report
 
 SIM = {"lift_height_m": 0.2, "hold_s": 0.5, "success_lift_fraction": 0.8, "success_contact_dist_m": 0.002}

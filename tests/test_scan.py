@@ -3,8 +3,7 @@
 
 import numpy as np
 
-from surfgrasp.pipeline.scan import ScanRecord, load_scan, object_seed, save_scan
-from surfgrasp.sim.camera import Scan
+from surfgrasp.artifacts import Scan, ScanRecord, load_scan, object_seed, save_scan
 
 
 def test_object_seed_is_stable_and_distinct():

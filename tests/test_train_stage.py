@@ -5,7 +5,8 @@ import pytest
 
 from surfgrasp.geometry.grasp import grasp_errors, rigid_part, units_to_metres
 from surfgrasp.geometry.transforms import make_T, rot_z
-from surfgrasp.pipeline.train import grasp_error_stats, stack_padded, transferred_grasps
+from surfgrasp.pipeline.train import grasp_error_stats, transferred_grasps
+from surfgrasp.training.sampling import stack_padded
 
 
 def test_identity_alignment_returns_the_demonstration():

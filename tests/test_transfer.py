@@ -8,13 +8,13 @@ import torch
 from surfgrasp.geometry.grasp import grasp_errors
 from surfgrasp.geometry.transforms import rotation_error, translation_error, yaw_T
 from surfgrasp.pipeline.precision import turned
+from surfgrasp.training.config import FitConfig
+from surfgrasp.training.synthetic import surface_points
 from surfgrasp.transfer.baselines import transfer_naive, transfer_nocs
 from surfgrasp.transfer.candidates import ring_candidates
 from surfgrasp.transfer.cloud import cloud_features
 from surfgrasp.transfer.config import CandidateConfig, TransferConfig
 from surfgrasp.transfer.surface_model import SurfaceModel
-from surfgrasp.training.fitting import FitConfig
-from surfgrasp.training.synthetic import surface_points
 
 MPU = 0.07
 
@@ -49,9 +49,14 @@ def test_ring_has_the_configured_count_spacing_and_height():
     T = ring_candidates(demo_pose(), f, f, cfg)
     assert T.shape == (12, 4, 4)
     np.testing.assert_allclose(T[0], demo_pose(), atol=1e-12)  # same object, yaw 0: the demo itself
+    # Candidate k is the first one turned by 30k deg about the vertical axis through the
+    # cloud's centroid (which is not at the origin of O here: the blob shifts it to +x).
+    assert not np.allclose(f.centroid_xy, 0.0)
+    axis = np.eye(4)
+    axis[:2, 3] = f.centroid_xy
     for k in range(12):
-        np.testing.assert_allclose(T[k], yaw_T(np.radians(30 * k)) @ demo_pose() if np.allclose(f.centroid_xy, 0)
-                                   else T[k], atol=1e-9)
+        turn = axis @ yaw_T(np.radians(30 * k)) @ np.linalg.inv(axis)
+        np.testing.assert_allclose(T[k], turn @ T[0], atol=1e-9)
         assert T[k][2, 3] == pytest.approx(demo_pose()[2, 3])
     assert np.degrees(rotation_error(T[0], T[1])) == pytest.approx(30.0)
 
@@ -102,9 +107,10 @@ def test_turned_puts_the_object_at_the_requested_yaw():
 @pytest.fixture(scope="module")
 def handle_model():
     """A small model trained on the analytic handle (the training shapes of tests/models)."""
-    from surfgrasp.models.hypernet import HyperConfig
-    from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
-    from surfgrasp.training.local_trainer import TrainConfig, train_local_surface
+    from surfgrasp.models.config import HyperConfig, ModelConfig
+    from surfgrasp.models.local_surface import LocalSurfaceModel
+    from surfgrasp.training.config import TrainConfig
+    from surfgrasp.training.local_trainer import train_local_surface
     from surfgrasp.training.synthetic import random_rigid, sample_shapes
 
     Ts = random_rigid(4, np.radians(8.0), 0.04, np.random.default_rng(0))
@@ -139,7 +145,8 @@ def test_synthetic_cloud_is_fitted_back_to_its_rigid_transform(handle_model, pru
 
 
 def test_opening_clears_the_material_between_the_fingers_only():
-    from surfgrasp.transfer.opening import OpeningConfig, cloud_opening
+    from surfgrasp.transfer.config import OpeningConfig
+    from surfgrasp.transfer.opening import cloud_opening
 
     rng = np.random.default_rng(0)
     # A 6 cm wide wall in the closing plane, and a far wall 10 cm away that must not count.
@@ -153,7 +160,8 @@ def test_opening_clears_the_material_between_the_fingers_only():
 
 
 def test_only_the_configured_surfaces_open_by_the_cloud():
-    from surfgrasp.transfer.opening import OpeningConfig, with_cloud_opening
+    from surfgrasp.transfer.config import OpeningConfig
+    from surfgrasp.transfer.opening import with_cloud_opening
     from surfgrasp.transfer.result import GraspResult
 
     rng = np.random.default_rng(1)

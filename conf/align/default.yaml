@@ -32,9 +32,10 @@ loop:
   # never cuts: this experiment is about alignment, not local surfaces.
   sphere_radius: 1.3
   fix_scale: true  # Table 1: scale codes fixed
-  trans_margin: 0.5  # perturbations stay below it, so translation is free
-  # DeepSDF's clamp for whole objects in unit-sphere units (release 0.5 is for local cuts).
-  clamp_delta: 0.1
+  loss:
+    trans_margin: 0.5  # perturbations stay below it, so translation is free
+    # DeepSDF's clamp for whole objects in unit-sphere units (release 0.5 is for local cuts).
+    clamp_delta: 0.1
   # Whole objects move up to 45 deg, far more than local cuts, in few CPU steps: pose lr
   # 1e-2 and network lr 1e-3 (the paper's) undid the demo mugs' rotations to < 1 deg in
   # ~500 steps (docs/align.md); codes stay at the release's 1e-4 so they absorb less pose.

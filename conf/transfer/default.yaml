@@ -19,12 +19,13 @@ fit:
   free_ball_factor: 1.5
   reselect_every: 10
   sphere_radius: 0.5
-  clamp_delta: 0.5
-  sdf_scale_correction: true
-  w_sdf: 3000.0
-  w_code: 10000.0
-  w_trans: 100.0
-  trans_margin: 0.5
+  loss:  # as in training (train.surfaces.<s>.loop.loss)
+    clamp_delta: 0.5
+    sdf_scale_correction: true
+    w_sdf: 3000.0
+    w_code: 10000.0
+    w_trans: 100.0
+    trans_margin: 0.5
   w_scale: 250.0
   fix_scale: false
   min_inside: 32

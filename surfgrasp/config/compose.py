@@ -20,8 +20,8 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import ConfigKeyError, MissingMandatoryValue, ValidationError
 
 from surfgrasp import io
+from surfgrasp.artifacts import find_root
 from surfgrasp.config.schema import Config
-from surfgrasp.paths import find_root
 
 log = logging.getLogger(__name__)
 

@@ -12,10 +12,10 @@ from typing import Optional
 
 from omegaconf import MISSING
 
-from surfgrasp.models.local_surface import ModelConfig
+from surfgrasp.models.config import ModelConfig
 from surfgrasp.objects.params import FamilyParams
-from surfgrasp.training.local_trainer import TrainConfig
 from surfgrasp.sim.config import ScanConfig, SimConfig
+from surfgrasp.training.config import TrainConfig
 from surfgrasp.transfer.config import TransferConfig
 
 

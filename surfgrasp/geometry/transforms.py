@@ -62,6 +62,12 @@ def rot_z(theta: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def yaw_of(T_W_O: ArrayLike) -> float:
+    """Yaw [rad] of an upright pose about +z of W."""
+    T_W_O = np.asarray(T_W_O, dtype=float)
+    return float(np.arctan2(T_W_O[1, 0], T_W_O[0, 0]))
+
+
 def yaw_T(theta: float) -> np.ndarray:
     """4x4 transform of a pure yaw Rz(theta) [rad]."""
     return make_T(rot_z(theta), np.zeros(3))

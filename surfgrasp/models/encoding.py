@@ -8,22 +8,11 @@ L = 5 gives 33 dims (the release's SDF-Net input width).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import torch
 from torch import Tensor
 
-
-@dataclass
-class EncodingConfig:
-    """Positional encoding of the SDF-Net input."""
-
-    n_freqs: int = 5
-    """L: number of frequency bands 2^0 .. 2^(L-1) (release: 5)."""
-    window_start: float = 0.1
-    """Training progress at which band 0 starts to fade in (release: 0.1)."""
-    window_end: float = 0.5
-    """Training progress at which all bands are fully on (release: 0.5)."""
+from surfgrasp.models.config import EncodingConfig
 
 
 def encoded_dim(in_dim: int, n_freqs: int) -> int:

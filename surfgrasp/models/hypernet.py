@@ -18,31 +18,16 @@ modulation starts at (almost) zero around the standard-initialised base net.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import torch
 from torch import Tensor, nn
 
+from surfgrasp.models.config import HYPER_MODES, HyperConfig
 from surfgrasp.models.sdf_net import LayerParams, SDFParams
 
-HYPER_MODES = ("full", "film", "lowrank")
 # Release: the last hyper layer is Kaiming-initialised and divided by 100 so that the
 # code's influence starts tiny and the initial SDF-Net is near a standard init.
 _LAST_LAYER_SCALE = 1e-2
-
-
-@dataclass
-class HyperConfig:
-    """Hyper-Net structure."""
-
-    mode: str = "film"
-    """One of "full" (release, ~53 M params at width 256), "film", "lowrank"."""
-    hidden: int = 256
-    """Width of each predicting MLP's hidden layers (release: 256)."""
-    hidden_layers: int = 1
-    """Number of hidden layers of each predicting MLP (release: 1)."""
-    rank: int = 4
-    """k of the per-shape low-rank weight update ("lowrank" mode only)."""
 
 
 def _mlp(code_dim: int, hidden: int, hidden_layers: int, out_dim: int, gen: torch.Generator | None) -> nn.Sequential:

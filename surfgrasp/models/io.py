@@ -15,12 +15,10 @@ from pathlib import Path
 import torch
 from safetensors.torch import load_file, save_file
 
-from surfgrasp.models.encoding import EncodingConfig
-from surfgrasp.models.hypernet import HyperConfig
-from surfgrasp.models.local_surface import LatentCodes, LocalSurfaceModel, ModelConfig
-
-MODEL_FILE, CONFIG_FILE = "model.safetensors", "config.json"
-CODES_FILE, CODES_META_FILE = "codes.safetensors", "codes.json"
+from surfgrasp.artifacts import CODES_FILE, CODES_META_FILE, MODEL_FILE
+from surfgrasp.artifacts import MODEL_CONFIG_FILE as CONFIG_FILE
+from surfgrasp.models.config import EncodingConfig, HyperConfig, ModelConfig
+from surfgrasp.models.local_surface import LatentCodes, LocalSurfaceModel
 
 
 def atomic_save_tensors(tensors: dict[str, torch.Tensor], path: Path, meta: dict[str, str] | None = None) -> None:

@@ -10,39 +10,18 @@ the candidate frame in place of D: ``H = T_A_C``. All lengths are in model units
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import torch
 from torch import Tensor, nn
 
-from surfgrasp.geometry.se3 import se3_exp, transform_points
-from surfgrasp.models.encoding import EncodingConfig, encoded_dim, positional_encoding
-from surfgrasp.models.hypernet import HyperConfig, HyperNet
+from surfgrasp.geometry.se3 import se3_exp
+from surfgrasp.models.config import ModelConfig
+from surfgrasp.models.encoding import encoded_dim, positional_encoding
+from surfgrasp.models.hypernet import HyperNet
 from surfgrasp.models.sdf_net import SDFParams, layer_dims, sdf_forward
 
 __all__ = [
-    "ModelConfig", "LocalSurfaceModel", "RefinementCodes", "LatentCodes",
-    "refinement_matrix", "transform_points", "paper_model_config",
+    "LocalSurfaceModel", "RefinementCodes", "LatentCodes", "refinement_matrix", "sdf_unit_factor", "new_model",
 ]
-
-
-@dataclass
-class ModelConfig:
-    """Size of the local-surface model. Defaults are the cheap "demo" size."""
-
-    code_dim: int = 64
-    """Shape-code size (release: 128)."""
-    hidden: int = 128
-    """SDF-Net width (release: 256)."""
-    n_layers: int = 5
-    """Linear layers of the SDF-Net: in->h, (n-2) x h->h, h->1 (release: 5)."""
-    encoding: EncodingConfig = field(default_factory=EncodingConfig)
-    hyper: HyperConfig = field(default_factory=HyperConfig)
-
-
-def paper_model_config() -> ModelConfig:
-    """The release's size: width 256, code 128, every SDF-Net parameter predicted."""
-    return ModelConfig(code_dim=128, hidden=256, hyper=HyperConfig(mode="full", hidden=256))
 
 
 class LocalSurfaceModel(nn.Module):
@@ -82,6 +61,11 @@ def refinement_matrix(beta: Tensor, scale: Tensor) -> Tensor:
     """
     T = se3_exp(beta)
     return torch.cat((T[:, :, :3] * scale[:, None, :], T[:, :, 3:]), -1)
+
+
+def sdf_unit_factor(scale: Tensor) -> Tensor:
+    """(B, 1): A-units per D-unit of an SDF under scale C (B, 3), the cube root of prod(C)."""
+    return scale.abs().prod(-1, keepdim=True).clamp_min(1e-12) ** (1.0 / 3.0)
 
 
 class RefinementCodes(nn.Module):
@@ -130,3 +114,8 @@ class LatentCodes(nn.Module):
     @property
     def n(self) -> int:
         return self.shape_codes.shape[0]
+
+
+def new_model(model_cfg: ModelConfig, seed: int) -> tuple[LocalSurfaceModel, torch.Generator]:
+    gen = torch.Generator().manual_seed(seed)
+    return LocalSurfaceModel(model_cfg, generator=gen), gen

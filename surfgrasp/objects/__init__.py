@@ -16,18 +16,7 @@ generator's own geometry; opening = material width + 2 clearances (GraspParams):
   close along y, origin on the axis (or ``side_reach_m`` past the near face for wide
   boxes) at ``cylinder_height_frac`` of the body height (below a bottle's shoulder).
 Headphones lie flat: cups open side up, headband arc on the table toward +y.
+
+The package imports none of its modules (import them by name), so that `objects.params`
+and `objects.spec` stay light for the config schema and the stages that only read objects.
 """
-
-from .collision import convex_decompose, points_in_parts
-from .external import load_external
-from .grasps import closes_across_material, finger_points, grasp_frame, material_along_closing
-from .io import read_object, write_object
-from .params import FamilyParams
-from .registry import FAMILIES, generate_object
-from .spec import GraspSpec, ObjectModel
-
-__all__ = [
-    "FAMILIES", "FamilyParams", "GraspSpec", "ObjectModel", "closes_across_material",
-    "convex_decompose", "finger_points", "generate_object", "grasp_frame", "load_external",
-    "material_along_closing", "points_in_parts", "read_object", "write_object",
-]

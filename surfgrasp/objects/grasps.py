@@ -9,8 +9,9 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
+from surfgrasp.artifacts import GraspSpec
+
 from .params import GraspParams
-from .spec import GraspSpec
 
 
 def grasp_frame(origin, approach, closing) -> np.ndarray:

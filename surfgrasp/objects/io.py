@@ -15,7 +15,9 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from .spec import GraspSpec, ObjectModel, _clean
+from surfgrasp.artifacts import COLLISION_DIR, MESH_FILE, META_FILE, GraspSpec, clean_number, collision_part_file
+
+from .spec import ObjectModel
 
 FORMAT_VERSION = 1
 CANONICAL_FRAME = ("O: origin at the footprint centre on the resting plane, lowest point at z=0, "
@@ -56,17 +58,17 @@ def meta_dict(obj: ObjectModel) -> dict:
     """The meta.json content of an object."""
     return {"format_version": FORMAT_VERSION, "name": obj.name, "family": obj.family,
             "seed": int(obj.seed), "canonical_frame": CANONICAL_FRAME,
-            "size": {k: _clean(v) for k, v in obj.size.items()},
+            "size": {k: clean_number(v) for k, v in obj.size.items()},
             "grasps": {k: g.to_json() for k, g in obj.grasps.items()},
             "repairs": list(obj.repairs), "num_collision_parts": len(obj.collision_parts)}
 
 
 def _write_tree(obj: ObjectModel, root: Path) -> None:
-    (root / "collision").mkdir(parents=True)
-    (root / "mesh.obj").write_text(obj_text(obj.mesh))
+    (root / COLLISION_DIR).mkdir(parents=True)
+    (root / MESH_FILE).write_text(obj_text(obj.mesh))
     for i, part in enumerate(obj.collision_parts):
-        (root / "collision" / f"part_{i:03d}.obj").write_text(obj_text(part))
-    (root / "meta.json").write_text(json.dumps(meta_dict(obj), indent=2, sort_keys=True) + "\n")
+        collision_part_file(root, i).write_text(obj_text(part))
+    (root / META_FILE).write_text(json.dumps(meta_dict(obj), indent=2, sort_keys=True) + "\n")
 
 
 def write_object(obj: ObjectModel, out_dir: Path) -> None:
@@ -95,7 +97,7 @@ def write_object(obj: ObjectModel, out_dir: Path) -> None:
 def read_object(directory: Path) -> ObjectModel:
     """Inverse of ``write_object``; FileNotFoundError / ValueError name the bad file."""
     directory = Path(directory)
-    meta_path = directory / "meta.json"
+    meta_path = directory / META_FILE
     if not meta_path.is_file():
         raise FileNotFoundError(f"{meta_path}: missing meta.json")
     try:
@@ -105,8 +107,8 @@ def read_object(directory: Path) -> ObjectModel:
         header = (meta["name"], meta["family"], int(meta["seed"]))
     except (ValueError, KeyError, TypeError) as exc:
         raise ValueError(f"{meta_path}: corrupt meta.json ({exc!r})") from exc
-    mesh = parse_obj(directory / "mesh.obj")
-    parts = [parse_obj(directory / "collision" / f"part_{i:03d}.obj") for i in range(n_parts)]
+    mesh = parse_obj(directory / MESH_FILE)
+    parts = [parse_obj(collision_part_file(directory, i)) for i in range(n_parts)]
     return ObjectModel(name=header[0], family=header[1], seed=header[2], mesh=mesh,
                        collision_parts=parts, grasps=grasps,
                        size={k: float(v) for k, v in meta["size"].items()}, repairs=list(meta["repairs"]))

@@ -5,36 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-import numpy as np
 import trimesh
 
-
-@dataclass
-class GraspSpec:
-    """An expert grasp in the object frame O.
-
-    ``T_obj_grasp`` (4, 4) float64 maps gripper-frame points (G: +z approach, +y closing
-    axis, origin midway between the pads) into O. ``opening_m`` is the finger gap in metres.
-    """
-
-    T_obj_grasp: np.ndarray
-    opening_m: float
-
-    def __post_init__(self) -> None:
-        self.T_obj_grasp = np.asarray(self.T_obj_grasp, dtype=np.float64).reshape(4, 4)
-        self.opening_m = float(self.opening_m)
-
-    def to_json(self) -> dict:
-        """JSON-ready dict; the matrix as row-major nested lists."""
-        return {"T_obj_grasp": [[_clean(v) for v in row] for row in self.T_obj_grasp],
-                "opening_m": _clean(self.opening_m)}
-
-    @classmethod
-    def from_json(cls, data: dict) -> "GraspSpec":
-        T = np.asarray(data["T_obj_grasp"], dtype=np.float64)
-        if T.shape != (4, 4):
-            raise ValueError(f"T_obj_grasp must be 4x4, got shape {T.shape}")
-        return cls(T_obj_grasp=T, opening_m=float(data["opening_m"]))
+from surfgrasp.artifacts import GraspSpec
 
 
 @dataclass
@@ -62,8 +35,3 @@ class FamilyBuild(NamedTuple):
     collision_parts: list[trimesh.Trimesh]
     grasps: dict[str, GraspSpec]
     size: dict[str, float]
-
-
-def _clean(value: float) -> float:
-    """Round away float noise (1e-17, -0.0) so JSON output is stable and readable."""
-    return round(float(value), 10) + 0.0

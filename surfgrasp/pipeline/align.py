@@ -22,17 +22,24 @@ import trimesh
 from scipy.spatial.transform import Rotation
 
 from surfgrasp import io
+from surfgrasp.artifacts import (
+    ALIGN_MESHES_DIR,
+    ALIGN_RESULTS_FILE,
+    ALIGN_TABLE_FILE,
+    Workspace,
+    load_samples,
+    read_index,
+)
 from surfgrasp.config.schema import AlignConfig
 from surfgrasp.eval.alignment import chamfer_seed, reconstruct_shape, shape_scores, summarise_repeats
 from surfgrasp.eval.chamfer import CHAMFER_DEFINITION
 from surfgrasp.eval.table1 import table1_markdown
-from surfgrasp.models.local_surface import ModelConfig
-from surfgrasp.paths import Workspace
-from surfgrasp.pipeline.prepare import read_index
-from surfgrasp.pipeline.sample import load_samples
-from surfgrasp.pipeline.train import PALETTE, TRACE_POINTS_PER_SHAPE, new_model, stack_padded
-from surfgrasp.training.local_trainer import TrainConfig, TrainResult, train_local_surface
-from surfgrasp.training.sampling import LocalSurfaceData
+from surfgrasp.models.config import ModelConfig
+from surfgrasp.models.local_surface import new_model
+from surfgrasp.tracking.trace import PALETTE, TRACE_POINTS_PER_SHAPE
+from surfgrasp.training.config import TrainConfig
+from surfgrasp.training.local_trainer import TrainResult, train_local_surface
+from surfgrasp.training.sampling import LocalSurfaceData, stack_padded
 
 log = logging.getLogger(__name__)
 
@@ -109,7 +116,7 @@ def perturbed_samples(ws: Workspace, name: str, T_D_N: np.ndarray, cap: int,
 def canonical_mesh(ws: Workspace, name: str) -> trimesh.Trimesh:
     """The object's ground-truth mesh in N (canonical pose, unit sphere) via its stored normalisation."""
     s = load_samples(ws, name)
-    mesh = trimesh.load(ws.object_dir(name) / "mesh.obj", force="mesh", process=False)
+    mesh = trimesh.load(ws.mesh_file(name), force="mesh", process=False)
     return trimesh.Trimesh((mesh.vertices - s.norm_center) / norm_radius(s), mesh.faces, process=False)
 
 
@@ -272,13 +279,13 @@ def run_align(cfg: AlignConfig, model_cfg: ModelConfig, ws: Workspace, run, trac
                 per_repeat.append(rows)
                 train_s += seconds
                 if repeat == 0:
-                    save_meshes(out / "meshes" / category, rows, meshes, cfg.saved_meshes)
+                    save_meshes(out / ALIGN_MESHES_DIR / category, rows, meshes, cfg.saved_meshes)
             results[category] = per_repeat
             metrics[category] = {**summarise_repeats(per_repeat), "shapes": len(per_repeat[0]),
                                  "repeats": cfg.repeats, "train_wall_s": train_s,
                                  "wall_s": time.perf_counter() - started}
-        io.write_json(out / "results.json", {"chamfer": CHAMFER_DEFINITION, "categories": results})
-        io.write_text(out / "table1.md", table1_markdown(metrics, cfg.shapes_per_category, cfg.repeats))
+        io.write_json(out / ALIGN_RESULTS_FILE, {"chamfer": CHAMFER_DEFINITION, "categories": results})
+        io.write_text(out / ALIGN_TABLE_FILE, table1_markdown(metrics, cfg.shapes_per_category, cfg.repeats))
     return {**metrics, "chamfer_definition": CHAMFER_DEFINITION}
 
 

@@ -16,12 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from surfgrasp import io
+from surfgrasp.artifacts import Workspace, read_grasps
 from surfgrasp.eval.stats import success_summary
 from surfgrasp.geometry.transforms import invert_T
-from surfgrasp.objects import read_object
-from surfgrasp.paths import Workspace
-from surfgrasp.sim import SimConfig
+from surfgrasp.objects.io import read_object
+from surfgrasp.sim.config import SimConfig
 from surfgrasp.sim.lift import LiftResult
 from surfgrasp.sim.parallel import TrialSpec, run_trials
 
@@ -43,12 +42,11 @@ class Attempt:
 
 def load_attempts(ws: Workspace) -> list[Attempt]:
     """artifacts/transfer/grasps.json as attempts; rejected fits carry no grasp."""
-    data = io.read_json(ws.grasps_file)
     return [
         Attempt(g["row"], g["object"], g["method"],
                 np.asarray(g["T_world_grasp"], float) if g["accepted"] else None, float(g["opening_m"]),
                 np.asarray(g["T_world_object"], float), float(g["yaw_rad"]))
-        for g in data["grasps"]
+        for g in read_grasps(ws)
     ]
 
 
@@ -113,7 +111,7 @@ def trace_trials(trace, attempts: list[Attempt], results: list[LiftResult | None
         if r is None or not r.trajectory:
             continue
         if a.obj not in samples:
-            mesh = trimesh.load(ws.object_dir(a.obj) / "mesh.obj", force="mesh", process=False)
+            mesh = trimesh.load(ws.mesh_file(a.obj), force="mesh", process=False)
             samples[a.obj] = trimesh.sample.sample_surface(mesh, points, seed=0)[0]
         base = f"world/trials/{a.row}/{method_key(a.method)}/{a.obj}"
         trace.text(f"{base}/outcome", "success" if r.success else f"failure: {r.failure}", static=True)

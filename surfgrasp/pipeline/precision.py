@@ -20,13 +20,9 @@ import torch
 from tqdm import tqdm
 
 from surfgrasp import io
+from surfgrasp.artifacts import Workspace, load_scan, object_seed, read_grasp, read_index
 from surfgrasp.geometry.grasp import grasp_errors
-from surfgrasp.geometry.transforms import yaw_T
-from surfgrasp.paths import Workspace
-from surfgrasp.pipeline.prepare import read_index
-from surfgrasp.pipeline.scan import load_scan, object_seed
-from surfgrasp.pipeline.train import read_grasp
-from surfgrasp.pipeline.transfer import true_yaw
+from surfgrasp.geometry.transforms import yaw_of, yaw_T
 from surfgrasp.report.paper import TABLE2, TABLE2_YAWS
 from surfgrasp.transfer.baselines import transfer_naive
 from surfgrasp.transfer.config import TransferConfig
@@ -36,14 +32,13 @@ from surfgrasp.transfer.surface_model import SurfaceModel, load_surface_model
 log = logging.getLogger(__name__)
 
 
-
 def turned(points: np.ndarray, T_W_O: np.ndarray, yaw_rad: float) -> tuple[np.ndarray, np.ndarray]:
     """(points (N, 3), T_W_O) turned about the vertical axis through O's origin so that the
     object's yaw becomes ``yaw_rad``."""
     o = T_W_O[:3, 3]
     M = np.eye(4)
     M[:3, 3] = o
-    M = M @ yaw_T(yaw_rad - true_yaw(T_W_O))
+    M = M @ yaw_T(yaw_rad - yaw_of(T_W_O))
     M[:3, 3] -= M[:3, :3] @ o
     return points @ M[:3, :3].T + M[:3, 3], M @ T_W_O
 
@@ -117,9 +112,7 @@ def markdown_table(summary: dict, yaws: list[float]) -> str:
 
 def run_precision(cfg: TransferConfig, offset_m: float, ws: Workspace, trace, progress: bool = True) -> dict:
     p = cfg.precision
-    sm = load_surface_model(ws.model_dir(p.surface), quantile=cfg.candidates.size_quantile)
-    sm = load_surface_model(ws.model_dir(p.surface), ws.object_dir(sm.anchor) / "mesh.obj",
-                            quantile=cfg.candidates.size_quantile)
+    sm = load_surface_model(ws, p.surface, quantile=cfg.candidates.size_quantile)
     names = precision_objects(ws, p.families, p.surface)
     if not names:
         raise ValueError(f"precision: no test objects of {p.families} with a '{p.surface}' expert grasp")

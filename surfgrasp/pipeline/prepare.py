@@ -12,18 +12,19 @@ import numpy as np
 from tqdm import tqdm
 
 from surfgrasp import io
+from surfgrasp.artifacts import Workspace, write_index
 from surfgrasp.config.schema import ExternalSource, PrepareConfig
-from surfgrasp.objects import ObjectModel, generate_object, load_external, write_object
-from surfgrasp.paths import Workspace
-from surfgrasp.tracking.trace import Trace
+from surfgrasp.objects.external import load_external
+from surfgrasp.objects.io import write_object
+from surfgrasp.objects.registry import generate_object
+from surfgrasp.objects.spec import ObjectModel
+from surfgrasp.tracking.trace import TRACE_SPACING_M, Trace
 
 log = logging.getLogger(__name__)
 
 SPLITS = ("train", "test")
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".glb")
 PYBULLET_PREFIX = "pybullet_data:"
-# Traced objects are laid out on a grid, one row per family, this far apart (metres).
-TRACE_SPACING_M = 0.3
 
 
 @dataclass(frozen=True)
@@ -148,7 +149,7 @@ def prepare_objects(cfg: PrepareConfig, ws: Workspace, trace: Trace, progress: b
         for entry, obj in written:
             index.append({**asdict(entry), "grasps": sorted(obj.grasps)})
             faces.append(len(obj.mesh.faces))
-        io.write_json(out / "index.json", {"objects": index})
+        write_index(out, index)
     trace_objects(trace, written, cfg.trace_objects)
     counts: dict[str, dict[str, int]] = {}
     for entry in index:
@@ -161,8 +162,3 @@ def prepare_objects(cfg: PrepareConfig, ws: Workspace, trace: Trace, progress: b
         "repairs": repairs,
         "faces_mean": float(np.mean(faces)) if faces else 0.0,
     }
-
-
-def read_index(ws: Workspace) -> list[dict]:
-    """The object index written by `prepare` (name, family, split, seed, source, grasps)."""
-    return io.read_json(ws.index_file)["objects"]

@@ -7,7 +7,7 @@ import platform
 from pathlib import Path
 
 from surfgrasp import io
-from surfgrasp.paths import Workspace
+from surfgrasp.artifacts import REPORT_FILE, SURFACES, Workspace
 from surfgrasp.report import paper, plots, tables
 from surfgrasp.tracking.mlflow_run import git_commit
 
@@ -34,7 +34,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
     precision = io.read_json(ws.metrics_file("precision"))
     # Rows only: the metrics file also holds the stage's wall time.
     evaluate = {row: m for row, m in io.read_json(ws.metrics_file("evaluate")).items() if isinstance(m, dict)}
-    train = {s: io.read_json(ws.metrics_file(f"train_{s}")) for s in ("handle", "rim", "cylinder")}
+    train = {s: io.read_json(ws.metrics_file(f"train_{s}")) for s in SURFACES}
     methods = _methods(evaluate)
     plots.success_vs_nocs_yaw(evaluate, nocs_yaws(evaluate), out / PLOTS[0])
     plots.precision_vs_yaw(precision, out / PLOTS[1])
@@ -68,7 +68,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
         paper.TABLE3_NOCS_NOTE,
         f"![success]({PLOTS[0]})",
     ]) + "\n"
-    io.write_text(out / "report.md", text)
+    io.write_text(out / REPORT_FILE, text)
     ours = [m["ours"]["success_rate"] for m in evaluate.values() if "ours" in m]
     return {"rows": len(evaluate), "ours_success_min": min(ours) if ours else 0.0,
             "ours_success_mean": sum(ours) / len(ours) if ours else 0.0}

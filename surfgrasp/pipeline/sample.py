@@ -10,16 +10,14 @@ import numpy as np
 from tqdm import tqdm
 
 from surfgrasp import io
+from surfgrasp.artifacts import SdfSamples, Workspace, read_index, save_samples
 from surfgrasp.config.schema import SdfConfig
-from surfgrasp.objects import read_object
-from surfgrasp.paths import Workspace
-from surfgrasp.pipeline.prepare import TRACE_SPACING_M, read_index
-from surfgrasp.sdf.sampler import SampleSpec, SdfSamples, sample_sdf
-from surfgrasp.tracking.trace import Trace, sdf_colors
+from surfgrasp.objects.io import read_object
+from surfgrasp.sdf.sampler import SampleSpec, sample_sdf
+from surfgrasp.tracking.trace import TRACE_SPACING_M, Trace, sdf_colors
 
 log = logging.getLogger(__name__)
 
-SDF_KEYS = ("points", "sdf", "surface_points", "surface_normals", "norm_center", "norm_scale")
 # Points drawn per traced object: enough to see the shell, light enough to scrub.
 TRACE_POINTS = 20_000
 
@@ -38,12 +36,6 @@ def sample_spec(cfg: SdfConfig) -> SampleSpec:
 
 def object_rng(seed: int, name: str) -> np.random.Generator:
     return np.random.default_rng([seed, zlib.crc32(name.encode())])
-
-
-def load_samples(ws: Workspace, name: str) -> SdfSamples:
-    """Read data/sdf/<name>.npz back (no pickle), checking every array is there."""
-    arrays = io.load_npz(ws.sdf_file(name), required=SDF_KEYS)
-    return SdfSamples(**{key: arrays[key] for key in SDF_KEYS})
 
 
 def _trace_samples(trace: Trace, name: str, row: int, samples: SdfSamples, rng: np.random.Generator) -> None:
@@ -68,7 +60,7 @@ def sample_all(cfg: SdfConfig, ws: Workspace, trace: Trace, progress: bool = Tru
             start = time.perf_counter()
             samples = sample_sdf(obj.mesh, spec, rng)
             seconds += time.perf_counter() - start
-            io.save_npz(out / f"{entry['name']}.npz", samples.arrays())
+            save_samples(out / ws.sdf_file(entry["name"]).name, samples)
             total += len(samples.sdf)
             inside.append(float((samples.sdf < 0).mean()))
             if i < cfg.trace_objects:

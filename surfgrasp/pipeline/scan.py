@@ -10,53 +10,22 @@ from __future__ import annotations
 
 import logging
 import shutil
-import zlib
-from dataclasses import dataclass
 
 import numpy as np
 from tqdm import tqdm
 
-from surfgrasp import io
+from surfgrasp.artifacts import ScanRecord, Workspace, object_seed, read_index, save_scan
 from surfgrasp.objects.io import read_object
-from surfgrasp.paths import Workspace
-from surfgrasp.pipeline.prepare import read_index
-from surfgrasp.sim.camera import Scan, scan_object
+from surfgrasp.sim.camera import scan_object
 from surfgrasp.sim.config import ScanConfig, SimConfig
+from surfgrasp.tracking.trace import TRACE_SPACING_M
 
 log = logging.getLogger(__name__)
 
-TRACE_SPACING_M = 0.3  # objects are drawn side by side in the trace, this far apart
-SCAN_KEYS = ("points", "K", "T_W_Cam", "image_size", "T_W_O", "yaw")
-
-
-@dataclass
-class ScanRecord:
-    """A saved scan: the Scan plus its commanded yaw [rad]."""
-
-    scan: Scan
-    yaw: float
-
-
-def object_seed(base_seed: int, name: str) -> int:
-    """Per-object seed, stable when other objects are added or removed."""
-    return int(np.random.SeedSequence([base_seed, zlib.crc32(name.encode())]).generate_state(1)[0])
 
 
 def test_names(ws: Workspace) -> list[str]:
     return [e["name"] for e in read_index(ws) if e["split"] == "test"]
-
-
-def save_scan(path, rec: ScanRecord) -> None:
-    s = rec.scan
-    io.save_npz(path, {"points": s.points.astype(np.float32), "K": s.K, "T_W_Cam": s.T_W_Cam,
-                       "image_size": np.asarray(s.image_size, np.int64), "T_W_O": s.T_W_O,
-                       "yaw": np.float64(rec.yaw)})
-
-
-def load_scan(path) -> ScanRecord:
-    d = io.load_npz(path, required=SCAN_KEYS)
-    scan = Scan(d["points"], d["K"], d["T_W_Cam"], tuple(int(v) for v in d["image_size"]), d["T_W_O"])
-    return ScanRecord(scan, float(np.asarray(d["yaw"]).reshape(-1)[0]))
 
 
 def scan_one(ws: Workspace, name: str, sim_cfg: SimConfig, scan_cfg: ScanConfig, seed: int) -> ScanRecord:
@@ -75,7 +44,7 @@ def trace_scan(trace, ws: Workspace, name: str, rec: ScanRecord, i: int) -> None
     offset[0, 3] = TRACE_SPACING_M * i
     root = f"world/scans/{name}"
     trace.pose(root, offset, static=True)
-    mesh = trimesh.load(ws.object_dir(name) / "mesh.obj", force="mesh", process=False)
+    mesh = trimesh.load(ws.mesh_file(name), force="mesh", process=False)
     trace.pose(f"{root}/object", rec.scan.T_W_O, static=True)
     trace.mesh(f"{root}/object/mesh", mesh.vertices, mesh.faces)
     for v, T in enumerate(rec.scan.T_W_Cam):

@@ -19,9 +19,9 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from surfgrasp import io
+from surfgrasp.artifacts import Workspace, find_root
 from surfgrasp.config.compose import load_params
 from surfgrasp.config.schema import Config
-from surfgrasp.paths import Workspace, find_root
 from surfgrasp.tracking.mlflow_run import MlflowRun, NullRun, default_tracking_uri
 from surfgrasp.tracking.trace import Trace
 

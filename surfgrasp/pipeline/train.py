@@ -18,22 +18,25 @@ import numpy as np
 import torch
 
 from surfgrasp import io
+from surfgrasp.artifacts import (
+    Workspace,
+    load_samples,
+    read_grasp,
+    read_index,
+    write_demo,
+    write_training_grasps,
+)
 from surfgrasp.config.schema import SurfaceSpec
 from surfgrasp.geometry.grasp import grasp_errors, rigid_part, units_to_metres
 from surfgrasp.geometry.transforms import invert_T
+from surfgrasp.models.config import ModelConfig
 from surfgrasp.models.io import save_model
-from surfgrasp.models.local_surface import LatentCodes, LocalSurfaceModel, ModelConfig
-from surfgrasp.objects.spec import GraspSpec
-from surfgrasp.paths import Workspace
-from surfgrasp.pipeline.prepare import read_index
-from surfgrasp.pipeline.sample import load_samples
+from surfgrasp.models.local_surface import LatentCodes, LocalSurfaceModel, new_model
+from surfgrasp.tracking.trace import PALETTE, TRACE_POINTS_PER_SHAPE
 from surfgrasp.training.local_trainer import TrainResult, train_local_surface
-from surfgrasp.training.sampling import LocalSurfaceData
+from surfgrasp.training.sampling import LocalSurfaceData, stack_padded
 
 log = logging.getLogger(__name__)
-
-SURFACES = ("handle", "rim", "cylinder")
-
 
 @dataclass
 class TrainingSet:
@@ -44,13 +47,6 @@ class TrainingSet:
     expert: np.ndarray  # (S, 4, 4): each object's expert grasp of this surface, T_O_G
     opening_m: float  # the demonstrated gripper opening
     data_m: LocalSurfaceData  # samples in D, metres
-
-
-def read_grasp(ws: Workspace, name: str, surface: str) -> GraspSpec:
-    meta = io.read_json(ws.object_dir(name) / "meta.json")
-    if surface not in meta["grasps"]:
-        raise ValueError(f"{ws.object_dir(name) / 'meta.json'}: object has no '{surface}' grasp")
-    return GraspSpec.from_json(meta["grasps"][surface])
 
 
 def training_names(ws: Workspace, spec: SurfaceSpec) -> list[str]:
@@ -78,18 +74,6 @@ def local_samples(ws: Workspace, name: str, T_D_O: np.ndarray, keep_m: float, ca
     if len(keep) > cap:
         keep = np.sort(rng.choice(keep, size=cap, replace=False))
     return points_D[keep].astype(np.float32), sdf[keep], on_surface[keep]
-
-
-def stack_padded(parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> LocalSurfaceData:
-    n = max(len(p[1]) for p in parts)
-    S = len(parts)
-    points = np.zeros((S, n, 3), np.float32)
-    sdf = np.zeros((S, n), np.float32)
-    on_surface = np.zeros((S, n), bool)
-    valid = np.zeros((S, n), bool)
-    for i, (p, d, o) in enumerate(parts):
-        points[i, : len(d)], sdf[i, : len(d)], on_surface[i, : len(d)], valid[i, : len(d)] = p, d, o, True
-    return LocalSurfaceData(points, sdf, on_surface, valid)
 
 
 def build_training_set(ws: Workspace, surface: str, spec: SurfaceSpec, seed: int) -> TrainingSet:
@@ -128,17 +112,12 @@ def grasp_error_stats(T_est: np.ndarray, T_true: np.ndarray, skip_first: bool = 
     }
 
 
-def new_model(model_cfg: ModelConfig, seed: int) -> tuple[LocalSurfaceModel, torch.Generator]:
-    gen = torch.Generator().manual_seed(seed)
-    return LocalSurfaceModel(model_cfg, generator=gen), gen
-
-
 def save_surface_model(out, surface: str, spec: SurfaceSpec, tset: TrainingSet, model: LocalSurfaceModel,
                        codes: LatentCodes, result: TrainResult, metres_per_unit: float) -> np.ndarray:
     """Write weights, codes, the demonstration and the transferred training grasps into ``out``."""
     save_model(out, model, codes)
     grasps = transferred_grasps(result.H.numpy(), tset.T_O_D, metres_per_unit)
-    io.write_json(out / "demo.json", {
+    write_demo(out, {
         "surface": surface,
         "anchor": tset.names[0],
         "T_obj_demo": tset.T_O_D[0].tolist(),  # T_O_D of the anchor: the demonstrated grasp
@@ -153,14 +132,8 @@ def save_surface_model(out, surface: str, spec: SurfaceSpec, tset: TrainingSet, 
         pos, rot = grasp_errors(grasps[i], tset.expert[i])
         rows.append({"name": name, "T_obj_grasp": grasps[i].tolist(), "T_obj_expert": tset.expert[i].tolist(),
                      "H_A_D_units": result.H[i].tolist(), "pos_err_cm": pos * 100, "rot_err_deg": float(np.degrees(rot))})
-    io.write_json(out / "training_grasps.json", {"objects": rows})
+    write_training_grasps(out, rows)
     return grasps
-
-
-# Distinct colours for the aligned shapes in the trace (tab10).
-PALETTE = np.array([[31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], [148, 103, 189],
-                    [140, 86, 75], [227, 119, 194], [127, 127, 127], [188, 189, 34], [23, 190, 207]], np.uint8)
-TRACE_POINTS_PER_SHAPE = 1500
 
 
 class TrainingMonitor:
@@ -255,7 +228,7 @@ def trace_grasps(trace, ws: Workspace, tset: TrainingSet, grasps: np.ndarray) ->
     for i, (name, T_est, T_true) in enumerate(zip(tset.names, grasps, tset.expert)):
         T_W_O = np.eye(4)
         T_W_O[0, 3] = 0.25 * (i + 1)
-        mesh = trimesh.load(ws.object_dir(name) / "mesh.obj", force="mesh", process=False)
+        mesh = trimesh.load(ws.mesh_file(name), force="mesh", process=False)
         trace.pose(f"world/objects/{name}", T_W_O, static=True)
         trace.mesh(f"world/objects/{name}/mesh", mesh.vertices, mesh.faces)
         trace.frame(f"world/objects/{name}/grasps/transferred", T_est, static=True, label="transferred")

@@ -14,11 +14,10 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from surfgrasp import io
+from surfgrasp.artifacts import ScanRecord, Workspace, load_scan, object_seed, read_index, write_grasps
 from surfgrasp.config.schema import Config
-from surfgrasp.paths import Workspace
-from surfgrasp.pipeline.prepare import read_index
-from surfgrasp.pipeline.scan import ScanRecord, load_scan, object_seed
+from surfgrasp.geometry.transforms import yaw_of
+from surfgrasp.tracking.trace import TRACE_SPACING_M
 from surfgrasp.transfer.baselines import transfer_naive, transfer_nocs
 from surfgrasp.transfer.config import RowSpec, TransferConfig, row_config
 from surfgrasp.transfer.opening import with_cloud_opening
@@ -29,24 +28,14 @@ from surfgrasp.transfer.tracing import FitTracer, model_surface_points
 
 log = logging.getLogger(__name__)
 
-TRACE_SPACING_M = 0.3  # objects side by side in the trace
-
-
-def true_yaw(T_W_O: np.ndarray) -> float:
-    """Yaw [rad] of an upright pose about +z of W."""
-    return float(np.arctan2(T_W_O[1, 0], T_W_O[0, 0]))
-
-
 def load_models(ws: Workspace, surfaces: set[str], quantile: float) -> dict[str, SurfaceModel]:
     """The trained surface models among ``surfaces``; missing ones are skipped with a warning."""
     out = {}
     for s in sorted(surfaces):
         try:
-            sm = load_surface_model(ws.model_dir(s), quantile=quantile)
+            out[s] = load_surface_model(ws, s, quantile=quantile)
         except ModelMissingError as err:
             log.warning("transfer: %s; its rows are skipped", err)
-            continue
-        out[s] = load_surface_model(ws.model_dir(s), ws.object_dir(sm.anchor) / "mesh.obj", quantile=quantile)
     return out
 
 
@@ -61,7 +50,7 @@ def transfer_all_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig,
     gen = torch.Generator().manual_seed(seed)
     every = max(1, cfg.fit.steps // max(1, cfg.trace_snapshots))
     ours, _ = transfer_ours(sm, cloud, cfg, gen, offset_m, tracer=tracer, snapshot_every=every)
-    yaw = true_yaw(rec.scan.T_W_O)
+    yaw = yaw_of(rec.scan.T_W_O)
     baselines = [transfer_naive(sm, cloud, offset_m)]
     baselines += [transfer_nocs(sm, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
     # Every method opens the hand by the same rule (ours already did inside transfer_ours).
@@ -113,6 +102,5 @@ def run_transfer(cfg: Config, ws: Workspace, trace, progress: bool = True) -> di
             results = transfer_all_methods(sm, rec, row_config(tc, spec), seed, cfg.sim.pregrasp_offset_m, tracer)
             trace_object(trace, entity, rec, results, i)
             records += [grasp_record(row, name, rec, seed, r) for r in results]
-    ws.transfer_dir.mkdir(parents=True, exist_ok=True)
-    io.write_json(ws.grasps_file, {"format": "surfgrasp.transfer.grasps/1", "grasps": records})
+    write_grasps(ws, records)
     return {"rows": timing_stats(records), "skipped_rows": skipped, "grasps": len(records)}

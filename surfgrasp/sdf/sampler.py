@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
+from surfgrasp.artifacts import SdfSamples
+
 
 @dataclass(frozen=True)
 class SampleSpec:
@@ -25,21 +27,6 @@ class SampleSpec:
     uniform_padding: float  # uniform samples fill the bounding sphere x (1 + padding)
     num_surface_points: int  # on-surface points with normals
     sign_rays: int  # odd number of rays voted for the sign
-
-
-@dataclass(frozen=True)
-class SdfSamples:
-    """Samples in the mesh's own frame, metres; ``sdf`` is negative inside."""
-
-    points: np.ndarray  # (N, 3) float32
-    sdf: np.ndarray  # (N,) float32
-    surface_points: np.ndarray  # (M, 3) float32
-    surface_normals: np.ndarray  # (M, 3) float32, outward unit normals
-    norm_center: np.ndarray  # (3,) float32: unit-sphere normalisation x' = (x - c) / s
-    norm_scale: np.ndarray  # () float32: bounding radius s in metres
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        return {k: getattr(self, k) for k in self.__dataclass_fields__}
 
 
 class MeshSdf:

@@ -7,33 +7,16 @@ at (u + 0.5, v + 0.5), so p_img ~ K @ p_Cam. OpenGL's camera frame (x right, y u
 along -z) is T_Cam_GL = diag(1, -1, -1); it is used only to build PyBullet's view matrix.
 """
 
-from dataclasses import dataclass
-
 import numpy as np
 import open3d as o3d
 import pybullet as p
 
+from surfgrasp.artifacts import Scan
 from surfgrasp.sim.config import ScanConfig, SimConfig
 from surfgrasp.sim.poses import inv
 from surfgrasp.sim.scene import Scene
 
 T_CAM_GL = np.diag([1.0, -1.0, -1.0, 1.0])
-
-
-@dataclass
-class Scan:
-    """A merged object point cloud and the cameras that produced it."""
-
-    points: np.ndarray
-    """(N, 3) float32 object points in W (metres)."""
-    K: np.ndarray
-    """(V, 3, 3) intrinsics per view (pixels)."""
-    T_W_Cam: np.ndarray
-    """(V, 4, 4) extrinsics per view (Cam as in the module docstring)."""
-    image_size: tuple[int, int]
-    """(width, height) in pixels."""
-    T_W_O: np.ndarray
-    """(4, 4) true object pose, for evaluation only (not an input of the method)."""
 
 
 def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:

@@ -18,7 +18,7 @@ from typing import Any
 
 from omegaconf import DictConfig
 
-from surfgrasp.paths import find_root
+from surfgrasp.artifacts import find_root
 
 
 def task(cfg: DictConfig) -> dict[str, Any]:

@@ -190,8 +190,8 @@ def add_compare(sub) -> None:
 
 
 def _tracking(args) -> tuple[str, str]:
+    from surfgrasp.artifacts import find_root
     from surfgrasp.config.compose import load_params
-    from surfgrasp.paths import find_root
     from surfgrasp.tracking.mlflow_run import default_tracking_uri
 
     try:

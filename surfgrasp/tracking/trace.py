@@ -19,6 +19,11 @@ from pathlib import Path
 import numpy as np
 
 AXIS_COLORS = np.array([[230, 40, 40], [40, 200, 40], [40, 90, 230]], dtype=np.uint8)
+# Distinct colours for the aligned shapes in the trace (tab10).
+PALETTE = np.array([[31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], [148, 103, 189],
+                    [140, 86, 75], [227, 119, 194], [127, 127, 127], [188, 189, 34], [23, 190, 207]], np.uint8)
+TRACE_POINTS_PER_SHAPE = 1500  # surface samples drawn per aligned shape
+TRACE_SPACING_M = 0.3  # objects are laid out side by side (or on a grid) this far apart [m]
 
 
 @contextlib.contextmanager

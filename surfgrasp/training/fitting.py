@@ -22,63 +22,8 @@ from scipy.spatial import cKDTree
 from torch import Tensor
 
 from surfgrasp.geometry.se3 import se3_exp, transform_points
-from surfgrasp.models.local_surface import LocalSurfaceModel, refinement_matrix
-from surfgrasp.training.local_trainer import sdf_unit_factor
-
-
-@dataclass
-class FitConfig:
-    """Fitting (inference) of candidates; lengths in model units."""
-
-    steps: int = 100
-    """Adam steps (release: about 100)."""
-    lr: float = 1e-2
-    """Adam lr for shape, pose and scale codes (release: 1e-2)."""
-    n_surface: int = 128
-    """Observed points per candidate per step, a random subset of those in the sphere (cost is
-    linear in n_surface + n_free: 256 in all keeps 12 candidates near 2 s on 2 CPU cores)."""
-    n_free: int = 128
-    """Free-space points per candidate per step, a random subset of those in the sphere."""
-    n_free_pool: int = 8192
-    """Uniform points drawn once in the padded bounding box of the cloud."""
-    bbox_pad: float = 0.1
-    """Padding of the cloud's bounding box for the uniform points."""
-    n_free_ball: int = 0
-    """Uniform points drawn once in a ball around each candidate's initial origin (the same
-    points in every candidate's frame), added to that candidate's free-space pool. The
-    bounding-box pool leaves a sphere that reaches out of the cloud's box nearly empty of
-    free points, so a model surface hallucinated there costs nothing and a candidate over
-    empty space can win with a low error (0: bounding-box pool only)."""
-    free_ball_factor: float = 1.5
-    """Radius of that ball relative to ``sphere_radius`` (room for the sphere to move)."""
-    reselect_every: int = 10
-    """Steps between re-picking each candidate's points in its current sphere (0: once)."""
-    sphere_radius: float = 0.5
-    """Radius r of the sphere around A's origin where the loss counts (release: 0.5)."""
-    clamp_delta: float = 0.5
-    """Distance clamp before the L1 (as in training)."""
-    sdf_scale_correction: bool = True
-    """Divide |pred| by cbrt(prod C) so it is in the candidate frame's units."""
-    w_sdf: float = 3e3
-    """w1 (paper)."""
-    w_code: float = 1e4
-    """w2 on mean(z^2) (paper)."""
-    w_trans: float = 1e2
-    """w3 on translation beyond ``trans_margin`` (paper)."""
-    trans_margin: float = 0.5
-    """Free translation radius (release: 0.5)."""
-    w_scale: float = 2.5e2
-    """w4 on ||C - 1||^2 (paper)."""
-    fix_scale: bool = False
-    """Keep C at its initial value. A free anisotropic C can trade off against rotation
-    about directions in which the surface is nearly symmetric (a torus arc's axis)."""
-    min_inside: int = 32
-    """Candidates with fewer samples inside the sphere get an infinite error."""
-    prune_after: int = 0
-    """Successive halving: after this many steps only the ``prune_keep`` candidates with the
-    lowest loss go on (0: never prune). The cost then barely grows with the candidate count."""
-    prune_keep: int = 4
-    """Candidates kept after pruning; the pruned ones get an infinite error."""
+from surfgrasp.models.local_surface import LocalSurfaceModel, refinement_matrix, sdf_unit_factor
+from surfgrasp.training.config import FitConfig
 
 
 @dataclass
@@ -164,10 +109,10 @@ def _free_ball(T_C0_C: Tensor, cloud: np.ndarray, cfg: FitConfig,
     r = cfg.free_ball_factor * cfg.sphere_radius * torch.rand(B, 1, generator=generator) ** (1 / 3)
     ball_C = (u / u.norm(dim=1, keepdim=True).clamp_min(1e-9) * r).to(T_C0_C)
     ball_C0 = transform_points(T_C0_C, ball_C.expand(K, -1, 3))
-    # Targets are clamped at clamp_delta anyway; the bound keeps the search short for
+    # Targets are clamped at loss.clamp_delta anyway; the bound keeps the search short for
     # points deep inside a hollow scan (a bag's body), which otherwise dominate the cost.
-    dist = cKDTree(cloud).query(ball_C0.reshape(-1, 3).cpu().double().numpy(), distance_upper_bound=cfg.clamp_delta)[0]
-    dist = np.minimum(dist, cfg.clamp_delta)
+    dist = cKDTree(cloud).query(ball_C0.reshape(-1, 3).cpu().double().numpy(), distance_upper_bound=cfg.loss.clamp_delta)[0]
+    dist = np.minimum(dist, cfg.loss.clamp_delta)
     return ball_C.expand(K, -1, 3), torch.tensor(dist, dtype=torch.float32, device=T_C0_C.device).reshape(K, B)
 
 
@@ -202,9 +147,9 @@ def _per_candidate_l1(model: LocalSurfaceModel, c: _Candidates, pts: Tensor, tar
     """Masked mean L1 (K,) of |pred| vs the unsigned target inside the sphere, and counts (K,)."""
     XA = transform_points(c.H(), pts)
     pred = model(c.z, XA, None).abs()
-    if cfg.sdf_scale_correction:
+    if cfg.loss.sdf_scale_correction:
         pred = pred / sdf_unit_factor(c.scale)
-    d = cfg.clamp_delta
+    d = cfg.loss.clamp_delta
     inside = (XA.detach().norm(dim=-1) <= cfg.sphere_radius).float()
     err = (pred.clamp(max=d) - target.clamp(max=d)).abs()
     n = inside.sum(1)
@@ -214,9 +159,9 @@ def _per_candidate_l1(model: LocalSurfaceModel, c: _Candidates, pts: Tensor, tar
 def _regularisers(c: _Candidates, cfg: FitConfig) -> Tensor:
     """(K,) weighted code, translation and scale terms."""
     code = (c.z * c.z).mean(1)
-    trans = torch.relu(c.beta[:, 3:].norm(dim=-1) - cfg.trans_margin) ** 2
+    trans = torch.relu(c.beta[:, 3:].norm(dim=-1) - cfg.loss.trans_margin) ** 2
     scale = ((c.scale - 1.0) ** 2).sum(1)
-    return cfg.w_code * code + cfg.w_trans * trans + cfg.w_scale * scale
+    return cfg.loss.w_code * code + cfg.loss.w_trans * trans + cfg.w_scale * scale
 
 
 def _prune_rank(per_cand: Tensor, n_in: Tensor, cfg: FitConfig) -> Tensor:
@@ -306,7 +251,7 @@ def fit_candidates(model: LocalSurfaceModel, cloud: np.ndarray | Tensor, T_C0_C:
             if on_snapshot is not None and snapshot_every > 0 and step % snapshot_every == 0:
                 on_snapshot(step, *final.snapshot(b))
             l1, n_in = _per_candidate_l1(model, b.c, pts, target, cfg)
-            per_cand = cfg.w_sdf * l1 + _regularisers(b.c, cfg)
+            per_cand = cfg.loss.w_sdf * l1 + _regularisers(b.c, cfg)
             b.opt.zero_grad(set_to_none=True)
             per_cand.sum().backward()
             b.opt.step()

@@ -21,66 +21,16 @@ from torch import Tensor
 from tqdm.auto import tqdm
 
 from surfgrasp.geometry.se3 import transform_points
-from surfgrasp.models.local_surface import LatentCodes, LocalSurfaceModel
+from surfgrasp.models.local_surface import LatentCodes, LocalSurfaceModel, sdf_unit_factor
 from surfgrasp.training import checkpoint as ckpt
-from surfgrasp.training.sampling import (LocalSurfaceData, category_masks, draw_indices, inside_sphere,
-                                         split_counts)
-
-
-@dataclass
-class TrainConfig:
-    """Training loop of one surface model (lengths in model units)."""
-
-    total_steps: int = 2000
-    """Optimiser steps; progress p = step / total_steps drives the band window."""
-    max_steps: int = 0
-    """Stop after this many steps (0: run to total_steps); resume continues later."""
-    batch_shapes: int = 8
-    """Shapes per step (release: 16)."""
-    samples_per_shape: int = 1000
-    """Samples drawn per shape per step (release: 2000)."""
-    frac_surface: float = 0.5
-    """Fraction of on-surface samples (sdf 0) per shape (release: 1/2)."""
-    frac_positive: float = 0.25
-    """Fraction of positive (outside) samples; the rest are negative (release: 1/4)."""
-    sphere_radius: float = 0.5
-    """Radius r of the sampling sphere around A's origin (release: 0.5)."""
-    reselect_every: int = 0
-    """Steps between sphere re-selections; 0 = once per epoch (release), 1 = every step."""
-    clamp_delta: float = 0.5
-    """SDF clamp before the L1 (release: 0.5)."""
-    sdf_scale_correction: bool = True
-    """Divide the predicted SDF by the cube root of prod(C) so it is in D's units (release: False)."""
-    w_sdf: float = 3e3
-    """w1 (paper)."""
-    w_code: float = 1e4
-    """w2 on mean(z^2) (paper weight, release form)."""
-    w_trans: float = 1e2
-    """w3 on the translation beyond ``trans_margin`` (paper)."""
-    trans_margin: float = 0.5
-    """Translation norm below which beta's t is free (release: 0.5)."""
-    lr_net: float = 1e-4
-    """Adam lr of the networks (release: 1e-4)."""
-    lr_codes: float = 1e-4
-    """Adam lr of the shape codes (release: 1e-4)."""
-    lr_pose: float = 1e-3
-    """Adam lr of the pose and scale codes (release: 1e-3)."""
-    code_std: float = 0.01
-    """Initial shape-code std (release: 0.01)."""
-    fix_pose: bool = False
-    """Freeze beta (cylinder model: grasps pre-aligned)."""
-    fix_scale: bool = False
-    """Freeze C (whole-object alignment experiment)."""
-    anchor: int = 0
-    """Index of the anchor shape whose H stays the identity; -1 for none."""
-    checkpoint_every: int = 0
-    """Steps between checkpoints (0: only at the end, when a directory is given)."""
-    keep_checkpoints: int = 2
-    """Newest checkpoints kept on disk."""
-    snapshot_every: int = 0
-    """Steps between ``on_snapshot`` calls (0: never)."""
-    progress_bar: bool = True
-    """Show a tqdm bar."""
+from surfgrasp.training.config import TrainConfig
+from surfgrasp.training.sampling import (
+    LocalSurfaceData,
+    category_masks,
+    draw_indices,
+    inside_sphere,
+    split_counts,
+)
 
 
 @dataclass
@@ -110,11 +60,6 @@ def make_optimizer(model: LocalSurfaceModel, codes: LatentCodes, cfg: TrainConfi
     return torch.optim.Adam([g for g in groups if g["params"]])
 
 
-def sdf_unit_factor(scale: Tensor) -> Tensor:
-    """(B, 1): A-units per D-unit of an SDF under scale C (B, 3), the cube root of prod(C)."""
-    return scale.abs().prod(-1, keepdim=True).clamp_min(1e-12) ** (1.0 / 3.0)
-
-
 def loss_terms(model: LocalSurfaceModel, codes: LatentCodes, pts: Tensor, sdf: Tensor, idx: Tensor,
                progress: float, cfg: TrainConfig) -> dict[str, Tensor]:
     """Loss of shapes ``idx`` (B,) on samples pts (B, n, 3) in D with targets sdf (B, n)."""
@@ -122,13 +67,14 @@ def loss_terms(model: LocalSurfaceModel, codes: LatentCodes, pts: Tensor, sdf: T
     H = codes.refine.H(idx)
     z = codes.shape_codes[idx]
     pred = model(z, transform_points(H, pts), progress)
-    if cfg.sdf_scale_correction:
+    w = cfg.loss
+    if w.sdf_scale_correction:
         pred = pred / sdf_unit_factor(scale)
-    d = cfg.clamp_delta
+    d = w.clamp_delta
     l_sdf = (pred.clamp(-d, d) - sdf.clamp(-d, d)).abs().mean()
     l_code = (z * z).mean()
-    l_trans = (torch.relu(beta[:, 3:].norm(dim=-1) - cfg.trans_margin) ** 2).mean()
-    total = cfg.w_sdf * l_sdf + cfg.w_code * l_code + cfg.w_trans * l_trans
+    l_trans = (torch.relu(beta[:, 3:].norm(dim=-1) - w.trans_margin) ** 2).mean()
+    total = w.w_sdf * l_sdf + w.w_code * l_code + w.w_trans * l_trans
     return {"loss": total, "sdf_l1": l_sdf, "code_reg": l_code, "trans_reg": l_trans}
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -46,6 +47,19 @@ class LocalSurfaceData:
     def to(self, device: str | torch.device) -> "LocalSurfaceData":
         return LocalSurfaceData(self.points.to(device), self.sdf.to(device), self.on_surface.to(device),
                                 self.valid.to(device))
+
+
+def stack_padded(parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> LocalSurfaceData:
+    """Per-shape (points (n, 3), sdf (n,), on_surface (n,)) padded to the longest; ``valid`` marks real samples."""
+    n = max(len(p[1]) for p in parts)
+    S = len(parts)
+    points = np.zeros((S, n, 3), np.float32)
+    sdf = np.zeros((S, n), np.float32)
+    on_surface = np.zeros((S, n), bool)
+    valid = np.zeros((S, n), bool)
+    for i, (p, d, o) in enumerate(parts):
+        points[i, : len(d)], sdf[i, : len(d)], on_surface[i, : len(d)], valid[i, : len(d)] = p, d, o, True
+    return LocalSurfaceData(points, sdf, on_surface, valid)
 
 
 def inside_sphere(points: Tensor, H: Tensor, radius: float) -> Tensor:

@@ -2,6 +2,7 @@
 
 Lengths are metres unless a name says ``_units`` (model units), angles degrees where a
 name says ``_deg``. Values live in conf/transfer/; these dataclasses only give them types.
+No torch import: the config schema, and with it every stage, imports this module.
 """
 
 from __future__ import annotations
@@ -11,8 +12,19 @@ from typing import Optional
 
 from omegaconf import MISSING
 
-from surfgrasp.training.fitting import FitConfig
-from surfgrasp.transfer.opening import OpeningConfig
+from surfgrasp.training.config import FitConfig
+
+
+@dataclass
+class OpeningConfig:
+    """How wide the hand opens before the approach (metres)."""
+
+    surfaces: list[str] = field(default_factory=lambda: ["cylinder"])  # opened by the cloud; others keep their own
+    clearance_m: float = 0.007  # free space each side of the material, as the expert grasps
+    finger_half_width_m: float = 0.011  # the Panda pad is 2.2 cm wide along x of G
+    finger_reach_m: float = 0.05  # how far before the pads (along -z of G) the fingers sweep
+    pad_half_length_m: float = 0.009  # the pad spans +-9 mm along z of G around the origin
+    min_opening_m: float = 0.01  # never open less than this
 
 
 @dataclass

@@ -14,24 +14,13 @@ rest of the object) do not constrain the opening.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 
 from surfgrasp.geometry.transforms import invert_T
+from surfgrasp.transfer.config import OpeningConfig
 from surfgrasp.transfer.result import GraspResult
-
-
-@dataclass
-class OpeningConfig:
-    """How wide the hand opens before the approach (metres)."""
-
-    surfaces: list[str] = field(default_factory=lambda: ["cylinder"])  # opened by the cloud; others keep their own
-    clearance_m: float = 0.007  # free space each side of the material, as the expert grasps
-    finger_half_width_m: float = 0.011  # the Panda pad is 2.2 cm wide along x of G
-    finger_reach_m: float = 0.05  # how far before the pads (along -z of G) the fingers sweep
-    pad_half_length_m: float = 0.009  # the pad spans +-9 mm along z of G around the origin
-    min_opening_m: float = 0.01  # never open less than this
 
 
 def cloud_opening(cloud_W: np.ndarray, T_W_G: np.ndarray, cfg: OpeningConfig, max_opening_m: float) -> float | None:

@@ -7,12 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from surfgrasp import io
+from surfgrasp.artifacts import DEMO_FILE, MODEL_CONFIG_FILE, MODEL_FILE, Workspace, read_demo
 from surfgrasp.models.io import load_model
 from surfgrasp.models.local_surface import LocalSurfaceModel
 from surfgrasp.transfer.cloud import CloudFeatures, cloud_features
 
-SURFACES = ("handle", "rim", "cylinder")
 ANCHOR_SURFACE_SAMPLES = 20000  # area-weighted anchor surface points for its features
 
 
@@ -36,18 +35,21 @@ class SurfaceModel:
     anchor_points: np.ndarray | None  # (n, 3) anchor surface points in O (NOCS's representative)
 
 
-def load_surface_model(directory: Path, anchor_mesh: Path | None = None, device: str = "cpu",
-                       quantile: float = 0.95) -> SurfaceModel:
-    """Load ``artifacts/models/<surface>``; ``anchor_mesh`` (the anchor's mesh.obj, optional)
-    gives the anchor's size, used to scale candidate placement and by the NOCS baseline."""
-    directory = Path(directory)
-    for name in ("model.safetensors", "config.json", "demo.json"):
+def load_surface_model(ws: Workspace | None, surface: str, device: str = "cpu", quantile: float = 0.95,
+                       models_dir: Path | None = None) -> SurfaceModel:
+    """Load the trained model of ``surface`` from ``models_dir`` (default: the workspace's
+    artifacts/models) with its anchor's surface points and size, read from the anchor's
+    mesh in the workspace (used to scale candidate placement and by the NOCS baseline;
+    unknown, None, without a workspace or when the mesh is absent)."""
+    directory = Path(models_dir if models_dir is not None else ws.models_dir) / surface
+    for name in (MODEL_FILE, MODEL_CONFIG_FILE, DEMO_FILE):
         if not (directory / name).is_file():
             raise ModelMissingError(f"{directory}: no trained surface model ({name} missing); "
                                     "train it with `python stages/train.py <surface>`")
-    demo = io.read_json(directory / "demo.json")
+    demo = read_demo(directory)
     feats, pts = None, None
-    if anchor_mesh is not None and Path(anchor_mesh).is_file():
+    anchor_mesh = ws.mesh_file(demo["anchor"]) if ws is not None else None
+    if anchor_mesh is not None and anchor_mesh.is_file():
         import trimesh
 
         mesh = trimesh.load(anchor_mesh, force="mesh", process=False)

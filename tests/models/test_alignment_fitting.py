@@ -10,10 +10,11 @@ import pytest
 import torch
 
 from surfgrasp.geometry.transforms import invert_T, rotation_error, translation_error
-from surfgrasp.models.hypernet import HyperConfig
-from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
-from surfgrasp.training.fitting import FitConfig, PerturbConfig, fit_candidates, perturb_candidates
-from surfgrasp.training.local_trainer import TrainConfig, train_local_surface
+from surfgrasp.models.config import HyperConfig, ModelConfig
+from surfgrasp.models.local_surface import LocalSurfaceModel
+from surfgrasp.training.config import FitConfig, LossWeights, TrainConfig
+from surfgrasp.training.fitting import PerturbConfig, fit_candidates, perturb_candidates
+from surfgrasp.training.local_trainer import train_local_surface
 from surfgrasp.training.synthetic import random_rigid, sample_shapes, surface_points
 
 ANGLE = np.deg2rad(8.0)
@@ -99,7 +100,7 @@ def test_free_ball_points_lie_around_each_candidate_with_clamped_distances():
     cloud = np.random.default_rng(0).uniform(-0.3, 0.3, (500, 3))
     T = torch.eye(4).repeat(2, 1, 1)
     T[1, :3, 3] = torch.tensor([3.0, 0.0, 0.0])  # far from the cloud: every distance clamped
-    cfg = FitConfig(n_free_ball=200, free_ball_factor=1.5, sphere_radius=0.5, clamp_delta=0.5)
+    cfg = FitConfig(n_free_ball=200, free_ball_factor=1.5, sphere_radius=0.5, loss=LossWeights(clamp_delta=0.5))
     ball_C, d = _free_ball(T, cloud, cfg, torch.Generator().manual_seed(0))
     assert ball_C.shape == (2, 200, 3) and d.shape == (2, 200)
     assert torch.all(ball_C.norm(dim=-1) <= 0.75 + 1e-6)  # in each candidate's own frame

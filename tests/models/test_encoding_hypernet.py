@@ -5,9 +5,9 @@ import dataclasses
 import pytest
 import torch
 
-from surfgrasp.models.encoding import EncodingConfig, band_weights, encoded_dim, positional_encoding
-from surfgrasp.models.hypernet import HYPER_MODES, HyperConfig
-from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig, paper_model_config
+from surfgrasp.models.config import HYPER_MODES, EncodingConfig, HyperConfig, ModelConfig, paper_model_config
+from surfgrasp.models.encoding import band_weights, encoded_dim, positional_encoding
+from surfgrasp.models.local_surface import LocalSurfaceModel
 from surfgrasp.models.sdf_net import layer_dims
 
 

@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 import torch
 
-from surfgrasp.models.hypernet import HYPER_MODES, HyperConfig
+from surfgrasp.models.config import HYPER_MODES, HyperConfig, ModelConfig
 from surfgrasp.models.io import load_codes, load_model, save_model
-from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
-from surfgrasp.training.local_trainer import TrainConfig, _Loop, train_local_surface
+from surfgrasp.models.local_surface import LocalSurfaceModel
+from surfgrasp.training.config import TrainConfig
+from surfgrasp.training.local_trainer import _Loop, train_local_surface
 from surfgrasp.training.sampling import category_masks, draw_indices, split_counts
 from surfgrasp.training.synthetic import random_rigid, sample_shapes
 

@@ -8,7 +8,10 @@ import pytest
 import trimesh
 
 import surfgrasp.objects.io as objio
-from surfgrasp.objects import generate_object, load_external, points_in_parts, read_object, write_object
+from surfgrasp.objects.collision import points_in_parts
+from surfgrasp.objects.external import load_external
+from surfgrasp.objects.io import read_object, write_object
+from surfgrasp.objects.registry import generate_object
 
 PYBULLET_MUG = os.path.join(pybullet_data.getDataPath(), "objects", "mug.obj")
 

@@ -4,9 +4,13 @@ import numpy as np
 import pytest
 import trimesh
 
-from surfgrasp.objects import (FAMILIES, FamilyParams, GraspSpec, closes_across_material, finger_points,
-                               generate_object, points_in_parts, read_object, write_object)
+from surfgrasp.artifacts import GraspSpec
+from surfgrasp.objects.collision import points_in_parts
+from surfgrasp.objects.grasps import closes_across_material, finger_points
+from surfgrasp.objects.io import read_object, write_object
 from surfgrasp.objects.meshing import mesh_problems
+from surfgrasp.objects.params import FamilyParams
+from surfgrasp.objects.registry import FAMILIES, generate_object
 
 SEEDS = (0, 1, 7)
 # realistic extents (x, y, z) per family in metres: (low, high) per axis

@@ -4,9 +4,10 @@ needs >= 90 % success per row and post-grasp motion < 0.7 cm; docs: METHOD.md s7
 import numpy as np
 import pytest
 
-from surfgrasp.sim import SimConfig, TrialSpec, run_trials
+from surfgrasp.sim.config import SimConfig
+from surfgrasp.sim.parallel import TrialSpec, run_trials
 
-objects = pytest.importorskip("surfgrasp.objects")
+objects = pytest.importorskip("surfgrasp.objects.registry")
 
 pytestmark = pytest.mark.sim
 

@@ -5,7 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from surfgrasp.sim import SimConfig, TrialSpec, run_lift_trial, run_trials
+from surfgrasp.sim.config import SimConfig
+from surfgrasp.sim.lift import run_lift_trial
+from surfgrasp.sim.parallel import TrialSpec, run_trials
 from surfgrasp.sim.poses import grasp_frame
 from surfgrasp.sim.primitives import box_object, simple_mug
 
@@ -72,7 +74,7 @@ def _simple_mug_grasps():
 
 
 def _generated_mug_grasps():
-    from surfgrasp.objects import generate_object
+    from surfgrasp.objects.registry import generate_object
 
     model = generate_object("mug", 0)
     return model, {k: (g.T_obj_grasp, g.opening_m) for k, g in model.grasps.items()}
