@@ -20,13 +20,10 @@ import json
 import numpy as np
 import torch
 
-from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
-from surfgrasp.training.fitting import (
-    FitConfig,
-    PerturbConfig,
-    fit_candidates,
-    perturb_candidates,
-)
+from surfgrasp.models.config import ModelConfig
+from surfgrasp.models.local_surface import LocalSurfaceModel
+from surfgrasp.training.config import FitConfig
+from surfgrasp.training.fitting import PerturbConfig, fit_candidates, perturb_candidates
 from surfgrasp.training.synthetic import surface_points
 
 
@@ -50,7 +47,7 @@ def object_throughput(objects: int, processes: int, threads: int, params: str = 
     from pathlib import Path
 
     from surfgrasp.config.compose import load_params
-    from surfgrasp.paths import find_root
+    from surfgrasp.artifacts import find_root
     from surfgrasp.transfer.pool import map_jobs
 
     root = find_root(Path(__file__).resolve().parent)

@@ -2,6 +2,7 @@
 
 from dataclasses import asdict
 
+from surfgrasp.artifacts import REPORT_FILE
 from surfgrasp.pipeline.report import PLOTS, build_report
 from surfgrasp.pipeline.session import stage_session
 
@@ -16,7 +17,7 @@ def main() -> None:
         seeds = {"seed": p.seed, "test_seed": p.test_seed, "scan_seed": s.cfg.sim.scan_seed,
                  "scan_yaws": s.cfg.sim.scan_yaws}
         metrics = build_report(s.ws, out, asdict(s.cfg.sim), s.cfg.report.experiment_note, seeds)
-        for name in ("report.md", *PLOTS):
+        for name in (REPORT_FILE, *PLOTS):
             s.run.log_artifact(out / name, "report")
         s.finish(metrics)
         print(f"report: {out / 'report.md'}")

@@ -11,8 +11,8 @@ from surfgrasp.config.schema import (
     SplitCount,
     SplitCounts,
 )
-from surfgrasp.objects import generate_object
 from surfgrasp.objects.params import FamilyParams
+from surfgrasp.objects.registry import generate_object
 from surfgrasp.pipeline.evaluate import OURS_ABLATION_KEY, Attempt, summarise
 from surfgrasp.pipeline.prepare import (
     ObjectEntry,
@@ -122,8 +122,8 @@ def test_candidates_only_scores_the_candidate_that_puts_the_surface_on_the_cloud
 def _tiny_model(root):
     import torch
 
-    from surfgrasp.models.hypernet import HyperConfig
-    from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
+    from surfgrasp.models.config import HyperConfig, ModelConfig
+    from surfgrasp.models.local_surface import LocalSurfaceModel
 
     return LocalSurfaceModel(ModelConfig(code_dim=8, hidden=16, hyper=HyperConfig(hidden=16)),
                              torch.Generator().manual_seed(0))
@@ -132,7 +132,8 @@ def _tiny_model(root):
 def _tiny_fit(model, seed):
     import torch
 
-    from surfgrasp.training.fitting import FitConfig, fit_candidates
+    from surfgrasp.training.config import FitConfig
+    from surfgrasp.training.fitting import fit_candidates
 
     cloud = np.random.default_rng(seed).uniform(-0.3, 0.3, (200, 3))
     T = torch.eye(4).repeat(3, 1, 1)

@@ -21,11 +21,17 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from surfgrasp import io
+from surfgrasp.artifacts import (
+    ScanRecord,
+    Workspace,
+    load_scan,
+    object_seed,
+    read_index,
+    write_grasps,
+)
 from surfgrasp.config.schema import Config
-from surfgrasp.paths import Workspace
-from surfgrasp.pipeline.prepare import read_index
-from surfgrasp.pipeline.scan import ScanRecord, load_scan, object_seed
+from surfgrasp.geometry.transforms import yaw_of
+from surfgrasp.tracking.trace import TRACE_SPACING_M
 from surfgrasp.transfer.ablations import transfer_candidates_only
 from surfgrasp.transfer.baselines import transfer_naive, transfer_nocs
 from surfgrasp.transfer.choices import chosen_config, read_choices, ring_config
@@ -43,26 +49,16 @@ from surfgrasp.transfer.tracing import FitTracer, model_surface_points
 
 log = logging.getLogger(__name__)
 
-TRACE_SPACING_M = 0.3  # objects side by side in the trace
-
-
-def true_yaw(T_W_O: np.ndarray) -> float:
-    """Yaw [rad] of an upright pose about +z of W."""
-    return float(np.arctan2(T_W_O[1, 0], T_W_O[0, 0]))
-
-
 def load_models(ws: Workspace, surfaces: set[str], quantile: float, ablation: bool = False) -> dict[str, SurfaceModel]:
     """The trained surface models among ``surfaces`` (``ablation``: those of stage
     train_ablation); missing ones are skipped with a warning."""
     out = {}
     for s in sorted(surfaces):
-        d = ws.ablation_model_dir(s) if ablation else ws.model_dir(s)
         try:
-            sm = load_surface_model(d, quantile=quantile)
+            out[s] = load_surface_model(ws, s, quantile=quantile,
+                                        models_dir=ws.ablation_models_dir if ablation else None)
         except ModelMissingError as err:
             log.warning("transfer: %s; its rows are skipped", err)
-            continue
-        out[s] = load_surface_model(d, ws.object_dir(sm.anchor) / "mesh.obj", quantile=quantile)
     return out
 
 
@@ -87,7 +83,7 @@ def transfer_all_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig,
     gen = torch.Generator().manual_seed(seed)
     every = max(1, cfg.fit.steps // max(1, cfg.trace_snapshots))
     ours, _ = transfer_ours(sm, cloud, cfg, gen, offset_m, tracer=tracer, snapshot_every=every)
-    yaw = true_yaw(rec.scan.T_W_O)
+    yaw = yaw_of(rec.scan.T_W_O)
     baselines = [transfer_naive(sm, cloud, offset_m)]
     baselines += [transfer_nocs(sm, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
     # Every method opens the hand by the same rule (ours already did inside transfer_ours).
@@ -226,8 +222,6 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
             drawn[job.row] += 1
         pose = load_yaw(job)
         records += [grasp_record(job.row, job.name, job.yaw_index, pose, job.seed, r) for r in results]
-    ws.transfer_dir.mkdir(parents=True, exist_ok=True)
-    io.write_json(ws.grasps_file, {"format": "surfgrasp.transfer.grasps/2", "choices": choices.to_json(),
-                                   "grasps": records})
+    write_grasps(ws, records, choices.to_json())
     return {"rows": timing_stats(records), "skipped_rows": skipped, "grasps": len(records),
             "scans": len(jobs), "processes": tc.processes}

@@ -29,12 +29,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from surfgrasp.artifacts import Workspace, load_scan, read_index
 from surfgrasp.config.schema import Config
 from surfgrasp.eval.stats import success_summary
-from surfgrasp.paths import Workspace
 from surfgrasp.pipeline.evaluate import Attempt, run_attempts
-from surfgrasp.pipeline.prepare import read_index
-from surfgrasp.pipeline.scan import load_scan
 from surfgrasp.pipeline.transfer import fit_seed, load_models, row_objects
 from surfgrasp.transfer.choices import Choices, object_config, resolve_pattern
 from surfgrasp.transfer.config import TransferConfig
