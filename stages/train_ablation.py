@@ -5,7 +5,8 @@ import sys
 from dataclasses import replace
 
 from surfgrasp.pipeline.session import stage_session
-from surfgrasp.pipeline.train import SURFACES, train_surface
+from surfgrasp.artifacts import SURFACES
+from surfgrasp.pipeline.train import train_surface
 
 
 def main(surface: str) -> None:
