@@ -58,7 +58,7 @@ def load_models(ws: Workspace, surfaces: set[str], quantile: float, ablation: bo
             out[s] = load_surface_model(ws, s, quantile=quantile,
                                         models_dir=ws.ablation_models_dir if ablation else None)
         except ModelMissingError as err:
-            log.warning("transfer: %s; its rows are skipped", err)
+            log.warning("transfer: %s; %s", err, "its ablation method is skipped" if ablation else "its rows are skipped")
     return out
 
 
