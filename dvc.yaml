@@ -79,6 +79,7 @@ stages:
       - surfgrasp/io.py
       - data/meshes
       - surfgrasp/sim
+      - surfgrasp/geometry/transforms.py
       - surfgrasp/objects
       - surfgrasp/pipeline/scan.py
     params:

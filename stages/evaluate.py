@@ -2,7 +2,8 @@
 
 from surfgrasp.artifacts import write_trials
 from surfgrasp.pipeline.evaluate import load_attempts, run_attempts, summarise, trace_trials, trial_rows
-from surfgrasp.pipeline.session import numeric_leaves, stage_session
+from surfgrasp.pipeline.session import stage_session
+from surfgrasp.tracking.mlflow_run import numeric_leaves
 
 
 def main() -> None:

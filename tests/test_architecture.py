@@ -85,7 +85,7 @@ def imports_of(path: Path) -> set[Path]:
                 base = node.module or ""
             names.add(base)
             # `from pkg import mod` imports the submodule pkg.mod when there is one.
-            names.update(f"{base}.{alias.name}" for alias in node.names if _module_file(f"{base}.{alias.name}"))
+            names.update(f"{base}.{a.name}" for a in node.names if _module_file(f"{base}.{a.name}"))
     files = set()
     for name in names:
         for dotted in _with_parents(name):
@@ -114,8 +114,8 @@ def _rel(path: Path) -> str:
 
 def _docstring_only(path: Path) -> bool:
     body = ast.parse(path.read_text(encoding="utf-8")).body
-    return all(isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant) and isinstance(n.value.value, str)
-               for n in body)
+    return all(isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant)
+               and isinstance(n.value.value, str) for n in body)
 
 
 def exempt(path: Path) -> bool:
@@ -135,7 +135,8 @@ def stages() -> list[tuple[str, Path, list[str]]]:
             variants = [(f"{name}@{item}", stage["do"], item) for item in stage["foreach"]]
         for full, body, item in variants:
             cmd = body["cmd"] if item is None else body["cmd"].replace("${item}", str(item))
-            deps = [str(d) if item is None else str(d).replace("${item}", str(item)) for d in body.get("deps", [])]
+            deps = [str(d) if item is None else str(d).replace("${item}", str(item))
+                    for d in body.get("deps", [])]
             script = next(w for w in cmd.split() if w.startswith("stages/") and w.endswith(".py"))
             out.append((full, ROOT / script, deps))
     return out
@@ -174,8 +175,9 @@ def test_closure_follows_function_level_and_relative_imports():
     assert "surfgrasp/objects/collision.py" in prepare  # `from . import collision as col`
     assert not any(p.startswith("surfgrasp/models/") and p != "surfgrasp/models/config.py"
                    and p != "surfgrasp/models/__init__.py" for p in prepare), "prepare reaches the model"
-    assert not any(p.startswith("surfgrasp/sim/") and p not in ("surfgrasp/sim/config.py", "surfgrasp/sim/__init__.py")
-                   for p in prepare), "prepare reaches the simulator"
+    light_sim = ("surfgrasp/sim/config.py", "surfgrasp/sim/__init__.py")
+    assert not any(p.startswith("surfgrasp/sim/") and p not in light_sim for p in prepare), \
+        "prepare reaches the simulator"
 
 
 def test_the_deps_check_fails_on_an_uncovered_import():
@@ -198,7 +200,7 @@ def test_exempt_entries_exist_and_light_packages_stay_light():
             mods = ([a.name for a in node.names] if isinstance(node, ast.Import)
                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
             for m in mods:
-                assert m.split(".")[0] not in heavy, f"{entry} imports {m}: config and artifacts modules stay light"
+                assert m.split(".")[0] not in heavy, f"{entry} imports {m}: config and artifacts stay light"
     schema_closure = {_rel(p) for p in closure(SRC / "config" / "schema.py")}
     assert all(exempt(ROOT / p) or p in ("surfgrasp/config/schema.py",) or p.startswith("surfgrasp/io")
                or p == "surfgrasp/artifacts.py" for p in schema_closure), sorted(schema_closure)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from surfgrasp.geometry.transforms import yaw_T
+from surfgrasp.geometry.transforms import transform_points, yaw_T
 from surfgrasp.transfer.candidates import (approach_direction, candidate_frames, demo_depth, minimal_rotation,
                                            ring_candidates, top_point)
 from surfgrasp.transfer.cloud import cloud_features
@@ -31,7 +31,7 @@ def synthetic_bag(rng, yaw: float, centre=(0.1, -0.2)) -> tuple[np.ndarray, np.n
     pts = np.vstack([body, strap])
     T = yaw_T(yaw)
     T[:2, 3] = centre
-    return pts @ T[:3, :3].T + T[:3, 3], T[:3, :3] @ [0, 0, 0.29] + T[:3, 3], T[:3, :3] @ [1.0, 0, 0]
+    return transform_points(T, pts), T[:3, :3] @ [0, 0, 0.29] + T[:3, 3], T[:3, :3] @ [1.0, 0, 0]
 
 
 def test_minimal_rotation_turns_a_into_b():

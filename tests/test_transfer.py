@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from surfgrasp.geometry.grasp import grasp_errors
-from surfgrasp.geometry.transforms import rotation_error, translation_error, yaw_T
+from surfgrasp.geometry.transforms import rotation_error, transform_points, translation_error, yaw_T
 from surfgrasp.pipeline.precision import turned
 from surfgrasp.training.config import FitConfig
 from surfgrasp.training.synthetic import surface_points
@@ -26,7 +26,7 @@ def demo_pose() -> np.ndarray:
 
 
 def place(T_W_O: np.ndarray, pts_O: np.ndarray) -> np.ndarray:
-    return pts_O @ T_W_O[:3, :3].T + T_W_O[:3, 3]
+    return transform_points(T_W_O, pts_O)
 
 
 def shape_points(n=3000, seed=0) -> np.ndarray:

@@ -14,20 +14,35 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import yaml
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
+from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
-from omegaconf.errors import ConfigKeyError, MissingMandatoryValue, ValidationError
+from omegaconf.errors import ConfigKeyError, MissingMandatoryValue, OmegaConfBaseException, ValidationError
 
 from surfgrasp import io
 from surfgrasp.artifacts import find_root
+from surfgrasp.config.ranges import range_errors
 from surfgrasp.config.schema import Config
 
 log = logging.getLogger(__name__)
 
 
+EXIT_BAD_CONFIG = 2  # exit status of `surfgrasp.config.compose` and of a stage given a bad config
+
+
 class ConfigError(ValueError):
-    """A config file does not match the schema (unknown key, wrong type, missing value)."""
+    """A config file does not match the schema (unknown key, wrong type, missing value, a value
+    outside its range); the message is one line naming the source, the key and the problem."""
+
+    def __init__(self, message: str):
+        super().__init__(" ".join(str(message).split()))  # one line, whatever the parser said
+
+
+def _first_line(text: str) -> str:
+    """OmegaConf and Hydra append 'full_key: ...' and hints on further lines."""
+    return text.strip().splitlines()[0] if text.strip() else ""
 
 
 def validate(cfg: DictConfig, source: str) -> Config:
@@ -39,16 +54,26 @@ def validate(cfg: DictConfig, source: str) -> Config:
 
 
 def typed(schema: type, node: Any, source: str, prefix: str = "") -> Any:
-    """``node`` merged onto the dataclass ``schema`` and converted to it; ConfigError names
-    ``source`` and the offending key (``prefix`` + its path, e.g. 'sweep.')."""
+    """``node`` merged onto the dataclass ``schema`` and converted to it, every value within
+    its declared range (surfgrasp/config/ranges.py); ConfigError names ``source`` and the
+    offending key (``prefix`` + its path, e.g. 'sweep.')."""
     try:
-        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), node))
+        out = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), node))
     except ConfigKeyError as err:
-        raise ConfigError(f"{source}: unknown config key '{prefix}{err.full_key}' ({err.msg})") from err
+        msg = _first_line(err.msg)
+        raise ConfigError(f"{source}: unknown config key '{prefix}{err.full_key}' ({msg})") from err
     except MissingMandatoryValue as err:
         raise ConfigError(f"{source}: missing value for '{prefix}{err.full_key}'") from err
     except ValidationError as err:
-        raise ConfigError(f"{source}: bad value for '{prefix}{err.full_key}': {err.msg}") from err
+        msg = _first_line(err.msg)
+        raise ConfigError(f"{source}: bad value for '{prefix}{err.full_key}': {msg}") from err
+    except OmegaConfBaseException as err:  # e.g. an interpolation that does not resolve
+        key = f"{prefix}{getattr(err, 'full_key', '')}"
+        raise ConfigError(f"{source}: bad config at '{key}': {_first_line(str(err))}") from err
+    errors = range_errors(out, prefix)
+    if errors:
+        raise ConfigError(f"{source}: {errors[0]}")
+    return out
 
 
 def compose_config(overrides: Sequence[str] = (), conf_dir: Path | None = None) -> DictConfig:
@@ -58,9 +83,17 @@ def compose_config(overrides: Sequence[str] = (), conf_dir: Path | None = None) 
     try:
         with initialize_config_dir(str(conf_dir), version_base=None):
             cfg = compose(config_name="config", overrides=list(overrides))
+        OmegaConf.resolve(cfg)
+    except HydraException as err:  # a malformed override, an unknown key, group or option
+        cause = err.__cause__
+        if isinstance(cause, ConfigKeyError):
+            raise ConfigError(f"{conf_dir}: no config key '{cause.full_key}' to override "
+                              "(prefix the override with '+' to add a key the schema has)") from err
+        raise ConfigError(f"{conf_dir}: {_first_line(str(err)) or type(err).__name__}") from err
+    except OmegaConfBaseException as err:
+        raise ConfigError(f"{conf_dir}: {_first_line(str(err))}") from err
     finally:
         GlobalHydra.instance().clear()
-    OmegaConf.resolve(cfg)
     validate(cfg, str(conf_dir))
     return cfg
 
@@ -74,7 +107,15 @@ def load_params(path: Path) -> Config:
     """Load params.yaml (or any composed config) as typed, validated dataclasses."""
     if not path.is_file():
         raise FileNotFoundError(f"{path}: config file not found")
-    return validate(OmegaConf.load(path), str(path))
+    try:
+        node = OmegaConf.load(path)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError(f"{path}: not valid YAML{where} ({getattr(err, 'problem', None) or err})") from err
+    if not isinstance(node, DictConfig):
+        raise ConfigError(f"{path}: expected a mapping of config groups, got a list")
+    return validate(node, str(path))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -86,7 +127,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     root = find_root()
     output = args.output or root / "params.yaml"
-    text = to_yaml(compose_config(args.overrides, root / "conf"))
+    try:
+        text = to_yaml(compose_config(args.overrides, root / "conf"))
+    except ConfigError as err:
+        print(f"surfgrasp-config: error: {err}", file=sys.stderr)
+        return EXIT_BAD_CONFIG
     if args.check:
         current = output.read_text(encoding="utf-8") if output.is_file() else ""
         if current != text:

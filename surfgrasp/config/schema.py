@@ -12,6 +12,7 @@ from typing import Optional
 
 from omegaconf import MISSING
 
+from surfgrasp.config.ranges import at_least, finite, fraction, nonneg, positive, ranged
 from surfgrasp.models.config import ModelConfig
 from surfgrasp.objects.params import FamilyParams
 from surfgrasp.sim.config import ScanConfig, SimConfig
@@ -23,8 +24,8 @@ from surfgrasp.transfer.config import TransferConfig
 class SplitCount:
     """How many objects of one family to generate for training and for testing."""
 
-    train: int = 0
-    test: int = 0
+    train: int = nonneg(0)
+    test: int = nonneg(0)
 
 
 @dataclass
@@ -50,36 +51,36 @@ class ExternalSource:
     family: str = MISSING  # the family the objects stand in for (selects Table 3 rows)
     split: str = "test"  # "train" or "test"
     name: Optional[str] = None  # object name; a folder source appends the file stem
-    scale: Optional[float] = None  # metres per mesh unit; exclusive with target_height_m
-    target_height_m: Optional[float] = None  # rescale so the upright height is this
+    scale: Optional[float] = positive(None)  # metres per mesh unit; exclusive with target_height_m
+    target_height_m: Optional[float] = positive(None)  # rescale so the upright height is this
     y_up: bool = False  # ShapeNet meshes are y-up and need a rotation to z-up
-    yaw_deg: float = 0.0  # turn about z so a handle points to +x (the canonical frame)
+    yaw_deg: float = finite(0.0)  # turn about z so a handle points to +x (the canonical frame)
 
 
 @dataclass
 class PrepareConfig:
     """Stage `prepare`: procedural and external object meshes."""
 
-    seed: int = MISSING
+    seed: int = nonneg()
     counts: SplitCounts = MISSING
     families: FamilyParams = MISSING
     external: list[ExternalSource] = field(default_factory=list)
-    trace_objects: int = MISSING  # objects drawn into the trace per family
+    trace_objects: int = nonneg()  # objects drawn into the trace per family
 
 
 @dataclass
 class SdfConfig:
     """Stage `sample`: DeepSDF-style SDF samples per mesh (METHOD.md section 5)."""
 
-    seed: int = MISSING
-    num_samples: int = MISSING  # signed-distance samples per mesh
-    near_fraction: float = MISSING  # share of samples perturbed around the surface
-    variance: float = MISSING  # DeepSDF perturbation variance, unit-sphere units
-    variance_scale: float = MISSING  # multiplier for local surfaces (the seed used 15)
-    uniform_padding: float = MISSING  # uniform samples fill the bounding sphere x (1 + this)
-    num_surface_points: int = MISSING  # on-surface points with normals per mesh
-    sign_rays: int = MISSING  # rays voted per query for the inside/outside sign
-    trace_objects: int = MISSING  # objects whose sample clouds go into the trace
+    seed: int = nonneg()
+    num_samples: int = at_least(1)  # signed-distance samples per mesh
+    near_fraction: float = fraction()  # share of samples perturbed around the surface
+    variance: float = positive()  # DeepSDF perturbation variance, unit-sphere units
+    variance_scale: float = positive()  # multiplier for local surfaces (the seed used 15)
+    uniform_padding: float = nonneg()  # uniform samples fill the bounding sphere x (1 + this)
+    num_surface_points: int = at_least(1)  # on-surface points with normals per mesh
+    sign_rays: int = at_least(1)  # rays voted per query for the inside/outside sign
+    trace_objects: int = nonneg()  # objects whose sample clouds go into the trace
 
 
 @dataclass
@@ -110,9 +111,9 @@ class SurfaceSpec:
     # Each training object in its own expert grasp frame (the cylinder model's
     # "grasps pre-aligned"); otherwise every object is placed by the anchor's grasp.
     pre_aligned: bool = MISSING
-    sphere_radius_m: float = MISSING  # the local surface: radius r of the sphere in metres
-    keep_radius_factor: float = MISSING  # samples kept within this x r of D (alignment moves the sphere)
-    max_samples_per_shape: int = MISSING  # cap on kept samples per training object
+    sphere_radius_m: float = positive()  # the local surface: radius r of the sphere in metres
+    keep_radius_factor: float = positive()  # samples kept within this x r of D (alignment moves the sphere)
+    max_samples_per_shape: int = at_least(1)  # cap on kept samples per training object
     loop: TrainConfig = MISSING
 
 
@@ -127,31 +128,36 @@ class SurfacesConfig:
 class TrainStageConfig:
     """Stage `train@<surface>`."""
 
-    seed: int = MISSING
+    seed: int = nonneg()
     surfaces: SurfacesConfig = MISSING
-    snapshots: int = MISSING  # aligned-surface snapshots drawn into the trace over training
-    log_every: int = MISSING  # steps between MLflow loss points
+    snapshots: int = nonneg()  # aligned-surface snapshots drawn into the trace over training
+    log_every: int = at_least(1)  # steps between MLflow loss points
 
 
 @dataclass
 class AlignConfig:
     """Stage `align`: whole-object self-alignment, the paper's Table 1 (docs/align.md)."""
 
-    seed: int = MISSING
+    seed: int = nonneg()
     categories: list[str] = MISSING  # families aligned, one model per family and repetition
-    shapes_per_category: int = MISSING  # first objects of each family (all splits; fewer if it has fewer); the first is the anchor
-    repeats: int = MISSING  # repetitions (new perturbations, init, samples); paper: 5
-    max_angle_deg: float = MISSING  # perturbation: rotation about a random axis, angle U(0, this)
-    max_translation: float = MISSING  # perturbation: translation length U(0, this), unit-sphere units
-    max_samples_per_shape: int = MISSING  # SDF samples kept per shape (memory and speed)
-    grid_resolution: int = MISSING  # marching-cubes grid points per axis
-    grid_half_extent: float = MISSING  # grid cube [-e, e]^3 in A: the unit sphere plus room for misalignment
-    recon_radius: float = MISSING  # reconstructions cut to this ball: outside it no sample constrains the SDF
-    torch_threads: int = MISSING  # torch CPU threads (0: torch's default); 1 avoids oversubscribing a busy CPU
-    chamfer_points: int = MISSING  # surface points per mesh in the Chamfer distance (paper: 10,000)
-    saved_meshes: int = MISSING  # reconstructions written to artifacts/align per family (first repeat)
-    snapshots: int = MISSING  # aligned-cloud snapshots drawn into the trace per training
-    log_every: int = MISSING  # steps between MLflow loss points
+    # first objects of each family (all splits; fewer if it has fewer); the first is the anchor
+    shapes_per_category: int = at_least(2)
+    repeats: int = at_least(1)  # repetitions (new perturbations, init, samples); paper: 5
+    # perturbation: rotation about a random axis, angle U(0, this)
+    max_angle_deg: float = ranged(ge=0, le=180)
+    max_translation: float = nonneg()  # perturbation: translation length U(0, this), unit-sphere units
+    max_samples_per_shape: int = at_least(1)  # SDF samples kept per shape (memory and speed)
+    grid_resolution: int = at_least(2)  # marching-cubes grid points per axis
+    # grid cube [-e, e]^3 in A: the unit sphere plus room for misalignment
+    grid_half_extent: float = positive()
+    # reconstructions cut to this ball: outside it no sample constrains the SDF
+    recon_radius: float = positive()
+    # torch CPU threads (0: torch's default); 1 avoids oversubscribing a busy CPU
+    torch_threads: int = nonneg()
+    chamfer_points: int = at_least(1)  # surface points per mesh in the Chamfer distance (paper: 10,000)
+    saved_meshes: int = nonneg()  # reconstructions written to artifacts/align per family (first repeat)
+    snapshots: int = nonneg()  # aligned-cloud snapshots drawn into the trace per training
+    log_every: int = at_least(1)  # steps between MLflow loss points
     loop: TrainConfig = MISSING  # sphere_radius must hold a perturbed unit-sphere object; fix_scale true
 
 
@@ -160,16 +166,16 @@ class SimSection(SimConfig):
     """Group `sim`: the PyBullet scene (SimConfig) plus the scanning camera of stage `scan`."""
 
     scan: ScanConfig = field(default_factory=ScanConfig)
-    scan_seed: int = MISSING  # stage `scan`: the test objects' yaws and depth noise
+    scan_seed: int = nonneg()  # stage `scan`: the test objects' yaws and depth noise
 
 
 @dataclass
 class EvaluateConfig:
     """Stage `evaluate`: PyBullet lift trials of every transferred grasp (Table 3)."""
 
-    processes: int = MISSING  # worker processes; results do not depend on it
-    record_every_steps: int = MISSING  # trajectory sampling of each trial for the trace (0: none)
-    trace_points: int = MISSING  # surface points drawing each object in the trace
+    processes: int = at_least(1)  # worker processes; results do not depend on it
+    record_every_steps: int = nonneg()  # trajectory sampling of each trial for the trace (0: none)
+    trace_points: int = at_least(1)  # surface points drawing each object in the trace
 
 
 @dataclass
@@ -183,7 +189,7 @@ class ReportConfig:
 class Config:
     """The whole configuration, as in params.yaml."""
 
-    seed: int = MISSING
+    seed: int = nonneg()
     device: str = MISSING  # "cpu" or "cuda[:N]"
     data: DataConfig = MISSING
     model: ModelConfig = MISSING

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from surfgrasp.geometry.transforms import rotation_error, translation_error, yaw_T
+from surfgrasp.geometry.transforms import rotation_error, translation_error
 
 # The Panda hand looks the same after a half turn about its approach axis (the two
 # fingers swap), so a grasp and its flipped twin are the same grasp.
@@ -46,8 +46,3 @@ def grasp_errors(T_est: np.ndarray, T_true: np.ndarray, symmetric: bool = True) 
     if symmetric:
         rot = min(rot, float(rotation_error(T_est @ FLIP_Z, T_true)))
     return pos, rot
-
-
-def yaw_about(T_W_O: np.ndarray, theta: float) -> np.ndarray:
-    """``T_W_O`` turned by ``theta`` [rad] about its own vertical axis."""
-    return np.asarray(T_W_O, dtype=np.float64) @ yaw_T(theta)

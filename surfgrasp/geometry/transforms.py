@@ -17,6 +17,12 @@ def make_T(R: ArrayLike, t: ArrayLike) -> np.ndarray:
     return T
 
 
+def transform_points(T: ArrayLike, points: ArrayLike) -> np.ndarray:
+    """Points (N, 3) of frame b mapped into frame a by ``T = T_a_b`` (4, 4): ``R p + t``."""
+    T = np.asarray(T)  # no cast: the result has the dtype the operands give
+    return np.asarray(points) @ T[:3, :3].T + T[:3, 3]
+
+
 def invert_T(T: ArrayLike) -> np.ndarray:
     """Inverse of a rigid 4x4 transform (..., 4, 4): ``T_b_a`` from ``T_a_b``."""
     T = np.asarray(T, dtype=float)
@@ -48,12 +54,6 @@ def translation_error(T1: ArrayLike, T2: ArrayLike) -> np.ndarray | float:
 def pose_error(T1: ArrayLike, T2: ArrayLike) -> tuple[float, float]:
     """(rotation error [rad], translation error [m]) between two 4x4 poses."""
     return float(rotation_error(T1, T2)), float(translation_error(T1, T2))
-
-
-def rot_x(theta: float) -> np.ndarray:
-    """Rotation matrix (3, 3) about +x by theta [rad]."""
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
 def rot_z(theta: float) -> np.ndarray:

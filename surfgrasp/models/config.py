@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from surfgrasp.config.ranges import at_least, fraction, nonneg
+
 HYPER_MODES = ("full", "film", "lowrank")
 
 
@@ -16,11 +18,11 @@ HYPER_MODES = ("full", "film", "lowrank")
 class EncodingConfig:
     """Positional encoding of the SDF-Net input."""
 
-    n_freqs: int = 5
+    n_freqs: int = nonneg(5)
     """L: number of frequency bands 2^0 .. 2^(L-1) (release: 5)."""
-    window_start: float = 0.1
+    window_start: float = fraction(0.1)
     """Training progress at which band 0 starts to fade in (release: 0.1)."""
-    window_end: float = 0.5
+    window_end: float = fraction(0.5)
     """Training progress at which all bands are fully on (release: 0.5)."""
 
 
@@ -30,11 +32,11 @@ class HyperConfig:
 
     mode: str = "film"
     """One of "full" (release, ~53 M params at width 256), "film", "lowrank"."""
-    hidden: int = 256
+    hidden: int = at_least(1, 256)
     """Width of each predicting MLP's hidden layers (release: 256)."""
-    hidden_layers: int = 1
+    hidden_layers: int = nonneg(1)
     """Number of hidden layers of each predicting MLP (release: 1)."""
-    rank: int = 4
+    rank: int = at_least(1, 4)
     """k of the per-shape low-rank weight update ("lowrank" mode only)."""
 
 
@@ -42,11 +44,11 @@ class HyperConfig:
 class ModelConfig:
     """Size of the local-surface model. Defaults are the cheap "demo" size."""
 
-    code_dim: int = 64
+    code_dim: int = at_least(1, 64)
     """Shape-code size (release: 128)."""
-    hidden: int = 128
+    hidden: int = at_least(1, 128)
     """SDF-Net width (release: 256)."""
-    n_layers: int = 5
+    n_layers: int = at_least(2, 5)
     """Linear layers of the SDF-Net: in->h, (n-2) x h->h, h->1 (release: 5)."""
     encoding: EncodingConfig = field(default_factory=EncodingConfig)
     hyper: HyperConfig = field(default_factory=HyperConfig)

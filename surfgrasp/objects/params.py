@@ -9,11 +9,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from surfgrasp.config.ranges import at_least, fraction, nonneg, positive, ranged
+
 Range = list[float]  # [low, high]; lists, not tuples: OmegaConf tuples cannot be overridden
 
 
 def _range(low: float, high: float):
-    return field(default_factory=lambda: [low, high])
+    """A [low, high] range of positive values (lengths, fractions, exponents)."""
+    return ranged(factory=lambda: [low, high], gt=0, pair=True)
 
 
 def _options(*names: str):
@@ -24,22 +27,24 @@ def _options(*names: str):
 class GraspParams:
     """How expert grasps are placed on the generated geometry."""
 
-    handle_clearance_m: float = 0.007  # free space each side of the handle bar's width (the closing axis)
-    rim_clearance_m: float = 0.012  # free space each side of a rim wall
-    cylinder_clearance_m: float = 0.007  # smaller: bodies up to 6.6 cm must fit 8 cm
-    max_opening_m: float = 0.08  # Panda maximum finger opening
-    rim_depth_m: float = 0.01  # rim grasp origin below the rim top
-    cylinder_height_frac: float = 0.4  # side grasp height as a fraction of body height
-    side_reach_m: float = 0.03  # max depth of the origin past the near face: the palm front is 3.75 cm behind G
+    # free space each side of the handle bar's width (the closing axis)
+    handle_clearance_m: float = nonneg(0.007)
+    rim_clearance_m: float = nonneg(0.012)  # free space each side of a rim wall
+    cylinder_clearance_m: float = nonneg(0.007)  # smaller: bodies up to 6.6 cm must fit 8 cm
+    max_opening_m: float = positive(0.08)  # Panda maximum finger opening
+    rim_depth_m: float = nonneg(0.01)  # rim grasp origin below the rim top
+    cylinder_height_frac: float = fraction(0.4)  # side grasp height as a fraction of body height
+    # max depth of the origin past the near face: the palm front is 3.75 cm behind G
+    side_reach_m: float = nonneg(0.03)
 
 
 @dataclass
 class CollisionParams:
     """Resolution of the primitive-based convex collision parts."""
 
-    wall_sectors: int = 16  # wedges around a wall; chord error ~2% of the radius
-    wall_slabs: int = 4  # wedges along the wall height (follows curved profiles)
-    tube_segments: int = 12  # convex pieces along a swept handle / band
+    wall_sectors: int = at_least(3, 16)  # wedges around a wall; chord error ~2% of the radius
+    wall_slabs: int = at_least(1, 4)  # wedges along the wall height (follows curved profiles)
+    tube_segments: int = at_least(1, 12)  # convex pieces along a swept handle / band
 
 
 @dataclass
@@ -56,11 +61,12 @@ class MugParams:
     handle_shapes: list[str] = _options("round", "d", "square")
     handle_span_m: Range = _range(0.045, 0.068)  # vertical span of the handle centreline
     handle_center_frac: Range = _range(0.45, 0.58)  # handle mid-height / body height
-    handle_gap_m: Range = _range(0.032, 0.04)  # wall-to-bar hole: room for two human fingers (the Panda pinches the bar from outside)
+    # wall-to-bar hole: room for two human fingers (the Panda pinches the bar from outside)
+    handle_gap_m: Range = _range(0.032, 0.04)
     handle_thickness_m: Range = _range(0.007, 0.012)  # bar thickness along x (closing axis)
     handle_width_m: Range = _range(0.008, 0.016)  # bar width along y
-    angular_sections: int = 72
-    handle_path_points: int = 48
+    angular_sections: int = at_least(3, 72)
+    handle_path_points: int = at_least(2, 48)
 
 
 @dataclass
@@ -73,7 +79,7 @@ class BowlParams:
     profile_power: Range = _range(1.6, 2.4)  # r(z) ~ 1-(1-z/h)^p: vertical at the rim
     wall_thickness_m: Range = _range(0.004, 0.007)
     bottom_thickness_m: Range = _range(0.005, 0.009)
-    angular_sections: int = 72
+    angular_sections: int = at_least(3, 72)
 
 
 @dataclass
@@ -87,7 +93,7 @@ class BottleParams:
     shoulder_frac: Range = _range(0.55, 0.7)  # shoulder start height / total height
     neck_frac: Range = _range(0.12, 0.2)  # neck length / total height
     neck_radius_m: Range = _range(0.011, 0.016)
-    ring_points: int = 64
+    ring_points: int = at_least(3, 64)
 
 
 @dataclass
@@ -97,7 +103,7 @@ class CanParams:
     height_m: Range = _range(0.09, 0.16)
     radius_m: Range = _range(0.026, 0.033)  # up to a 6.6 cm soda can
     rim_height_m: Range = _range(0.002, 0.004)
-    angular_sections: int = 64
+    angular_sections: int = at_least(3, 64)
 
 
 @dataclass
@@ -121,7 +127,7 @@ class BagParams:
     handle_rise_m: Range = _range(0.06, 0.11)  # strap top above the body top
     handle_thickness_m: Range = _range(0.008, 0.014)  # along the closing axis (z at the top)
     handle_width_m: Range = _range(0.016, 0.03)  # along y
-    handle_path_points: int = 48
+    handle_path_points: int = at_least(2, 48)
 
 
 @dataclass
@@ -136,8 +142,8 @@ class HeadphonesParams:
     band_reach_m: Range = _range(0.08, 0.12)  # headband arc apex along +y
     band_thickness_m: Range = _range(0.008, 0.013)  # in the horizontal plane
     band_height_m: Range = _range(0.014, 0.024)  # vertical; band rests on the table
-    angular_sections: int = 64
-    band_path_points: int = 64
+    angular_sections: int = at_least(3, 64)
+    band_path_points: int = at_least(2, 64)
 
 
 @dataclass
@@ -150,7 +156,7 @@ class PrimCylinderParams:
 
     radius_m: Range = _range(0.01, 0.033)
     height_m: Range = _range(0.08, 0.25)
-    angular_sections: int = 64
+    angular_sections: int = at_least(3, 64)
 
 
 @dataclass

@@ -34,6 +34,7 @@ from surfgrasp.config.schema import AlignConfig
 from surfgrasp.eval.alignment import chamfer_seed, reconstruct_shape, shape_scores, summarise_repeats
 from surfgrasp.eval.chamfer import CHAMFER_DEFINITION
 from surfgrasp.eval.table1 import table1_markdown
+from surfgrasp.geometry.transforms import transform_points
 from surfgrasp.models.config import ModelConfig
 from surfgrasp.models.local_surface import new_model
 from surfgrasp.tracking.trace import PALETTE, TRACE_POINTS_PER_SHAPE
@@ -86,11 +87,6 @@ def random_perturbations(n: int, max_angle: float, max_trans: float, rng: np.ran
     return T
 
 
-def apply_T(T: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Points (N, 3) mapped by a 4x4 transform T."""
-    return points @ T[:3, :3].T + T[:3, 3]
-
-
 def norm_radius(samples) -> float:
     """The stored unit-sphere radius [m] (saved as a 0-d or 1-element array)."""
     return float(np.asarray(samples.norm_scale).reshape(-1)[0])
@@ -110,7 +106,7 @@ def perturbed_samples(ws: Workspace, name: str, T_D_N: np.ndarray, cap: int,
     keep = np.arange(len(sdf))
     if len(keep) > cap:
         keep = np.sort(rng.choice(keep, size=cap, replace=False))
-    return apply_T(T_D_N, points[keep]).astype(np.float32), sdf[keep].astype(np.float32), on_surface[keep]
+    return transform_points(T_D_N, points[keep]).astype(np.float32), sdf[keep].astype(np.float32), on_surface[keep]
 
 
 def canonical_mesh(ws: Workspace, name: str) -> trimesh.Trimesh:
@@ -176,7 +172,7 @@ class AlignMonitor:
                               f"{self.prefix}/align/trans_err_mean": float(errors[:, 1].mean())}, step=step)
         self.trace.step(step)
         for i, name in enumerate(self.aset.names):
-            self.trace.points(f"{self.entity}/aligned/{name}", apply_T(H[i], surface_cloud(self.aset, i)),
+            self.trace.points(f"{self.entity}/aligned/{name}", transform_points(H[i], surface_cloud(self.aset, i)),
                               shape_colors(i, TRACE_POINTS_PER_SHAPE), radius=0.006)
 
 

@@ -22,7 +22,7 @@ from tqdm import tqdm
 from surfgrasp import io
 from surfgrasp.artifacts import Workspace, load_scan, object_seed, read_grasp, read_index
 from surfgrasp.geometry.grasp import grasp_errors
-from surfgrasp.geometry.transforms import yaw_of, yaw_T
+from surfgrasp.geometry.transforms import transform_points, yaw_of, yaw_T
 from surfgrasp.report.paper import TABLE2, TABLE2_YAWS
 from surfgrasp.transfer.baselines import transfer_naive
 from surfgrasp.transfer.config import TransferConfig
@@ -40,7 +40,7 @@ def turned(points: np.ndarray, T_W_O: np.ndarray, yaw_rad: float) -> tuple[np.nd
     M[:3, 3] = o
     M = M @ yaw_T(yaw_rad - yaw_of(T_W_O))
     M[:3, 3] -= M[:3, :3] @ o
-    return points @ M[:3, :3].T + M[:3, 3], M @ T_W_O
+    return transform_points(M, points), M @ T_W_O
 
 
 def precision_objects(ws: Workspace, families: list[str], surface: str) -> list[str]:

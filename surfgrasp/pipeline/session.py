@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import sys
 import time
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -20,9 +21,9 @@ from omegaconf import OmegaConf
 
 from surfgrasp import io
 from surfgrasp.artifacts import Workspace, find_root
-from surfgrasp.config.compose import load_params
+from surfgrasp.config.compose import EXIT_BAD_CONFIG, ConfigError, load_params
 from surfgrasp.config.schema import Config
-from surfgrasp.tracking.mlflow_run import MlflowRun, NullRun, default_tracking_uri
+from surfgrasp.tracking.mlflow_run import MlflowRun, NullRun, default_tracking_uri, numeric_leaves
 from surfgrasp.tracking.trace import Trace
 
 log = logging.getLogger(__name__)
@@ -37,18 +38,6 @@ def select(cfg: Config, dotted: str) -> Any:
     if node is None:
         raise KeyError(f"config has no key '{dotted}'")
     return OmegaConf.to_container(node, resolve=True) if OmegaConf.is_config(node) else node
-
-
-def numeric_leaves(tree: Mapping[str, Any], prefix: str = "") -> dict[str, float]:
-    """Flatten a metrics tree to dotted keys, keeping numbers only (MLflow metrics)."""
-    out: dict[str, float] = {}
-    for key, value in tree.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, Mapping):
-            out.update(numeric_leaves(value, f"{name}."))
-        elif isinstance(value, (int, float)) and not isinstance(value, bool):
-            out[name] = float(value)
-    return out
 
 
 @dataclass
@@ -89,7 +78,11 @@ def stage_session(stage: str, param_keys: Sequence[str], trace_name: str | None 
     """Run one stage: params from params.yaml, an MLflow run, a trace; failures marked."""
     setup_logging()
     ws = Workspace.here()
-    cfg = load_params(ws.params_file)
+    try:
+        cfg = load_params(ws.params_file)
+    except (ConfigError, FileNotFoundError) as err:  # one line and exit 2, no traceback
+        print(f"stage {stage}: error: {err}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_CONFIG) from None
     run = open_run(cfg, stage)
     params = {key: select(cfg, key) for key in param_keys}
     run.log_params(params)

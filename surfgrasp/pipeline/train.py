@@ -28,7 +28,7 @@ from surfgrasp.artifacts import (
 )
 from surfgrasp.config.schema import SurfaceSpec
 from surfgrasp.geometry.grasp import grasp_errors, rigid_part, units_to_metres
-from surfgrasp.geometry.transforms import invert_T
+from surfgrasp.geometry.transforms import invert_T, transform_points
 from surfgrasp.models.config import ModelConfig
 from surfgrasp.models.io import save_model
 from surfgrasp.models.local_surface import LatentCodes, LocalSurfaceModel, new_model
@@ -67,7 +67,7 @@ def local_samples(ws: Workspace, name: str, T_D_O: np.ndarray, keep_m: float, ca
     points = np.concatenate([s.points, s.surface_points]).astype(np.float64)
     sdf = np.concatenate([s.sdf, np.zeros(len(s.surface_points), np.float32)])
     on_surface = np.concatenate([np.zeros(len(s.points), bool), np.ones(len(s.surface_points), bool)])
-    points_D = points @ T_D_O[:3, :3].T + T_D_O[:3, 3]
+    points_D = transform_points(T_D_O, points)
     keep = np.flatnonzero(np.linalg.norm(points_D, axis=1) <= keep_m)
     if len(keep) == 0:
         raise ValueError(f"{ws.sdf_file(name)}: no samples within {keep_m} m of the demonstration frame")
@@ -164,7 +164,7 @@ class TrainingMonitor:
         for i, name in enumerate(self.tset.names):
             surf = (data.on_surface[i] & data.valid[i]).numpy()
             pts_D = data.points[i].numpy()[surf][:TRACE_POINTS_PER_SHAPE] / self.mpu
-            pts_A = pts_D @ H[i][:3, :3].T + H[i][:3, 3]
+            pts_A = transform_points(H[i], pts_D)
             inside = np.linalg.norm(pts_A, axis=1) <= self.radius
             color = np.repeat(PALETTE[i % len(PALETTE)][None], int(inside.sum()), axis=0)
             self.trace.points(f"world/aligned/{name}/samples", pts_A[inside] * self.mpu, color, radius=0.0006)

@@ -12,6 +12,7 @@ import open3d as o3d
 import pybullet as p
 
 from surfgrasp.artifacts import Scan
+from surfgrasp.geometry.transforms import transform_points
 from surfgrasp.sim.config import ScanConfig, SimConfig
 from surfgrasp.sim.poses import inv
 from surfgrasp.sim.scene import Scene
@@ -110,7 +111,7 @@ def scan_body(scene: Scene, body: int, c: ScanConfig,
         if noisy:
             depth = add_depth_noise(depth, c, rng)
         pts = backproject(depth, seg == body, K)
-        clouds.append(pts @ T_W_Cam[:3, :3].T + T_W_Cam[:3, 3])
+        clouds.append(transform_points(T_W_Cam, pts))
     points = clean_cloud(np.concatenate(clouds), c)
     return Scan(points, np.repeat(K[None], len(poses), 0), poses,
                 (c.width_px, c.height_px), scene.pose(body))

@@ -90,13 +90,6 @@ class Hand:
         p.changeConstraint(gear, gearRatio=-1, erp=GEAR_ERP, maxForce=GEAR_MAX_FORCE_N,
                            physicsClientId=self.cid)
 
-    def set_target(self, T_W_G: np.ndarray) -> None:
-        """Move the constraint target (the hand follows within hand_max_force_n)."""
-        pos, orn = to_pb(T_W_G @ inv(T_H_G))
-        p.changeConstraint(self.constraint, pos, orn, maxForce=self.scene.cfg.hand_max_force_n,
-                           physicsClientId=self.cid)
-        self.T_W_G = np.array(T_W_G, dtype=float)
-
     def move_linear(self, T_W_G_goal: np.ndarray, speed_mps: float, until=None) -> int:
         """Move the target along a straight line to T_W_G_goal (orientation kept) at
         speed_mps, one step per target update; until(step) -> True stops early.

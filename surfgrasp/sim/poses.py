@@ -11,13 +11,6 @@ def trans(x: float, y: float, z: float) -> np.ndarray:
     return T
 
 
-def rot_z(angle_rad: float) -> np.ndarray:
-    """Rotation about +z by angle_rad as a 4x4 matrix."""
-    T = np.eye(4)
-    T[:3, :3] = Rotation.from_rotvec([0.0, 0.0, angle_rad]).as_matrix()
-    return T
-
-
 def from_pb(pos, orn_xyzw) -> np.ndarray:
     """PyBullet (position, xyzw quaternion) -> 4x4 matrix T_parent_child."""
     T = np.eye(4)

@@ -17,8 +17,9 @@ import pybullet as p
 import trimesh
 from scipy.spatial.transform import Rotation
 
+from surfgrasp.geometry.transforms import yaw_T
 from surfgrasp.sim.config import SimConfig
-from surfgrasp.sim.poses import from_pb, inv, rot_z, to_pb, trans
+from surfgrasp.sim.poses import from_pb, inv, to_pb, trans
 
 
 @dataclass
@@ -206,7 +207,7 @@ class Scene:
         xy = np.zeros(2)
         if c.placement_jitter_m > 0 and rng is not None:
             xy = rng.normal(0.0, c.placement_jitter_m, 2)
-        T = trans(xy[0], xy[1], c.table_height_m + c.drop_height_m) @ rot_z(yaw_rad)
+        T = trans(xy[0], xy[1], c.table_height_m + c.drop_height_m) @ yaw_T(yaw_rad)
         body = self.load_object(obj, T)
         self.settle(body)
         return body

@@ -29,10 +29,16 @@ from omegaconf import DictConfig, OmegaConf
 from surfgrasp import io
 from surfgrasp.config.compose import to_yaml, validate
 from surfgrasp.config.schema import Config
-from surfgrasp.pipeline.session import numeric_leaves
 from surfgrasp.sweep.config import SweepSettings, sweep_settings
 from surfgrasp.sweep.workspace import dvc_cache_dir, make_job_project
-from surfgrasp.tracking.mlflow_run import GROUP_ENV, PARENT_ENV, default_tracking_uri, ensure_experiment, git_commit
+from surfgrasp.tracking.mlflow_run import (
+    GROUP_ENV,
+    PARENT_ENV,
+    default_tracking_uri,
+    ensure_experiment,
+    git_commit,
+    numeric_leaves,
+)
 
 log = logging.getLogger(__name__)
 

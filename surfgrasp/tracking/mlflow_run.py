@@ -38,17 +38,28 @@ def default_tracking_uri(root: Path, configured: str) -> str:
     return f"sqlite:///{(root / 'mlflow.db').resolve()}"
 
 
-def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, str]:
-    """Dotted keys for nested mappings; lists and scalars become their JSON text."""
-    flat: dict[str, str] = {}
+def leaves(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """The leaves of nested mappings under dotted keys (``prefix`` before each)."""
+    flat: dict[str, Any] = {}
     for key, value in tree.items():
         name = f"{prefix}{key}"
         if isinstance(value, Mapping):
-            flat.update(flatten(value, f"{name}."))
+            flat.update(leaves(value, f"{name}."))
         else:
-            text = value if isinstance(value, str) else json.dumps(value)
-            flat[name] = text[:_PARAM_VALUE_MAX]
+            flat[name] = value
     return flat
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, str]:
+    """MLflow params: dotted keys; lists and scalars become their JSON text."""
+    return {name: (value if isinstance(value, str) else json.dumps(value))[:_PARAM_VALUE_MAX]
+            for name, value in leaves(tree, prefix).items()}
+
+
+def numeric_leaves(tree: Mapping[str, Any], prefix: str = "") -> dict[str, float]:
+    """MLflow metrics: dotted keys, numbers only."""
+    return {name: float(value) for name, value in leaves(tree, prefix).items()
+            if isinstance(value, (int, float)) and not isinstance(value, bool)}
 
 
 def params_hash(params: Mapping[str, Any]) -> str:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from surfgrasp.geometry.transforms import transform_points
 from surfgrasp.training.sampling import LocalSurfaceData
 
 TORUS_R, TUBE_R = 0.35, 0.1
@@ -67,7 +68,7 @@ def sample_shapes(T_D_canon: np.ndarray, n: int, seed: int = 0) -> LocalSurfaceD
     P, D, O = [], [], []
     for T in T_D_canon:
         p, d, o = sample_canonical(n, rng)
-        P.append(p @ T[:3, :3].T + T[:3, 3])
+        P.append(transform_points(T, p))
         D.append(d)
         O.append(o)
     return LocalSurfaceData(torch.tensor(np.stack(P), dtype=torch.float32),

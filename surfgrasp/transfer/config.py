@@ -12,6 +12,8 @@ from typing import Optional
 
 from omegaconf import MISSING
 
+from surfgrasp.config.ranges import at_least, finite, fraction, nonneg, positive, ranged
+
 from surfgrasp.training.config import FitConfig
 
 
@@ -19,20 +21,21 @@ from surfgrasp.training.config import FitConfig
 class OpeningConfig:
     """How wide the hand opens before the approach (metres)."""
 
-    surfaces: list[str] = field(default_factory=lambda: ["cylinder"])  # opened by the cloud; others keep their own
-    clearance_m: float = 0.007  # free space each side of the material, as the expert grasps
-    finger_half_width_m: float = 0.011  # the Panda pad is 2.2 cm wide along x of G
-    finger_reach_m: float = 0.05  # how far before the pads (along -z of G) the fingers sweep
-    pad_half_length_m: float = 0.009  # the pad spans +-9 mm along z of G around the origin
-    min_opening_m: float = 0.01  # never open less than this
+    # opened by the cloud; others keep their own
+    surfaces: list[str] = field(default_factory=lambda: ["cylinder"])
+    clearance_m: float = nonneg(0.007)  # free space each side of the material, as the expert grasps
+    finger_half_width_m: float = positive(0.011)  # the Panda pad is 2.2 cm wide along x of G
+    finger_reach_m: float = nonneg(0.05)  # how far before the pads (along -z of G) the fingers sweep
+    pad_half_length_m: float = nonneg(0.009)  # the pad spans +-9 mm along z of G around the origin
+    min_opening_m: float = nonneg(0.01)  # never open less than this
 
 
 @dataclass
 class RowFit:
     """A Table 3 row's own fitting settings; None keeps ``transfer.fit``'s value."""
 
-    sphere_radius: Optional[float] = None  # a smaller sphere fits only the surface near the grasp
-    prune_keep: Optional[int] = None  # candidates kept after successive halving
+    sphere_radius: Optional[float] = positive(None)  # a smaller sphere fits only the surface near the grasp
+    prune_keep: Optional[int] = at_least(1, None)  # candidates kept after successive halving
 
 
 @dataclass
@@ -50,20 +53,23 @@ class RowSpec:
 class CandidateConfig:
     """Candidate frames around the object from the demonstrated object-level grasp location."""
 
-    pattern: str = "ring"  # "ring", "radial", "side" or "top" (surfgrasp/transfer/candidates.py explains each)
-    surface_band_m: float = 0.01  # "side"/"radial": radius of a line that meets material; "top": depth of the top band
-    count: int = 12  # candidates on the ring (paper: 12)
-    yaw_step_deg: float = 30.0  # yaw between neighbours (paper: 30 deg)
-    yaw_offset_deg: float = 0.0  # yaw of the first candidate relative to the world's +x
+    # "ring", "radial", "side" or "top" (surfgrasp/transfer/candidates.py explains each)
+    pattern: str = "ring"
+    # "side"/"radial": radius of a line that meets material; "top": depth of the top band
+    surface_band_m: float = positive(0.01)
+    count: int = at_least(1, 12)  # candidates on the ring (paper: 12)
+    yaw_step_deg: float = finite(30.0)  # yaw between neighbours (paper: 30 deg)
+    yaw_offset_deg: float = finite(0.0)  # yaw of the first candidate relative to the world's +x
     scale_by_size: bool = True  # scale the demo's height and radial offset by cloud size / anchor size
-    size_quantile: float = 0.95  # radial size = this quantile of horizontal distances from the centroid
+    # radial size = this quantile of horizontal distances from the centroid
+    size_quantile: float = fraction(0.95)
 
 
 @dataclass
 class NocsConfig:
     """NOCS baseline: the cloud normalised into the unit cube, given the canonical pose."""
 
-    yaw_errors_deg: list[float] = field(default_factory=lambda: [0.0, 20.0, 40.0, 60.0, 80.0])
+    yaw_errors_deg: list[float] = ranged(factory=lambda: [0.0, 20.0, 40.0, 60.0, 80.0], ge=0, le=180)
 
 
 @dataclass
@@ -72,24 +78,24 @@ class PrecisionConfig:
 
     surface: str = "handle"
     families: list[str] = field(default_factory=lambda: ["mug"])
-    yaws_deg: list[float] = field(default_factory=lambda: [0.0, 10.0, 20.0, 30.0, 40.0])
-    timing_counts: list[int] = field(default_factory=lambda: [8, 12])  # candidate counts timed
-    pos_norm_cm: float = 0.0  # position error that counts as 1 when normalising (0: table max)
-    rot_norm_deg: float = 0.0  # orientation error that counts as 1 (0: table max)
+    yaws_deg: list[float] = finite(factory=lambda: [0.0, 10.0, 20.0, 30.0, 40.0])
+    timing_counts: list[int] = at_least(1, factory=lambda: [8, 12])  # candidate counts timed
+    pos_norm_cm: float = nonneg(0.0)  # position error that counts as 1 when normalising (0: table max)
+    rot_norm_deg: float = nonneg(0.0)  # orientation error that counts as 1 (0: table max)
 
 
 @dataclass
 class TransferConfig:
     """Grasp transfer: candidates, batched fitting, acceptance, the baselines."""
 
-    seed: int = MISSING
+    seed: int = nonneg()
     candidates: CandidateConfig = field(default_factory=CandidateConfig)
     fit: FitConfig = field(default_factory=FitConfig)
-    max_fit_error: float = 0.05  # best candidate's fit error (model units) above this: no grasp
-    max_opening_m: float = 0.08  # the Panda hand opens at most 8 cm
-    max_points: int = 200_000  # clouds larger than this are rejected (the CLI's --max-points)
-    trace_snapshots: int = 5  # optimisation snapshots per object drawn into the trace
-    trace_surface_points: int = 600  # model-surface points per drawn candidate
+    max_fit_error: float = positive(0.05)  # best candidate's fit error (model units) above this: no grasp
+    max_opening_m: float = positive(0.08)  # the Panda hand opens at most 8 cm
+    max_points: int = at_least(1, 200_000)  # clouds larger than this are rejected (the CLI's --max-points)
+    trace_snapshots: int = nonneg(5)  # optimisation snapshots per object drawn into the trace
+    trace_surface_points: int = nonneg(600)  # model-surface points per drawn candidate
     rows: dict[str, RowSpec] = field(default_factory=dict)
     opening: OpeningConfig = field(default_factory=OpeningConfig)
     nocs: NocsConfig = field(default_factory=NocsConfig)

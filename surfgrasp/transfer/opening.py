@@ -18,7 +18,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from surfgrasp.geometry.transforms import invert_T
+from surfgrasp.geometry.transforms import invert_T, transform_points
 from surfgrasp.transfer.config import OpeningConfig
 from surfgrasp.transfer.result import GraspResult
 
@@ -27,7 +27,7 @@ def cloud_opening(cloud_W: np.ndarray, T_W_G: np.ndarray, cfg: OpeningConfig, ma
     """Opening [m] (at most ``max_opening_m``) that clears the cloud's material between the
     fingers; None when the slab between the fingers holds no point (closing on air)."""
     T_G_W = invert_T(T_W_G)
-    p = cloud_W @ T_G_W[:3, :3].T + T_G_W[:3, 3]
+    p = transform_points(T_G_W, cloud_W)
     half_span = max_opening_m / 2
     slab = ((np.abs(p[:, 0]) <= cfg.finger_half_width_m) & (p[:, 2] >= -cfg.finger_reach_m)
             & (p[:, 2] <= cfg.pad_half_length_m) & (np.abs(p[:, 1]) <= half_span))

@@ -6,6 +6,7 @@ import numpy as np
 import torch
 
 from surfgrasp.geometry.grasp import units_to_metres
+from surfgrasp.geometry.transforms import transform_points
 from surfgrasp.transfer.surface_model import SurfaceModel
 
 SURFACE_BAND_UNITS = 0.02  # |sdf| below this counts as on the model's surface
@@ -43,6 +44,6 @@ class FitTracer:
                     self.drawn.discard(k)
                 continue
             T_W_A = self.T_W_C[k] @ units_to_metres(np.linalg.inv(H_A_C[k].double().numpy()), mpu)
-            P = self.pts * mpu @ T_W_A[:3, :3].T + T_W_A[:3, 3]
+            P = transform_points(T_W_A, self.pts * mpu)
             self.trace.points(name, P, radius=0.0008)
             self.drawn.add(k)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from surfgrasp.geometry.transforms import invert_T, rotation_error, translation_error
+from surfgrasp.geometry.transforms import invert_T, rotation_error, transform_points, translation_error
 from surfgrasp.models.config import HyperConfig, ModelConfig
 from surfgrasp.models.local_surface import LocalSurfaceModel
 from surfgrasp.training.config import FitConfig, LossWeights, TrainConfig
@@ -47,7 +47,7 @@ def test_training_recovers_perturbations(trained):
 
 def _cloud(T_C0_A, seed=5):
     pts = surface_points(2000, np.random.default_rng(seed), extent=0.9)
-    return pts @ T_C0_A[:3, :3].T + T_C0_A[:3, 3]
+    return transform_points(T_C0_A, pts)
 
 
 def test_fitting_recovers_rigid_transform(trained):

@@ -6,7 +6,8 @@ import torch
 from scipy.spatial.transform import Rotation
 
 from surfgrasp.geometry.se3 import se3_exp, se3_log, so3_exp, so3_log, transform_points
-from surfgrasp.geometry.transforms import invert_T, make_T, pose_error, rot_z, rotation_error, yaw_T
+from surfgrasp.geometry import transforms as tf
+from surfgrasp.geometry.transforms import invert_T, make_T, pose_error, rot_z, rotation_error, yaw_T, yaw_of
 
 
 def _twists(n: int, max_angle: float, dtype=torch.float64, seed: int = 0) -> torch.Tensor:
@@ -91,3 +92,20 @@ def test_transform_points_and_numpy_helpers():
     assert pose_error(T, T) == pytest.approx((0.0, 0.0), abs=1e-7)
     assert rotation_error(yaw_T(0.3), np.eye(4)) == pytest.approx(0.3)
     assert np.allclose(rot_z(np.pi / 2) @ [1, 0, 0], [0, 1, 0])
+
+
+def test_numpy_transform_points_matches_torch_and_inverts():
+    R = Rotation.from_rotvec([0.4, -0.2, 0.9]).as_matrix()
+    T = make_T(R, [0.1, -0.3, 0.05])
+    X = np.random.default_rng(1).normal(size=(9, 3))
+    Y = tf.transform_points(T, X)
+    assert np.allclose(Y, transform_points(torch.tensor(T)[None], torch.tensor(X)[None])[0].numpy())
+    assert np.allclose(tf.transform_points(invert_T(T), Y), X)
+    assert tf.transform_points(T, X.astype(np.float32)).dtype == np.float64  # no silent downcast
+
+
+def test_yaw_of_reads_back_yaw_T():
+    for yaw in (-2.5, 0.0, 0.7, 3.0):
+        T = make_T(np.eye(3), [0.2, 0.1, 0.0]) @ yaw_T(yaw)
+        assert yaw_of(T) == pytest.approx(yaw)
+
