@@ -305,3 +305,13 @@ def test_stage_deps_name_only_modules_it_imports(stage, script, deps):
     reached = {_rel(p) for p in closure(script)}
     stale = [d for d in deps if d.startswith("surfgrasp") and not any(_covered(r, [d]) for r in reached)]
     assert not stale, f"stage {stage}: dvc.yaml deps it does not import: {stale}"
+
+
+def test_pipeline_modules_do_not_import_each_other():
+    """Stage modules share code through the package (artifacts.py for stage outputs), so
+    editing one stage's module reruns that stage only."""
+    pipeline = SRC / "pipeline"
+    allowed = {pipeline / "__init__.py", pipeline / "session.py"}
+    for module in sorted(pipeline.glob("*.py")):
+        others = {p for p in imports_of(module) if p.parent == pipeline and p not in allowed}
+        assert not others, f"{_rel(module)} imports {sorted(_rel(p) for p in others)}"
