@@ -38,7 +38,8 @@ def test_object_files_and_records_round_trip(tmp_path):
     assert ws.mesh_file("mug_000") == tmp_path / "data/meshes/mug_000/mesh.obj"
     part = art.collision_part_file(ws.object_dir("a"), 3)
     assert part == tmp_path / "data/meshes/a/collision/part_003.obj"
-    entries = [{"name": "a", "family": "mug", "split": "test", "seed": 1, "source": "procedural", "grasps": []}]
+    entries = [{"name": "a", "family": "mug", "split": "test", "seed": 1, "source": "procedural",
+                "grasps": []}]
     art.write_index(ws.meshes_dir, entries)
     assert art.read_index(ws) == entries
     grasp = art.GraspSpec(np.eye(4), 0.031)
