@@ -585,5 +585,9 @@ tracking:
   tracking_uri: ''
   experiment: surfgrasp
   rerun: true
+inputs:
+  max_mesh_faces: 300000
+  min_object_size_m: 0.02
+  max_object_size_m: 0.8
 seed: 0
 device: cpu

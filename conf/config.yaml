@@ -10,6 +10,7 @@ defaults:
   - evaluate: default
   - report: default
   - tracking: default
+  - inputs: default
   - _self_
   - experiment: demo
 

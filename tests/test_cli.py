@@ -36,6 +36,28 @@ def cloud_file(tmp_path):
     return path
 
 
+@pytest.fixture
+def lenient_project(tmp_path, monkeypatch, root):
+    """A project (found through DVC_ROOT) whose params.yaml accepts any fit error."""
+    from omegaconf import OmegaConf
+
+    proj = tmp_path / "lenient"
+    proj.mkdir()
+    for marker in ("dvc.yaml", "pyproject.toml"):
+        (proj / marker).write_text((root / marker).read_text())
+    cfg = OmegaConf.load(root / "params.yaml")
+    cfg.transfer.max_fit_error = 1e9
+    (proj / "params.yaml").write_text(OmegaConf.to_yaml(cfg))
+    monkeypatch.setenv("DVC_ROOT", str(proj))
+    return proj
+
+
+def max_fit_error():
+    from surfgrasp.cli.common import project_config
+
+    return project_config().transfer.max_fit_error
+
+
 def run(capsys, *args):
     code = main(["transfer", "--steps", "5", *map(str, args)])
     out = capsys.readouterr()
@@ -45,13 +67,19 @@ def run(capsys, *args):
 def test_success_prints_and_writes_the_grasp_json(capsys, models, cloud_file, tmp_path):
     out_file = tmp_path / "grasp.json"
     code, out, _ = run(capsys, "--cloud", cloud_file, "--surface", "handle", "--models", models, "--out", out_file)
-    assert code in (0, 1)  # 1: the fit is above the acceptance threshold (untrained model)
     data = json.loads(out)
+    # The model is untrained: its fit error is above the threshold, so the grasp is rejected (exit 1).
+    assert data["fit_error"] > max_fit_error() and data["accepted"] is False and code == 1
     assert data == json.loads(out_file.read_text())
     assert set(data) >= {"T_world_grasp", "T_world_pregrasp", "opening_m", "fit_error", "surface", "time_s"}
     T, P = np.array(data["T_world_grasp"]), np.array(data["T_world_pregrasp"])
     assert T.shape == (4, 4) and np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-6)
     assert np.allclose(P[:3, 2], T[:3, 2]) and np.linalg.norm(P[:3, 3] - T[:3, 3]) > 0.01  # backed off along z
+
+
+def test_accepted_grasp_exits_0(capsys, models, cloud_file, lenient_project):
+    code, out, _ = run(capsys, "--cloud", cloud_file, "--surface", "handle", "--models", models)
+    assert json.loads(out)["accepted"] is True and code == 0
 
 
 def _npy(tmp_path, arr, name="c.npy"):
@@ -94,15 +122,15 @@ def test_unknown_surface(capsys, cloud_file, models):
 
 def test_auto_uses_the_models_that_exist(capsys, cloud_file, models):
     code, out, _ = run(capsys, "--cloud", cloud_file, "--surface", "auto", "--models", models)
-    assert code in (0, 1) and json.loads(out)["surface"] == "handle"
+    assert code == 1 and json.loads(out)["surface"] == "handle"  # untrained: rejected
 
 
 def test_row_settings_and_surface(capsys, cloud_file, models):
     """--row takes a Table 3 row's pattern, fit settings and (with auto) its surface from the
     project's params.yaml; an unknown row is named."""
-    from surfgrasp.cli import _project_config, with_row
+    from surfgrasp.cli.common import project_config, with_row
 
-    _, tcfg, _, _ = _project_config()
+    tcfg = project_config().transfer
     rc, surface = with_row(tcfg, "headphones-rim", "auto")
     spec = tcfg.rows["headphones-rim"]
     assert surface == "rim" and rc.candidates.pattern == spec.pattern
@@ -114,4 +142,4 @@ def test_row_settings_and_surface(capsys, cloud_file, models):
     code, _, err = run(capsys, "--cloud", cloud_file, "--row", "mugs-rim", "--models", models)
     assert code == 2 and "no trained surface model" in err  # the row's surface, rim, is not in `models`
     code, out, _ = run(capsys, "--cloud", cloud_file, "--row", "mugs-handle", "--models", models)
-    assert code in (0, 1) and json.loads(out)["surface"] == "handle"
+    assert code == 1 and json.loads(out)["surface"] == "handle"  # untrained: rejected

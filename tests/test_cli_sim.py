@@ -32,7 +32,7 @@ def test_lift_of_the_expert_handle_grasp_succeeds_and_a_grasp_beside_fails(mug, 
     beside = grasp.T_obj_grasp.copy()
     beside[:3, 3] += [0.0, 0.1, 0.0]
     bad = write_grasp(tmp_path / "bad.json", beside, grasp.opening_m)
-    assert main(["lift", "--mesh", str(path), "--grasp", str(bad)]) == 0
+    assert main(["lift", "--mesh", str(path), "--grasp", str(bad)]) == 1  # exit status 1: a failed lift
     assert json.loads(capsys.readouterr().out)["success"] is False
 
 

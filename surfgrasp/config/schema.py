@@ -12,6 +12,7 @@ from typing import Optional
 
 from omegaconf import MISSING
 
+from surfgrasp.config.inputs import InputLimits
 from surfgrasp.models.local_surface import ModelConfig
 from surfgrasp.objects.params import FamilyParams
 from surfgrasp.training.local_trainer import TrainConfig
@@ -194,3 +195,4 @@ class Config:
     evaluate: EvaluateConfig = MISSING
     report: ReportConfig = MISSING
     tracking: TrackingConfig = MISSING
+    inputs: InputLimits = MISSING  # the CLI's limits on mesh and cloud files

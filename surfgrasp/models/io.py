@@ -13,6 +13,7 @@ import os
 from pathlib import Path
 
 import torch
+from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
 from surfgrasp.models.encoding import EncodingConfig
@@ -21,6 +22,17 @@ from surfgrasp.models.local_surface import LatentCodes, LocalSurfaceModel, Model
 
 MODEL_FILE, CONFIG_FILE = "model.safetensors", "config.json"
 CODES_FILE, CODES_META_FILE = "codes.safetensors", "codes.json"
+
+
+class ModelFileError(ValueError):
+    """A model file that exists but cannot be used (corrupt, truncated, wrong shapes); the
+    message names the file."""
+
+
+def _one_line(err: BaseException) -> str:
+    """The first line of an error message (torch's state-dict errors span many lines)."""
+    lines = [ln.strip().rstrip(":") for ln in str(err).splitlines() if ln.strip()]
+    return ": ".join(lines[:2]) if lines else type(err).__name__
 
 
 def atomic_save_tensors(tensors: dict[str, torch.Tensor], path: Path, meta: dict[str, str] | None = None) -> None:
@@ -60,11 +72,30 @@ def save_model(directory: str | Path, model: LocalSurfaceModel, codes: LatentCod
 
 
 def load_model(directory: str | Path, device: str | torch.device = "cpu") -> LocalSurfaceModel:
-    """Load a model saved by :func:`save_model`; predictions are identical."""
+    """Load a model saved by :func:`save_model`; predictions are identical.
+
+    Raises ModelFileError naming the file for a config.json that does not describe a model,
+    an unreadable or truncated model.safetensors, weights whose shapes do not match the
+    config, or non-finite weights.
+    """
     d = Path(directory)
-    cfg = config_from_dict(json.loads((d / CONFIG_FILE).read_text()))
-    model = LocalSurfaceModel(cfg)
-    model.load_state_dict(load_file(str(d / MODEL_FILE)))
+    cfg_path, weights_path = d / CONFIG_FILE, d / MODEL_FILE
+    try:
+        cfg = config_from_dict(json.loads(cfg_path.read_text()))
+        model = LocalSurfaceModel(cfg)
+    except (ValueError, TypeError, KeyError, AttributeError, RuntimeError) as err:  # JSON, fields, sizes
+        raise ModelFileError(f"{cfg_path}: not a usable model config ({_one_line(err)})") from err
+    try:
+        state = load_file(str(weights_path))
+    except (SafetensorError, OSError, ValueError) as err:
+        raise ModelFileError(f"{weights_path}: unreadable or truncated safetensors file ({_one_line(err)})") from err
+    bad = [k for k, v in state.items() if v.is_floating_point() and not bool(torch.isfinite(v).all())]
+    if bad:
+        raise ModelFileError(f"{weights_path}: tensor '{bad[0]}' holds NaN or infinite weights")
+    try:
+        model.load_state_dict(state)
+    except RuntimeError as err:  # missing / unexpected keys, size mismatches
+        raise ModelFileError(f"{weights_path} does not match {cfg_path} ({_one_line(err)})") from err
     return model.to(device)
 
 

@@ -6,6 +6,7 @@ All clouds are (N, 3) in the world frame W, metres, z up (the table is horizonta
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,13 +38,13 @@ def cloud_features(points: np.ndarray, quantile: float = 0.95) -> CloudFeatures:
 def check_cloud(points: np.ndarray, max_points: int, source: str = "cloud") -> np.ndarray:
     """(N, 3) float64 copy of a usable cloud, or CloudError saying what is wrong."""
     pts = np.asarray(points)
+    if pts.dtype.kind not in "iuf":  # strings, objects, complex or bools are not coordinates
+        raise CloudError(f"{source}: expected real-valued coordinates, got dtype {pts.dtype}")
     if pts.ndim != 2 or pts.shape[1] != 3:
         raise CloudError(f"{source}: expected an (N, 3) array of points, got shape {pts.shape}")
     if len(pts) == 0:
         raise CloudError(f"{source}: the point cloud is empty")
-    if len(pts) > max_points:
-        raise CloudError(f"{source}: {len(pts):,} points exceed the limit of {max_points:,} "
-                         "(downsample the cloud, e.g. a 3 mm voxel grid, or raise --max-points)")
+    _check_count(source, len(pts), max_points)
     if not np.all(np.isfinite(pts)):
         bad = int((~np.isfinite(pts).all(1)).sum())
         raise CloudError(f"{source}: {bad} points are NaN or infinite")
@@ -52,14 +53,22 @@ def check_cloud(points: np.ndarray, max_points: int, source: str = "cloud") -> n
     return pts.astype(np.float64)
 
 
-def read_cloud(path: Path) -> np.ndarray:
-    """Points (N, 3) from a PLY, PCD (open3d) or NPY file (metres, world frame)."""
+def read_cloud(path: Path, max_points: int | None = None) -> np.ndarray:
+    """Points (N, 3) from a PLY, PCD (open3d) or NPY file (metres, world frame).
+
+    With ``max_points``, a file whose header announces more points is refused before its
+    points are read, so an oversized file never fills the memory.
+    """
     path = Path(path)
     if not path.is_file():
         raise CloudError(f"{path}: no such file")
+    if not os.access(path, os.R_OK):
+        raise CloudError(f"{path}: file is not readable (permission denied)")
     suffix = path.suffix.lower()
     if suffix == ".npy":
         try:
+            header = np.load(path, mmap_mode="r", allow_pickle=False)  # reads the header only
+            _check_count(path, len(header) if header.ndim else 0, max_points)
             return np.load(path, allow_pickle=False)
         except (ValueError, OSError) as err:
             raise CloudError(f"{path}: not a readable .npy array ({err})") from err
@@ -69,8 +78,34 @@ def read_cloud(path: Path) -> np.ndarray:
         # open3d returns an empty cloud (and prints to stdout) on junk: check the header first.
         if not _looks_like(path, suffix):
             raise CloudError(f"{path}: not a readable {suffix[1:].upper()} point cloud")
+        _check_count(path, _header_count(path, suffix), max_points)
         return np.asarray(o3d.io.read_point_cloud(str(path)).points)
     raise CloudError(f"{path}: unsupported point-cloud format '{suffix}' (use .ply, .pcd or .npy)")
+
+
+def _check_count(source: str | Path, count: int | None, max_points: int | None) -> None:
+    if max_points is not None and count is not None and count > max_points:
+        raise CloudError(f"{source}: {count:,} points exceed the limit of {max_points:,} "
+                         "(downsample the cloud, e.g. a 3 mm voxel grid, or raise --max-points)")
+
+
+def _header_count(path: Path, suffix: str) -> int | None:
+    """The point count a PLY ('element vertex N') or PCD ('POINTS N') header announces."""
+    key = b"element vertex" if suffix == ".ply" else b"points"
+    with open(path, "rb") as f:
+        for _ in range(64):  # headers are short; stop at the data
+            line = f.readline()
+            if not line:
+                break
+            words = line.strip().lower()
+            if words.startswith(key):
+                try:
+                    return int(words[len(key):].split()[0])
+                except (ValueError, IndexError):
+                    return None
+            if words.startswith((b"end_header", b"data")):
+                break
+    return None
 
 
 def _looks_like(path: Path, suffix: str) -> bool:

@@ -8,12 +8,13 @@ from pathlib import Path
 import numpy as np
 
 from surfgrasp import io
-from surfgrasp.models.io import load_model
+from surfgrasp.models.io import ModelFileError, load_model
 from surfgrasp.models.local_surface import LocalSurfaceModel
 from surfgrasp.transfer.cloud import CloudFeatures, cloud_features
 
 SURFACES = ("handle", "rim", "cylinder")
 ANCHOR_SURFACE_SAMPLES = 20000  # area-weighted anchor surface points for its features
+DEMO_FIELDS = ("surface", "anchor", "T_obj_demo", "T_A_G", "opening_m", "metres_per_unit")
 
 
 class ModelMissingError(FileNotFoundError):
@@ -36,6 +37,34 @@ class SurfaceModel:
     anchor_points: np.ndarray | None  # (n, 3) anchor surface points in O (NOCS's representative)
 
 
+def read_demo(path: Path) -> dict:
+    """demo.json of a model directory, checked: ModelFileError names the file and the field."""
+    try:
+        demo = io.read_json(path)
+    except (ValueError, UnicodeDecodeError) as err:
+        raise ModelFileError(f"{path}: not valid JSON ({err})" if path.name not in str(err) else str(err)) from err
+    if not isinstance(demo, dict):
+        raise ModelFileError(f"{path}: expected a JSON object, got {type(demo).__name__}")
+    missing = [k for k in DEMO_FIELDS if k not in demo]
+    if missing:
+        raise ModelFileError(f"{path}: missing field(s) {', '.join(missing)}")
+    for key in ("T_obj_demo", "T_A_G"):
+        try:
+            T = np.asarray(demo[key], dtype=float)
+        except (TypeError, ValueError):
+            T = np.empty(0)
+        if T.shape != (4, 4) or not np.isfinite(T).all():
+            raise ModelFileError(f"{path}: '{key}' must be a finite 4x4 matrix")
+    for key in ("opening_m", "metres_per_unit"):
+        value = demo[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < float("inf"):
+            raise ModelFileError(f"{path}: '{key}' must be a finite number > 0, got {value!r}")
+    for key in ("surface", "anchor"):
+        if not isinstance(demo[key], str):
+            raise ModelFileError(f"{path}: '{key}' must be a string, got {demo[key]!r}")
+    return demo
+
+
 def load_surface_model(directory: Path, anchor_mesh: Path | None = None, device: str = "cpu",
                        quantile: float = 0.95) -> SurfaceModel:
     """Load ``artifacts/models/<surface>``; ``anchor_mesh`` (the anchor's mesh.obj, optional)
@@ -45,7 +74,7 @@ def load_surface_model(directory: Path, anchor_mesh: Path | None = None, device:
         if not (directory / name).is_file():
             raise ModelMissingError(f"{directory}: no trained surface model ({name} missing); "
                                     "train it with `python stages/train.py <surface>`")
-    demo = io.read_json(directory / "demo.json")
+    demo = read_demo(directory / "demo.json")
     feats, pts = None, None
     if anchor_mesh is not None and Path(anchor_mesh).is_file():
         import trimesh

@@ -9,99 +9,96 @@ at the table origin), so the JSON `transfer --mesh` writes is a valid `--grasp`.
 
 from __future__ import annotations
 
+import argparse
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from surfgrasp.cli import (SUBCOMMANDS, CliError, _load_models, _project_config, _surfaces, add_row_option,
-                           load_user_mesh, with_row)
+from surfgrasp.cli.common import (ExitCode, add_row_option, check_models_dir, check_output, device_arg,
+                                  finite_float, int_in, load_models, project_config, scale_arg, seed_arg, surface_arg,
+                                  surfaces_for, with_row)
+from surfgrasp.cli.inputs import check_mesh, check_scan, load_mesh_file, read_grasp
 
 
-def _read_grasp(path: Path) -> tuple[np.ndarray, float]:
-    if not path.is_file():
-        raise CliError(f"{path}: no such grasp file")
-    try:
-        data = json.loads(path.read_text())
-        T = np.asarray(data["T_world_grasp"], dtype=float)
-        opening = float(data["opening_m"])
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as err:
-        raise CliError(f"{path}: not a grasp JSON with T_world_grasp (4x4) and opening_m ({err})") from err
-    if T.shape != (4, 4) or not np.isfinite(T).all():
-        raise CliError(f"{path}: T_world_grasp must be a finite 4x4 matrix, got shape {T.shape}")
-    return T, opening
-
-
-def _lift_json(result) -> dict:
+def _lift_json(result: Any) -> dict:
     return {"success": bool(result.success), "post_grasp_motion_cm": float(result.post_grasp_motion_cm),
             "failure": result.failure, "lifted_height_m": float(result.lifted_height_m)}
 
 
-def add_lift(sub) -> None:
+def add_lift(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("lift", help="lift-test one grasp of a mesh in PyBullet",
                        description="Place the mesh upright at yaw 0, execute the grasp, print success and motion.")
     p.add_argument("--mesh", type=Path, required=True, help="mesh file (metres unless --scale)")
     p.add_argument("--grasp", type=Path, required=True, help="JSON as `surfgrasp transfer` writes it")
-    p.add_argument("--scale", type=float, default=None, help="metres per mesh unit")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--scale", type=scale_arg, default=None, help="metres per mesh unit")
+    p.add_argument("--seed", type=seed_arg, default=0)
     p.set_defaults(handler=run_lift_cmd)
+    return p
 
 
-def run_lift_cmd(args) -> int:
+def run_lift_cmd(args: argparse.Namespace) -> int:
+    from surfgrasp.sim.gripper import MAX_OPENING_M
     from surfgrasp.sim.lift import run_lift_trial
 
-    T_W_G, opening = _read_grasp(args.grasp)
-    obj = load_user_mesh(args.mesh, args.scale)
-    _, _, sim_cfg, _ = _project_config()
+    project = project_config()
+    T_W_G, opening = read_grasp(args.grasp, MAX_OPENING_M)
+    obj = load_mesh_file(check_mesh(args.mesh, args.scale, project.inputs), args.scale)
     start = time.perf_counter()
-    result = run_lift_trial(obj, opening, T_W_G=T_W_G, yaw_rad=0.0, sim_cfg=sim_cfg, seed=args.seed)
+    result = run_lift_trial(obj, opening, T_W_G=T_W_G, yaw_rad=0.0, sim_cfg=project.sim, seed=args.seed)
     print(json.dumps({**_lift_json(result), "time_s": time.perf_counter() - start}))
-    return 0
+    return ExitCode.OK if result.success else ExitCode.REJECTED
 
 
-def add_try(sub) -> None:
+def add_try(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("try", help="scan a mesh, transfer a grasp with the trained models, lift it",
                        description="The whole method on one object: scan, transfer, PyBullet lift test.")
     p.add_argument("--mesh", type=Path, required=True, help="mesh file (metres unless --scale)")
-    p.add_argument("--surface", default="auto", help="handle, rim, cylinder or auto (best fit)")
-    p.add_argument("--yaw", type=float, default=0.0, help="yaw of the object on the table (degrees)")
-    p.add_argument("--scale", type=float, default=None, help="metres per mesh unit")
-    p.add_argument("--seed", type=int, default=0, help="scan noise and fitting seed")
+    p.add_argument("--surface", type=surface_arg, default="auto", help="handle, rim, cylinder or auto (best fit)")
+    p.add_argument("--yaw", type=finite_float("the yaw in degrees"), default=0.0,
+                   help="yaw of the object on the table (degrees)")
+    p.add_argument("--scale", type=scale_arg, default=None, help="metres per mesh unit")
+    p.add_argument("--seed", type=seed_arg, default=0, help="scan noise and fitting seed")
     p.add_argument("--models", type=Path, default=None, help="folder of surface models (default artifacts/models)")
+    p.add_argument("--steps", type=int_in("fitting steps", 1), default=None,
+                   help="fitting steps (default: config transfer.fit.steps)")
     p.add_argument("--trace", type=Path, default=None, help="write a Rerun trace (.rrd) of scan, grasp and lift")
-    p.add_argument("--device", default="cpu")
+    p.add_argument("--device", type=device_arg, default="cpu", help="cpu, cuda, cuda:N or mps")
     add_row_option(p)
     p.set_defaults(handler=run_try_cmd)
+    return p
 
 
-def run_try_cmd(args) -> int:
-    import torch
-
+def run_try_cmd(args: argparse.Namespace) -> int:
     from surfgrasp.geometry.transforms import invert_T
     from surfgrasp.sim.camera import scan_object
     from surfgrasp.sim.lift import run_lift_trial
-    from surfgrasp.transfer.ours import transfer_ours
+    from surfgrasp.transfer.auto import transfer_best
 
     t0 = time.perf_counter()
-    root, tcfg, sim_cfg, scan_cfg = _project_config()
-    tcfg, surface = with_row(tcfg, args.row, args.surface)
-    surfaces = _surfaces(surface)
-    models_dir = args.models or (root / "artifacts" / "models" if root else Path("artifacts/models"))
-    models = _load_models(models_dir, surfaces, root, surface == "auto", tcfg.candidates.size_quantile)
-    obj = load_user_mesh(args.mesh, args.scale)
+    project = project_config()
+    tcfg, surface = with_row(project.transfer, args.row, args.surface)
+    if args.steps is not None:
+        tcfg = replace(tcfg, fit=replace(tcfg.fit, steps=args.steps))
+    surfaces = surfaces_for(surface)
+    check_output(args.trace, "--trace", (args.mesh,))
+    models_dir = args.models or project.models_dir
+    check_models_dir(models_dir)
+    mesh = check_mesh(args.mesh, args.scale, project.inputs)
+    models = load_models(models_dir, surfaces, project.root, surface == "auto", tcfg.candidates.size_quantile)
+    obj = load_mesh_file(mesh, args.scale)
     yaw = float(np.radians(args.yaw))
-    scan = scan_object(obj, yaw, sim_cfg, scan_cfg, args.seed)
+    scan = scan_object(obj, yaw, project.sim, project.scan, args.seed)
+    check_scan(scan.points, mesh, args.yaw, tcfg.max_points, float(obj.size["height_m"]))
+    cloud = scan.points
     t_scan = time.perf_counter()
-    best = None
-    for sm in models.values():
-        res, _ = transfer_ours(sm, scan.points, tcfg, torch.Generator().manual_seed(args.seed),
-                               sim_cfg.pregrasp_offset_m, device=args.device)
-        if best is None or res.fit_error < best.fit_error:
-            best = res
+    best = transfer_best(models, cloud, tcfg, args.seed, project.sim.pregrasp_offset_m, device=args.device)
     t_transfer = time.perf_counter()
     T_O_G = invert_T(scan.T_W_O) @ best.T_world_grasp
-    lift = run_lift_trial(obj, best.opening_m, T_O_G=T_O_G, yaw_rad=yaw, sim_cfg=sim_cfg, seed=args.seed,
+    lift = run_lift_trial(obj, best.opening_m, T_O_G=T_O_G, yaw_rad=yaw, sim_cfg=project.sim, seed=args.seed,
                           record_every=24 if args.trace else 0)
     t_lift = time.perf_counter()
     out = {"surface": best.surface, "fit_error": float(best.fit_error), "accepted": bool(best.accepted),
@@ -112,11 +109,11 @@ def run_try_cmd(args) -> int:
                       "total": t_lift - t0}}
     print(json.dumps(out))
     if args.trace:
-        _trace_try(args.trace, obj, scan.points, best, lift)
-    return 0
+        _trace_try(args.trace, obj, cloud, best, lift)
+    return ExitCode.OK if best.accepted and lift.success else ExitCode.REJECTED
 
 
-def _trace_try(path: Path, obj, cloud: np.ndarray, best, lift) -> None:
+def _trace_try(path: Path, obj: Any, cloud: np.ndarray, best: Any, lift: Any) -> None:
     import trimesh
 
     from surfgrasp.tracking.trace import Trace
@@ -130,6 +127,3 @@ def _trace_try(path: Path, obj, cloud: np.ndarray, best, lift) -> None:
             tr.pose("world/object", np.asarray(T_W_O))
             tr.pose("world/hand", np.asarray(T_W_hand))
         tr.frame("world/hand/axes", np.eye(4), length=0.04, static=True)
-
-
-SUBCOMMANDS.extend([add_lift, add_try])

@@ -1,0 +1,295 @@
+"""What every `surfgrasp` subcommand shares: exit codes, the one-line error, the argument
+parser and its validators, the project's config and the trained surface models.
+
+Nothing here imports torch, trimesh or PyBullet at module level, so `surfgrasp --help` and
+argument errors stay instant.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import IntEnum
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NoReturn
+
+if TYPE_CHECKING:
+    from surfgrasp.config.inputs import InputLimits
+    from surfgrasp.sim.config import ScanConfig, SimConfig
+    from surfgrasp.transfer.config import TransferConfig
+    from surfgrasp.transfer.surface_model import SurfaceModel
+
+
+class ExitCode(IntEnum):
+    """Exit status of every subcommand (README, "Exit status")."""
+
+    OK = 0  # success: grasp accepted, object lifted, table printed
+    REJECTED = 1  # the run worked, the answer is no: fit error above the threshold or a failed lift
+    BAD_INPUT = 2  # an argument, file or config the command cannot use; one line says which
+    INTERNAL = 3  # a bug or an environment failure; the traceback with -v
+
+
+class CliError(Exception):
+    """A user error: printed as one line, exit status 2 (ExitCode.BAD_INPUT)."""
+
+
+def one_line(text: str) -> str:
+    """``text`` with its lines joined, so every message is a single line."""
+    return " ".join(part.strip() for part in str(text).splitlines() if part.strip())
+
+
+# -- the parser ---------------------------------------------------------------------------
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (no usage block) and exits 2."""
+
+    def error(self, message: str) -> NoReturn:
+        print(f"{self.prog}: error: {one_line(message)} (see `{self.prog} --help`)", file=sys.stderr)
+        raise SystemExit(ExitCode.BAD_INPUT)
+
+
+def add_verbose(parser: argparse.ArgumentParser) -> None:
+    """-v/--verbose, accepted before or after the subcommand."""
+    parser.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                        help="log progress to stderr; print the traceback of an internal error")
+
+
+# -- argument validators (argparse ``type=``; the message follows "argument --x: ") --------
+def _number(text: str, what: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number ({what})") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"'{text}' is not allowed: {what} must be a finite number")
+    return value
+
+
+def finite_float(what: str) -> Callable[[str], float]:
+    def parse(text: str) -> float:
+        return _number(text, what)
+
+    return parse
+
+
+def positive_float(what: str, hint: str = "") -> Callable[[str], float]:
+    def parse(text: str) -> float:
+        value = _number(text, what)
+        if value <= 0:
+            raise argparse.ArgumentTypeError(f"'{text}' is not allowed: {what} must be > 0{hint}")
+        return value
+
+    return parse
+
+
+def int_in(what: str, lo: int, hi: int | None = None, hint: str = "") -> Callable[[str], int]:
+    """An integer in [lo, hi]."""
+    allowed = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not an integer ({what}, {allowed})") from None
+        if value < lo or (hi is not None and value > hi):
+            raise argparse.ArgumentTypeError(f"{value} is not allowed: {what} must be {allowed}{hint}")
+        return value
+
+    return parse
+
+
+SEED_MAX = 2**32 - 1  # numpy, torch and PyBullet all take it
+seed_arg = int_in("a seed", 0, SEED_MAX)
+scale_arg = positive_float("metres per mesh unit",
+                           " (e.g. 0.001 for a mesh in millimetres; a negative scale would mirror it)")
+
+
+def device_arg(text: str) -> str:
+    """A torch device this machine has: cpu, cuda, cuda:N or mps."""
+    if text == "cpu":  # the default: no torch import for argument parsing
+        return text
+    import torch
+
+    try:
+        dev = torch.device(text)
+    except (RuntimeError, ValueError):
+        raise argparse.ArgumentTypeError(f"'{text}' is not a torch device (use cpu, cuda, cuda:N or mps)") from None
+    if dev.type == "cuda":
+        n = torch.cuda.device_count() if torch.cuda.is_available() else 0
+        if n == 0:
+            raise argparse.ArgumentTypeError(f"'{text}': this machine has no CUDA device (use cpu)")
+        if dev.index is not None and dev.index >= n:
+            raise argparse.ArgumentTypeError(f"'{text}': this machine has {n} CUDA device(s), cuda:0..cuda:{n - 1}")
+    elif dev.type == "mps":
+        if not torch.backends.mps.is_available():
+            raise argparse.ArgumentTypeError(f"'{text}': MPS is not available on this machine (use cpu)")
+    elif dev.type != "cpu":
+        raise argparse.ArgumentTypeError(f"'{text}' is not supported (use cpu, cuda, cuda:N or mps)")
+    return text
+
+
+def surface_arg(text: str) -> str:
+    from surfgrasp.transfer.surface_model import SURFACES
+
+    if text != "auto" and text not in SURFACES:
+        raise argparse.ArgumentTypeError(f"unknown surface '{text}': choose one of {', '.join(SURFACES)} or auto")
+    return text
+
+
+def add_row_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--row", default=None,
+                   help="fit with a Table 3 row's settings (transfer.rows: candidate pattern, fit), e.g. "
+                        "headphones-rim; with --surface auto, also its surface")
+
+
+def check_output(path: Path | None, option: str, inputs: tuple[Path | None, ...] = ()) -> None:
+    """Refuse an output path that is a folder or one of the command's input files."""
+    if path is None:
+        return
+    if path.is_dir():
+        raise CliError(f"{option} {path}: is a directory; give a file name")
+    for src in inputs:
+        if src is not None and path.exists() and src.exists() and path.resolve() == src.resolve():
+            raise CliError(f"{option} {path}: is also an input of this command; it would be overwritten")
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise CliError(f"{option} {path}: {parent} is a file, not a folder")
+
+
+# -- project configuration ----------------------------------------------------------------
+@dataclass
+class Project:
+    """The project around the current directory (or the package), as the CLI uses it."""
+
+    root: Path | None
+    transfer: TransferConfig
+    sim: SimConfig
+    scan: ScanConfig
+    inputs: InputLimits
+
+    @property
+    def models_dir(self) -> Path:
+        return self.root / "artifacts" / "models" if self.root else Path("artifacts/models")
+
+
+def project_config() -> Project:
+    """The project's transfer, sim and input-limit config (params.yaml), or the library
+    defaults outside a project. A params.yaml that does not load is a CliError."""
+    from surfgrasp.paths import find_root
+
+    for start in (Path.cwd(), Path(__file__).resolve().parent):
+        try:
+            root = find_root(start)
+        except FileNotFoundError:
+            continue
+        if (root / "params.yaml").is_file():
+            cfg = load_params_file(root / "params.yaml")
+            project = Project(root, cfg.transfer, cfg.sim, cfg.sim.scan, cfg.inputs)
+            check_limits(project, root / "params.yaml")
+            return project
+    from surfgrasp.config.inputs import InputLimits
+    from surfgrasp.sim.config import ScanConfig, SimConfig
+    from surfgrasp.transfer.config import TransferConfig
+
+    return Project(None, TransferConfig(seed=0), SimConfig(), ScanConfig(), InputLimits())
+
+
+def load_params_file(path: Path) -> Any:
+    """params.yaml as the typed Config; CliError (one line naming the file) when it does not load."""
+    import yaml
+    from omegaconf.errors import OmegaConfBaseException
+
+    from surfgrasp.config.compose import ConfigError, load_params
+
+    hint = "regenerate it with `python -m surfgrasp.config.compose`"
+    try:
+        return load_params(path)
+    except ConfigError as err:
+        raise CliError(f"{one_line(str(err))}; {hint}") from err
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise CliError(f"{path}: not valid YAML{where} ({getattr(err, 'problem', None) or err}); {hint}") from err
+    except (OmegaConfBaseException, ValueError, TypeError, UnicodeDecodeError) as err:
+        raise CliError(f"{path}: not a surfgrasp config ({one_line(str(err))}); {hint}") from err
+
+
+def check_limits(project: Project, source: Path) -> None:
+    """The config values the CLI uses as limits must make sense before any input is judged."""
+    lim = project.inputs
+    problems = []
+    if project.transfer.max_points < 10:
+        problems.append(f"transfer.max_points = {project.transfer.max_points} (must be >= 10)")
+    if lim.max_mesh_faces < 1:
+        problems.append(f"inputs.max_mesh_faces = {lim.max_mesh_faces} (must be >= 1)")
+    if not 0 < lim.min_object_size_m < lim.max_object_size_m < math.inf:
+        problems.append(f"inputs.min_object_size_m = {lim.min_object_size_m}, inputs.max_object_size_m = "
+                        f"{lim.max_object_size_m} (must be 0 < min < max)")
+    if not 0 < project.transfer.max_opening_m < math.inf:
+        problems.append(f"transfer.max_opening_m = {project.transfer.max_opening_m} (must be > 0)")
+    if problems:
+        raise CliError(f"{source}: bad value {'; '.join(problems)}")
+
+
+def with_row(tcfg: TransferConfig, row: str | None, surface: str) -> tuple[TransferConfig, str]:
+    """(transfer config, surface argument) for ``--row``: the row's pattern and fitting
+    settings, and its surface where the surface is left to ``auto``."""
+    from surfgrasp.transfer.config import row_config
+
+    if row is None:
+        return tcfg, surface
+    if row not in tcfg.rows:
+        raise CliError(f"unknown row '{row}': choose one of {', '.join(tcfg.rows) or '(none configured)'}")
+    spec = tcfg.rows[row]
+    return row_config(tcfg, spec), spec.surface if surface == "auto" else surface
+
+
+def surfaces_for(arg: str) -> list[str]:
+    """The surfaces to fit for a --surface value (``auto``: all)."""
+    from surfgrasp.transfer.surface_model import SURFACES
+
+    if arg == "auto":
+        return list(SURFACES)
+    if arg not in SURFACES:
+        raise CliError(f"unknown surface '{arg}': choose one of {', '.join(SURFACES)} or auto")
+    return [arg]
+
+
+# -- trained models -----------------------------------------------------------------------
+def check_models_dir(models_dir: Path) -> None:
+    if not models_dir.is_dir():
+        raise CliError(f"{models_dir}: model directory not found (train models with `dvc repro` or pass --models)")
+
+
+def load_models(models_dir: Path, surfaces: list[str], root: Path | None, auto: bool,
+                quantile: float) -> dict[str, SurfaceModel]:
+    """surface -> model for each requested surface found under ``models_dir``. With ``auto``
+    a surface without a trained model is skipped; a model that exists but does not load
+    (truncated weights, wrong shapes, bad demo.json) is always an error naming its file."""
+    from surfgrasp.models.io import ModelFileError
+    from surfgrasp.transfer.surface_model import ModelMissingError, load_surface_model, read_demo
+
+    check_models_dir(models_dir)
+    out = {}
+    for s in surfaces:
+        directory = models_dir / s
+        try:
+            anchor = None
+            if root is not None and (directory / "demo.json").is_file():
+                name = read_demo(directory / "demo.json")["anchor"]
+                if name and Path(name).name == name:  # a plain object name, never a path
+                    anchor = root / "data" / "meshes" / name / "mesh.obj"
+            out[s] = load_surface_model(directory, anchor, quantile=quantile)
+        except ModelMissingError as err:
+            if auto:
+                continue
+            raise CliError(str(err)) from err
+        except ModelFileError as err:
+            raise CliError(f"{one_line(str(err))}; retrain it with `dvc repro train@{s}`") from err
+    if not out:
+        raise CliError(f"{models_dir}: no trained surface model among {', '.join(surfaces)}")
+    return out

@@ -1,0 +1,73 @@
+"""`surfgrasp compare`: a table of some MLflow runs' differing params and key metrics.
+
+    surfgrasp compare                      # the latest sweep's jobs
+    surfgrasp compare --sweep 2026-12-13_14-05-09 --markdown cmp.md --csv cmp.csv
+    surfgrasp compare RUN_ID RUN_ID ... --metric 'evaluate.*.ours.success_rate'
+
+The comparison itself is surfgrasp/sweep/compare.py.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from surfgrasp import io
+from surfgrasp.cli.common import CliError, ExitCode, check_output, load_params_file
+from surfgrasp.sweep.compare import DEFAULT_METRICS, CompareError, compare
+
+
+def add_compare(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = sub.add_parser("compare", help="table of runs' differing params and key metrics (MLflow)",
+                       description="Compare the jobs of a sweep, or any MLflow runs, in the terminal.")
+    p.add_argument("run_ids", nargs="*", help="MLflow run ids (default: the jobs of --sweep)")
+    p.add_argument("--sweep", default=None, help="sweep id (its directory name) or parent run id; default: latest")
+    p.add_argument("--metric", action="append", default=None, metavar="GLOB",
+                   help=f"metric name pattern, repeatable (default: {' '.join(DEFAULT_METRICS)})")
+    p.add_argument("--all-metrics", action="store_true", help="every metric the runs logged")
+    p.add_argument("--csv", type=Path, default=None, help="also write one row per run as CSV")
+    p.add_argument("--markdown", type=Path, default=None, help="also write the table as Markdown")
+    p.add_argument("--tracking-uri", default=None, help="default: MLFLOW_TRACKING_URI, params.yaml, <root>/mlflow.db")
+    p.add_argument("--experiment", default=None, help="MLflow experiment (default: params.yaml tracking.experiment)")
+    p.set_defaults(handler=run_compare_cmd)
+    return p
+
+
+def _tracking(args: argparse.Namespace) -> tuple[str, str]:
+    from surfgrasp.paths import find_root
+    from surfgrasp.tracking.mlflow_run import default_tracking_uri
+
+    try:
+        root = find_root()
+    except FileNotFoundError:
+        root = None
+    configured, experiment = "", "surfgrasp"
+    if root is not None and (root / "params.yaml").is_file():
+        tracking = load_params_file(root / "params.yaml").tracking
+        configured, experiment = tracking.tracking_uri, tracking.experiment
+    if args.tracking_uri:
+        uri = args.tracking_uri
+    elif root is not None:
+        uri = default_tracking_uri(root, configured)
+    else:
+        raise CliError("outside a surfgrasp project: pass --tracking-uri")
+    return uri, args.experiment or experiment
+
+
+def run_compare_cmd(args: argparse.Namespace) -> int:
+    from mlflow.tracking import MlflowClient
+
+    check_output(args.markdown, "--markdown")
+    check_output(args.csv, "--csv")
+    uri, experiment = _tracking(args)
+    patterns = ["*"] if args.all_metrics else (args.metric or list(DEFAULT_METRICS))
+    try:
+        result = compare(MlflowClient(tracking_uri=uri), experiment, args.run_ids, args.sweep, patterns)
+    except CompareError as err:
+        raise CliError(f"{err} ({uri})") from err
+    print(result.text())
+    if args.markdown:
+        io.write_text(args.markdown, result.markdown())
+    if args.csv:
+        io.write_text(args.csv, result.csv())
+    return ExitCode.OK
