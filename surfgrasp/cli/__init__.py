@@ -17,25 +17,42 @@ import sys
 import traceback
 from collections.abc import Callable, Sequence
 
-from surfgrasp.cli.common import CliError, ExitCode, OneLineParser, add_verbose, one_line
+from surfgrasp.cli.common import (
+    CliError,
+    ExitCode,
+    OneLineParser,
+    add_verbose,
+    import_pybullet_quietly,
+    one_line,
+)
 from surfgrasp.cli.compare import add_compare
 from surfgrasp.cli.sim import add_lift, add_try
 from surfgrasp.cli.sweep import add_sweep
 from surfgrasp.cli.transfer import add_transfer
 
-__all__ = ["CliError", "ExitCode", "SUBCOMMANDS", "build_parser", "main"]
+__all__ = ["SUBCOMMANDS", "CliError", "ExitCode", "build_parser", "main"]
 
 SUBCOMMANDS: tuple[Callable[[argparse._SubParsersAction], argparse.ArgumentParser], ...] = (
-    add_transfer, add_lift, add_try, add_sweep, add_compare)
+    add_transfer,
+    add_lift,
+    add_try,
+    add_sweep,
+    add_compare,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(
         prog="surfgrasp",
         description="Grasp transfer with self-aligning local-surface models: one object, sweeps, runs.",
-        epilog="exit status: 0 success, 1 grasp rejected or failed lift, 2 bad input, 3 internal error")
-    parser.add_argument("-v", "--verbose", action="store_true",
-                        help="log progress to stderr; print the traceback of an internal error")
+        epilog="exit status: 0 success, 1 grasp rejected or failed lift, 2 bad input, 3 internal error",
+    )
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="log progress to stderr; print the traceback of an internal error",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     for add in SUBCOMMANDS:
         p = add(sub)
@@ -55,7 +72,7 @@ def _run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return 130  # 128 + SIGINT, as shells report it
-    except Exception as err:  # a bug or an environment failure, never the user's input
+    except Exception as err:  # noqa: BLE001  (a bug or an environment failure, never the user's input)
         if args.verbose:
             traceback.print_exc()
         hint = "" if args.verbose else " (run with -v for the traceback)"
@@ -74,6 +91,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
     except SystemExit as exit_:  # --help (0) or a one-line usage error (2)
         return exit_.code if isinstance(exit_.code, int) else ExitCode.BAD_INPUT
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
-                        format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+        stream=sys.stderr,
+    )
+    import_pybullet_quietly()  # the config and the simulator import it
     return _run(args)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -37,8 +38,31 @@ class CliError(Exception):
 
 
 def one_line(text: str) -> str:
-    """``text`` with its lines joined, so every message is a single line."""
-    return " ".join(part.strip() for part in str(text).splitlines() if part.strip())
+    """``text`` with its lines joined, so every message is a single line; OmegaConf's
+    ``full_key: ... object_type=...`` trailer (the key is named already) is dropped."""
+    joined = " ".join(part.strip() for part in str(text).splitlines() if part.strip())
+    return re.sub(r"\s*full_key: \S*( reference_type=\S*)?( object_type=\w*)?", "", joined)
+
+
+def import_pybullet_quietly() -> None:
+    """Import pybullet with the C-level stderr muted: its import prints a build-time banner
+    there, which would turn every one-line message into two. Later imports are no-ops."""
+    if "pybullet" in sys.modules:
+        return
+    import os
+
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 2)
+            try:
+                import pybullet  # noqa: F401
+            except ImportError:  # reported by whatever needs it
+                pass
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 # -- the parser ---------------------------------------------------------------------------
@@ -52,8 +76,13 @@ class OneLineParser(argparse.ArgumentParser):
 
 def add_verbose(parser: argparse.ArgumentParser) -> None:
     """-v/--verbose, accepted before or after the subcommand."""
-    parser.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
-                        help="log progress to stderr; print the traceback of an internal error")
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="log progress to stderr; print the traceback of an internal error",
+    )
 
 
 # -- argument validators (argparse ``type=``; the message follows "argument --x: ") --------
@@ -102,8 +131,9 @@ def int_in(what: str, lo: int, hi: int | None = None, hint: str = "") -> Callabl
 
 SEED_MAX = 2**32 - 1  # numpy, torch and PyBullet all take it
 seed_arg = int_in("a seed", 0, SEED_MAX)
-scale_arg = positive_float("metres per mesh unit",
-                           " (e.g. 0.001 for a mesh in millimetres; a negative scale would mirror it)")
+scale_arg = positive_float(
+    "metres per mesh unit", " (e.g. 0.001 for a mesh in millimetres; a negative scale would mirror it)"
+)
 
 
 def device_arg(text: str) -> str:
@@ -115,13 +145,17 @@ def device_arg(text: str) -> str:
     try:
         dev = torch.device(text)
     except (RuntimeError, ValueError):
-        raise argparse.ArgumentTypeError(f"'{text}' is not a torch device (use cpu, cuda, cuda:N or mps)") from None
+        raise argparse.ArgumentTypeError(
+            f"'{text}' is not a torch device (use cpu, cuda, cuda:N or mps)"
+        ) from None
     if dev.type == "cuda":
         n = torch.cuda.device_count() if torch.cuda.is_available() else 0
         if n == 0:
             raise argparse.ArgumentTypeError(f"'{text}': this machine has no CUDA device (use cpu)")
         if dev.index is not None and dev.index >= n:
-            raise argparse.ArgumentTypeError(f"'{text}': this machine has {n} CUDA device(s), cuda:0..cuda:{n - 1}")
+            raise argparse.ArgumentTypeError(
+                f"'{text}': this machine has {n} CUDA device(s), cuda:0..cuda:{n - 1}"
+            )
     elif dev.type == "mps":
         if not torch.backends.mps.is_available():
             raise argparse.ArgumentTypeError(f"'{text}': MPS is not available on this machine (use cpu)")
@@ -134,14 +168,19 @@ def surface_arg(text: str) -> str:
     from surfgrasp.transfer.surface_model import SURFACES
 
     if text != "auto" and text not in SURFACES:
-        raise argparse.ArgumentTypeError(f"unknown surface '{text}': choose one of {', '.join(SURFACES)} or auto")
+        raise argparse.ArgumentTypeError(
+            f"unknown surface '{text}': choose one of {', '.join(SURFACES)} or auto"
+        )
     return text
 
 
 def add_row_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--row", default=None,
-                   help="fit with a Table 3 row's settings (transfer.rows: candidate pattern, fit), e.g. "
-                        "headphones-rim; with --surface auto, also its surface")
+    p.add_argument(
+        "--row",
+        default=None,
+        help="fit with a Table 3 row's settings (transfer.rows: candidate pattern, fit), e.g. "
+        "headphones-rim; with --surface auto, also its surface",
+    )
 
 
 def check_output(path: Path | None, option: str, inputs: tuple[Path | None, ...] = ()) -> None:
@@ -213,7 +252,9 @@ def load_params_file(path: Path) -> Any:
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise CliError(f"{path}: not valid YAML{where} ({getattr(err, 'problem', None) or err}); {hint}") from err
+        raise CliError(
+            f"{path}: not valid YAML{where} ({getattr(err, 'problem', None) or err}); {hint}"
+        ) from err
     except (OmegaConfBaseException, ValueError, TypeError, UnicodeDecodeError) as err:
         raise CliError(f"{path}: not a surfgrasp config ({one_line(str(err))}); {hint}") from err
 
@@ -227,8 +268,10 @@ def check_limits(project: Project, source: Path) -> None:
     if lim.max_mesh_faces < 1:
         problems.append(f"inputs.max_mesh_faces = {lim.max_mesh_faces} (must be >= 1)")
     if not 0 < lim.min_object_size_m < lim.max_object_size_m < math.inf:
-        problems.append(f"inputs.min_object_size_m = {lim.min_object_size_m}, inputs.max_object_size_m = "
-                        f"{lim.max_object_size_m} (must be 0 < min < max)")
+        problems.append(
+            f"inputs.min_object_size_m = {lim.min_object_size_m}, inputs.max_object_size_m = "
+            f"{lim.max_object_size_m} (must be 0 < min < max)"
+        )
     if not 0 < project.transfer.max_opening_m < math.inf:
         problems.append(f"transfer.max_opening_m = {project.transfer.max_opening_m} (must be > 0)")
     if problems:
@@ -262,11 +305,14 @@ def surfaces_for(arg: str) -> list[str]:
 # -- trained models -----------------------------------------------------------------------
 def check_models_dir(models_dir: Path) -> None:
     if not models_dir.is_dir():
-        raise CliError(f"{models_dir}: model directory not found (train models with `dvc repro` or pass --models)")
+        raise CliError(
+            f"{models_dir}: model directory not found (train models with `dvc repro` or pass --models)"
+        )
 
 
-def load_models(models_dir: Path, surfaces: list[str], root: Path | None, auto: bool,
-                quantile: float) -> dict[str, SurfaceModel]:
+def load_models(
+    models_dir: Path, surfaces: list[str], root: Path | None, auto: bool, quantile: float
+) -> dict[str, SurfaceModel]:
     """surface -> model for each requested surface found under ``models_dir``. With ``auto``
     a surface without a trained model is skipped; a model that exists but does not load
     (truncated weights, wrong shapes, bad demo.json) is always an error naming its file."""

@@ -18,17 +18,31 @@ from surfgrasp.sweep.compare import DEFAULT_METRICS, CompareError, compare
 
 
 def add_compare(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = sub.add_parser("compare", help="table of runs' differing params and key metrics (MLflow)",
-                       description="Compare the jobs of a sweep, or any MLflow runs, in the terminal.")
+    p = sub.add_parser(
+        "compare",
+        help="table of runs' differing params and key metrics (MLflow)",
+        description="Compare the jobs of a sweep, or any MLflow runs, in the terminal.",
+    )
     p.add_argument("run_ids", nargs="*", help="MLflow run ids (default: the jobs of --sweep)")
-    p.add_argument("--sweep", default=None, help="sweep id (its directory name) or parent run id; default: latest")
-    p.add_argument("--metric", action="append", default=None, metavar="GLOB",
-                   help=f"metric name pattern, repeatable (default: {' '.join(DEFAULT_METRICS)})")
+    p.add_argument(
+        "--sweep", default=None, help="sweep id (its directory name) or parent run id; default: latest"
+    )
+    p.add_argument(
+        "--metric",
+        action="append",
+        default=None,
+        metavar="GLOB",
+        help=f"metric name pattern, repeatable (default: {' '.join(DEFAULT_METRICS)})",
+    )
     p.add_argument("--all-metrics", action="store_true", help="every metric the runs logged")
     p.add_argument("--csv", type=Path, default=None, help="also write one row per run as CSV")
     p.add_argument("--markdown", type=Path, default=None, help="also write the table as Markdown")
-    p.add_argument("--tracking-uri", default=None, help="default: MLFLOW_TRACKING_URI, params.yaml, <root>/mlflow.db")
-    p.add_argument("--experiment", default=None, help="MLflow experiment (default: params.yaml tracking.experiment)")
+    p.add_argument(
+        "--tracking-uri", default=None, help="default: MLFLOW_TRACKING_URI, params.yaml, <root>/mlflow.db"
+    )
+    p.add_argument(
+        "--experiment", default=None, help="MLflow experiment (default: params.yaml tracking.experiment)"
+    )
     p.set_defaults(handler=run_compare_cmd)
     return p
 

@@ -44,8 +44,9 @@ def _units_hint(raw_size: float, scale: float | None, lim: InputLimits, what: st
     return ""
 
 
-def check_size(source: str, ext: np.ndarray, scale: float | None, lim: InputLimits, noun: str,
-               hint_option: str) -> None:
+def check_size(
+    source: str, ext: np.ndarray, scale: float | None, lim: InputLimits, noun: str, hint_option: str
+) -> None:
     """The largest side of an object (metres) within the configured range, else a units hint."""
     size = float(np.max(ext))
     if lim.min_object_size_m <= size <= lim.max_object_size_m:
@@ -53,9 +54,11 @@ def check_size(source: str, ext: np.ndarray, scale: float | None, lim: InputLimi
     raw = size / (scale or 1.0)
     scaled = f" with --scale {scale:g}" if scale else ""
     hint = _units_hint(raw, scale, lim, hint_option)
-    raise CliError(f"{source}: the {noun} is {_size_words(ext)}{scaled}; objects must measure "
-                   f"{lim.min_object_size_m:g} to {lim.max_object_size_m:g} m along their largest side "
-                   f"(inputs.min_object_size_m / max_object_size_m){hint}")
+    raise CliError(
+        f"{source}: the {noun} is {_size_words(ext)}{scaled}; objects must measure "
+        f"{lim.min_object_size_m:g} to {lim.max_object_size_m:g} m along their largest side "
+        f"(inputs.min_object_size_m / max_object_size_m){hint}"
+    )
 
 
 # -- meshes -------------------------------------------------------------------------------
@@ -72,8 +75,9 @@ def check_mesh(path: Path, scale: float | None, lim: InputLimits) -> Path:
     except FileNotFoundError as err:  # a folder without the ShapeNet layout
         raise CliError(f"{path}: not a mesh file (a folder needs models/model_normalized.obj)") from err
     except ValueError as err:
-        raise CliError(f"{path}: unsupported mesh format '{path.suffix}' (use "
-                       f"{', '.join(SUPPORTED_SUFFIXES)})") from err
+        raise CliError(
+            f"{path}: unsupported mesh format '{path.suffix}' (use {', '.join(SUPPORTED_SUFFIXES)})"
+        ) from err
     if not os.access(file, os.R_OK):
         raise CliError(f"{file}: mesh file is not readable (permission denied)")
     if file.stat().st_size == 0:
@@ -83,9 +87,11 @@ def check_mesh(path: Path, scale: float | None, lim: InputLimits) -> Path:
     except ValueError as err:
         raise CliError(one_line(str(err))) from err
     if len(mesh.faces) > lim.max_mesh_faces:
-        raise CliError(f"{file}: {len(mesh.faces):,} faces exceed the limit of {lim.max_mesh_faces:,} "
-                       "(inputs.max_mesh_faces); simplify the mesh first (e.g. quadric decimation in "
-                       "MeshLab or Blender's Decimate modifier)")
+        raise CliError(
+            f"{file}: {len(mesh.faces):,} faces exceed the limit of {lim.max_mesh_faces:,} "
+            "(inputs.max_mesh_faces); simplify the mesh first (e.g. quadric decimation in "
+            "MeshLab or Blender's Decimate modifier)"
+        )
     verts = np.asarray(mesh.vertices)
     if not np.isfinite(verts).all():
         bad = int((~np.isfinite(verts).all(1)).sum())
@@ -120,15 +126,19 @@ def read_user_cloud(path: Path, max_points: int, lim: InputLimits) -> np.ndarray
     return pts
 
 
-def check_scan(points: np.ndarray, mesh: Path, yaw_deg: float, max_points: int, height_m: float) -> np.ndarray:
+def check_scan(
+    points: np.ndarray, mesh: Path, yaw_deg: float, max_points: int, height_m: float
+) -> np.ndarray:
     """The merged scan of a mesh, usable for transfer; an empty or tiny scan names the mesh."""
     from surfgrasp.transfer.cloud import CloudError, check_cloud
 
     n = len(points)
     if n < MIN_POINTS:
-        raise CliError(f"{mesh}: the scan at yaw {yaw_deg:g} deg holds {n} points (at least {MIN_POINTS} "
-                       f"needed); the object ({height_m:.3g} m tall) is outside the cameras' view or too "
-                       "small or thin to see; check --scale")
+        raise CliError(
+            f"{mesh}: the scan at yaw {yaw_deg:g} deg holds {n} points (at least {MIN_POINTS} "
+            f"needed); the object ({height_m:.3g} m tall) is outside the cameras' view or too "
+            "small or thin to see; check --scale"
+        )
     try:
         return check_cloud(points, max_points, f"{mesh} (scan)")
     except CloudError as err:
@@ -149,27 +159,35 @@ def read_grasp(path: Path, max_opening_m: float) -> tuple[np.ndarray, float]:
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise CliError(f"{path}: not valid JSON ({err})") from err
     except (KeyError, TypeError, ValueError) as err:
-        raise CliError(f"{path}: not a grasp JSON with T_world_grasp (4x4) and opening_m "
-                       f"({type(err).__name__}: {err})") from err
+        raise CliError(
+            f"{path}: not a grasp JSON with T_world_grasp (4x4) and opening_m ({type(err).__name__}: {err})"
+        ) from err
     if T.shape != (4, 4):
         raise CliError(f"{path}: T_world_grasp must be a 4x4 matrix, got shape {T.shape}")
     if not np.isfinite(T).all():
         raise CliError(f"{path}: T_world_grasp has {int((~np.isfinite(T)).sum())} NaN or infinite entries")
     if np.abs(T[3] - [0, 0, 0, 1]).max() > BOTTOM_ROW_TOL:
-        raise CliError(f"{path}: T_world_grasp's bottom row is {T[3].tolist()}; a rigid pose has [0, 0, 0, 1]")
+        raise CliError(
+            f"{path}: T_world_grasp's bottom row is {T[3].tolist()}; a rigid pose has [0, 0, 0, 1]"
+        )
     R = T[:3, :3]
     ortho = float(np.abs(R.T @ R - np.eye(3)).max())
     if ortho > ROTATION_TOL:
-        raise CliError(f"{path}: T_world_grasp's rotation is not orthonormal (max |R^T R - I| = {ortho:.3g}, "
-                       f"tolerance {ROTATION_TOL:g})")
+        raise CliError(
+            f"{path}: T_world_grasp's rotation is not orthonormal (max |R^T R - I| = {ortho:.3g}, "
+            f"tolerance {ROTATION_TOL:g})"
+        )
     det = float(np.linalg.det(R))
     if abs(det - 1.0) > ROTATION_TOL:
-        raise CliError(f"{path}: T_world_grasp's rotation has determinant {det:.3g} (a reflection); "
-                       "a rotation has det +1")
+        raise CliError(
+            f"{path}: T_world_grasp's rotation has determinant {det:.3g} (a reflection); "
+            "a rotation has det +1"
+        )
     if isinstance(raw_opening, bool) or not isinstance(raw_opening, (int, float)):
         raise CliError(f"{path}: opening_m must be a number in metres, got {raw_opening!r}")
     opening = float(raw_opening)
     if not (np.isfinite(opening) and 0 < opening <= max_opening_m):
-        raise CliError(f"{path}: opening_m = {opening:g} m is not allowed; the hand opens to "
-                       f"(0, {max_opening_m:g}] m")
+        raise CliError(
+            f"{path}: opening_m = {opening:g} m is not allowed; the hand opens to (0, {max_opening_m:g}] m"
+        )
     return T, opening

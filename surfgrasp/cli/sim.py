@@ -18,20 +18,40 @@ from typing import Any
 
 import numpy as np
 
-from surfgrasp.cli.common import (ExitCode, add_row_option, check_models_dir, check_output, device_arg,
-                                  finite_float, int_in, load_models, project_config, scale_arg, seed_arg, surface_arg,
-                                  surfaces_for, with_row)
+from surfgrasp.cli.common import (
+    ExitCode,
+    add_row_option,
+    check_models_dir,
+    check_output,
+    device_arg,
+    finite_float,
+    int_in,
+    load_models,
+    project_config,
+    scale_arg,
+    seed_arg,
+    surface_arg,
+    surfaces_for,
+    with_row,
+)
 from surfgrasp.cli.inputs import check_mesh, check_scan, load_mesh_file, read_grasp
 
 
 def _lift_json(result: Any) -> dict:
-    return {"success": bool(result.success), "post_grasp_motion_cm": float(result.post_grasp_motion_cm),
-            "failure": result.failure, "lifted_height_m": float(result.lifted_height_m)}
+    return {
+        "success": bool(result.success),
+        "post_grasp_motion_cm": float(result.post_grasp_motion_cm),
+        "failure": result.failure,
+        "lifted_height_m": float(result.lifted_height_m),
+    }
 
 
 def add_lift(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = sub.add_parser("lift", help="lift-test one grasp of a mesh in PyBullet",
-                       description="Place the mesh upright at yaw 0, execute the grasp, print success and motion.")
+    p = sub.add_parser(
+        "lift",
+        help="lift-test one grasp of a mesh in PyBullet",
+        description="Place the mesh upright at yaw 0, execute the grasp, print success and motion.",
+    )
     p.add_argument("--mesh", type=Path, required=True, help="mesh file (metres unless --scale)")
     p.add_argument("--grasp", type=Path, required=True, help="JSON as `surfgrasp transfer` writes it")
     p.add_argument("--scale", type=scale_arg, default=None, help="metres per mesh unit")
@@ -54,18 +74,35 @@ def run_lift_cmd(args: argparse.Namespace) -> int:
 
 
 def add_try(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = sub.add_parser("try", help="scan a mesh, transfer a grasp with the trained models, lift it",
-                       description="The whole method on one object: scan, transfer, PyBullet lift test.")
+    p = sub.add_parser(
+        "try",
+        help="scan a mesh, transfer a grasp with the trained models, lift it",
+        description="The whole method on one object: scan, transfer, PyBullet lift test.",
+    )
     p.add_argument("--mesh", type=Path, required=True, help="mesh file (metres unless --scale)")
-    p.add_argument("--surface", type=surface_arg, default="auto", help="handle, rim, cylinder or auto (best fit)")
-    p.add_argument("--yaw", type=finite_float("the yaw in degrees"), default=0.0,
-                   help="yaw of the object on the table (degrees)")
+    p.add_argument(
+        "--surface", type=surface_arg, default="auto", help="handle, rim, cylinder or auto (best fit)"
+    )
+    p.add_argument(
+        "--yaw",
+        type=finite_float("the yaw in degrees"),
+        default=0.0,
+        help="yaw of the object on the table (degrees)",
+    )
     p.add_argument("--scale", type=scale_arg, default=None, help="metres per mesh unit")
     p.add_argument("--seed", type=seed_arg, default=0, help="scan noise and fitting seed")
-    p.add_argument("--models", type=Path, default=None, help="folder of surface models (default artifacts/models)")
-    p.add_argument("--steps", type=int_in("fitting steps", 1), default=None,
-                   help="fitting steps (default: config transfer.fit.steps)")
-    p.add_argument("--trace", type=Path, default=None, help="write a Rerun trace (.rrd) of scan, grasp and lift")
+    p.add_argument(
+        "--models", type=Path, default=None, help="folder of surface models (default artifacts/models)"
+    )
+    p.add_argument(
+        "--steps",
+        type=int_in("fitting steps", 1),
+        default=None,
+        help="fitting steps (default: config transfer.fit.steps)",
+    )
+    p.add_argument(
+        "--trace", type=Path, default=None, help="write a Rerun trace (.rrd) of scan, grasp and lift"
+    )
     p.add_argument("--device", type=device_arg, default="cpu", help="cpu, cuda, cuda:N or mps")
     add_row_option(p)
     p.set_defaults(handler=run_try_cmd)
@@ -98,15 +135,31 @@ def run_try_cmd(args: argparse.Namespace) -> int:
     best = transfer_best(models, cloud, tcfg, args.seed, project.sim.pregrasp_offset_m, device=args.device)
     t_transfer = time.perf_counter()
     T_O_G = invert_T(scan.T_W_O) @ best.T_world_grasp
-    lift = run_lift_trial(obj, best.opening_m, T_O_G=T_O_G, yaw_rad=yaw, sim_cfg=project.sim, seed=args.seed,
-                          record_every=24 if args.trace else 0)
+    lift = run_lift_trial(
+        obj,
+        best.opening_m,
+        T_O_G=T_O_G,
+        yaw_rad=yaw,
+        sim_cfg=project.sim,
+        seed=args.seed,
+        record_every=24 if args.trace else 0,
+    )
     t_lift = time.perf_counter()
-    out = {"surface": best.surface, "fit_error": float(best.fit_error), "accepted": bool(best.accepted),
-           "T_world_grasp": np.round(best.T_world_grasp, 8).tolist(),
-           "T_world_pregrasp": np.round(best.T_world_pregrasp, 8).tolist(), "opening_m": float(best.opening_m),
-           **_lift_json(lift),
-           "time_s": {"scan": t_scan - t0, "transfer": t_transfer - t_scan, "lift": t_lift - t_transfer,
-                      "total": t_lift - t0}}
+    out = {
+        "surface": best.surface,
+        "fit_error": float(best.fit_error),
+        "accepted": bool(best.accepted),
+        "T_world_grasp": np.round(best.T_world_grasp, 8).tolist(),
+        "T_world_pregrasp": np.round(best.T_world_pregrasp, 8).tolist(),
+        "opening_m": float(best.opening_m),
+        **_lift_json(lift),
+        "time_s": {
+            "scan": t_scan - t0,
+            "transfer": t_transfer - t_scan,
+            "lift": t_lift - t_transfer,
+            "total": t_lift - t0,
+        },
+    }
     print(json.dumps(out))
     if args.trace:
         _trace_try(args.trace, obj, cloud, best, lift)
@@ -121,7 +174,9 @@ def _trace_try(path: Path, obj: Any, cloud: np.ndarray, best: Any, lift: Any) ->
     with Trace(path, "surfgrasp_cli_try") as tr:
         tr.points("world/cloud", cloud, radius=0.001, static=True)
         tr.frame("world/grasp", best.T_world_grasp, static=True, label=best.surface)
-        tr.points("world/object/surface", trimesh.sample.sample_surface(obj.mesh, 800, seed=0)[0], static=True)
+        tr.points(
+            "world/object/surface", trimesh.sample.sample_surface(obj.mesh, 800, seed=0)[0], static=True
+        )
         for t, T_W_O, T_W_hand in lift.trajectory:
             tr.time("sim_time", t)
             tr.pose("world/object", np.asarray(T_W_O))

@@ -7,5 +7,9 @@ import argparse
 
 
 def add_sweep(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    return sub.add_parser("sweep", add_help=False, help="Hydra multirun over the pipeline (docs/sweeps.md)",
-                          description="surfgrasp sweep [-m] [hydra overrides]: see `surfgrasp sweep --help`.")
+    return sub.add_parser(
+        "sweep",
+        add_help=False,
+        help="Hydra multirun over the pipeline (docs/sweeps.md)",
+        description="surfgrasp sweep [-m] [hydra overrides]: see `surfgrasp sweep --help`.",
+    )

@@ -1,6 +1,6 @@
 """`surfgrasp transfer`: the demonstrated grasp onto a point cloud or a mesh, as JSON.
 
-    surfgrasp transfer --cloud scan.ply --surface handle --out grasp.json
+surfgrasp transfer --cloud scan.ply --surface handle --out grasp.json
 """
 
 from __future__ import annotations
@@ -14,30 +14,63 @@ from pathlib import Path
 import numpy as np
 
 from surfgrasp import io
-from surfgrasp.cli.common import (CliError, ExitCode, Project, add_row_option, check_models_dir, check_output, device_arg,
-                                  int_in, load_models, project_config, scale_arg, seed_arg, surface_arg,
-                                  surfaces_for, with_row)
+from surfgrasp.cli.common import (
+    CliError,
+    ExitCode,
+    Project,
+    add_row_option,
+    check_models_dir,
+    check_output,
+    device_arg,
+    int_in,
+    load_models,
+    project_config,
+    scale_arg,
+    seed_arg,
+    surface_arg,
+    surfaces_for,
+    with_row,
+)
 from surfgrasp.cli.inputs import check_mesh, check_scan, load_mesh_file, read_user_cloud
 
 
 def add_transfer(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    p = sub.add_parser("transfer", help="transfer the demonstrated grasp onto a point cloud or mesh",
-                       description="Fit the trained surface model(s) to a cloud and print the grasp as JSON.")
+    p = sub.add_parser(
+        "transfer",
+        help="transfer the demonstrated grasp onto a point cloud or mesh",
+        description="Fit the trained surface model(s) to a cloud and print the grasp as JSON.",
+    )
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--cloud", type=Path, help="point cloud (PLY, PCD or NPY; metres, world frame, z up)")
-    src.add_argument("--mesh", type=Path, help="mesh (metres unless --scale): placed upright on the table and scanned")
+    src.add_argument(
+        "--mesh", type=Path, help="mesh (metres unless --scale): placed upright on the table and scanned"
+    )
     p.add_argument("--scale", type=scale_arg, default=None, help="metres per mesh unit (--mesh only)")
-    p.add_argument("--surface", type=surface_arg, default="auto",
-                   help="handle, rim, cylinder or auto (best fit of all models)")
-    p.add_argument("--models", type=Path, default=None, help="folder of surface models (default artifacts/models)")
+    p.add_argument(
+        "--surface",
+        type=surface_arg,
+        default="auto",
+        help="handle, rim, cylinder or auto (best fit of all models)",
+    )
+    p.add_argument(
+        "--models", type=Path, default=None, help="folder of surface models (default artifacts/models)"
+    )
     p.add_argument("--out", type=Path, default=None, help="write the JSON here too")
     p.add_argument("--trace", type=Path, default=None, help="write a Rerun trace (.rrd)")
-    p.add_argument("--max-points", type=int_in("a point count", 1), default=None,
-                   help="reject larger clouds (default: config transfer.max_points)")
+    p.add_argument(
+        "--max-points",
+        type=int_in("a point count", 1),
+        default=None,
+        help="reject larger clouds (default: config transfer.max_points)",
+    )
     p.add_argument("--device", type=device_arg, default="cpu", help="cpu, cuda, cuda:N or mps")
     p.add_argument("--seed", type=seed_arg, default=None, help="fitting seed (default: config)")
-    p.add_argument("--steps", type=int_in("fitting steps", 1), default=None,
-                   help="fitting steps (default: config transfer.fit.steps)")
+    p.add_argument(
+        "--steps",
+        type=int_in("fitting steps", 1),
+        default=None,
+        help="fitting steps (default: config transfer.fit.steps)",
+    )
     add_row_option(p)
     p.set_defaults(handler=run_transfer_cmd)
     return p
@@ -78,10 +111,15 @@ def run_transfer_cmd(args: argparse.Namespace) -> int:
     if args.steps is not None:
         tcfg = replace(tcfg, fit=replace(tcfg.fit, steps=args.steps))
     best = transfer_best(models, cloud, tcfg, seed, project.sim.pregrasp_offset_m, device=args.device)
-    out = {"T_world_grasp": np.round(best.T_world_grasp, 8).tolist(),
-           "T_world_pregrasp": np.round(best.T_world_pregrasp, 8).tolist(),
-           "opening_m": float(best.opening_m), "fit_error": float(best.fit_error), "surface": best.surface,
-           "accepted": bool(best.accepted), "time_s": float(time.perf_counter() - t0)}
+    out = {
+        "T_world_grasp": np.round(best.T_world_grasp, 8).tolist(),
+        "T_world_pregrasp": np.round(best.T_world_pregrasp, 8).tolist(),
+        "opening_m": float(best.opening_m),
+        "fit_error": float(best.fit_error),
+        "surface": best.surface,
+        "accepted": bool(best.accepted),
+        "time_s": float(time.perf_counter() - t0),
+    }
     text = json.dumps(out, indent=2)
     print(text)
     if args.out:

@@ -88,7 +88,8 @@ def load_model(directory: str | Path, device: str | torch.device = "cpu") -> Loc
     try:
         state = load_file(str(weights_path))
     except (SafetensorError, OSError, ValueError) as err:
-        raise ModelFileError(f"{weights_path}: unreadable or truncated safetensors file ({_one_line(err)})") from err
+        why = _one_line(err)
+        raise ModelFileError(f"{weights_path}: unreadable or truncated safetensors file ({why})") from err
     bad = [k for k, v in state.items() if v.is_floating_point() and not bool(torch.isfinite(v).all())]
     if bad:
         raise ModelFileError(f"{weights_path}: tensor '{bad[0]}' holds NaN or infinite weights")

@@ -21,8 +21,14 @@ from surfgrasp.transfer.surface_model import SurfaceModel
 log = logging.getLogger(__name__)
 
 
-def transfer_best(models: Mapping[str, SurfaceModel], cloud_W: np.ndarray, cfg: TransferConfig, seed: int,
-                  pregrasp_offset_m: float, device: str = "cpu") -> GraspResult:
+def transfer_best(
+    models: Mapping[str, SurfaceModel],
+    cloud_W: np.ndarray,
+    cfg: TransferConfig,
+    seed: int,
+    pregrasp_offset_m: float,
+    device: str = "cpu",
+) -> GraspResult:
     """The lowest-fit-error grasp of ``models`` (surface -> model) on ``cloud_W`` (N, 3) in W.
 
     Every model is fitted with a generator seeded with ``seed``, so the result of one
@@ -32,8 +38,9 @@ def transfer_best(models: Mapping[str, SurfaceModel], cloud_W: np.ndarray, cfg: 
         raise ValueError("transfer_best needs at least one surface model")
     best: GraspResult | None = None
     for surface, sm in models.items():
-        res, _ = transfer_ours(sm, cloud_W, cfg, torch.Generator().manual_seed(seed), pregrasp_offset_m,
-                               device=device)
+        res, _ = transfer_ours(
+            sm, cloud_W, cfg, torch.Generator().manual_seed(seed), pregrasp_offset_m, device=device
+        )
         log.info("surface %s: fit error %.4f", surface, res.fit_error)
         if best is None or res.fit_error < best.fit_error:
             best = res

@@ -68,10 +68,10 @@ def read_cloud(path: Path, max_points: int | None = None) -> np.ndarray:
     if suffix == ".npy":
         try:
             header = np.load(path, mmap_mode="r", allow_pickle=False)  # reads the header only
-            _check_count(path, len(header) if header.ndim else 0, max_points)
-            return np.load(path, allow_pickle=False)
         except (ValueError, OSError) as err:
             raise CloudError(f"{path}: not a readable .npy array ({err})") from err
+        _check_count(path, len(header) if header.ndim else 0, max_points)
+        return np.array(header)  # read into memory now
     if suffix in (".ply", ".pcd"):
         import open3d as o3d
 

@@ -41,8 +41,8 @@ def read_demo(path: Path) -> dict:
     """demo.json of a model directory, checked: ModelFileError names the file and the field."""
     try:
         demo = io.read_json(path)
-    except (ValueError, UnicodeDecodeError) as err:
-        raise ModelFileError(f"{path}: not valid JSON ({err})" if path.name not in str(err) else str(err)) from err
+    except (ValueError, UnicodeDecodeError) as err:  # io.read_json names the file already
+        raise ModelFileError(str(err) if str(path) in str(err) else f"{path}: not valid JSON ({err})") from err
     if not isinstance(demo, dict):
         raise ModelFileError(f"{path}: expected a JSON object, got {type(demo).__name__}")
     missing = [k for k in DEMO_FIELDS if k not in demo]
