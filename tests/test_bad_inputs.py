@@ -562,3 +562,34 @@ def test_try_with_an_empty_scan_is_a_clear_error(tmp_path, monkeypatch, capfd):
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert code == 2 and len(lines) == 1 and "Traceback" not in err
     assert re.search(case.message, lines[0]), lines[0]
+
+
+# -- the limits and the package ------------------------------------------------------------
+def test_input_limit_defaults_match_conf():
+    """Outside a project the CLI uses InputLimits' defaults: they must be conf/'s values."""
+    from dataclasses import asdict
+
+    from omegaconf import OmegaConf
+
+    from surfgrasp.config.inputs import InputLimits
+
+    assert asdict(InputLimits()) == OmegaConf.to_container(OmegaConf.load(ROOT / "conf/inputs/default.yaml"))
+
+
+def test_the_library_never_imports_the_cli():
+    """surfgrasp/cli/ sits on top: no module outside it imports it (sweep/compare.py used to,
+    inside a function, to dodge a cycle)."""
+    import ast
+
+    offenders = []
+    for path in sorted((ROOT / "surfgrasp").rglob("*.py")):
+        if "cli" in path.relative_to(ROOT / "surfgrasp").parts[:1]:
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            if isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            offenders += [
+                f"{path.name}: {n}" for n in names if n == "surfgrasp.cli" or n.startswith("surfgrasp.cli.")
+            ]
+    assert offenders == []
