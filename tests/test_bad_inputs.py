@@ -389,6 +389,17 @@ CASES: dict[str, Case] = {
         2,
         r"demo.json: 'opening_m' must be a finite number > 0",
     ),
+    # compare
+    "compare-unknown-store-scheme": Case(
+        lambda t: ["compare", "--tracking-uri", "foo://bar"],
+        2,
+        r"--tracking-uri foo://bar: unsupported scheme 'foo'",
+    ),
+    "compare-markdown-is-a-folder": Case(
+        lambda t: ["compare", "--tracking-uri", "sqlite:///x.db", "--markdown", str(t)],
+        2,
+        r"--markdown .*: is a directory",
+    ),
     # params.yaml of the project
     f"{P}-not-yaml": Case(
         lambda t: transfer(t),

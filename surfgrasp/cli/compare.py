@@ -11,10 +11,14 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from urllib.parse import urlparse
 
 from surfgrasp import io
 from surfgrasp.cli.common import CliError, ExitCode, check_output, load_params_file
 from surfgrasp.sweep.compare import DEFAULT_METRICS, CompareError, compare
+
+# The stores MLflow's client can open (a path without a scheme is a file store).
+TRACKING_SCHEMES = ("sqlite", "http", "https", "file", "postgresql", "mysql", "mssql", "databricks")
 
 
 def add_compare(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -61,6 +65,12 @@ def _tracking(args: argparse.Namespace) -> tuple[str, str]:
         configured, experiment = tracking.tracking_uri, tracking.experiment
     if args.tracking_uri:
         uri = args.tracking_uri
+        scheme = urlparse(uri).scheme.split("+")[0]
+        if scheme and scheme not in TRACKING_SCHEMES:
+            raise CliError(
+                f"--tracking-uri {uri}: unsupported scheme '{scheme}' (use one of "
+                f"{', '.join(TRACKING_SCHEMES)}, e.g. sqlite:///$PWD/mlflow.db or http://127.0.0.1:5000)"
+            )
     elif root is not None:
         uri = default_tracking_uri(root, configured)
     else:
