@@ -56,3 +56,31 @@ def test_try_without_models_is_a_clear_error(mug, tmp_path, capsys):
     assert "nomodels" in capsys.readouterr().err
     assert main(["try", "--mesh", str(path), "--surface", "spout"]) == 2
     assert "unknown surface 'spout'" in capsys.readouterr().err
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+def test_try_runs_scan_transfer_and_lift_and_exits_1_for_a_rejected_grasp(mug, tmp_path, capsys):
+    """An untrained model's fit is rejected (exit 1) but the whole run still prints its JSON
+    and writes the trace."""
+    import torch
+
+    from surfgrasp import io
+    from surfgrasp.models.io import save_model
+    from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
+
+    d = tmp_path / "models" / "handle"
+    save_model(d, LocalSurfaceModel(ModelConfig(code_dim=8, hidden=32), torch.Generator().manual_seed(0)))
+    T = np.eye(4)
+    T[:3, 3] = [0.05, 0.0, 0.04]
+    io.write_json(d / "demo.json", {"surface": "handle", "anchor": "none", "T_obj_demo": T.tolist(),
+                                    "T_A_G": np.eye(4).tolist(), "opening_m": 0.02, "metres_per_unit": 0.07,
+                                    "sphere_radius_units": 0.5, "pre_aligned": False})
+    path, _ = mug
+    trace = tmp_path / "try.rrd"
+    code = main(["try", "--mesh", str(path), "--models", str(tmp_path / "models"), "--steps", "3",
+                 "--yaw", "30", "--trace", str(trace)])
+    out = json.loads(capsys.readouterr().out)
+    assert out["surface"] == "handle" and out["accepted"] is False and code == 1
+    assert set(out) >= {"success", "post_grasp_motion_cm", "failure", "time_s", "T_world_grasp", "opening_m"}
+    assert trace.is_file() and trace.stat().st_size > 0
