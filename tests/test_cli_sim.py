@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from surfgrasp.cli import main
-from surfgrasp.objects import generate_object
+from surfgrasp.objects.registry import generate_object
 
 
 @pytest.fixture
@@ -67,7 +67,8 @@ def test_try_runs_scan_transfer_and_lift_and_exits_1_for_a_rejected_grasp(mug, t
 
     from surfgrasp import io
     from surfgrasp.models.io import save_model
-    from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig
+    from surfgrasp.models.config import ModelConfig
+    from surfgrasp.models.local_surface import LocalSurfaceModel
 
     d = tmp_path / "models" / "handle"
     save_model(d, LocalSurfaceModel(ModelConfig(code_dim=8, hidden=32), torch.Generator().manual_seed(0)))

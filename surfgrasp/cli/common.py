@@ -165,7 +165,7 @@ def device_arg(text: str) -> str:
 
 
 def surface_arg(text: str) -> str:
-    from surfgrasp.transfer.surface_model import SURFACES
+    from surfgrasp.artifacts import SURFACES
 
     if text != "auto" and text not in SURFACES:
         raise argparse.ArgumentTypeError(
@@ -212,13 +212,15 @@ class Project:
 
     @property
     def models_dir(self) -> Path:
-        return self.root / "artifacts" / "models" if self.root else Path("artifacts/models")
+        from surfgrasp.artifacts import Workspace
+
+        return Workspace(self.root if self.root else Path(".")).models_dir
 
 
 def project_config() -> Project:
     """The project's transfer, sim and input-limit config (params.yaml), or the library
     defaults outside a project. A params.yaml that does not load is a CliError."""
-    from surfgrasp.paths import find_root
+    from surfgrasp.artifacts import find_root
 
     for start in (Path.cwd(), Path(__file__).resolve().parent):
         try:
@@ -293,7 +295,7 @@ def with_row(tcfg: TransferConfig, row: str | None, surface: str) -> tuple[Trans
 
 def surfaces_for(arg: str) -> list[str]:
     """The surfaces to fit for a --surface value (``auto``: all)."""
-    from surfgrasp.transfer.surface_model import SURFACES
+    from surfgrasp.artifacts import SURFACES
 
     if arg == "auto":
         return list(SURFACES)
@@ -316,20 +318,16 @@ def load_models(
     """surface -> model for each requested surface found under ``models_dir``. With ``auto``
     a surface without a trained model is skipped; a model that exists but does not load
     (truncated weights, wrong shapes, bad demo.json) is always an error naming its file."""
+    from surfgrasp.artifacts import Workspace
     from surfgrasp.models.io import ModelFileError
-    from surfgrasp.transfer.surface_model import ModelMissingError, load_surface_model, read_demo
+    from surfgrasp.transfer.surface_model import ModelMissingError, load_surface_model
 
     check_models_dir(models_dir)
+    ws = Workspace(root) if root is not None else None  # the anchors' meshes (data/meshes)
     out = {}
     for s in surfaces:
-        directory = models_dir / s
         try:
-            anchor = None
-            if root is not None and (directory / "demo.json").is_file():
-                name = read_demo(directory / "demo.json")["anchor"]
-                if name and Path(name).name == name:  # a plain object name, never a path
-                    anchor = root / "data" / "meshes" / name / "mesh.obj"
-            out[s] = load_surface_model(directory, anchor, quantile=quantile)
+            out[s] = load_surface_model(ws, s, quantile=quantile, models_dir=models_dir)
         except ModelMissingError as err:
             if auto:
                 continue

@@ -52,7 +52,7 @@ def add_compare(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def _tracking(args: argparse.Namespace) -> tuple[str, str]:
-    from surfgrasp.paths import find_root
+    from surfgrasp.artifacts import find_root
     from surfgrasp.tracking.mlflow_run import default_tracking_uri
 
     try:

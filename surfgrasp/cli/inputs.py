@@ -105,7 +105,7 @@ def load_mesh_file(file: Path, scale: float | None) -> ObjectModel:
     """A mesh that passed :func:`check_mesh` as an ObjectModel placed like every test object:
     repaired if needed, upright, lowest point at z = 0, footprint centred at the origin,
     V-HACD collision parts."""
-    from surfgrasp.objects import load_external
+    from surfgrasp.objects.external import load_external
 
     try:
         return load_external(file, scale=scale)
