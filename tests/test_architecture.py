@@ -282,16 +282,6 @@ def test_cycle_finder_finds_a_known_cycle():
     assert _cycles({a: {b}, b: {c}, c: set()}) == []
 
 
-_CLI_MODULES = ("surfgrasp/cli.py", "surfgrasp/cli_sim.py", "surfgrasp/sweep/compare.py")
-
-
-def test_no_import_cycle_outside_the_cli():
-    cycles = [c for c in _cycles(_graph()) if not any(_rel(p) in _CLI_MODULES for p in c)]
-    assert not cycles, "import cycles: " + "; ".join(" <-> ".join(sorted(_rel(p) for p in c)) for c in cycles)
-
-
-@pytest.mark.xfail((SRC / "cli_sim.py").is_file(), strict=True,
-                   reason="cli.py <-> cli_sim.py, until the surfgrasp/cli/ package replaces them (issue 15)")
 def test_no_import_cycle_in_the_package():
     cycles = _cycles(_graph())
     assert not cycles, "import cycles: " + "; ".join(" <-> ".join(sorted(_rel(p) for p in c)) for c in cycles)

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from surfgrasp import io
-from surfgrasp.cli import main
+from surfgrasp.cli.app import main
 from surfgrasp.models.config import ModelConfig
 from surfgrasp.models.io import save_model
 from surfgrasp.models.local_surface import LocalSurfaceModel

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from surfgrasp.cli import main
+from surfgrasp.cli.app import main
 from surfgrasp.objects.registry import generate_object
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 from mlflow.tracking import MlflowClient
 
-from surfgrasp.cli import main as cli_main
+from surfgrasp.cli.app import main as cli_main
 from surfgrasp.tracking.mlflow_run import MlflowRun
 
 pytestmark = pytest.mark.slow

@@ -13,7 +13,7 @@ from hydra.core.global_hydra import GlobalHydra
 from mlflow.tracking import MlflowClient
 from omegaconf import OmegaConf
 
-from surfgrasp.cli import main as cli_main
+from surfgrasp.cli.app import main as cli_main
 from surfgrasp.config.compose import ConfigError, compose_config, to_yaml
 from surfgrasp.sweep.compare import CompareError, compare, differing_params
 from surfgrasp.sweep.job import collect_metrics, override_params, split_config, stage_events

@@ -2,6 +2,6 @@
 
 import sys
 
-from surfgrasp.cli import main
+from surfgrasp.cli.app import main
 
 sys.exit(main())
