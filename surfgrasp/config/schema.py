@@ -12,6 +12,7 @@ from typing import Optional
 
 from omegaconf import MISSING
 
+from surfgrasp.config.inputs import InputLimits
 from surfgrasp.config.ranges import at_least, finite, fraction, nonneg, positive, ranged
 from surfgrasp.models.config import ModelConfig
 from surfgrasp.objects.params import FamilyParams
@@ -200,3 +201,4 @@ class Config:
     evaluate: EvaluateConfig = MISSING
     report: ReportConfig = MISSING
     tracking: TrackingConfig = MISSING
+    inputs: InputLimits = MISSING  # the CLI's limits on mesh and cloud files
