@@ -405,7 +405,7 @@ CASES: dict[str, Case] = {
     f"{P}-not-yaml": Case(
         lambda t: transfer(t),
         2,
-        r"params.yaml: not valid YAML at line \d+, column \d+",
+        r"params.yaml: not valid YAML at line \d+ \(expected",
         params_text="transfer:\n  max_points: [1, 2\n",
     ),
     f"{P}-wrong-type": Case(
@@ -423,11 +423,26 @@ CASES: dict[str, Case] = {
     f"{P}-negative-limit": Case(
         lambda t: transfer(t),
         2,
-        r"inputs.min_object_size_m = -1.*must be 0 < min < max",
+        r"params.yaml: .*inputs.min_object_size_m = -1.0: must be > 0",
         params={"inputs.min_object_size_m": -1.0},
     ),
+    f"{P}-empty-size-range": Case(
+        lambda t: transfer(t),
+        2,
+        r"inputs.min_object_size_m = 0.5 with inputs.max_object_size_m = 0.1: must be min < max",
+        params={"inputs.min_object_size_m": 0.5, "inputs.max_object_size_m": 0.1},
+    ),
+    f"{P}-zero-max-points": Case(
+        lambda t: transfer(t),
+        2,
+        r"transfer.max_points = 0: must be >= 1",
+        params={"transfer.max_points": 0},
+    ),
     f"{P}-a-list": Case(
-        lambda t: transfer(t), 2, r"params.yaml: not a surfgrasp config", params_text="- 1\n- 2\n"
+        lambda t: transfer(t),
+        2,
+        r"params.yaml: expected a mapping of config groups, got a list",
+        params_text="- 1\n- 2\n",
     ),
 }
 

@@ -240,8 +240,8 @@ def project_config() -> Project:
 
 
 def load_params_file(path: Path) -> Any:
-    """params.yaml as the typed Config; CliError (one line naming the file) when it does not load."""
-    import yaml
+    """params.yaml as the typed Config; CliError (one line naming the file) when it does not load
+    (load_params reports bad YAML, unknown keys, wrong types and values out of range)."""
     from omegaconf.errors import OmegaConfBaseException
 
     from surfgrasp.config.compose import ConfigError, load_params
@@ -251,33 +251,19 @@ def load_params_file(path: Path) -> Any:
         return load_params(path)
     except ConfigError as err:
         raise CliError(f"{one_line(str(err))}; {hint}") from err
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise CliError(
-            f"{path}: not valid YAML{where} ({getattr(err, 'problem', None) or err}); {hint}"
-        ) from err
-    except (OmegaConfBaseException, ValueError, TypeError, UnicodeDecodeError) as err:
+    except (OmegaConfBaseException, TypeError, UnicodeDecodeError) as err:  # whatever load_params missed
         raise CliError(f"{path}: not a surfgrasp config ({one_line(str(err))}); {hint}") from err
 
 
 def check_limits(project: Project, source: Path) -> None:
-    """The config values the CLI uses as limits must make sense before any input is judged."""
+    """The one relation between limits that the per-field ranges (config/ranges.py, checked
+    when params.yaml loads) cannot express: the object size range must not be empty."""
     lim = project.inputs
-    problems = []
-    if project.transfer.max_points < 10:
-        problems.append(f"transfer.max_points = {project.transfer.max_points} (must be >= 10)")
-    if lim.max_mesh_faces < 1:
-        problems.append(f"inputs.max_mesh_faces = {lim.max_mesh_faces} (must be >= 1)")
-    if not 0 < lim.min_object_size_m < lim.max_object_size_m < math.inf:
-        problems.append(
-            f"inputs.min_object_size_m = {lim.min_object_size_m}, inputs.max_object_size_m = "
-            f"{lim.max_object_size_m} (must be 0 < min < max)"
+    if not lim.min_object_size_m < lim.max_object_size_m:
+        raise CliError(
+            f"{source}: bad value inputs.min_object_size_m = {lim.min_object_size_m:g} with "
+            f"inputs.max_object_size_m = {lim.max_object_size_m:g}: must be min < max"
         )
-    if not 0 < project.transfer.max_opening_m < math.inf:
-        problems.append(f"transfer.max_opening_m = {project.transfer.max_opening_m} (must be > 0)")
-    if problems:
-        raise CliError(f"{source}: bad value {'; '.join(problems)}")
 
 
 def with_row(tcfg: TransferConfig, row: str | None, surface: str) -> tuple[TransferConfig, str]:
