@@ -405,7 +405,7 @@ CASES: dict[str, Case] = {
     f"{P}-not-yaml": Case(
         lambda t: transfer(t),
         2,
-        r"params.yaml: not valid YAML at line \d+, column \d+",
+        r"params.yaml: not valid YAML at line \d+",
         params_text="transfer:\n  max_points: [1, 2\n",
     ),
     f"{P}-wrong-type": Case(
@@ -423,11 +423,17 @@ CASES: dict[str, Case] = {
     f"{P}-negative-limit": Case(
         lambda t: transfer(t),
         2,
-        r"inputs.min_object_size_m = -1.*must be 0 < min < max",
+        r"inputs.min_object_size_m = -1.0: must be > 0",
         params={"inputs.min_object_size_m": -1.0},
     ),
+    f"{P}-limits-swapped": Case(
+        lambda t: transfer(t),
+        2,
+        r"inputs.min_object_size_m = 0.9, inputs.max_object_size_m = 0.8 \(must be min < max\)",
+        params={"inputs.min_object_size_m": 0.9},
+    ),
     f"{P}-a-list": Case(
-        lambda t: transfer(t), 2, r"params.yaml: not a surfgrasp config", params_text="- 1\n- 2\n"
+        lambda t: transfer(t), 2, r"params.yaml: expected a mapping of config groups", params_text="- 1\n- 2\n"
     ),
 }
 

@@ -267,15 +267,12 @@ def check_limits(project: Project, source: Path) -> None:
     problems = []
     if project.transfer.max_points < 10:
         problems.append(f"transfer.max_points = {project.transfer.max_points} (must be >= 10)")
-    if lim.max_mesh_faces < 1:
-        problems.append(f"inputs.max_mesh_faces = {lim.max_mesh_faces} (must be >= 1)")
-    if not 0 < lim.min_object_size_m < lim.max_object_size_m < math.inf:
+    # Single-value ranges are the schema's (surfgrasp/config/ranges.py); these relate two values.
+    if not lim.min_object_size_m < lim.max_object_size_m:
         problems.append(
             f"inputs.min_object_size_m = {lim.min_object_size_m}, inputs.max_object_size_m = "
-            f"{lim.max_object_size_m} (must be 0 < min < max)"
+            f"{lim.max_object_size_m} (must be min < max)"
         )
-    if not 0 < project.transfer.max_opening_m < math.inf:
-        problems.append(f"transfer.max_opening_m = {project.transfer.max_opening_m} (must be > 0)")
     if problems:
         raise CliError(f"{source}: bad value {'; '.join(problems)}")
 
