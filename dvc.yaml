@@ -109,6 +109,7 @@ stages:
       - surfgrasp/io.py
       - data/meshes
       - surfgrasp/sim
+      - surfgrasp/geometry/transforms.py
       - surfgrasp/objects
       - surfgrasp/pipeline/scan.py
     params:
@@ -138,8 +139,7 @@ stages:
       - surfgrasp/objects/io.py
       - surfgrasp/objects/spec.py
       - surfgrasp/eval/stats.py
-      - surfgrasp/pipeline/transfer.py
-      - surfgrasp/pipeline/evaluate.py
+      - surfgrasp/eval/attempts.py
       - surfgrasp/pipeline/tune.py
     params:
       - tune
@@ -249,6 +249,7 @@ stages:
       - surfgrasp/geometry/transforms.py
       - surfgrasp/objects/io.py
       - surfgrasp/objects/spec.py
+      - surfgrasp/eval/attempts.py
       - surfgrasp/eval/stats.py
       - surfgrasp/pipeline/evaluate.py
     params:

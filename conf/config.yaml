@@ -12,6 +12,7 @@ defaults:
   - ablation: default
   - report: default
   - tracking: default
+  - inputs: default
   - _self_
   - experiment: demo
 

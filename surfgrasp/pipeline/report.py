@@ -82,18 +82,18 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
             [[s, m["objects"], m["steps"], m["grasp_pos_err_median_cm"], m["grasp_rot_err_median_deg"], f"{m['final_sdf_loss']:.4f}"]
              for s, m in train.items()]),
         "## Table 1: shape alignment (two-way Chamfer x 1e-3)",
-        "Objects: the first `align.shapes_per_category` of each family in data/meshes/index.json order "
-        "(train, then val, then test); Table 1 scores shape alignment, not grasp transfer, and chooses nothing.",
+        ("Objects: the first `align.shapes_per_category` of each family in data/meshes/index.json order "
+         "(train, then val, then test); Table 1 scores shape alignment, not grasp transfer, and chooses nothing."),
         tables.table1(align),
         "## Table 2: spatial precision on mug handles",
         "Test split: the test mugs (seed stream data.prepare.test_seed), each one's first scanned yaw.",
         "Normalised error: position and orientation errors divided by the table's maxima, averaged.",
         tables.table2(precision),
-        f"Time per object: " + ", ".join(f"{k} candidates {v:.2f} s" for k, v in sorted(precision["time_s"].items(), key=lambda kv: int(kv[0]))) + " (paper: 4.62 s for 8 on a GPU).",
+        "Time per object: " + ", ".join(f"{k} candidates {v:.2f} s" for k, v in sorted(precision["time_s"].items(), key=lambda kv: int(kv[0]))) + " (paper: 4.62 s for 8 on a GPU).",
         f"![precision]({PLOTS[1]})  ![time]({PLOTS[2]})",
         "## Table 3: grasp success % [95% Wilson interval] / post-grasp motion (cm)",
-        "Test split; n = trials = test objects x yaws per row; the interval is over those trials. "
-        "Settings: those chosen on val (above).",
+        ("Test split; n = trials = test objects x yaws per row; the interval is over those trials. "
+         "Settings: those chosen on val (above)."),
         "Success: after closing, lifting by {lift_height_m} m and holding {hold_s} s, the object rose by at least "
         "{success_lift_fraction:.0%} of the lift and both fingers are within {success_contact_dist_m} m of it. "
         "Post-grasp motion: the object's displacement between before the approach and after closing, "

@@ -15,7 +15,13 @@ import shutil
 import numpy as np
 from tqdm import tqdm
 
-from surfgrasp.artifacts import ScanRecord, Workspace, object_seed, read_index, save_scan
+from surfgrasp.artifacts import (
+    ScanRecord,
+    Workspace,
+    object_seed,
+    read_index,
+    save_scan,
+)
 from surfgrasp.objects.io import read_object
 from surfgrasp.sim.camera import scan_object
 from surfgrasp.sim.config import ScanConfig, SimConfig

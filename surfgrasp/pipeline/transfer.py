@@ -25,7 +25,6 @@ from surfgrasp.artifacts import (
     ScanRecord,
     Workspace,
     load_scan,
-    object_seed,
     read_index,
     write_grasps,
 )
@@ -35,45 +34,21 @@ from surfgrasp.tracking.trace import TRACE_SPACING_M
 from surfgrasp.transfer.ablations import transfer_candidates_only
 from surfgrasp.transfer.baselines import transfer_naive, transfer_nocs
 from surfgrasp.transfer.choices import chosen_config, read_choices, ring_config
-from surfgrasp.transfer.config import RowSpec, TransferConfig
+from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import transfer_ours
 from surfgrasp.transfer.pool import SnapshotRecorder, map_jobs
 from surfgrasp.transfer.result import GraspResult
+from surfgrasp.transfer.rows import fit_seed, load_models, row_objects
 from surfgrasp.transfer.surface_model import (
-    ModelMissingError,
     SurfaceModel,
-    load_surface_model,
 )
 from surfgrasp.transfer.tracing import FitTracer, model_surface_points
 
 log = logging.getLogger(__name__)
 
-def load_models(ws: Workspace, surfaces: set[str], quantile: float, ablation: bool = False) -> dict[str, SurfaceModel]:
-    """The trained surface models among ``surfaces`` (``ablation``: those of stage
-    train_ablation); missing ones are skipped with a warning."""
-    out = {}
-    for s in sorted(surfaces):
-        try:
-            out[s] = load_surface_model(ws, s, quantile=quantile,
-                                        models_dir=ws.ablation_models_dir if ablation else None)
-        except ModelMissingError as err:
-            log.warning("transfer: %s; %s", err, "its ablation method is skipped" if ablation else "its rows are skipped")
-    return out
-
-
 ABLATION_YAWS = 1  # ablations run on each object's first yaw only (the issue: one yaw is enough)
 TRACED_PER_ROW = 4  # objects per row whose fits go into the trace (all 200 would make it ~100 MB)
-
-
-def row_objects(index: list[dict], row: RowSpec, split: str = "test") -> list[dict]:
-    """Index entries of one split's objects of the row's families."""
-    return [e for e in index if e["split"] == split and e["family"] in row.families]
-
-
-def fit_seed(base_seed: int, row: str, name: str, yaw_index: int) -> int:
-    """Seed of the fitting of one object of a row at one yaw (split-independent)."""
-    return object_seed(base_seed, f"{row}/{name}" if yaw_index == 0 else f"{row}/{name}/yaw{yaw_index}")
 
 
 def transfer_all_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig, seed: int,

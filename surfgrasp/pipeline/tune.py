@@ -31,15 +31,15 @@ import torch
 
 from surfgrasp.artifacts import Workspace, load_scan, read_index
 from surfgrasp.config.schema import Config
+from surfgrasp.eval.attempts import Attempt, run_attempts
 from surfgrasp.eval.stats import success_summary
-from surfgrasp.pipeline.evaluate import Attempt, run_attempts
-from surfgrasp.pipeline.transfer import fit_seed, load_models, row_objects
 from surfgrasp.transfer.choices import Choices, object_config, resolve_pattern
 from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import transfer_ours
 from surfgrasp.transfer.pool import map_jobs
 from surfgrasp.transfer.result import GraspResult
+from surfgrasp.transfer.rows import fit_seed, load_models, row_objects
 
 log = logging.getLogger(__name__)
 
