@@ -145,3 +145,12 @@ def test_a_stage_given_a_bad_params_yaml_exits_2_with_one_line(root, tmp_path, k
     assert lines[-1].startswith("stage prepare: error: ") and needle in lines[-1]
     assert "Traceback" not in out.stderr
     assert sorted(p.name for p in ws.iterdir()) == before  # no outputs, no MLflow store, no trace
+
+
+def test_train_stage_with_an_unknown_surface_exits_2(root, tmp_path):
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    out = subprocess.run([sys.executable, str(root / "stages" / "train.py"), "spout"], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and out.stderr.strip().splitlines()[-1] == (
+        "stage train: error: unknown surface 'spout'; expected one of handle, rim, cylinder")
+    assert list(tmp_path.iterdir()) == []
