@@ -423,7 +423,7 @@ CASES: dict[str, Case] = {
     f"{P}-negative-limit": Case(
         lambda t: transfer(t),
         2,
-        r"inputs.min_object_size_m = -1.*must be 0 < min < max",
+        r"inputs.min_object_size_m = -1.0: must be > 0",  # the config's declared range
         params={"inputs.min_object_size_m": -1.0},
     ),
     f"{P}-a-list": Case(

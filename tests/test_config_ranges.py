@@ -85,7 +85,7 @@ def test_broken_yaml_is_one_line_naming_the_file_and_line(tmp_path):
     bad.write_text("seed: 0\ndata: [unclosed\n")
     with pytest.raises(ConfigError) as err:
         load_params(bad)
-    assert str(err.value).startswith(f"{bad}: not valid YAML at line") and "\n" not in str(err.value)
+    assert str(err.value).startswith(f"{bad}: not valid YAML at line 3, column 1 (") and "\n" not in str(err.value)
 
 
 @pytest.mark.parametrize("override, needle", [

@@ -111,10 +111,10 @@ def load_params(path: Path) -> Config:
         node = OmegaConf.load(path)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         raise ConfigError(f"{path}: not valid YAML{where} ({getattr(err, 'problem', None) or err})") from err
     if not isinstance(node, DictConfig):
-        raise ConfigError(f"{path}: expected a mapping of config groups, got a list")
+        raise ConfigError(f"{path}: not a surfgrasp config (a list, not a mapping of config groups)")
     return validate(node, str(path))
 
 

@@ -5,7 +5,7 @@ metadata; :func:`check_ranges` walks a typed config and reports the first value 
 its range as one line naming the dotted key, the value and the range, e.g.
 ``data.prepare.counts.mug.train = -3: must be >= 0``. Every range also excludes NaN and
 infinities. A list field's range applies to each element; a ``pair`` is ``[low, high]``
-with ``low <= high``. Imports nothing heavy: every config module uses it.
+with ``low <= high``. Standard library only: every config module uses it.
 """
 
 from __future__ import annotations
@@ -17,7 +17,9 @@ import typing
 from dataclasses import dataclass
 from typing import Any
 
-from omegaconf import MISSING
+# omegaconf.MISSING (the literal OmegaConf reads as "no value yet"); spelt out so that this
+# module, and the stdlib-only config modules using it (config/inputs.py), import no library.
+MISSING: Any = "???"
 
 
 @dataclass(frozen=True)
