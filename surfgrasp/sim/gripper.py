@@ -7,7 +7,6 @@ TCP_OFFSET_M along +z of H: the finger mesh's inner pad face spans z 0.0362..0.0
 finger link, i.e. 0.0946..0.1121 in H, whose centre is 0.1034 (Franka's documented TCP).
 """
 
-import os
 from pathlib import Path
 
 import numpy as np
