@@ -587,3 +587,4 @@ tracking:
   rerun: true
 seed: 0
 device: cpu
+validated: true

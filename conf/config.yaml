@@ -15,3 +15,7 @@ defaults:
 
 seed: 0
 device: cpu
+# Resolving this checks the whole composed config against the schema and its ranges, so a
+# bad override fails while composing, also in `dvc exp run -S` before DVC writes params.yaml
+# or deletes any output (surfgrasp/config/checked.py, docs/faults.md).
+validated: ${surfgrasp.validate:}

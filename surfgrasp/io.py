@@ -4,6 +4,10 @@ Every artifact is written to a temporary sibling first and moved into place with
 ``os.replace`` so that an interrupted stage never leaves a half-written file behind.
 NPZ archives are written with a fixed zip timestamp so that the same arrays give
 byte-identical files (numpy's own ``savez`` stamps the current time).
+
+A temporary is named ``.<name>.pid<pid>-<start>@<host>.<random>.tmp`` (surfgrasp/owner.py):
+a process killed with SIGKILL cannot remove it, and ``remove_stale_temporaries`` at the
+next start of the stage removes it once its owner is known to be dead.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ import contextlib
 import io
 import json
 import os
+import re
 import shutil
 import tempfile
 import zipfile
@@ -21,7 +26,46 @@ from typing import Any
 
 import numpy as np
 
+from surfgrasp.owner import Owner
+
 _ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)  # earliest date a zip entry can hold
+
+
+# mkstemp/mkdtemp's random part is 8 characters of [a-z0-9_].
+_RANDOM = r"[a-z0-9_]{8}"
+
+
+def temp_prefix(path: Path) -> str:
+    """Prefix of this process's temporaries for ``path`` (see the module docstring)."""
+    return f".{path.name}.{Owner.current().token}."
+
+
+def remove_stale_temporaries(path: Path | str) -> list[Path]:
+    """Remove the temporaries of ``path`` left by dead processes; return what was removed.
+
+    Only names made for ``path`` itself are considered. A temporary whose owner lives, or
+    ran on another host, stays. Names without an owner come from code before owners were
+    recorded; no current writer makes them, so they are stale too.
+    """
+    path = Path(path)
+    if not path.parent.is_dir():
+        return []
+    pattern = re.compile(rf"^\.{re.escape(path.name)}\.(?:(?P<owner>pid[^.]+)\.)?{_RANDOM}\.tmp$")
+    removed = []
+    for entry in path.parent.iterdir():
+        m = pattern.match(entry.name)
+        if m is None:
+            continue
+        if m["owner"] is not None:
+            owner = Owner.parse(m["owner"])
+            if owner is None or owner.alive() is not False:
+                continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+        else:
+            entry.unlink(missing_ok=True)
+        removed.append(entry)
+    return removed
 
 
 @contextlib.contextmanager
@@ -32,7 +76,7 @@ def atomic_path(path: Path | str) -> Iterator[Path]:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path), suffix=".tmp", dir=path.parent)
     os.close(fd)
     tmp_path = Path(tmp)
     try:
@@ -47,7 +91,7 @@ def atomic_dir(path: Path | str) -> Iterator[Path]:
     """Yield a temporary directory beside ``path``; swap it in for ``path`` on success."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    tmp = Path(tempfile.mkdtemp(prefix=temp_prefix(path), suffix=".tmp", dir=path.parent))
     try:
         yield tmp
         if path.exists():

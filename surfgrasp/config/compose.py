@@ -53,6 +53,9 @@ def typed(schema: type, node: Any, source: str, prefix: str = "") -> Any:
 
 def compose_config(overrides: Sequence[str] = (), conf_dir: Path | None = None) -> DictConfig:
     """Compose conf/config.yaml with Hydra override strings, resolved, like DVC does."""
+    from surfgrasp.config.checked import register  # conf/config.yaml's validating resolver
+
+    register()
     conf_dir = (conf_dir or find_root() / "conf").resolve()
     GlobalHydra.instance().clear()
     try:

@@ -185,6 +185,8 @@ class Config:
 
     seed: int = MISSING
     device: str = MISSING  # "cpu" or "cuda[:N]"
+    # true once composition checked the config (config/checked.py); no stage reads it
+    validated: bool = True
     data: DataConfig = MISSING
     model: ModelConfig = MISSING
     train: TrainStageConfig = MISSING

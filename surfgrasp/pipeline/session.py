@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import os
 import time
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -22,6 +23,7 @@ from surfgrasp import io
 from surfgrasp.config.compose import load_params
 from surfgrasp.config.schema import Config
 from surfgrasp.paths import Workspace, find_root
+from surfgrasp.pipeline import hygiene
 from surfgrasp.tracking.mlflow_run import MlflowRun, NullRun, default_tracking_uri
 from surfgrasp.tracking.trace import Trace
 
@@ -89,20 +91,26 @@ def stage_session(stage: str, param_keys: Sequence[str], trace_name: str | None 
     """Run one stage: params from params.yaml, an MLflow run, a trace; failures marked."""
     setup_logging()
     ws = Workspace.here()
-    cfg = load_params(ws.params_file)
-    run = open_run(cfg, stage)
-    params = {key: select(cfg, key) for key in param_keys}
-    run.log_params(params)
-    run.log_text(ws.params_file.read_text(encoding="utf-8"), "config/params.yaml")
-    trace = Trace(ws.trace_file(trace_name or stage), f"surfgrasp_{stage}", cfg.tracking.rerun)
-    session = StageSession(stage, cfg, ws, run, trace)
-    try:
-        yield session
-    except BaseException:
-        trace.close(ok=False)
-        run.end("FAILED")
-        raise
-    trace.close()
-    if trace.path.stat().st_size < _MAX_TRACE_ARTIFACT_BYTES:
-        run.log_artifact(trace.path, "traces")
-    run.end()
+    # Crash hygiene (pipeline/hygiene.py): SIGTERM unwinds like Ctrl-C, and what a killed
+    # earlier run of this stage left beside its outputs goes before anything else happens.
+    with hygiene.terminate_as_exception():
+        hygiene.remove_stale_temporaries(ws.root, os.environ.get("DVC_STAGE") or stage)
+        cfg = load_params(ws.params_file)
+        run = open_run(cfg, stage)
+        trace: Trace | None = None
+        try:
+            params = {key: select(cfg, key) for key in param_keys}
+            run.log_params(params)
+            run.log_text(ws.params_file.read_text(encoding="utf-8"), "config/params.yaml")
+            trace = Trace(ws.trace_file(trace_name or stage), f"surfgrasp_{stage}", cfg.tracking.rerun)
+            yield StageSession(stage, cfg, ws, run, trace)
+            closing, trace = trace, None  # a failure from here on must not close it twice
+            closing.close()
+            if closing.path.stat().st_size < _MAX_TRACE_ARTIFACT_BYTES:
+                run.log_artifact(closing.path, "traces")
+        except BaseException as exc:  # KILLED for SIGINT/SIGTERM, FAILED otherwise; re-raised
+            if trace is not None:
+                trace.close(ok=False)
+            run.end(hygiene.end_status(exc))
+            raise
+        run.end()

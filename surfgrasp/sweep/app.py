@@ -43,12 +43,19 @@ def main(argv: Sequence[str]) -> int:
     """Hand ``argv`` to Hydra (``-m``, overrides, ``--cfg job``, ``--help`` ...)."""
     import hydra
 
+    from surfgrasp.pipeline.hygiene import StageTerminated, terminate_as_exception
+    from surfgrasp.sweep import callbacks
+
     root = find_root()
     os.chdir(root)
     saved = sys.argv
     sys.argv = ["surfgrasp sweep", *argv]
     try:
-        hydra.main(version_base="1.3", config_path=str(root / "conf"), config_name="sweep")(task)()
+        with terminate_as_exception():  # SIGTERM unwinds, so jobs and the parent run get ended
+            hydra.main(version_base="1.3", config_path=str(root / "conf"), config_name="sweep")(task)()
+    except (KeyboardInterrupt, StageTerminated):
+        callbacks.exit_status = "KILLED"  # the exit hook ends the sweep's parent run so
+        raise
     finally:
         sys.argv = saved
     return 0

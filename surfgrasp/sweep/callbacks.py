@@ -4,24 +4,55 @@
 joblib, submitit) starts jobs: it creates the tracking database and the experiment (so
 concurrent jobs never race on creating them) and the sweep's parent run, and writes
 <sweep dir>/sweep.json, which every job reads to nest its run under the parent.
+
+The parent never stays RUNNING after the sweep: a failed job marks it FAILED where the job
+runs (``on_job_end``, in the job's process for every launcher); Hydra skips
+``on_multirun_end`` when a job failed, so an exit hook of the launching process ends a
+parent still open as FAILED (KILLED after Ctrl-C or SIGTERM, see app.py); and a launcher
+killed outright leaves owner tags for the stale-run sweep (tracking/mlflow_run.py).
 """
 
 from __future__ import annotations
 
+import atexit
 import logging
 import time
 from pathlib import Path
 from typing import Any
 
+from hydra.core.utils import JobReturn, JobStatus
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
 from surfgrasp import io
 from surfgrasp.sweep.config import sweep_settings
 from surfgrasp.sweep.job import JOB_FILE, SWEEP_FILE, read_sweep_file
-from surfgrasp.tracking.mlflow_run import default_tracking_uri, ensure_experiment, git_commit
+from surfgrasp.tracking.mlflow_run import (default_tracking_uri, end_stale_runs, ensure_experiment, git_commit,
+                                           owner_tags)
 
 log = logging.getLogger(__name__)
+
+# The launching process's open parent run (uri, run id), and how an early exit ends it.
+_open_parent: dict[str, str] = {}
+exit_status = "FAILED"  # app.py sets KILLED when the sweep is interrupted
+
+
+def _end_open_parent() -> None:
+    """atexit: end the parent run as ``exit_status`` if the sweep did not end it."""
+    if not _open_parent:
+        return
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(tracking_uri=_open_parent["uri"])
+    try:
+        if client.get_run(_open_parent["run_id"]).info.status == "RUNNING":
+            client.set_terminated(_open_parent["run_id"], exit_status)
+    except Exception as err:  # the exit must go on; the stale-run sweep is the fallback
+        log.warning("could not end sweep run %s: %s", _open_parent["run_id"], err)
+    _open_parent.clear()
+
+
+atexit.register(_end_open_parent)
 
 
 def _sweep_dir(config: DictConfig) -> Path:
@@ -46,8 +77,9 @@ class SweepCallback(Callback):
             uri = default_tracking_uri(root, config.tracking.tracking_uri)
             client = MlflowClient(tracking_uri=uri)
             experiment_id = ensure_experiment(client, config.tracking.experiment, root / "mlartifacts")
+            end_stale_runs(client, experiment_id)
             tags = {"surfgrasp.role": "sweep", "surfgrasp.sweep": sweep_id,
-                    "surfgrasp.overrides": " ".join(overrides)}
+                    "surfgrasp.overrides": " ".join(overrides), **owner_tags()}
             commit = git_commit(root)
             if commit:
                 tags["mlflow.source.git.commit"] = commit
@@ -55,8 +87,19 @@ class SweepCallback(Callback):
             run = client.create_run(experiment_id, tags=tags, run_name=name)
             client.log_text(run.info.run_id, "\n".join(overrides) + "\n", "sweep/overrides.txt")
             record.update(parent_run_id=run.info.run_id, tracking_uri=uri, experiment_id=experiment_id)
+            _open_parent.update(uri=uri, run_id=run.info.run_id)
             log.info("sweep %s: MLflow parent run %s (%s)", sweep_id, run.info.run_id, uri)
         io.write_json(sweep_dir / SWEEP_FILE, record)
+
+    def on_job_end(self, config: DictConfig, job_return: JobReturn, **kwargs: Any) -> None:
+        """A failed job fails the sweep: mark the parent now, from the job's own process."""
+        if job_return.status != JobStatus.FAILED:
+            return
+        record = read_sweep_file(_sweep_dir(config)) or {}  # none outside a multirun
+        if record.get("parent_run_id"):
+            from mlflow.tracking import MlflowClient
+
+            MlflowClient(tracking_uri=record["tracking_uri"]).set_terminated(record["parent_run_id"], "FAILED")
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = _sweep_dir(config)
@@ -75,6 +118,7 @@ class SweepCallback(Callback):
             client.log_metric(record["parent_run_id"], "sweep.stages_run", summary["stages_run"])
             client.log_metric(record["parent_run_id"], "sweep.stages_cached", summary["stages_cached"])
             client.set_terminated(record["parent_run_id"], "FAILED" if failed else "FINISHED")
+            _open_parent.clear()
         log.info("sweep %s: %d job(s), %d stage run(s), %d from cache; compare: surfgrasp compare --sweep %s",
                  record.get("sweep_id"), len(jobs), summary["stages_run"], summary["stages_cached"],
                  record.get("sweep_id"))

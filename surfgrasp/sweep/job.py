@@ -32,7 +32,9 @@ from surfgrasp.config.schema import Config
 from surfgrasp.pipeline.session import numeric_leaves
 from surfgrasp.sweep.config import SweepSettings, sweep_settings
 from surfgrasp.sweep.workspace import dvc_cache_dir, make_job_project
-from surfgrasp.tracking.mlflow_run import GROUP_ENV, PARENT_ENV, default_tracking_uri, ensure_experiment, git_commit
+from surfgrasp.pipeline.hygiene import end_status
+from surfgrasp.tracking.mlflow_run import (GROUP_ENV, PARENT_ENV, default_tracking_uri, ensure_experiment, git_commit,
+                                           owner_tags)
 
 log = logging.getLogger(__name__)
 
@@ -123,7 +125,8 @@ class _JobRun:
         self.uri = (sweep or {}).get("tracking_uri") or default_tracking_uri(root, cfg.tracking.tracking_uri)
         self.client = MlflowClient(tracking_uri=self.uri)
         experiment_id = ensure_experiment(self.client, cfg.tracking.experiment, root / "mlartifacts")
-        tags = {"surfgrasp.role": "job", "surfgrasp.job": str(num), "surfgrasp.overrides": " ".join(overrides)}
+        tags = {"surfgrasp.role": "job", "surfgrasp.job": str(num), "surfgrasp.overrides": " ".join(overrides),
+                **owner_tags()}
         if os.environ.get("DVC_EXP_NAME"):
             tags["dvc.exp_name"] = os.environ["DVC_EXP_NAME"]
         if sweep:
@@ -201,12 +204,12 @@ def run_job(cfg: DictConfig, root: Path, job_dir: Path, num: int, overrides: lis
     project = make_job_project(root, job_dir / "project", params_yaml,
                                dvc_cache_dir(root, settings.cache_dir), settings.cache_type)
     run = _JobRun(pipeline_cfg, root, sweep, num, overrides)
-    run.log_text(params_yaml, "config/params.yaml")
     prefix = f"[job {num}]"
     log.info("%s %s -> %s", prefix, " ".join(overrides) or "(defaults)", project)
     group = f"sweep-{(sweep or {}).get('sweep_id', 'none')}-job-{num}-{os.getpid()}"
     outcome = JobOutcome(num, list(overrides), project, run.run_id)
     try:
+        run.log_text(params_yaml, "config/params.yaml")
         rc, lines = run_dvc_repro(project, settings.targets, _dvc_env(run, project, group),
                                   job_dir / "dvc_repro.log", prefix)
         outcome.ran, outcome.cached = stage_events(lines)
@@ -216,10 +219,8 @@ def run_job(cfg: DictConfig, root: Path, job_dir: Path, num: int, overrides: lis
         outcome.metrics = collect_metrics(project)
         if (project / "dvc.lock").is_file():
             shutil.copy2(project / "dvc.lock", job_dir / "dvc.lock")
-    except BaseException:
-        outcome.status = "FAILED"
-        if sweep and sweep.get("parent_run_id") and run.client:
-            run.client.set_terminated(sweep["parent_run_id"], "FAILED")  # Hydra stops before on_multirun_end
+    except BaseException as exc:  # the sweep's parent is failed by SweepCallback.on_job_end
+        outcome.status = end_status(exc)
         raise
     finally:
         outcome.wall_s = time.perf_counter() - started

@@ -16,9 +16,10 @@ from configobj import ConfigObj
 from surfgrasp import io
 
 # What a workspace needs to run the stages: the pipeline, its config and entry points, and
-# the package sources (stages import this copy, so the code that ran is the code hashed).
+# the package sources (stages import this copy, so the code that ran is the code hashed);
+# hydra_plugins lets DVC's own composition in the copy validate (config/checked.py).
 PROJECT_FILES = ("dvc.yaml", "pyproject.toml", ".dvc/config", ".dvcignore")
-PROJECT_DIRS = ("conf", "stages", "surfgrasp")
+PROJECT_DIRS = ("conf", "stages", "surfgrasp", "hydra_plugins")
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", ".*.tmp")
 
 

@@ -2,6 +2,13 @@
 
 Uses ``MlflowClient`` with explicit run ids (no fluent global "active run"), so several
 runs in one process (Hydra multirun, tests) never leak into each other.
+
+Concurrency: processes that open a fresh sqlite store at once race on MLflow's schema
+migration ("table experiments already exists"), and stages of one invocation that look
+up their parent run at once would each create one. Both happen under ``store_lock``, a file
+lock per store. Every run records its owner (host, pid, start time) as tags, so a run whose
+process was killed without ending it is ended as KILLED at the next stage start
+(``end_stale_runs``).
 """
 
 from __future__ import annotations
@@ -10,11 +17,16 @@ import hashlib
 import json
 import logging
 import os
+import contextlib
 import subprocess
+import tempfile
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
+from urllib.parse import urlparse
+
+from surfgrasp.owner import Owner
 
 log = logging.getLogger(__name__)
 
@@ -26,15 +38,102 @@ _DVC_ENV = ("DVC_EXP_NAME", "DVC_EXP_BASELINE_REV", "DVC_ROOT", "DVC_STAGE")
 _PARAM_BATCH = 100  # MLflow's limit of params per log_batch call
 _PARAM_VALUE_MAX = 6000  # MLflow's limit on one param value
 _METRIC_BATCH = 1000
+_LOCK_TIMEOUT_S = 300  # a store migration takes seconds; minutes means a hung process
+OWNER_TAGS = ("surfgrasp.host", "surfgrasp.pid", "surfgrasp.pid_start")
+
+
+class TrackingLockTimeout(RuntimeError):
+    """Another process held the tracking store's lock for longer than _LOCK_TIMEOUT_S."""
+
+
+def _lock_file(uri: str) -> Path:
+    """A sqlite store's lock lies beside the database; any other store's in the temp folder."""
+    parsed = urlparse(uri)
+    if parsed.scheme == "sqlite" and parsed.path not in ("", "/", "/:memory:"):
+        db = Path(parsed.path[1:])  # sqlite:////abs/x.db -> /abs/x.db; sqlite:///x.db -> x.db
+        return db.with_name(db.name + ".lock")
+    digest = hashlib.sha256(uri.encode()).hexdigest()[:16]
+    return Path(tempfile.gettempdir()) / f"surfgrasp-mlflow-{os.getuid()}-{digest}.lock"
+
+
+@contextlib.contextmanager
+def store_lock(uri: str) -> Iterator[None]:
+    """Serialise store creation and parent-run lookup among this host's processes."""
+    from filelock import FileLock, Timeout
+
+    path = _lock_file(uri)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with FileLock(str(path), timeout=_LOCK_TIMEOUT_S):
+            yield
+    except Timeout as err:
+        raise TrackingLockTimeout(
+            f"{path}: waited {_LOCK_TIMEOUT_S} s for the MLflow store lock; is a stage hanging?"
+        ) from err
+
+
+def owner_tags() -> dict[str, str]:
+    owner = Owner.current()
+    return {"surfgrasp.host": owner.host, "surfgrasp.pid": str(owner.pid),
+            "surfgrasp.pid_start": str(owner.start)}
+
+
+def run_owner(tags: Mapping[str, str]) -> Owner | None:
+    try:
+        return Owner(tags["surfgrasp.host"], int(tags["surfgrasp.pid"]), int(tags["surfgrasp.pid_start"]))
+    except (KeyError, ValueError):
+        return None
+
+
+def end_stale_runs(client: Any, experiment_id: str) -> list[str]:
+    """End as KILLED this host's RUNNING runs whose owner process is dead; return their ids."""
+    from mlflow.exceptions import MlflowException
+
+    host = Owner.current().host
+    try:
+        found = client.search_runs([experiment_id], max_results=1000, filter_string=(
+            f"attributes.status = 'RUNNING' and tags.`surfgrasp.host` = '{host}'"))
+    except MlflowException as err:  # clean-up must never stop a stage
+        log.warning("could not look for stale MLflow runs: %s", err)
+        return []
+    ended = []
+    for run in found:
+        owner = run_owner(run.data.tags)
+        if owner is not None and owner.alive() is False:
+            client.set_tag(run.info.run_id, "surfgrasp.ended_by", f"stale-run sweep of {Owner.current().token}")
+            client.set_terminated(run.info.run_id, "KILLED")
+            ended.append(run.info.run_id)
+            log.warning("MLflow run %s (%s) was left RUNNING by dead process %s: ended as KILLED",
+                        run.info.run_id, run.info.run_name, owner.token)
+    return ended
+
+
+class TrackingUriError(ValueError):
+    """A tracking URI carries credentials (they would reach params.yaml, logs and MLflow)."""
+
+
+def check_tracking_uri(uri: str, source: str) -> str:
+    """Refuse ``user:password@`` in a tracking URI; return the URI.
+
+    The configured URI is composed into params.yaml (which git and every stage's MLflow run
+    keep) and the URI in use is logged. Credentials come from the environment instead:
+    MLFLOW_TRACKING_USERNAME / MLFLOW_TRACKING_PASSWORD for a server (docs/cluster.md).
+    """
+    if urlparse(uri).password is not None:
+        raise TrackingUriError(
+            f"{source}: the tracking URI holds a password; put the credentials in "
+            "MLFLOW_TRACKING_USERNAME/MLFLOW_TRACKING_PASSWORD (an environment file, docs/cluster.md)"
+        )
+    return uri
 
 
 def default_tracking_uri(root: Path, configured: str) -> str:
     """``MLFLOW_TRACKING_URI`` > configured > sqlite at the project root (absolute path)."""
     env = os.environ.get("MLFLOW_TRACKING_URI")
     if env:
-        return env
+        return check_tracking_uri(env, "MLFLOW_TRACKING_URI")
     if configured:
-        return configured
+        return check_tracking_uri(configured, "tracking.tracking_uri")
     return f"sqlite:///{(root / 'mlflow.db').resolve()}"
 
 
@@ -90,6 +189,15 @@ def invocation_group() -> str | None:
     return None
 
 
+def _group_owner_tags(group: str) -> dict[str, str]:
+    """Owner tags of a pipeline run: the `dvc` process of the group (``dvc-<pid>-<start>``),
+    which outlives its stages; a group named by SURFGRASP_RUN_GROUP has no known owner."""
+    parts = group.split("-")
+    if len(parts) == 3 and parts[0] == "dvc" and parts[1].isdigit() and parts[2].isdigit():
+        return {"surfgrasp.host": Owner.current().host, "surfgrasp.pid": parts[1], "surfgrasp.pid_start": parts[2]}
+    return {}
+
+
 class MlflowRun:
     """A stage's MLflow run; metrics are buffered and sent in batches."""
 
@@ -97,14 +205,17 @@ class MlflowRun:
         from mlflow.tracking import MlflowClient
 
         self.client = MlflowClient(tracking_uri=uri)
+        self.uri = uri
         self.experiment_id = ensure_experiment(self.client, experiment, artifact_root)
         self.stage = stage
         self.root = root
         self._metrics: list[Any] = []
+        self.ended = False
+        end_stale_runs(self.client, self.experiment_id)
         explicit = os.environ.get(PARENT_ENV) or None
         parent = explicit or self._parent_run_id()
         self._owns_parent = explicit is None
-        tags = {"surfgrasp.stage": stage, "surfgrasp.role": "stage"}
+        tags = {"surfgrasp.stage": stage, "surfgrasp.role": "stage", **owner_tags()}
         tags.update(self._common_tags())
         if parent:
             tags["mlflow.parentRunId"] = parent
@@ -123,16 +234,21 @@ class MlflowRun:
         group = invocation_group()
         if group is None:
             return None
-        found = self.client.search_runs(
-            [self.experiment_id],
-            filter_string=f"tags.`surfgrasp.group` = '{group}' and tags.`surfgrasp.role` = 'pipeline'",
-            max_results=1,
-        )
-        if found:
-            return found[0].info.run_id
-        tags = {"surfgrasp.group": group, "surfgrasp.role": "pipeline", **self._common_tags()}
-        name = "pipeline " + time.strftime("%Y-%m-%d %H:%M:%S")
-        return self.client.create_run(self.experiment_id, tags=tags, run_name=name).info.run_id
+        # Check-then-create under the lock: stages of one invocation started together
+        # (parallel `dvc repro` workers, a test) must find one parent, not make one each.
+        with store_lock(self.uri):
+            found = self.client.search_runs(
+                [self.experiment_id],
+                filter_string=f"tags.`surfgrasp.group` = '{group}' and tags.`surfgrasp.role` = 'pipeline'",
+                max_results=1,
+            )
+            if found:  # running again while one of its stages runs (a kill leaves it so)
+                self.client.update_run(found[0].info.run_id, status="RUNNING")
+                return found[0].info.run_id
+            tags = {"surfgrasp.group": group, "surfgrasp.role": "pipeline", **self._common_tags(),
+                    **_group_owner_tags(group)}
+            name = "pipeline " + time.strftime("%Y-%m-%d %H:%M:%S")
+            return self.client.create_run(self.experiment_id, tags=tags, run_name=name).info.run_id
 
     def log_params(self, params: Mapping[str, Any]) -> None:
         from mlflow.entities import Param
@@ -163,10 +279,16 @@ class MlflowRun:
         self.client.log_text(self.run_id, text, artifact_file)
 
     def end(self, status: str = "FINISHED") -> None:
-        self.flush()
-        self.client.set_terminated(self.run_id, status)
-        if self.parent_run_id and self._owns_parent:
-            self.client.set_terminated(self.parent_run_id, status)
+        """End the run (FINISHED, FAILED or KILLED) and, for a run of its own, the parent."""
+        if self.ended:
+            return
+        self.ended = True
+        try:
+            self.flush()
+        finally:
+            self.client.set_terminated(self.run_id, status)
+            if self.parent_run_id and self._owns_parent:
+                self.client.set_terminated(self.parent_run_id, status)
 
 
 def ensure_experiment(client: Any, name: str, artifact_root: Path) -> str:
@@ -175,18 +297,21 @@ def ensure_experiment(client: Any, name: str, artifact_root: Path) -> str:
     A local store keeps artifacts in ``artifact_root``; a tracking server chooses its own
     artifact location (proxied artifacts), which every client can reach through it.
     """
-    found = client.get_experiment_by_name(name)
-    if found is not None:
-        return found.experiment_id
-    remote = str(client.tracking_uri).startswith(("http://", "https://", "databricks"))
-    location = None if remote else artifact_root.resolve().as_uri()
-    try:
-        return client.create_experiment(name, artifact_location=location)
-    except Exception:  # a concurrent creator won the race; its experiment is the one to use
+    # The first call opens (and for a fresh sqlite file, creates and migrates) the store:
+    # under the lock, so concurrent first users never race on creating its tables.
+    with store_lock(str(client.tracking_uri)):
         found = client.get_experiment_by_name(name)
-        if found is None:
-            raise
-        return found.experiment_id
+        if found is not None:
+            return found.experiment_id
+        remote = str(client.tracking_uri).startswith(("http://", "https://", "databricks"))
+        location = None if remote else artifact_root.resolve().as_uri()
+        try:
+            return client.create_experiment(name, artifact_location=location)
+        except Exception:  # another host won the race (the lock is per host); use its experiment
+            found = client.get_experiment_by_name(name)
+            if found is None:
+                raise
+            return found.experiment_id
 
 
 class NullRun:

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from surfgrasp.io import temp_prefix
+
 AXIS_COLORS = np.array([[230, 40, 40], [40, 200, 40], [40, 90, 230]], dtype=np.uint8)
 
 
@@ -45,7 +47,7 @@ class Trace:
         self.path = Path(path)
         self.enabled = tracing_enabled(enabled)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
+        fd, tmp = tempfile.mkstemp(prefix=temp_prefix(self.path), suffix=".tmp", dir=self.path.parent)
         os.close(fd)
         self._tmp = Path(tmp)
         with _rerun_env_cleared():
