@@ -34,8 +34,9 @@ TINY = ["experiment=smoke", "data.prepare.external=[]",
 
 def _dead_owner() -> Owner:
     """The owner token of a process that has exited (and been reaped)."""
-    out = subprocess.run([sys.executable, "-c", "from surfgrasp.owner import Owner; print(Owner.current().token)"],
-                         capture_output=True, text=True, check=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    code = "from surfgrasp.owner import Owner; print(Owner.current().token)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**os.environ, "PYTHONPATH": str(ROOT)})
     owner = Owner.parse(out.stdout.strip())
     assert owner is not None and owner.alive() is False
     return owner
@@ -77,7 +78,8 @@ def test_atomic_writers_name_their_owner(tmp_path):
 
 def test_stage_outputs_come_from_dvc_yaml():
     outs = {str(p.relative_to(ROOT)) for p in hygiene.stage_outputs(ROOT, "train_handle")}
-    assert outs == {"artifacts/models/handle", "artifacts/traces/train_handle.rrd", "metrics/train_handle.json"}
+    assert outs == {"artifacts/models/handle", "artifacts/traces/train_handle.rrd",
+                    "metrics/train_handle.json"}
     assert hygiene.stage_outputs(ROOT, "train@rim") == hygiene.stage_outputs(ROOT, "train_rim")
     assert ROOT / "artifacts/report/success_vs_nocs_yaw.png" in hygiene.stage_outputs(ROOT, "report")
     assert hygiene.stage_outputs(ROOT, "no_such_stage") == []
@@ -87,7 +89,8 @@ def test_runs_of_dead_owners_end_killed(tmp_path):
     client = MlflowClient(f"sqlite:///{tmp_path}/mlflow.db")
     exp = ensure_experiment(client, "surfgrasp", tmp_path / "artifacts")
     dead = _dead_owner()
-    dead_tags = {"surfgrasp.host": dead.host, "surfgrasp.pid": str(dead.pid), "surfgrasp.pid_start": str(dead.start)}
+    dead_tags = {"surfgrasp.host": dead.host, "surfgrasp.pid": str(dead.pid),
+                 "surfgrasp.pid_start": str(dead.start)}
     stale = client.create_run(exp, tags=dead_tags).info.run_id
     live = client.create_run(exp, tags=owner_tags()).info.run_id
     other = client.create_run(exp, tags={**dead_tags, "surfgrasp.host": "some-other-host"}).info.run_id
@@ -103,7 +106,8 @@ def test_sigterm_unwinds_as_an_exception():
             os.kill(os.getpid(), signal.SIGTERM)
             time.sleep(5)  # the handler raises before this ends
     assert err.value.code == 128 + signal.SIGTERM and hygiene.end_status(err.value) == "KILLED"
-    assert hygiene.end_status(KeyboardInterrupt()) == "KILLED" and hygiene.end_status(ValueError()) == "FAILED"
+    assert hygiene.end_status(KeyboardInterrupt()) == "KILLED"
+    assert hygiene.end_status(ValueError()) == "FAILED"
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
 
 
@@ -139,7 +143,8 @@ def test_composition_refuses_a_bad_value_and_writes_nothing(tmp_path):
 
 # -- slow: real processes --------------------------------------------------------------------
 def _env(project: Path, **extra: str) -> dict[str, str]:
-    env = {k: v for k, v in os.environ.items() if k not in ("MLFLOW_TRACKING_URI", "DVC_ROOT", "RERUN", GROUP_ENV)}
+    dropped = ("MLFLOW_TRACKING_URI", "DVC_ROOT", "RERUN", GROUP_ENV)
+    env = {k: v for k, v in os.environ.items() if k not in dropped}
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
     env["PYTHONPATH"] = str(project)  # the copy's code, as in a sweep job's workspace
     env.update(GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@example.com", GIT_COMMITTER_NAME="t",
@@ -202,7 +207,7 @@ def test_killed_stage_leaves_nothing_after_the_next_start(tmp_path):
         _wait_for_temp(proc, data)
         proc.send_signal(sig)
         assert proc.wait(timeout=120) == rc, proc.stderr.read()[-3000:]
-        assert _temps(data) == [] and _temps(project / "artifacts") == [] and _temps(project / "metrics") == []
+        assert _temps(project) == []
 
     proc = _start_prepare(project)
     _, err = proc.communicate(timeout=600)
@@ -283,16 +288,18 @@ def prepared(tmp_path_factory):
 ])
 def test_dvc_exp_run_with_a_bad_override_changes_nothing(prepared, override, message):
     project = prepared
-    before = {"params": (project / "params.yaml").read_bytes(), "meshes": _digest(project / "data" / "meshes"),
-              "lock": (project / "dvc.lock").read_bytes()}
-    out = subprocess.run([sys.executable, "-m", "dvc", "exp", "run", "-S", "experiment=smoke", "-S", override],
-                         cwd=project, env=_env(project), capture_output=True, text=True, timeout=600)
+    def state() -> dict:
+        return {"params": (project / "params.yaml").read_bytes(), "lock": (project / "dvc.lock").read_bytes(),
+                "meshes": _digest(project / "data" / "meshes")}
+
+    before = state()
+    out = subprocess.run([sys.executable, "-m", "dvc", "exp", "run", "-S", "experiment=smoke",
+                          "-S", override], cwd=project, env=_env(project), capture_output=True, text=True,
+                         timeout=600)
     assert out.returncode != 0
     errors = [line for line in (out.stdout + out.stderr).splitlines() if line.startswith("ERROR")]
     assert len(errors) == 1 and message in errors[0], out.stdout[-2000:] + out.stderr[-2000:]
     assert "Running stage" not in out.stdout + out.stderr
-    after = {"params": (project / "params.yaml").read_bytes(), "meshes": _digest(project / "data" / "meshes"),
-             "lock": (project / "dvc.lock").read_bytes()}
-    assert after == before
+    assert state() == before
     assert _git(project, "status", "--porcelain") == ""
     assert _git(project, "stash", "list") == ""

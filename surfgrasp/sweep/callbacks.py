@@ -27,8 +27,8 @@ from omegaconf import DictConfig
 from surfgrasp import io
 from surfgrasp.sweep.config import sweep_settings
 from surfgrasp.sweep.job import JOB_FILE, SWEEP_FILE, read_sweep_file
-from surfgrasp.tracking.mlflow_run import (default_tracking_uri, end_stale_runs, ensure_experiment, git_commit,
-                                           owner_tags)
+from surfgrasp.tracking.mlflow_run import (default_tracking_uri, end_stale_runs, ensure_experiment,
+                                           git_commit, open_client, owner_tags)
 
 log = logging.getLogger(__name__)
 
@@ -72,10 +72,8 @@ class SweepCallback(Callback):
                                   "started": time.strftime("%Y-%m-%dT%H:%M:%S"), "parent_run_id": None,
                                   "tracking_uri": None}
         if config.tracking.mlflow:
-            from mlflow.tracking import MlflowClient
-
             uri = default_tracking_uri(root, config.tracking.tracking_uri)
-            client = MlflowClient(tracking_uri=uri)
+            client = open_client(uri)
             experiment_id = ensure_experiment(client, config.tracking.experiment, root / "mlartifacts")
             end_stale_runs(client, experiment_id)
             tags = {"surfgrasp.role": "sweep", "surfgrasp.sweep": sweep_id,
@@ -99,7 +97,8 @@ class SweepCallback(Callback):
         if record.get("parent_run_id"):
             from mlflow.tracking import MlflowClient
 
-            MlflowClient(tracking_uri=record["tracking_uri"]).set_terminated(record["parent_run_id"], "FAILED")
+            client = MlflowClient(tracking_uri=record["tracking_uri"])
+            client.set_terminated(record["parent_run_id"], "FAILED")
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = _sweep_dir(config)

@@ -33,8 +33,8 @@ from surfgrasp.pipeline.session import numeric_leaves
 from surfgrasp.sweep.config import SweepSettings, sweep_settings
 from surfgrasp.sweep.workspace import dvc_cache_dir, make_job_project
 from surfgrasp.pipeline.hygiene import end_status
-from surfgrasp.tracking.mlflow_run import (GROUP_ENV, PARENT_ENV, default_tracking_uri, ensure_experiment, git_commit,
-                                           owner_tags)
+from surfgrasp.tracking.mlflow_run import (GROUP_ENV, PARENT_ENV, default_tracking_uri, ensure_experiment,
+                                           git_commit, open_client, owner_tags)
 
 log = logging.getLogger(__name__)
 
@@ -120,13 +120,12 @@ class _JobRun:
         if not cfg.tracking.mlflow:
             return
         from mlflow.entities import Param
-        from mlflow.tracking import MlflowClient
 
         self.uri = (sweep or {}).get("tracking_uri") or default_tracking_uri(root, cfg.tracking.tracking_uri)
-        self.client = MlflowClient(tracking_uri=self.uri)
+        self.client = open_client(self.uri)
         experiment_id = ensure_experiment(self.client, cfg.tracking.experiment, root / "mlartifacts")
-        tags = {"surfgrasp.role": "job", "surfgrasp.job": str(num), "surfgrasp.overrides": " ".join(overrides),
-                **owner_tags()}
+        tags = {"surfgrasp.role": "job", "surfgrasp.job": str(num),
+                "surfgrasp.overrides": " ".join(overrides), **owner_tags()}
         if os.environ.get("DVC_EXP_NAME"):
             tags["dvc.exp_name"] = os.environ["DVC_EXP_NAME"]
         if sweep:

@@ -72,6 +72,15 @@ def store_lock(uri: str) -> Iterator[None]:
         ) from err
 
 
+def open_client(uri: str) -> Any:
+    """An MlflowClient for ``uri``, made under the store lock: making one opens the store, which
+    creates and migrates a fresh sqlite database."""
+    from mlflow.tracking import MlflowClient
+
+    with store_lock(uri):
+        return MlflowClient(tracking_uri=uri)
+
+
 def owner_tags() -> dict[str, str]:
     owner = Owner.current()
     return {"surfgrasp.host": owner.host, "surfgrasp.pid": str(owner.pid),
@@ -100,7 +109,8 @@ def end_stale_runs(client: Any, experiment_id: str) -> list[str]:
     for run in found:
         owner = run_owner(run.data.tags)
         if owner is not None and owner.alive() is False:
-            client.set_tag(run.info.run_id, "surfgrasp.ended_by", f"stale-run sweep of {Owner.current().token}")
+            client.set_tag(run.info.run_id, "surfgrasp.ended_by",
+                           f"stale-run sweep of {Owner.current().token}")
             client.set_terminated(run.info.run_id, "KILLED")
             ended.append(run.info.run_id)
             log.warning("MLflow run %s (%s) was left RUNNING by dead process %s: ended as KILLED",
@@ -194,7 +204,8 @@ def _group_owner_tags(group: str) -> dict[str, str]:
     which outlives its stages; a group named by SURFGRASP_RUN_GROUP has no known owner."""
     parts = group.split("-")
     if len(parts) == 3 and parts[0] == "dvc" and parts[1].isdigit() and parts[2].isdigit():
-        return {"surfgrasp.host": Owner.current().host, "surfgrasp.pid": parts[1], "surfgrasp.pid_start": parts[2]}
+        return {"surfgrasp.host": Owner.current().host, "surfgrasp.pid": parts[1],
+                "surfgrasp.pid_start": parts[2]}
     return {}
 
 
@@ -202,9 +213,7 @@ class MlflowRun:
     """A stage's MLflow run; metrics are buffered and sent in batches."""
 
     def __init__(self, uri: str, experiment: str, stage: str, root: Path, artifact_root: Path):
-        from mlflow.tracking import MlflowClient
-
-        self.client = MlflowClient(tracking_uri=uri)
+        self.client = open_client(uri)
         self.uri = uri
         self.experiment_id = ensure_experiment(self.client, experiment, artifact_root)
         self.stage = stage
