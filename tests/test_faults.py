@@ -30,6 +30,8 @@ TINY = ["experiment=smoke", "data.prepare.external=[]",
         *(f"data.prepare.counts.{f}={{train: 0, test: 0}}" for f in
           ("bowl", "bottle", "can", "box", "bag", "headphones", "prim_cylinder", "prim_cuboid")),
         "data.prepare.counts.mug={train: 1, test: 1}"]
+# Enough objects that a signal sent once the first is written arrives before the stage ends.
+KILLABLE = [*TINY, "data.prepare.counts.mug={train: 6, test: 4}"]
 
 
 def _dead_owner() -> Owner:
@@ -152,12 +154,12 @@ def _env(project: Path, **extra: str) -> dict[str, str]:
     return env
 
 
-def _tiny_project(dest: Path) -> Path:
+def _tiny_project(dest: Path, overrides: list[str] = TINY) -> Path:
     from surfgrasp.config.compose import compose_config, to_yaml
     from tests.conftest import copy_project
 
     project = copy_project(dest)
-    (project / "params.yaml").write_text(to_yaml(compose_config(TINY, project / "conf")))
+    (project / "params.yaml").write_text(to_yaml(compose_config(overrides, project / "conf")))
     return project
 
 
@@ -167,9 +169,16 @@ def _stage_runs(uri: str) -> list:
     return client.search_runs([exp.experiment_id], max_results=1000) if exp else []
 
 
+def _default_sigint() -> None:
+    # A background shell starts its children with SIGINT ignored, and Python keeps it so;
+    # the stage under test gets Ctrl-C's default, as in a terminal.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start_prepare(project: Path) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "stages/prepare.py"], cwd=project, env=_env(project),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)
 
 
 def _wait_for_temp(proc: subprocess.Popen, directory: Path, timeout: float = 300.0) -> None:
@@ -188,7 +197,7 @@ def _wait_for_temp(proc: subprocess.Popen, directory: Path, timeout: float = 300
 
 @pytest.mark.slow
 def test_killed_stage_leaves_nothing_after_the_next_start(tmp_path):
-    project = _tiny_project(tmp_path / "project")
+    project = _tiny_project(tmp_path / "project", KILLABLE)
     uri = f"sqlite:///{project}/mlflow.db"
     data = project / "data"
 
