@@ -3,6 +3,12 @@
 DVC composes conf/config.yaml into params.yaml itself during ``dvc exp run -S``
 (``hydra.enabled``); this module composes the same way (same Hydra call, same YAML
 dump) so that the committed params.yaml can be checked and rewritten.
+
+conf/config.yaml sets ``validated: ${surfgrasp.validate:}``: resolving it validates the rest
+of the composition (``register_resolver``), so every composition fails on a bad value before
+anything is written - DVC's included, which learns the resolver from the Hydra plugin module
+hydra_plugins/surfgrasp_config and composes while stashing an experiment, where a failure
+leaves the workspace as it was (docs/faults.md).
 """
 
 from __future__ import annotations
@@ -17,17 +23,44 @@ from typing import Any
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig, OmegaConf
-from omegaconf.errors import ConfigKeyError, MissingMandatoryValue, ValidationError
+from omegaconf.errors import (ConfigKeyError, InterpolationResolutionError, MissingMandatoryValue,
+                              ValidationError)
 
 from surfgrasp import io
+from surfgrasp.artifacts import find_root
 from surfgrasp.config.schema import Config
-from surfgrasp.paths import find_root
 
 log = logging.getLogger(__name__)
 
 
 class ConfigError(ValueError):
     """A config file does not match the schema (unknown key, wrong type, missing value)."""
+
+
+RESOLVER = "surfgrasp.validate"
+VALIDATED_KEY = "validated"  # conf/config.yaml's key that carries the resolver; true once resolved
+# Nodes of a composition that are not pipeline config: `surfgrasp sweep`'s settings, Hydra's.
+_NOT_PIPELINE = (VALIDATED_KEY, "sweep", "hydra")
+
+
+class ComposeError(ConfigError, InterpolationResolutionError):
+    """A ConfigError raised while resolving, which OmegaConf passes on unwrapped."""
+
+
+def _validate_root(*, _root_: DictConfig) -> bool:
+    pipeline = OmegaConf.masked_copy(_root_, [k for k in _root_ if k not in _NOT_PIPELINE])
+    try:
+        OmegaConf.resolve(pipeline)
+        validate(pipeline, "composed config (conf/ + overrides)")
+    except ConfigError as err:  # DVC prints an error with its causes: one line, no chain
+        raise ComposeError(str(err).splitlines()[0]) from None
+    return True
+
+
+def register_resolver() -> None:
+    """Register ``${surfgrasp.validate:}`` (idempotent)."""
+    if not OmegaConf.has_resolver(RESOLVER):
+        OmegaConf.register_new_resolver(RESOLVER, _validate_root)
 
 
 def validate(cfg: DictConfig, source: str) -> Config:
@@ -53,9 +86,7 @@ def typed(schema: type, node: Any, source: str, prefix: str = "") -> Any:
 
 def compose_config(overrides: Sequence[str] = (), conf_dir: Path | None = None) -> DictConfig:
     """Compose conf/config.yaml with Hydra override strings, resolved, like DVC does."""
-    from surfgrasp.config.checked import register  # conf/config.yaml's validating resolver
-
-    register()
+    register_resolver()
     conf_dir = (conf_dir or find_root() / "conf").resolve()
     GlobalHydra.instance().clear()
     try:

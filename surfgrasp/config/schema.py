@@ -12,10 +12,10 @@ from typing import Optional
 
 from omegaconf import MISSING
 
-from surfgrasp.models.local_surface import ModelConfig
+from surfgrasp.models.config import ModelConfig
 from surfgrasp.objects.params import FamilyParams
-from surfgrasp.training.local_trainer import TrainConfig
 from surfgrasp.sim.config import ScanConfig, SimConfig
+from surfgrasp.training.config import TrainConfig
 from surfgrasp.transfer.config import TransferConfig
 
 
@@ -185,7 +185,7 @@ class Config:
 
     seed: int = MISSING
     device: str = MISSING  # "cpu" or "cuda[:N]"
-    # true once composition checked the config (config/checked.py); no stage reads it
+    # true once composition checked the config (config/compose.py); no stage reads it
     validated: bool = True
     data: DataConfig = MISSING
     model: ModelConfig = MISSING
