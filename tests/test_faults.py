@@ -20,7 +20,7 @@ from mlflow.tracking import MlflowClient
 
 from surfgrasp import io
 from surfgrasp.owner import Owner
-from surfgrasp.pipeline import hygiene
+from surfgrasp import hygiene
 from surfgrasp.tracking.mlflow_run import (GROUP_ENV, MlflowRun, TrackingUriError, default_tracking_uri,
                                            end_stale_runs, ensure_experiment, owner_tags)
 

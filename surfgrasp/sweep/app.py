@@ -43,7 +43,7 @@ def main(argv: Sequence[str]) -> int:
     """Hand ``argv`` to Hydra (``-m``, overrides, ``--cfg job``, ``--help`` ...)."""
     import hydra
 
-    from surfgrasp.pipeline.hygiene import StageTerminated, terminate_as_exception
+    from surfgrasp.hygiene import StageTerminated, terminate_as_exception
     from surfgrasp.sweep import callbacks
 
     root = find_root()

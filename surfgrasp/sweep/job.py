@@ -29,12 +29,11 @@ from omegaconf import DictConfig, OmegaConf
 from surfgrasp import io
 from surfgrasp.config.compose import to_yaml, validate
 from surfgrasp.config.schema import Config
-from surfgrasp.pipeline.session import numeric_leaves
+from surfgrasp.hygiene import end_status
 from surfgrasp.sweep.config import SweepSettings, sweep_settings
 from surfgrasp.sweep.workspace import dvc_cache_dir, make_job_project
-from surfgrasp.pipeline.hygiene import end_status
 from surfgrasp.tracking.mlflow_run import (GROUP_ENV, PARENT_ENV, default_tracking_uri, ensure_experiment,
-                                           git_commit, open_client, owner_tags)
+                                           git_commit, numeric_leaves, open_client, owner_tags)
 
 log = logging.getLogger(__name__)
 
