@@ -18,9 +18,8 @@ from pathlib import Path
 import pytest
 from mlflow.tracking import MlflowClient
 
-from surfgrasp import io
+from surfgrasp import hygiene, io
 from surfgrasp.owner import Owner
-from surfgrasp import hygiene
 from surfgrasp.tracking.mlflow_run import (GROUP_ENV, MlflowRun, TrackingUriError, default_tracking_uri,
                                            end_stale_runs, ensure_experiment, owner_tags)
 
