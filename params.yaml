@@ -596,3 +596,4 @@ inputs:
   max_object_size_m: 0.8
 seed: 0
 device: cpu
+validated: true

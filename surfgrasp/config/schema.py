@@ -192,6 +192,8 @@ class Config:
 
     seed: int = nonneg()
     device: str = MISSING  # "cpu" or "cuda[:N]"
+    # true once composition checked the config (config/compose.py); no stage reads it
+    validated: bool = True
     data: DataConfig = MISSING
     model: ModelConfig = MISSING
     train: TrainStageConfig = MISSING
