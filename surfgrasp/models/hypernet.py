@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
 
 import torch
 from torch import Tensor, nn
@@ -62,6 +63,11 @@ def _mlp(code_dim: int, hidden: int, hidden_layers: int, out_dim: int, gen: torc
     return nn.Sequential(*layers)
 
 
+def _last(net: nn.Module) -> nn.Linear:
+    """The output layer of a predicting MLP built by :func:`_mlp` (typed for the checker)."""
+    return cast(nn.Linear, cast(nn.Sequential, net)[-1])
+
+
 def _default_init(weight_in_out: Tensor, bias: Tensor, gen: torch.Generator | None) -> None:
     """nn.Linear's default init, U(-1/sqrt(fan_in), 1/sqrt(fan_in)), on an (in, out) weight."""
     bound = 1.0 / math.sqrt(weight_in_out.shape[0])
@@ -85,7 +91,7 @@ class HyperNet(nn.Module):
             self.weight_nets = nn.ModuleList(mk(i * o) for i, o in dims)
             self.bias_nets = nn.ModuleList(mk(o) for _, o in dims)
             for (i, o), wn, bn in zip(dims, self.weight_nets, self.bias_nets):
-                w, b = wn[-1].bias.view(i, o), bn[-1].bias
+                w, b = _last(wn).bias.view(i, o), _last(bn).bias
                 _default_init(w, b, g)
             return
         self.base_w = nn.ParameterList(nn.Parameter(torch.empty(i, o)) for i, o in dims)
@@ -99,7 +105,7 @@ class HyperNet(nn.Module):
             # V's part of the last bias is random so that dL/dU is non-zero at U = 0.
             for (i, o), net in zip(dims, self.mod_nets):
                 with torch.no_grad():
-                    net[-1].bias[i * k : i * k + k * o].normal_(0.0, 1.0 / math.sqrt(k), generator=g)
+                    _last(net).bias[i * k : i * k + k * o].normal_(0.0, 1.0 / math.sqrt(k), generator=g)
 
     def forward(self, z: Tensor) -> SDFParams:
         """Codes (B, code_dim) -> list of per-layer :class:`LayerParams` for B shapes."""

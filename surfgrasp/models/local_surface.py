@@ -91,6 +91,8 @@ class RefinementCodes(nn.Module):
     pins that shape's H to the identity: the anchor defines the common frame A.
     """
 
+    free: Tensor  # (n,) buffer: 0 for the anchor, 1 for every other shape
+
     def __init__(self, n: int, fix_pose: bool = False, fix_scale: bool = False, anchor: int | None = None):
         super().__init__()
         self.beta = nn.Parameter(torch.zeros(n, 6), requires_grad=not fix_pose)
@@ -103,7 +105,9 @@ class RefinementCodes(nn.Module):
 
     def effective(self, idx: Tensor | None = None) -> tuple[Tensor, Tensor]:
         """(beta (B, 6), C (B, 3)) with the anchor replaced by the identity."""
-        beta, scale, free = self.beta, self.scale, self.free
+        beta: Tensor = self.beta
+        scale: Tensor = self.scale
+        free = self.free
         if idx is not None:
             beta, scale, free = beta[idx], scale[idx], free[idx]
         # Multiplying (not indexing) keeps the anchor's gradient exactly zero, so Adam

@@ -32,6 +32,10 @@ class LayerParams:
     scale: Tensor | None = None
     shift: Tensor | None = None
 
+    def __post_init__(self) -> None:
+        if (self.u is None) != (self.v is None) or (self.scale is None) != (self.shift is None):
+            raise ValueError("LayerParams: u and v, and scale and shift, come in pairs")
+
 
 SDFParams = list[LayerParams]
 
@@ -47,10 +51,10 @@ def layer_dims(in_dim: int, hidden: int, n_layers: int) -> list[tuple[int, int]]
 def apply_layer(x: Tensor, p: LayerParams) -> Tensor:
     """One linear layer on x (B, P, in) -> (B, P, out)."""
     y = torch.bmm(x, p.weight) if p.weight.dim() == 3 else x @ p.weight
-    if p.u is not None:
+    if p.u is not None and p.v is not None:
         y = y + torch.bmm(torch.bmm(x, p.u), p.v)
     y = y + (p.bias[:, None] if p.bias.dim() == 2 else p.bias)
-    if p.scale is not None:
+    if p.scale is not None and p.shift is not None:
         y = torch.addcmul(p.shift[:, None], y, 1.0 + p.scale[:, None])
     return y
 

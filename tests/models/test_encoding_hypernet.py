@@ -8,7 +8,7 @@ import torch
 from surfgrasp.models.encoding import EncodingConfig, band_weights, encoded_dim, positional_encoding
 from surfgrasp.models.hypernet import HYPER_MODES, HyperConfig
 from surfgrasp.models.local_surface import LocalSurfaceModel, ModelConfig, paper_model_config
-from surfgrasp.models.sdf_net import layer_dims
+from surfgrasp.models.sdf_net import LayerParams, layer_dims
 
 
 def test_band_weights_window():
@@ -79,3 +79,10 @@ def test_paper_size_parameter_count():
 def test_config_is_plain_dataclass():
     d = dataclasses.asdict(ModelConfig())
     assert d["hyper"]["mode"] in HYPER_MODES and d["encoding"]["n_freqs"] == 5
+
+
+@pytest.mark.parametrize("half", [{"u": torch.zeros(1, 3, 2)}, {"v": torch.zeros(1, 2, 4)},
+                                  {"scale": torch.zeros(1, 4)}, {"shift": torch.zeros(1, 4)}])
+def test_layer_params_reject_half_a_modulation(half):
+    with pytest.raises(ValueError, match="come in pairs"):
+        LayerParams(weight=torch.zeros(3, 4), bias=torch.zeros(4), **half)
