@@ -1,5 +1,5 @@
 # @package _global_
-# The paper's counts (METHOD.md sections 4, 5, 7); sized for a GPU machine.
+# The paper's counts (docs/method.md: training, evaluation); sized for a GPU machine.
 data:
   prepare:
     counts:

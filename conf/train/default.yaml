@@ -1,4 +1,4 @@
-# Stage train@<surface>: one local-surface model per surface type (METHOD.md section 4).
+# Stage train@<surface>: one local-surface model per surface type (docs/method.md#training).
 defaults:
   - loop@surfaces.handle.loop: default
   - loop@surfaces.rim.loop: default

@@ -69,7 +69,7 @@ class PrepareConfig:
 
 @dataclass
 class SdfConfig:
-    """Stage `sample`: DeepSDF-style SDF samples per mesh (METHOD.md section 5)."""
+    """Stage `sample`: DeepSDF-style SDF samples per mesh (docs/method.md#training)."""
 
     seed: int = MISSING
     num_samples: int = MISSING  # signed-distance samples per mesh

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-# Paper Table 1 (Chamfer x 1e-3, reconstructed vs perturbed), METHOD.md section 7.
+# Paper Table 1 (Chamfer x 1e-3, reconstructed vs perturbed), docs/method.md#evaluation.
 PAPER_TABLE1 = {"mugs": (1.5, 17.5), "chairs": (5.8, 20.7), "planes": (7.8, 25.2), "cars": (0.8, 20.1)}
 
 

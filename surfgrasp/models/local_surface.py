@@ -3,7 +3,7 @@ per-shape latent codes (shape code, pose/scale refinement code).
 
 Frames (docs/conventions.md): training samples live in the demonstration frame ``D``,
 the network in the model's aligned frame ``A``. The refinement matrix
-``H = se3_exp(beta) @ diag(C, 1)`` maps D-points into A (METHOD.md: ``X' = H [X 1]^T``),
+``H = se3_exp(beta) @ diag(C, 1)`` maps D-points into A (docs/method.md#the-alignment: ``X' = H [X 1]^T``),
 so ``H = T_A_D`` and the paper's ``i T_DA = inv(H_i)``. At inference the same holds with
 the candidate frame in place of D: ``H = T_A_C``. All lengths are in model units.
 """

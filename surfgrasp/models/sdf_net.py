@@ -1,7 +1,7 @@
 """Functional SDF-Net: an MLP evaluated with per-shape parameters by batched matmul.
 
 The net has ``n_layers`` linear layers; with the default 5 and width 256 this is
-``in -> 256, 256 -> 256, 256 -> 256, 256 -> 256, 256 -> 1`` (METHOD.md's "5 linear
+``in -> 256, 256 -> 256, 256 -> 256, 256 -> 256, 256 -> 1`` (docs/method.md#the-model: "5 linear
 layers (3 hidden layers of 256)": the three 256 -> 256 layers), ReLU between layers and
 a linear output. The parameters of each layer come from the Hyper-Net as a
 :class:`LayerParams`; any field may be shared across shapes or per shape.

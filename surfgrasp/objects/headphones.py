@@ -1,7 +1,7 @@
 """Headphones family, lying flat (stable pose): two hollow ear cups with their open side
 up, centred at x = +-d, joined by a flat headband arc in the horizontal plane that bulges
 toward +y and rests on the table (z = 0). The cups' rims carry the 'rim' grasp
-("earphones-rim" in METHOD.md), taken on the +x cup's outer (+x) side.
+("earphones-rim" in the paper; docs/method.md#evaluation), taken on the +x cup's outer (+x) side.
 """
 
 from __future__ import annotations

@@ -144,7 +144,7 @@ class HeadphonesParams:
 class PrimCylinderParams:
     """Primitive cylinder for the cylinder surface model.
 
-    METHOD.md's 10-80 'cm' diameters cannot fit a Panda (8 cm max), so they are read as mm
+    The paper's 10-80 'cm' diameters cannot fit a Panda (8 cm max; docs/method.md#training): read as mm
     and capped so diameter + 2 clearances <= 8 cm; heights are metric 8-25 cm.
     """
 

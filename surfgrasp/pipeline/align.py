@@ -1,4 +1,4 @@
-"""Stage `align`: whole-object self-alignment, the paper's Table 1 (METHOD.md section 7).
+"""Stage `align`: whole-object self-alignment, the paper's Table 1 (docs/method.md#evaluation).
 
 Frames and units (docs/align.md): ``O`` an object's canonical mesh frame (metres); ``N``
 the same frame normalised to the unit sphere, ``x_N = (x_O - norm_center) / norm_scale``

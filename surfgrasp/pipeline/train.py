@@ -1,4 +1,4 @@
-"""Stage `train@<surface>`: learn one self-aligning local-surface model (METHOD.md section 4).
+"""Stage `train@<surface>`: learn one self-aligning local-surface model (docs/method.md#training).
 
 Frames: the anchor's demonstrated grasp defines the demonstration frame D (``T_O_D`` =
 the anchor's ``T_obj_grasp``); every training object's samples are expressed in D by that

@@ -1,4 +1,4 @@
-"""DeepSDF-style signed-distance samples from a watertight mesh (METHOD.md section 5).
+"""DeepSDF-style signed-distance samples from a watertight mesh (docs/method.md#training).
 
 Signed distance is exact for the triangle mesh: Open3D's ``RaycastingScene`` gives the
 closest-point distance and the sign by ray-parity voting (``sign_rays`` rays, odd).

@@ -1,4 +1,4 @@
-"""Lift test of one grasp: place, approach, close, lift, hold, judge (docs: METHOD.md s8).
+"""Lift test of one grasp: place, approach, close, lift, hold, judge (docs/method.md#evaluation).
 
 Each trial builds a fresh DIRECT client, uses a fixed time step and no wall clock, so the
 same inputs give bit-identical results in any process.

@@ -1,4 +1,4 @@
-"""Baselines (METHOD.md section 7): naive transfer and NOCS-based transfer.
+"""Baselines (docs/method.md#baselines): naive transfer and NOCS-based transfer.
 
 - naive: the anchor's demonstrated grasp T_O_D reused unchanged in an object frame
   estimated from the cloud alone: origin below the centroid on the resting plane, yaw 0

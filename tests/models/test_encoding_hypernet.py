@@ -73,7 +73,7 @@ def test_paper_size_parameter_count():
     dims = layer_dims(encoded_dim(3, cfg.encoding.n_freqs), cfg.hidden, cfg.n_layers)
     numels = [i * o for i, o in dims] + [o for _, o in dims]
     n = sum(cfg.code_dim * 256 + 256 + 257 * k for k in numels)
-    assert 50e6 < n < 56e6  # METHOD.md: about 53 M
+    assert 50e6 < n < 56e6  # docs/method.md#the-model: 53.4 M
 
 
 def test_config_is_plain_dataclass():

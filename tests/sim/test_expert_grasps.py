@@ -1,5 +1,5 @@
 """Every family's expert grasps lift their objects in the lift simulation (paper Table 3
-needs >= 90 % success per row and post-grasp motion < 0.7 cm; docs: METHOD.md s7-8)."""
+needs >= 90 % success per row and post-grasp motion < 0.7 cm; docs/method.md#evaluation)."""
 
 import numpy as np
 import pytest
