@@ -85,17 +85,25 @@ def data_diagram(st: dict[str, dict[str, list[str]]]) -> str:
     return "\n".join(lines + list(nodes.values()) + edges)
 
 
+def shared_code(st: dict[str, dict[str, list[str]]]) -> list[str]:
+    """Code deps every stage has (drawn once as a note rather than an edge from each stage)."""
+    common = set.intersection(*(set(s["code"]) for s in st.values()))
+    return sorted(common)
+
+
 def code_diagram(st: dict[str, dict[str, list[str]]]) -> str:
-    """Stage -> the package modules and folders its dvc.yaml deps name."""
+    """Stage -> the package modules and folders its dvc.yaml deps name (shared ones left out)."""
+    shared = set(shared_code(st))
     lines = ["flowchart LR"]
     nodes: dict[str, str] = {}
     for name, s in st.items():
         lines.append(f'  {_id("s", name)}(["{name}"])')
         for p in s["code"]:
-            nodes.setdefault(_id("c", p), f'  {_id("c", p)}["{p}"]')
+            if p not in shared:
+                nodes.setdefault(_id("c", p), f'  {_id("c", p)}["{p}"]')
     lines += sorted(nodes.values())
     for name, s in st.items():
-        lines += [f"  {_id('s', name)} --> {_id('c', p)}" for p in s["code"]]
+        lines += [f"  {_id('s', name)} --> {_id('c', p)}" for p in s["code"] if p not in shared]
     return "\n".join(lines)
 
 
@@ -114,7 +122,12 @@ def render(dvc_yaml: Path) -> str:
             "```",
             "",
             "**Code**: the package modules and folders each stage depends on (its code deps besides its own",
-            "`stages/<stage>.py`).",
+            "`stages/<stage>.py`"
+            + (
+                f"; every stage also depends on {', '.join(f'`{p}`' for p in shared_code(st))})."
+                if shared_code(st)
+                else ")."
+            ),
             "",
             "```mermaid",
             code_diagram(st),
