@@ -6,8 +6,7 @@ cd "$(dirname "$0")/.."
 py=python
 [ -x .venv/bin/python ] && py=.venv/bin/python
 # Packages whose interfaces other code builds on; mypy checks these (and what they import).
-typed=(surfgrasp/geometry surfgrasp/models surfgrasp/transfer)
-[ -d surfgrasp/cli ] && typed+=(surfgrasp/cli)
+typed=(surfgrasp/geometry surfgrasp/models surfgrasp/transfer surfgrasp/cli)
 status=0
 "$py" -m ruff check . || status=1
 "$py" -m ruff format --check . || status=1
