@@ -71,7 +71,7 @@ class PrepareConfig:
 
 @dataclass
 class SdfConfig:
-    """Stage `sample`: DeepSDF-style SDF samples per mesh (METHOD.md section 5)."""
+    """Stage `sample`: DeepSDF-style SDF samples per mesh (docs/method.md#training)."""
 
     seed: int = nonneg()
     num_samples: int = at_least(1)  # signed-distance samples per mesh
