@@ -2,15 +2,19 @@
 
 Generated objects get parts built from their own primitives (wall wedges, discs, tube
 segments) so concave regions (a cup's inside, a handle hole) stay empty. External meshes
-fall back to V-HACD via ``convex_decompose``.
+are decomposed by ``convex_decompose`` (V-HACD or CoACD, chosen in the config).
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
+import shutil
 import sys
 import tempfile
+import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -66,27 +70,131 @@ def points_in_parts(parts: list[trimesh.Trimesh], points: np.ndarray, tol: float
     return inside
 
 
-def convex_decompose(mesh: trimesh.Trimesh, *, resolution: int = 200_000, concavity: float = 0.0025,
-                     max_hulls: int = 32) -> list[trimesh.Trimesh]:
-    """V-HACD decomposition (pybullet.vhacd) into convex hulls, through a temp dir.
+@dataclass
+class DecompositionConfig:
+    """Convex decomposition of imported meshes (values in conf/data/default.yaml).
 
-    Parameters follow pybullet.vhacd: voxel ``resolution``, max ``concavity`` (relative,
-    after V-HACD's internal normalisation) and the hull cap ``max_hulls`` (largest kept).
-    A resolution of 200k keeps pybullet_data's mug cavity empty; 50k-100k fill ~20% of it.
+    Chosen by benchmarks/import_mesh.py's measurement: time, part count, and whether a
+    handle's hole and a cup's cavity stay free of collision material.
+    """
+
+    method: str = "vhacd"  # "vhacd" (pybullet's V-HACD) or "coacd"
+    max_parts: int = 32  # at most this many hulls (the largest by volume are kept)
+    vhacd_resolution: int = 200_000  # V-HACD voxels; 50k-100k fill part of a mug's cavity
+    vhacd_concavity: float = 0.0025  # V-HACD's max concavity (relative, after its normalisation)
+    coacd_threshold: float = 0.05  # CoACD's concavity threshold (relative to the bounding box)
+    coacd_preprocess_resolution: int = 50  # CoACD's manifold preprocessing voxel resolution
+
+
+DECOMPOSITION_METHODS = ("vhacd", "coacd")
+
+
+def convex_decompose(mesh: trimesh.Trimesh, cfg: DecompositionConfig | None = None) -> list[trimesh.Trimesh]:
+    """Convex hulls approximating a closed mesh (largest first, at most ``cfg.max_parts``)."""
+    cfg = cfg or DecompositionConfig()
+    if cfg.method == "vhacd":
+        parts = vhacd(mesh, cfg.vhacd_resolution, cfg.vhacd_concavity)
+    elif cfg.method == "coacd":
+        parts = coacd_parts(mesh, cfg.coacd_threshold, cfg.coacd_preprocess_resolution, cfg.max_parts)
+    else:
+        raise ValueError(f"decomposition method {cfg.method!r}: use one of {DECOMPOSITION_METHODS}")
+    if not parts:
+        raise RuntimeError(f"{cfg.method} produced no convex parts")
+    parts.sort(key=lambda p: -p.volume)
+    return parts[:cfg.max_parts]
+
+
+def coacd_parts(mesh: trimesh.Trimesh, threshold: float, preprocess_resolution: int,
+                max_parts: int) -> list[trimesh.Trimesh]:
+    """CoACD (collision-aware, keeps concave features such as holes open) into convex hulls."""
+    import coacd
+
+    coacd.set_log_level("error")
+    hulls = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices, dtype=np.float64),
+                                       np.asarray(mesh.faces, dtype=np.int64)),
+                            threshold=threshold, preprocess_resolution=preprocess_resolution,
+                            max_convex_hull=max_parts, seed=0)
+    return [hull(v) for v, _ in hulls if len(v) >= 4]
+
+
+def vhacd(mesh: trimesh.Trimesh, resolution: int, concavity: float) -> list[trimesh.Trimesh]:
+    """pybullet.vhacd into convex hulls, through files in this process's scratch folder.
+
+    Parameters follow pybullet.vhacd: voxel ``resolution`` and max ``concavity``.
     """
     import pybullet
 
-    with tempfile.TemporaryDirectory(prefix="surfgrasp_vhacd_") as tmp:
-        src, dst, log = (os.path.join(tmp, n) for n in ("in.obj", "out.obj", "log.txt"))
+    with scratch_dir() as tmp:
+        src, dst, log = (str(tmp / n) for n in ("in.obj", "out.obj", "log.txt"))
         mesh.export(src)
         with _stdout_to(log + ".stdout"):  # V-HACD prints progress bars on the C stdout
             pybullet.vhacd(src, dst, log, resolution=resolution, concavity=concavity,
                            maxNumVerticesPerCH=64, minVolumePerCH=1e-7)
-        parts = _read_obj_groups(Path(dst))
-    if not parts:
-        raise RuntimeError("V-HACD produced no convex parts")
-    parts.sort(key=lambda p: -p.volume)
-    return parts[:max_hulls]
+        return _read_obj_groups(Path(dst))
+
+
+SCRATCH_PREFIX = "surfgrasp_vhacd_"
+LEGACY_SCRATCH_AGE_S = 3600.0  # no V-HACD call runs this long
+
+
+@contextlib.contextmanager
+def scratch_dir():
+    """A fresh folder under this process's scratch root, removed on exit.
+
+    The root ``<tmp>/surfgrasp_vhacd_<pid>`` is removed when the interpreter exits; roots
+    of dead processes (a crash, a kill) are removed the first time a process makes one.
+    """
+    root = _scratch_root()
+    path = Path(tempfile.mkdtemp(dir=root))
+    try:
+        yield path
+    finally:
+        shutil.rmtree(path, ignore_errors=True)
+
+
+_ROOT: list[Path] = []
+
+
+def _scratch_root() -> Path:
+    if _ROOT and _ROOT[0].is_dir():
+        return _ROOT[0]
+    base = Path(tempfile.gettempdir())
+    remove_stale_scratch(base)
+    root = base / f"{SCRATCH_PREFIX}{os.getpid()}"
+    root.mkdir(exist_ok=True)
+    if not _ROOT:
+        atexit.register(shutil.rmtree, root, True)
+    _ROOT[:] = [root]
+    return root
+
+
+def remove_stale_scratch(base: Path) -> list[Path]:
+    """Remove ``surfgrasp_vhacd_*`` folders in ``base`` whose owner process is gone.
+
+    Folders named by a live pid are kept; unnamed ones (the former per-call
+    ``TemporaryDirectory`` names, left by crashes) once they are older than
+    ``LEGACY_SCRATCH_AGE_S``, so a run of older code is not disturbed. Returns what was removed.
+    """
+    removed = []
+    for path in base.glob(f"{SCRATCH_PREFIX}*"):
+        suffix = path.name[len(SCRATCH_PREFIX):]
+        if suffix.isdigit() and _pid_alive(int(suffix)):
+            continue
+        if not suffix.isdigit() and time.time() - path.stat().st_mtime < LEGACY_SCRATCH_AGE_S:
+            continue
+        shutil.rmtree(path, ignore_errors=True)
+        removed.append(path)
+    return removed
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # alive, owned by someone else
+        return True
+    return True
 
 
 @contextlib.contextmanager

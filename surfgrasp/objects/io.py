@@ -54,11 +54,14 @@ def parse_obj(path: Path) -> trimesh.Trimesh:
 
 def meta_dict(obj: ObjectModel) -> dict:
     """The meta.json content of an object."""
-    return {"format_version": FORMAT_VERSION, "name": obj.name, "family": obj.family,
+    meta = {"format_version": FORMAT_VERSION, "name": obj.name, "family": obj.family,
             "seed": int(obj.seed), "canonical_frame": CANONICAL_FRAME,
             "size": {k: _clean(v) for k, v in obj.size.items()},
             "grasps": {k: g.to_json() for k, g in obj.grasps.items()},
             "repairs": list(obj.repairs), "num_collision_parts": len(obj.collision_parts)}
+    if obj.import_report:  # external meshes only; seconds vary run to run, so they stay out
+        meta["import"] = {k: v for k, v in obj.import_report.items() if k != "times_s"}
+    return meta
 
 
 def _write_tree(obj: ObjectModel, root: Path) -> None:
@@ -109,4 +112,5 @@ def read_object(directory: Path) -> ObjectModel:
     parts = [parse_obj(directory / "collision" / f"part_{i:03d}.obj") for i in range(n_parts)]
     return ObjectModel(name=header[0], family=header[1], seed=header[2], mesh=mesh,
                        collision_parts=parts, grasps=grasps,
-                       size={k: float(v) for k, v in meta["size"].items()}, repairs=list(meta["repairs"]))
+                       size={k: float(v) for k, v in meta["size"].items()}, repairs=list(meta["repairs"]),
+                       import_report=dict(meta.get("import", {})))

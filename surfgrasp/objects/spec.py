@@ -42,7 +42,9 @@ class ObjectModel:
     """A mesh in the canonical frame O with collision parts and expert grasps.
 
     ``seed`` is -1 for external meshes. ``size`` holds metric dimensions (keys end in _m).
-    ``repairs`` lists every repair applied to the mesh (empty for generated objects).
+    ``repairs`` lists every repair applied to the mesh (empty for generated objects);
+    ``import_report`` (external meshes) adds the seconds per import step, face and body
+    counts and the collision decomposition (surfgrasp/objects/repair.py ImportReport).
     """
 
     name: str
@@ -53,6 +55,7 @@ class ObjectModel:
     grasps: dict[str, GraspSpec]
     size: dict[str, float]
     repairs: list[str] = field(default_factory=list)
+    import_report: dict = field(default_factory=dict)
 
 
 class FamilyBuild(NamedTuple):

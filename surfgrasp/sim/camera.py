@@ -18,6 +18,7 @@ from surfgrasp.sim.poses import inv
 from surfgrasp.sim.scene import Scene
 
 T_CAM_GL = np.diag([1.0, -1.0, -1.0, 1.0])
+FAR_FRACTION = 0.999  # depth beyond this fraction of the far plane is background
 
 
 @dataclass
@@ -142,3 +143,24 @@ def scan_object(obj, yaw_rad: float = 0.0, sim_cfg: SimConfig | None = None,
     with Scene(sim_cfg) as scene:
         body = scene.place_upright(obj, yaw_rad, rng)
         return scan_body(scene, body, scan_cfg, rng)
+
+
+def scan_scene(scene: Scene, c: ScanConfig, rng: np.random.Generator | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """A raw scene cloud from the fixed viewpoints: every pixel that hit something (table
+    and all objects), no segmentation used. Returns (points (N, 3) float32 in W, body id
+    per point (N,)); the ids are ground truth for evaluation, not an input of the method."""
+    noisy = c.noise_std_m > 0 or c.noise_std_min_m > 0
+    if noisy and rng is None:
+        raise ValueError("depth noise is configured: pass a seeded numpy Generator")
+    K = intrinsics(c)
+    clouds, ids = [], []
+    for T_W_Cam in view_poses(c, scene.cfg.table_height_m):
+        depth, seg = render(scene.cid, T_W_Cam, c)
+        hit = depth < FAR_FRACTION * c.far_m  # pixels that hit nothing lie at the far plane
+        if noisy:
+            depth = add_depth_noise(depth, c, rng)
+        pts = backproject(depth, hit, K)
+        clouds.append(pts @ T_W_Cam[:3, :3].T + T_W_Cam[:3, 3])
+        ids.append(seg[hit])
+    return np.concatenate(clouds).astype(np.float32), np.concatenate(ids)

@@ -127,23 +127,32 @@ def run_lift_trial(obj, opening_m: float, T_O_G: np.ndarray | None = None,
         body = scene.place_upright(obj, yaw_rad, np.random.default_rng(seed))
         T_settled = scene.pose(body)
         T_W_G = T_settled @ T_O_G if T_W_G is None else np.asarray(T_W_G, dtype=float)
-        trajectory: list = []
-        hand, steps = _grasp(scene, body, T_W_G, opening_m, record_every, trajectory)
-        scene.step(int(cfg.squeeze_s / cfg.time_step_s))
-        motion_cm, motion_deg = _motion(T_settled, scene.pose(body))
-        gap, _ = hand.finger_state()
-        if gap < cfg.closed_gap_m:
-            success, failure = False, "closed_on_air"
-        else:
-            steps += _lift_until_lost(scene, hand, body)
-            success, failure = _judge(scene, hand, body, T_settled)
-        return LiftResult(
-            success=success, post_grasp_motion_cm=motion_cm, post_grasp_rotation_deg=motion_deg,
-            lifted_height_m=float(scene.pose(body)[2, 3] - T_settled[2, 3]),
-            finger_gap_m=float(hand.finger_state()[0]),
-            fingers_near=hand.fingers_near(body, cfg.success_contact_dist_m), failure=failure,
-            sim_steps=int(steps + int(cfg.squeeze_s / cfg.time_step_s)),
-            T_W_O_settled=T_settled.tolist(), T_W_G=T_W_G.tolist(), trajectory=trajectory)
+        return lift_body(scene, body, T_W_G, opening_m, record_every)
+
+
+def lift_body(scene: Scene, body: int, T_W_G: np.ndarray, opening_m: float,
+              record_every: int = 0) -> LiftResult:
+    """Grasp, lift and judge one settled body of a scene (other bodies may stand around it)."""
+    cfg = scene.cfg
+    T_settled = scene.pose(body)
+    T_W_G = np.asarray(T_W_G, dtype=float)
+    trajectory: list = []
+    hand, steps = _grasp(scene, body, T_W_G, opening_m, record_every, trajectory)
+    scene.step(int(cfg.squeeze_s / cfg.time_step_s))
+    motion_cm, motion_deg = _motion(T_settled, scene.pose(body))
+    gap, _ = hand.finger_state()
+    if gap < cfg.closed_gap_m:
+        success, failure = False, "closed_on_air"
+    else:
+        steps += _lift_until_lost(scene, hand, body)
+        success, failure = _judge(scene, hand, body, T_settled)
+    return LiftResult(
+        success=success, post_grasp_motion_cm=motion_cm, post_grasp_rotation_deg=motion_deg,
+        lifted_height_m=float(scene.pose(body)[2, 3] - T_settled[2, 3]),
+        finger_gap_m=float(hand.finger_state()[0]),
+        fingers_near=hand.fingers_near(body, cfg.success_contact_dist_m), failure=failure,
+        sim_steps=int(steps + int(cfg.squeeze_s / cfg.time_step_s)),
+        T_W_O_settled=T_settled.tolist(), T_W_G=T_W_G.tolist(), trajectory=trajectory)
 
 
 def _recorder(scene: Scene, body: int, hand: Hand, every: int, out: list):

@@ -1,5 +1,6 @@
 """External mesh import, error reporting, and atomic / validated object folders."""
 
+import json
 import os
 
 import numpy as np
@@ -9,6 +10,9 @@ import trimesh
 
 import surfgrasp.objects.io as objio
 from surfgrasp.objects import generate_object, load_external, points_in_parts, read_object, write_object
+from surfgrasp.objects.collision import DecompositionConfig
+from surfgrasp.objects.external import ImportConfig
+from surfgrasp.objects.repair import RepairConfig
 
 PYBULLET_MUG = os.path.join(pybullet_data.getDataPath(), "objects", "mug.obj")
 
@@ -138,8 +142,18 @@ def _bowtie(path):
 def test_non_manifold_mesh_needs_reported_remesh(tmp_path):
     path = tmp_path / "bowtie.obj"
     _bowtie(path)
-    with pytest.raises(ValueError, match="bowtie.obj.*unrepairable"):
-        load_external(path, allow_remesh=False)
-    o = load_external(path, vhacd_resolution=20_000)
+    with pytest.raises(ValueError, match="bowtie.obj.*separate solids"):
+        load_external(path, cfg=ImportConfig(repair=RepairConfig(allow_remesh=False)))
+    o = load_external(path, cfg=ImportConfig(repair=RepairConfig(voxels_per_extent=48),
+                                             collision=DecompositionConfig(vhacd_resolution=20_000)))
     assert any(r.startswith("voxel_remesh") for r in o.repairs)
     assert o.mesh.is_watertight and o.mesh.volume > 0
+
+
+def test_meta_json_carries_the_import_report_without_times(pybullet_mug, tmp_path):
+    write_object(pybullet_mug, tmp_path / "mug")
+    meta = json.loads((tmp_path / "mug" / "meta.json").read_text())
+    assert meta["import"]["repairs"] == pybullet_mug.repairs and "times_s" not in meta["import"]
+    assert meta["import"]["collision"]["method"] == "vhacd"
+    assert read_object(tmp_path / "mug").import_report == meta["import"]
+    assert pybullet_mug.import_report["times_s"]["total"] > 0

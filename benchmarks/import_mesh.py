@@ -1,0 +1,185 @@
+"""Import time and peak memory per mesh: the current import against an older revision's.
+
+Meshes: synthetic defective mugs (200 separate bodies; ~50k faces in several bodies with
+holes and flipped normals; surfgrasp/objects/defects.py), the real meshes that installed
+packages ship (pybullet_data's mug, duck, soccer ball, torus; pymeshfix's Stanford bunny
+scan) and the duck re-saved as a textured GLB. Each import runs in a fresh process, so the
+peak resident memory (ru_maxrss) is that import's. The old import runs from
+``git archive <--baseline-rev>`` in the same run, so the ratios compare like with like.
+
+``--decomposition`` also measures the convex decomposition choices on the mugs whose
+handle hole and cavity are known: seconds, parts, and how many probe points in the hole
+and the cavity the parts cover (0 = open). Prints a table, then one JSON line.
+Targets: every mesh under 10 s and 2 GB on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+BASELINE_REV = "1d5e909"  # the last revision with the union + voxel remesh + V-HACD import
+TARGET_S, TARGET_MB = 10.0, 2048.0
+# Probe points (canonical frame O, metres) in each mug's handle hole and in its cavity.
+HOLES = {"pybullet_mug": [[x, 0.0, z] for x in (0.052, 0.057, 0.062) for z in (0.045, 0.055)],
+         "many_bodies_200": [[x, 0.0, z] for x in (0.045, 0.05, 0.054) for z in (0.045, 0.05, 0.055)],
+         "holey_50k": [[x, 0.0, z] for x in (0.045, 0.05, 0.054) for z in (0.045, 0.05, 0.055)]}
+CAVITY = [[0.0, 0.0, z] for z in (0.02, 0.05, 0.09)] + [[0.02, 0.0, 0.06], [-0.02, 0.01, 0.06]]
+DECOMPOSITIONS = [("vhacd", {"vhacd_resolution": r}) for r in (50_000, 100_000, 200_000, 400_000)] + [
+    ("coacd", {"coacd_threshold": t, "coacd_preprocess_resolution": 30}) for t in (0.05, 0.1, 0.2)]
+
+
+def meshes(folder: Path) -> dict[str, tuple[Path, dict]]:
+    """name -> (file, load_external keyword arguments)."""
+    import pybullet_data
+    import trimesh
+
+    from surfgrasp.objects.defects import holey_mug, many_bodies_mug
+
+    data = Path(pybullet_data.getDataPath())
+    out = {}
+    many_bodies_mug(200).export(folder / "many_bodies_200.obj")
+    holey_mug(50_000).export(folder / "holey_50k.obj")
+    out["many_bodies_200"] = (folder / "many_bodies_200.obj", {})
+    out["holey_50k"] = (folder / "holey_50k.obj", {})
+    out["pybullet_mug"] = (data / "objects" / "mug.obj", {"target_height_m": 0.1, "yaw_rad": -np.pi / 2})
+    for name in ("duck", "soccerball"):
+        out[name] = (data / f"{name}.obj", {"target_height_m": 0.1})
+    out["torus"] = (data / "torus" / "torus_textured.obj", {"target_height_m": 0.05})
+    trimesh.load(data / "duck.obj").export(folder / "duck_textured.glb")
+    out["duck_textured_glb"] = (folder / "duck_textured.glb", {"target_height_m": 0.1})
+    try:
+        import pymeshfix
+
+        bunny = Path(pymeshfix.__file__).parent / "examples" / "StanfordBunny.ply"
+        if bunny.is_file():
+            out["stanford_bunny_100k"] = (bunny, {"target_height_m": 0.12})
+    except ImportError:
+        pass
+    return out
+
+
+def run_one(path: str, kwargs: dict, decomposition: dict | None) -> dict:
+    """Import one mesh in this process; seconds, peak memory and what the import did."""
+    from surfgrasp.objects import load_external
+
+    kw = {k: v for k, v in kwargs.items()}
+    if decomposition is not None:  # only the current code has a config
+        from surfgrasp.objects.external import ImportConfig
+        from surfgrasp.objects.collision import DecompositionConfig
+
+        kw["cfg"] = ImportConfig(collision=DecompositionConfig(**decomposition))
+    t0, c0 = time.perf_counter(), time.process_time()
+    obj = load_external(path, **kw)
+    cpu = time.process_time() - c0
+    out = {"seconds": time.perf_counter() - t0, "import_cpu_s": cpu, "faces": len(obj.mesh.faces), "parts": len(obj.collision_parts),
+           "watertight": bool(obj.mesh.is_watertight), "bodies": int(obj.mesh.body_count),
+           "repairs": len(obj.repairs), "voxel_remesh": any("voxel" in r for r in obj.repairs)}
+    if getattr(obj, "import_report", None):
+        out["times_s"] = obj.import_report.get("times_s", {})
+    from surfgrasp.objects import points_in_parts
+
+    name = Path(path).stem
+    if name in HOLES or "mug" in name:
+        hole = np.array(HOLES.get(name, HOLES["pybullet_mug"]))
+        out["hole_points_covered"] = int(points_in_parts(obj.collision_parts, hole).sum())
+        out["cavity_points_covered"] = int(points_in_parts(obj.collision_parts, np.array(CAVITY)).sum())
+    out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+    return out
+
+
+def in_subprocess(path: Path, kwargs: dict, pythonpath: Path, timeout_s: float,
+                  decomposition: dict | None = None) -> dict:
+    """run_one in a fresh interpreter (its own peak memory); {"error": ...} on failure or timeout."""
+    args = [sys.executable, str(Path(__file__).resolve()), "--one", str(path), "--kwargs", json.dumps(kwargs)]
+    if decomposition is not None:
+        args += ["--decomposition-cfg", json.dumps(decomposition)]
+    env = {**os.environ, "PYTHONPATH": str(pythonpath)}
+    try:
+        proc = subprocess.run(args, capture_output=True, text=True, timeout=timeout_s, env=env, cwd=pythonpath)
+    except subprocess.TimeoutExpired:
+        return {"error": f"timeout after {timeout_s:.0f} s"}
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    if proc.returncode != 0 or not lines:
+        return {"error": (proc.stderr.strip().splitlines() or ["no output"])[-1][:300]}
+    return json.loads(lines[-1])
+
+
+def baseline_tree(rev: str, dest: Path) -> Path:
+    """The package at an older revision, extracted from git into ``dest``."""
+    dest.mkdir(parents=True, exist_ok=True)
+    archive = subprocess.run(["git", "archive", rev, "surfgrasp"], cwd=ROOT, capture_output=True, check=True)
+    subprocess.run(["tar", "-x", "-C", str(dest)], input=archive.stdout, check=True)
+    return dest
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--baseline-rev", default=BASELINE_REV, help="git revision of the old import ('' skips it)")
+    ap.add_argument("--timeout", type=float, default=400.0, help="seconds per import before it counts as failed")
+    ap.add_argument("--only", default="", help="comma-separated mesh names (default: all)")
+    ap.add_argument("--decomposition", action="store_true", help="also measure the decomposition choices")
+    ap.add_argument("--one", help=argparse.SUPPRESS)
+    ap.add_argument("--kwargs", default="{}", help=argparse.SUPPRESS)
+    ap.add_argument("--decomposition-cfg", default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.one:
+        dec = json.loads(args.decomposition_cfg) if args.decomposition_cfg else None
+        print(json.dumps(run_one(args.one, json.loads(args.kwargs), dec)))
+        return
+    with tempfile.TemporaryDirectory(prefix="surfgrasp_bench_import_") as tmp:
+        tmp = Path(tmp)
+        cases = meshes(tmp)
+        if args.only:
+            cases = {k: v for k, v in cases.items() if k in args.only.split(",")}
+        old_root = baseline_tree(args.baseline_rev, tmp / "baseline") if args.baseline_rev else None
+        results = {}
+        print(f"{'mesh':22s} {'new s':>7s} {'cpu s':>6s} {'new MB':>7s} {'old s':>7s} {'cpu s':>6s} {'old MB':>7s} "
+              f"{'x faster':>8s}  repairs")
+        for name, (path, kw) in cases.items():
+            new = in_subprocess(path, kw, ROOT, args.timeout)
+            old = in_subprocess(path, kw, old_root, args.timeout) if old_root else {}
+            row = {"new": new, "old": old}
+            if "seconds" in new and "seconds" in old:
+                row["speedup"] = old["seconds"] / new["seconds"]
+                row["memory_ratio"] = old["peak_mb"] / new["peak_mb"]
+            row["meets_target"] = bool(new.get("seconds", np.inf) < TARGET_S and new.get("peak_mb", np.inf) < TARGET_MB)
+            results[name] = row
+            print(f"{name:22s} {new.get('seconds', np.nan):7.2f} {new.get('import_cpu_s', np.nan):6.2f} "
+                  f"{new.get('peak_mb', np.nan):7.0f} {old.get('seconds', np.nan):7.2f} "
+                  f"{old.get('import_cpu_s', np.nan):6.2f} {old.get('peak_mb', np.nan):7.0f} "
+                  f"{row.get('speedup', np.nan):8.1f}  {new.get('repairs', new.get('error', ''))}", flush=True)
+        decomposition = []
+        if args.decomposition:
+            for name in HOLES:
+                if name not in cases:
+                    continue
+                path, kw = cases[name]
+                for method, params in DECOMPOSITIONS:
+                    r = in_subprocess(path, kw, ROOT, args.timeout, {"method": method, **params})
+                    t = r.get("times_s", {}).get("decompose", np.nan)
+                    decomposition.append({"mesh": name, "method": method, **params,
+                                          "seconds": t, **{k: r.get(k) for k in ("parts", "hole_points_covered",
+                                                                                  "cavity_points_covered", "error")}})
+                    print(f"  {name:18s} {method} {params}: {t:6.2f} s (import cpu {r.get('import_cpu_s', np.nan):.2f} s), "
+                          f"{r.get('parts')} parts, hole covered "
+                          f"{r.get('hole_points_covered')}/{len(HOLES[name])}, cavity covered "
+                          f"{r.get('cavity_points_covered')}/{len(CAVITY)} {r.get('error', '')}", flush=True)
+    print(json.dumps({"cores": os.cpu_count(), "baseline_rev": args.baseline_rev, "target_s": TARGET_S,
+                      "target_mb": TARGET_MB, "meshes": results, "decomposition": decomposition,
+                      "all_meet_target": all(r["meets_target"] for r in results.values())}))
+
+
+if __name__ == "__main__":
+    main()

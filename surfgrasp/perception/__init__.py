@@ -1,0 +1,1 @@
+"""Perception of raw sensor data: tabletop scene segmentation."""

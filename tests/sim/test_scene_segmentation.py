@@ -1,0 +1,66 @@
+"""Raw tabletop scenes: the table, three objects, no segmentation masks; the named object
+is segmented out and (with trained models) lifted."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from surfgrasp.objects import generate_object
+from surfgrasp.perception.scene import SceneConfig, segment_scene
+from surfgrasp.sim.camera import scan_scene
+from surfgrasp.sim.config import ScanConfig, SimConfig
+from surfgrasp.sim.poses import rot_z, trans
+from surfgrasp.sim.scene import Scene
+
+ROOT = Path(__file__).resolve().parents[2]
+LAYOUT = {"mug": (0.0, 0.0, 0.3), "can": (0.15, 0.06, 0.0), "box": (-0.12, 0.1, 0.5)}  # x, y, yaw
+
+
+def _three_object_scene(scene: Scene) -> dict[str, int]:
+    bodies = {}
+    for family, (x, y, yaw) in LAYOUT.items():
+        obj = generate_object(family, 3)
+        bodies[family] = scene.load_object(obj, trans(x, y, scene.cfg.table_height_m + 0.003) @ rot_z(yaw))
+    for _ in range(3):
+        for body in bodies.values():
+            scene.settle(body)
+    return bodies
+
+
+def _purity_and_recall(chosen_W: np.ndarray, cloud: np.ndarray, ids: np.ndarray, body: int) -> tuple[float, float]:
+    """Fraction of chosen points whose nearest raw point is the body's, and fraction of the
+    body's (downsampled) raw points within 3 mm of a chosen point."""
+    _, nn = cKDTree(cloud).query(chosen_W)
+    purity = float(np.mean(ids[nn] == body))
+    true = cloud[ids == body][::5]
+    d, _ = cKDTree(chosen_W).query(true)
+    return purity, float(np.mean(d < 0.006))
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("name", sorted(LAYOUT))
+def test_scene_segmentation_picks_the_named_object(name):
+    with Scene(SimConfig()) as scene:
+        bodies = _three_object_scene(scene)
+        cloud, ids = scan_scene(scene, ScanConfig())
+        near = scene.pose(bodies[name])[:3, 3] + np.array([0.0, 0.0, 0.05])
+    seg = segment_scene(cloud, SceneConfig(), near_W=near)
+    assert len(seg.cluster_sizes) == 3
+    purity, recall = _purity_and_recall(seg.points_W, cloud, ids, bodies[name])
+    assert purity >= 0.95 and recall >= 0.9, (purity, recall)
+    assert abs(seg.plane_W[3]) < 0.003 and seg.plane_W[2] > 0.999  # the table top is z = 0
+    assert seg.points_P[:, 2].min() > 0.0 and np.allclose(seg.T_W_P[:3, :3], np.eye(3), atol=0.05)
+
+
+@pytest.mark.sim
+def test_largest_cluster_is_chosen_without_a_near_point():
+    with Scene(SimConfig()) as scene:
+        bodies = _three_object_scene(scene)
+        cloud, ids = scan_scene(scene, ScanConfig())
+    seg = segment_scene(cloud, SceneConfig())
+    counts = {f: int(np.sum(ids == b)) for f, b in bodies.items()}
+    largest = max(counts, key=counts.get)
+    purity, _ = _purity_and_recall(seg.points_W, cloud, ids, bodies[largest])
+    assert seg.chosen == 0 and purity >= 0.95
