@@ -86,6 +86,7 @@ stages:
       - artifacts/models
       - data/meshes
       - surfgrasp/transfer
+      - surfgrasp/perception  # transfer/config.py holds its SceneConfig
       - surfgrasp/training/fitting.py
       - surfgrasp/geometry
       - surfgrasp/models
@@ -109,6 +110,7 @@ stages:
       - artifacts/models
       - data/meshes
       - surfgrasp/transfer
+      - surfgrasp/perception  # transfer/config.py holds its SceneConfig
       - surfgrasp/training/fitting.py
       - surfgrasp/geometry
       - surfgrasp/models

@@ -231,6 +231,20 @@ data:
       target_height_m: 0.1
       y_up: false
       yaw_deg: -90.0
+    mesh_import:
+      repair:
+        max_faces: 20000
+        min_body_fraction: 0.01
+        max_dropped_fraction: 0.1
+        voxels_per_extent: 128
+        allow_remesh: true
+      collision:
+        method: vhacd
+        max_parts: 32
+        vhacd_resolution: 200000
+        vhacd_concavity: 0.0025
+        coacd_threshold: 0.05
+        coacd_preprocess_resolution: 50
     trace_objects: 3
   sdf:
     seed: 0
@@ -528,6 +542,17 @@ transfer:
     - 12
     pos_norm_cm: 0.0
     rot_norm_deg: 0.0
+  scene:
+    voxel_m: 0.003
+    plane_distance_m: 0.004
+    plane_iterations: 500
+    max_tilt_deg: 30.0
+    min_height_m: 0.006
+    base_height_m: 0.002
+    cluster_eps_m: 0.012
+    cluster_min_points: 10
+    min_object_points: 50
+    seed: 0
 align:
   loop:
     total_steps: 800

@@ -35,8 +35,8 @@ HOLES = {"pybullet_mug": [[x, 0.0, z] for x in (0.052, 0.057, 0.062) for z in (0
          "many_bodies_200": [[x, 0.0, z] for x in (0.045, 0.05, 0.054) for z in (0.045, 0.05, 0.055)],
          "holey_50k": [[x, 0.0, z] for x in (0.045, 0.05, 0.054) for z in (0.045, 0.05, 0.055)]}
 CAVITY = [[0.0, 0.0, z] for z in (0.02, 0.05, 0.09)] + [[0.02, 0.0, 0.06], [-0.02, 0.01, 0.06]]
-DECOMPOSITIONS = [("vhacd", {"vhacd_resolution": r}) for r in (50_000, 100_000, 200_000, 400_000)] + [
-    ("coacd", {"coacd_threshold": t, "coacd_preprocess_resolution": 30}) for t in (0.05, 0.1, 0.2)]
+DECOMPOSITIONS = [("vhacd", {"vhacd_resolution": r}) for r in (50_000, 100_000, 200_000)] + [
+    ("coacd", {"coacd_threshold": t, "coacd_preprocess_resolution": 30}) for t in (0.1, 0.2)]
 
 
 def meshes(folder: Path) -> dict[str, tuple[Path, dict]]:
@@ -130,6 +130,7 @@ def main() -> None:
     ap.add_argument("--timeout", type=float, default=400.0, help="seconds per import before it counts as failed")
     ap.add_argument("--only", default="", help="comma-separated mesh names (default: all)")
     ap.add_argument("--decomposition", action="store_true", help="also measure the decomposition choices")
+    ap.add_argument("--decomposition-timeout", type=float, default=120.0, help="seconds per decomposition run")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--kwargs", default="{}", help=argparse.SUPPRESS)
     ap.add_argument("--decomposition-cfg", default=None, help=argparse.SUPPRESS)
@@ -167,7 +168,7 @@ def main() -> None:
                     continue
                 path, kw = cases[name]
                 for method, params in DECOMPOSITIONS:
-                    r = in_subprocess(path, kw, ROOT, args.timeout, {"method": method, **params})
+                    r = in_subprocess(path, kw, ROOT, args.decomposition_timeout, {"method": method, **params})
                     t = r.get("times_s", {}).get("decompose", np.nan)
                     decomposition.append({"mesh": name, "method": method, **params,
                                           "seconds": t, **{k: r.get(k) for k in ("parts", "hole_points_covered",

@@ -25,6 +25,22 @@ prepare:
       target_height_m: 0.1
       y_up: false
       yaw_deg: -90.0  # its handle points to +y
+  # External meshes: per-body repair, then convex collision parts (surfgrasp/objects/repair.py,
+  # collision.py); benchmarks/import_mesh.py measured these choices.
+  mesh_import:
+    repair:
+      max_faces: 20000  # decimate above this: every later step scales with the face count
+      min_body_fraction: 0.01  # disjoint solids smaller than this fraction of the largest are dropped
+      max_dropped_fraction: 0.1  # dropping more volume than this means several objects: rejected
+      voxels_per_extent: 128  # last-resort voxel remesh resolution along the largest side
+      allow_remesh: true
+    collision:
+      method: vhacd  # CoACD took minutes per mug (benchmarks/import_mesh.py --decomposition)
+      max_parts: 32
+      vhacd_resolution: 200000  # 50k-100k voxels fill part of a mug's cavity
+      vhacd_concavity: 0.0025
+      coacd_threshold: 0.05
+      coacd_preprocess_resolution: 50
   trace_objects: 3
 
 sdf:

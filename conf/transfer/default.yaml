@@ -66,3 +66,14 @@ precision:
   timing_counts: [8, 12]
   pos_norm_cm: 0.0
   rot_norm_deg: 0.0
+scene:  # a raw scene cloud or depth image: table plane, clusters, the object (perception/scene.py)
+  voxel_m: 0.003
+  plane_distance_m: 0.004  # RANSAC inlier band: a tabletop sensor's depth noise
+  plane_iterations: 500
+  max_tilt_deg: 30.0       # the table normal is within this of +z
+  min_height_m: 0.006      # clusters start this far above the plane, so table noise bridges no objects
+  base_height_m: 0.002     # the object's base down to this height is taken back after clustering
+  cluster_eps_m: 0.012     # DBSCAN radius: above the point spacing, below the gap between objects
+  cluster_min_points: 10
+  min_object_points: 50
+  seed: 0

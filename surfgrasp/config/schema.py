@@ -13,6 +13,7 @@ from typing import Optional
 from omegaconf import MISSING
 
 from surfgrasp.models.local_surface import ModelConfig
+from surfgrasp.objects.external import ImportConfig
 from surfgrasp.objects.params import FamilyParams
 from surfgrasp.training.local_trainer import TrainConfig
 from surfgrasp.sim.config import ScanConfig, SimConfig
@@ -64,6 +65,7 @@ class PrepareConfig:
     counts: SplitCounts = MISSING
     families: FamilyParams = MISSING
     external: list[ExternalSource] = field(default_factory=list)
+    mesh_import: ImportConfig = field(default_factory=ImportConfig)  # repair and collision parts of external meshes
     trace_objects: int = MISSING  # objects drawn into the trace per family
 
 

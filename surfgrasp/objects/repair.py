@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
-from .meshing import mesh_problems
+from .meshing import MIN_FACE_AREA_M2, mesh_problems
 
 FLAT_RATIO = 1e-6  # thinner than this fraction of its size a mesh encloses no volume
 
@@ -169,7 +169,8 @@ def close_body(body: trimesh.Trimesh, index: int, cfg: RepairConfig,
         return _orient(body, index, report)
     if _is_manifold(body) and body.is_winding_consistent:
         capped, loops = cap_boundary_loops(body)
-        if capped.is_watertight and capped.is_winding_consistent:
+        # A slit (a loop enclosing no area) caps into zero-area faces: MeshFix zips those.
+        if capped.is_watertight and capped.is_winding_consistent and not _has_degenerate(capped):
             report.repairs.append(f"cap_boundary_loops(body {index}: {loops} loops)")
             return _orient(capped, index, report)
     fixed = meshfix(body)
@@ -193,6 +194,10 @@ def _orient(body: trimesh.Trimesh, index: int, report: ImportReport) -> trimesh.
         body.invert()
         report.repairs.append(f"invert(body {index})")
     return body
+
+
+def _has_degenerate(mesh: trimesh.Trimesh) -> bool:
+    return bool(np.any(mesh.area_faces < MIN_FACE_AREA_M2))
 
 
 def _is_manifold(mesh: trimesh.Trimesh) -> bool:
@@ -237,7 +242,8 @@ def meshfix(body: trimesh.Trimesh) -> trimesh.Trimesh | None:
     if len(f) < 4:
         return None
     fixed = trimesh.Trimesh(v, f, process=False)
-    return fixed if fixed.is_watertight and fixed.is_winding_consistent else None
+    closed = fixed.is_watertight and fixed.is_winding_consistent and not _has_degenerate(fixed)
+    return fixed if closed else None
 
 
 def voxel_remesh(body: trimesh.Trimesh, voxels_per_extent: int, index: int,

@@ -53,6 +53,10 @@ class SceneObject:
     chosen: int  # index of the chosen cluster in cluster_sizes
     points_W: np.ndarray  # (M, 3) the same points in W
 
+    def to_world(self, T_P_X: np.ndarray) -> np.ndarray:
+        """A pose found in P (a grasp, a pre-grasp) as T_W_X."""
+        return self.T_W_P @ np.asarray(T_P_X, dtype=np.float64)
+
     def summary(self) -> dict:
         """JSON-ready description (for the CLI's output)."""
         tilt = float(np.degrees(np.arccos(np.clip(self.plane_W[2], -1.0, 1.0))))
@@ -112,6 +116,41 @@ def with_base(obj_W: np.ndarray, low_W: np.ndarray, eps_m: float) -> np.ndarray:
         return obj_W
     d, _ = cKDTree(obj_W).query(low_W, distance_upper_bound=eps_m)
     return np.vstack([obj_W, low_W[np.isfinite(d)]])
+
+
+def scene_object_from_files(*, scene: Path | None = None, depth: Path | None = None,
+                            intrinsics: Path | None = None, T_world_camera: Path | None = None,
+                            near: str | None = None, cfg: SceneConfig | None = None) -> SceneObject:
+    """The object of a scene given as a cloud file (PLY/PCD/NPY) or a depth PNG + intrinsics
+    JSON [+ T_world_camera JSON]; ``near`` is "x,y,z" in W (metres). SceneError names the bad input."""
+    if (scene is None) == (depth is None):
+        raise SceneError("give a scene cloud or a depth image, not both and not neither")
+    if depth is not None:
+        if intrinsics is None:
+            raise SceneError(f"{depth}: a depth image needs intrinsics (a JSON with fx, fy, cx, cy)")
+        img, K, T = read_depth_inputs(depth, intrinsics, T_world_camera)
+        points = depth_to_points(img, K, T)
+        if len(points) == 0:
+            raise SceneError(f"{depth}: no valid (positive, finite) depth pixels")
+    else:
+        from surfgrasp.transfer.cloud import CloudError, read_cloud
+
+        try:
+            points = read_cloud(Path(scene))
+        except CloudError as err:
+            raise SceneError(str(err)) from err
+    return segment_scene(points, cfg, parse_near(near) if near is not None else None)
+
+
+def parse_near(text: str) -> np.ndarray:
+    """(3,) point from "x,y,z" (metres); SceneError otherwise."""
+    try:
+        values = [float(v) for v in str(text).split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not np.all(np.isfinite(values)):
+        raise SceneError(f"--near {text!r}: expected three numbers x,y,z in metres, e.g. 0.1,0,0.05")
+    return np.array(values)
 
 
 def table_plane(pcd, cfg: SceneConfig) -> np.ndarray:

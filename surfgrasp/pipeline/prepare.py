@@ -14,6 +14,7 @@ from tqdm import tqdm
 from surfgrasp import io
 from surfgrasp.config.schema import ExternalSource, PrepareConfig
 from surfgrasp.objects import ObjectModel, generate_object, load_external, write_object
+from surfgrasp.objects.external import ImportConfig
 from surfgrasp.paths import Workspace
 from surfgrasp.tracking.trace import Trace
 
@@ -86,7 +87,8 @@ def _external_name(source: ExternalSource, file: Path, many: bool) -> str:
     return f"{base}_{stem}" if many and source.name else base
 
 
-def load_externals(sources: list[ExternalSource], root: Path) -> list[tuple[ObjectEntry, ObjectModel]]:
+def load_externals(sources: list[ExternalSource], root: Path,
+                   mesh_import: ImportConfig | None = None) -> list[tuple[ObjectEntry, ObjectModel]]:
     loaded = []
     for source in sources:
         if source.split not in SPLITS:
@@ -101,6 +103,7 @@ def load_externals(sources: list[ExternalSource], root: Path) -> list[tuple[Obje
                 y_up=source.y_up,
                 yaw_rad=float(np.deg2rad(source.yaw_deg)),
                 name=name,
+                cfg=mesh_import,
             )
             obj.family = source.family
             if obj.repairs:
@@ -134,7 +137,7 @@ def prepare_objects(cfg: PrepareConfig, ws: Workspace, trace: Trace, progress: b
     leaves no partial data/meshes behind.
     """
     entries = procedural_entries(cfg)
-    externals = load_externals(cfg.external, ws.root)
+    externals = load_externals(cfg.external, ws.root, cfg.mesh_import)
     index, repairs, faces, written = [], 0, [], []
     with io.atomic_dir(ws.meshes_dir) as out:
         for entry in tqdm(entries, desc="prepare", unit="obj", disable=not progress):
@@ -159,6 +162,11 @@ def prepare_objects(cfg: PrepareConfig, ws: Workspace, trace: Trace, progress: b
         "objects_per_split": counts,
         "external_objects": len(externals),
         "repairs": repairs,
+        # seconds, repairs and collision parts of each external mesh's import
+        "imports": {e.name: {"seconds": o.import_report["times_s"]["total"], "repairs": o.repairs,
+                             "times_s": o.import_report["times_s"], "faces_in": o.import_report["faces_in"],
+                             "faces_out": o.import_report["faces_out"], "bodies_in": o.import_report["bodies_in"],
+                             "collision_parts": o.import_report["collision"]["parts"]} for e, o in externals},
         "faces_mean": float(np.mean(faces)) if faces else 0.0,
     }
 

@@ -11,6 +11,7 @@ from typing import Optional
 
 from omegaconf import MISSING
 
+from surfgrasp.perception.scene import SceneConfig
 from surfgrasp.training.fitting import FitConfig
 from surfgrasp.transfer.opening import OpeningConfig
 
@@ -82,6 +83,7 @@ class TransferConfig:
     opening: OpeningConfig = field(default_factory=OpeningConfig)
     nocs: NocsConfig = field(default_factory=NocsConfig)
     precision: PrecisionConfig = field(default_factory=PrecisionConfig)
+    scene: SceneConfig = field(default_factory=SceneConfig)  # raw scene clouds: table removal, clustering
 
 
 def row_config(cfg: TransferConfig, row: RowSpec) -> TransferConfig:

@@ -15,7 +15,10 @@ from surfgrasp.sim.poses import rot_z, trans
 from surfgrasp.sim.scene import Scene
 
 ROOT = Path(__file__).resolve().parents[2]
-LAYOUT = {"mug": (0.0, 0.0, 0.3), "can": (0.15, 0.06, 0.0), "box": (-0.12, 0.1, 0.5)}  # x, y, yaw
+# x, y, yaw. The mug's handle points to free space (-y): pointed at the can (yaw 0.3) the
+# hand hits the can on the approach, which the transfer does not check (a collision check on
+# the scene cloud is future work), and the mug is pushed off the grasp.
+LAYOUT = {"mug": (0.0, 0.0, -1.2), "can": (0.15, 0.06, 0.0), "box": (-0.12, 0.1, 0.5)}
 
 
 def _three_object_scene(scene: Scene) -> dict[str, int]:
@@ -64,3 +67,32 @@ def test_largest_cluster_is_chosen_without_a_near_point():
     largest = max(counts, key=counts.get)
     purity, _ = _purity_and_recall(seg.points_W, cloud, ids, bodies[largest])
     assert seg.chosen == 0 and purity >= 0.95
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_grasp_transferred_on_the_segmented_mug_lifts_it_among_the_others():
+    """Segment the mug out of the raw 3-object scene, transfer the trained handle grasp in
+    the plane frame, map it back to W and lift the mug with the others standing by."""
+    import torch
+
+    from surfgrasp.config.compose import load_params
+    from surfgrasp.sim.lift import lift_body
+    from surfgrasp.transfer.ours import transfer_ours
+    from surfgrasp.transfer.surface_model import load_surface_model
+
+    models = ROOT / "artifacts" / "models" / "handle"
+    if not (models / "model.safetensors").is_file():
+        pytest.skip("no trained handle model in artifacts/models (run `dvc repro train`)")
+    params = load_params(ROOT / "params.yaml")
+    sm = load_surface_model(models, ROOT / "data" / "meshes" / "mug_train_000" / "mesh.obj",
+                            quantile=params.transfer.candidates.size_quantile)
+    with Scene(params.sim) as scene:
+        bodies = _three_object_scene(scene)
+        cloud, _ = scan_scene(scene, params.sim.scan)
+        seg = segment_scene(cloud, params.transfer.scene, near_W=scene.pose(bodies["mug"])[:3, 3])
+        res, _ = transfer_ours(sm, seg.points_P, params.transfer, torch.Generator().manual_seed(0),
+                               params.sim.pregrasp_offset_m)
+        assert res.accepted, res.fit_error
+        lift = lift_body(scene, bodies["mug"], seg.to_world(res.T_world_grasp), res.opening_m)
+    assert lift.success, lift.failure
