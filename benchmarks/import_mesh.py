@@ -94,9 +94,24 @@ def run_one(path: str, kwargs: dict, decomposition: dict | None) -> dict:
         hole = np.array(HOLES.get(name, HOLES["pybullet_mug"]))
         out["hole_points_covered"] = int(points_in_parts(obj.collision_parts, hole).sum())
         out["cavity_points_covered"] = int(points_in_parts(obj.collision_parts, np.array(CAVITY)).sum())
+    out["concave_space_filled"] = concave_space_filled(obj)
     out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
     return out
+
+
+def concave_space_filled(obj, n: int = 4000) -> float:
+    """Fraction of the empty space inside the mesh's convex hull (a cup's cavity, a handle's
+    hole) that the collision parts fill: 0 is a perfect decomposition, 1 the convex hull."""
+    from surfgrasp.objects import points_in_parts
+
+    hull = obj.mesh.convex_hull
+    rng = np.random.default_rng(0)
+    lo, hi = hull.bounds
+    pts = rng.uniform(lo, hi, (n, 3))
+    pts = pts[hull.contains(pts)]
+    empty = pts[~obj.mesh.contains(pts)]
+    return float(points_in_parts(obj.collision_parts, empty).mean()) if len(empty) else 0.0
 
 
 def in_subprocess(path: Path, kwargs: dict, pythonpath: Path, timeout_s: float,
@@ -171,12 +186,14 @@ def main() -> None:
                     r = in_subprocess(path, kw, ROOT, args.decomposition_timeout, {"method": method, **params})
                     t = r.get("times_s", {}).get("decompose", np.nan)
                     decomposition.append({"mesh": name, "method": method, **params,
-                                          "seconds": t, **{k: r.get(k) for k in ("parts", "hole_points_covered",
-                                                                                  "cavity_points_covered", "error")}})
+                                          "seconds": t, **{k: r.get(k) for k in (
+                                              "import_cpu_s", "parts", "hole_points_covered",
+                                              "cavity_points_covered", "concave_space_filled", "error")}})
                     print(f"  {name:18s} {method} {params}: {t:6.2f} s (import cpu {r.get('import_cpu_s', np.nan):.2f} s), "
                           f"{r.get('parts')} parts, hole covered "
                           f"{r.get('hole_points_covered')}/{len(HOLES[name])}, cavity covered "
-                          f"{r.get('cavity_points_covered')}/{len(CAVITY)} {r.get('error', '')}", flush=True)
+                          f"{r.get('cavity_points_covered')}/{len(CAVITY)}, concave space filled "
+                          f"{r.get('concave_space_filled', np.nan):.1%} {r.get('error', '')}", flush=True)
     print(json.dumps({"cores": os.cpu_count(), "baseline_rev": args.baseline_rev, "target_s": TARGET_S,
                       "target_mb": TARGET_MB, "meshes": results, "decomposition": decomposition,
                       "all_meet_target": all(r["meets_target"] for r in results.values())}))

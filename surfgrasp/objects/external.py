@@ -8,7 +8,7 @@ file and what is wrong with it.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -106,7 +106,8 @@ def load_external(path, *, scale: float | None = None, target_height_m: float | 
         mesh = to_canonical(mesh, scale, target_height_m, y_up, yaw_rad)
     with report.timed("decompose"):
         parts = convex_decompose(mesh, cfg.collision)
-    report.collision = {**asdict(cfg.collision), "parts": len(parts)}
+    report.collision = {**{f.name: getattr(cfg.collision, f.name) for f in fields(DecompositionConfig)},
+                        "parts": len(parts)}
     report.times_s["total"] = time.perf_counter() - t0
     lo, hi = mesh.bounds
     size = {"extent_x_m": float(hi[0] - lo[0]), "extent_y_m": float(hi[1] - lo[1]),
