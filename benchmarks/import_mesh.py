@@ -71,12 +71,11 @@ def meshes(folder: Path) -> dict[str, tuple[Path, dict]]:
 
 def run_one(path: str, kwargs: dict, decomposition: dict | None) -> dict:
     """Import one mesh in this process; seconds, peak memory and what the import did."""
-    from surfgrasp.objects import load_external
+    from surfgrasp.objects.external import load_external  # in the old revision too
 
     kw = {k: v for k, v in kwargs.items()}
     if decomposition is not None:  # only the current code has a config
-        from surfgrasp.objects.external import ImportConfig
-        from surfgrasp.objects.collision import DecompositionConfig
+        from surfgrasp.objects.import_config import DecompositionConfig, ImportConfig
 
         kw["cfg"] = ImportConfig(collision=DecompositionConfig(**decomposition))
     t0, c0 = time.perf_counter(), time.process_time()
@@ -87,7 +86,7 @@ def run_one(path: str, kwargs: dict, decomposition: dict | None) -> dict:
            "repairs": len(obj.repairs), "voxel_remesh": any("voxel" in r for r in obj.repairs)}
     if getattr(obj, "import_report", None):
         out["times_s"] = obj.import_report.get("times_s", {})
-    from surfgrasp.objects import points_in_parts
+    from surfgrasp.objects.collision import points_in_parts
 
     name = Path(path).stem
     if name in HOLES or "mug" in name:
@@ -103,7 +102,7 @@ def run_one(path: str, kwargs: dict, decomposition: dict | None) -> dict:
 def concave_space_filled(obj, n: int = 4000) -> float:
     """Fraction of the empty space inside the mesh's convex hull (a cup's cavity, a handle's
     hole) that the collision parts fill: 0 is a perfect decomposition, 1 the convex hull."""
-    from surfgrasp.objects import points_in_parts
+    from surfgrasp.objects.collision import points_in_parts
 
     hull = obj.mesh.convex_hull
     rng = np.random.default_rng(0)

@@ -12,11 +12,11 @@ from typing import Optional
 
 from omegaconf import MISSING
 
-from surfgrasp.models.local_surface import ModelConfig
-from surfgrasp.objects.external import ImportConfig
+from surfgrasp.models.config import ModelConfig
+from surfgrasp.objects.import_config import ImportConfig
 from surfgrasp.objects.params import FamilyParams
-from surfgrasp.training.local_trainer import TrainConfig
 from surfgrasp.sim.config import ScanConfig, SimConfig
+from surfgrasp.training.config import TrainConfig
 from surfgrasp.transfer.config import TransferConfig
 
 

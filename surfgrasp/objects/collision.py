@@ -14,12 +14,12 @@ import shutil
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
+from .import_config import DECOMPOSITION_METHODS, DecompositionConfig
 from .params import CollisionParams
 
 
@@ -68,25 +68,6 @@ def points_in_parts(parts: list[trimesh.Trimesh], points: np.ndarray, tol: float
         d = np.einsum("pfk,fk->pf", points[:, None, :] - part.triangles[None, :, 0, :], part.face_normals)
         inside |= np.all(d <= tol, axis=1)
     return inside
-
-
-@dataclass
-class DecompositionConfig:
-    """Convex decomposition of imported meshes (values in conf/data/default.yaml).
-
-    Chosen by benchmarks/import_mesh.py's measurement: time, part count, and whether a
-    handle's hole and a cup's cavity stay free of collision material.
-    """
-
-    method: str = "vhacd"  # "vhacd" (pybullet's V-HACD) or "coacd"
-    max_parts: int = 32  # at most this many hulls (the largest by volume are kept)
-    vhacd_resolution: int = 200_000  # V-HACD voxels; 50k-100k fill part of a mug's cavity
-    vhacd_concavity: float = 0.0025  # V-HACD's max concavity (relative, after its normalisation)
-    coacd_threshold: float = 0.05  # CoACD's concavity threshold (relative to the bounding box)
-    coacd_preprocess_resolution: int = 50  # CoACD's manifold preprocessing voxel resolution
-
-
-DECOMPOSITION_METHODS = ("vhacd", "coacd")
 
 
 def convex_decompose(mesh: trimesh.Trimesh, cfg: DecompositionConfig | None = None) -> list[trimesh.Trimesh]:

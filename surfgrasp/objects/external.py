@@ -8,13 +8,14 @@ file and what is wrong with it.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
-from .collision import DecompositionConfig, convex_decompose
+from .collision import convex_decompose
+from .import_config import DecompositionConfig, ImportConfig
 from .repair import ImportReport, RepairConfig, repair_mesh
 from .spec import ObjectModel
 
@@ -73,14 +74,6 @@ def to_canonical(mesh: trimesh.Trimesh, scale: float | None, target_height_m: fl
     cx, cy = footprint_centre_xy(mesh)
     mesh.apply_translation([-cx, -cy, -mesh.bounds[0, 2]])
     return mesh
-
-
-@dataclass
-class ImportConfig:
-    """How an external mesh becomes an object: its repair and its collision parts."""
-
-    repair: RepairConfig = field(default_factory=RepairConfig)
-    collision: DecompositionConfig = field(default_factory=DecompositionConfig)
 
 
 def load_external(path, *, scale: float | None = None, target_height_m: float | None = None,

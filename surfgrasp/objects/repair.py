@@ -24,20 +24,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
+from .import_config import RepairConfig
 from .meshing import MIN_FACE_AREA_M2, mesh_problems
 
 FLAT_RATIO = 1e-6  # thinner than this fraction of its size a mesh encloses no volume
-
-
-@dataclass
-class RepairConfig:
-    """How a raw mesh is made watertight (values in conf/data/default.yaml)."""
-
-    max_faces: int = 20_000  # decimate above this many faces: later steps scale with the face count
-    min_body_fraction: float = 0.01  # disjoint solids below this fraction of the largest volume are dropped
-    max_dropped_fraction: float = 0.1  # dropping more volume than this means several objects: rejected
-    voxels_per_extent: int = 128  # last-resort voxel remesh resolution along a body's largest side
-    allow_remesh: bool = True  # False: a body MeshFix cannot close makes the mesh unrepairable
 
 
 @dataclass

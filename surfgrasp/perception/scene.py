@@ -20,26 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .config import SceneConfig
+
+__all__ = ["SceneConfig", "SceneError", "SceneObject", "segment_scene", "scene_object_from_files"]
+
 
 class SceneError(ValueError):
     """A scene from which no object can be taken (no table plane, no cluster, bad file)."""
-
-
-@dataclass
-class SceneConfig:
-    """Scene segmentation parameters (values in conf/transfer/default.yaml, ``scene``)."""
-
-    voxel_m: float = 0.003  # downsample first: RANSAC and DBSCAN cost grows with the points
-    plane_distance_m: float = 0.004  # RANSAC inlier band: depth noise of a tabletop sensor
-    plane_iterations: int = 500  # RANSAC trials; the table is most of the points, so few are needed
-    max_tilt_deg: float = 30.0  # the table normal is within this of +z (z roughly up)
-    min_height_m: float = 0.006  # clustering uses only points higher above the plane (clear of the table)
-    base_height_m: float = 0.002  # lower points down to this height join the object they touch (its base)
-    cluster_eps_m: float = 0.012  # DBSCAN neighbour radius: larger than the point spacing,
-    # smaller than the gap between two objects
-    cluster_min_points: int = 10  # DBSCAN core-point neighbourhood
-    min_object_points: int = 50  # smaller clusters are noise, not objects
-    seed: int = 0  # Open3D's RANSAC sampling
 
 
 @dataclass

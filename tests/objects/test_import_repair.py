@@ -8,11 +8,12 @@ import pybullet as p
 import pytest
 import trimesh
 
-from surfgrasp.objects import load_external, points_in_parts
 from surfgrasp.objects import collision as col
+from surfgrasp.objects.collision import points_in_parts
 from surfgrasp.objects.defects import HANDLE_HOLE_X_M, HANDLE_HOLE_Z_M, holey_mug, many_bodies_mug
-from surfgrasp.objects.external import ImportConfig
-from surfgrasp.objects.repair import ImportReport, RepairConfig, repair_mesh
+from surfgrasp.objects.external import load_external
+from surfgrasp.objects.import_config import ImportConfig, RepairConfig
+from surfgrasp.objects.repair import ImportReport, repair_mesh
 
 HOLE = np.array([[x, 0.0, z] for x in (0.045, 0.05, 0.054) for z in (0.045, 0.05, 0.055)])
 CAVITY = np.array([[0.0, 0.0, z] for z in (0.02, 0.05, 0.09)])

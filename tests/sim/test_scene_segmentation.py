@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from surfgrasp.objects import generate_object
+from surfgrasp.objects.registry import generate_object
 from surfgrasp.perception.scene import SceneConfig, segment_scene
 from surfgrasp.sim.camera import scan_scene
 from surfgrasp.sim.config import ScanConfig, SimConfig
@@ -76,6 +76,7 @@ def test_grasp_transferred_on_the_segmented_mug_lifts_it_among_the_others():
     the plane frame, map it back to W and lift the mug with the others standing by."""
     import torch
 
+    from surfgrasp.artifacts import Workspace
     from surfgrasp.config.compose import load_params
     from surfgrasp.sim.lift import lift_body
     from surfgrasp.transfer.ours import transfer_ours
@@ -85,8 +86,7 @@ def test_grasp_transferred_on_the_segmented_mug_lifts_it_among_the_others():
     if not (models / "model.safetensors").is_file():
         pytest.skip("no trained handle model in artifacts/models (run `dvc repro train`)")
     params = load_params(ROOT / "params.yaml")
-    sm = load_surface_model(models, ROOT / "data" / "meshes" / "mug_train_000" / "mesh.obj",
-                            quantile=params.transfer.candidates.size_quantile)
+    sm = load_surface_model(Workspace(ROOT), "handle", quantile=params.transfer.candidates.size_quantile)
     with Scene(params.sim) as scene:
         bodies = _three_object_scene(scene)
         cloud, _ = scan_scene(scene, params.sim.scan)
