@@ -144,6 +144,7 @@ def main() -> None:
     ap.add_argument("--timeout", type=float, default=400.0, help="seconds per import before it counts as failed")
     ap.add_argument("--only", default="", help="comma-separated mesh names (default: all)")
     ap.add_argument("--decomposition", action="store_true", help="also measure the decomposition choices")
+    ap.add_argument("--methods", default="vhacd,coacd", help="decomposition methods to measure")
     ap.add_argument("--decomposition-timeout", type=float, default=120.0, help="seconds per decomposition run")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--kwargs", default="{}", help=argparse.SUPPRESS)
@@ -181,7 +182,7 @@ def main() -> None:
                 if name not in cases:
                     continue
                 path, kw = cases[name]
-                for method, params in DECOMPOSITIONS:
+                for method, params in [d for d in DECOMPOSITIONS if d[0] in args.methods.split(",")]:
                     r = in_subprocess(path, kw, ROOT, args.decomposition_timeout, {"method": method, **params})
                     t = r.get("times_s", {}).get("decompose", np.nan)
                     decomposition.append({"mesh": name, "method": method, **params,

@@ -18,6 +18,9 @@ repair and the time of each step are recorded in an ``ImportReport``.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -227,13 +230,28 @@ def meshfix(body: trimesh.Trimesh) -> trimesh.Trimesh | None:
     """MeshFix's repair of one body (holes, orientation, self-intersections); None if still open."""
     import pymeshfix
 
-    v, f = pymeshfix.clean_from_arrays(np.ascontiguousarray(body.vertices, dtype=np.float64),
-                                       np.ascontiguousarray(body.faces, dtype=np.int32))
+    with _quiet_stderr():  # MeshFix prints "could not fix everything" on C stderr; the result is checked
+        v, f = pymeshfix.clean_from_arrays(np.ascontiguousarray(body.vertices, dtype=np.float64),
+                                           np.ascontiguousarray(body.faces, dtype=np.int32))
     if len(f) < 4:
         return None
     fixed = trimesh.Trimesh(v, f, process=False)
     closed = fixed.is_watertight and fixed.is_winding_consistent and not _has_degenerate(fixed)
     return fixed if closed else None
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Send file descriptor 2 (C-level stderr) to /dev/null for the duration."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as sink:
+            os.dup2(sink.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 def voxel_remesh(body: trimesh.Trimesh, voxels_per_extent: int, index: int,
