@@ -153,6 +153,7 @@ def run_try_cmd(args: argparse.Namespace) -> int:
         "T_world_pregrasp": np.round(best.T_world_pregrasp, 8).tolist(),
         "opening_m": float(best.opening_m),
         **_lift_json(lift),
+        "import": obj.import_report,  # repairs, face/body counts, collision parts, seconds per step
         "time_s": {
             "scan": t_scan - t0,
             "transfer": t_transfer - t_scan,

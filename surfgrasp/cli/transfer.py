@@ -22,6 +22,7 @@ from surfgrasp.cli.common import (
     check_models_dir,
     check_output,
     device_arg,
+    one_line,
     int_in,
     load_models,
     project_config,
@@ -45,6 +46,17 @@ def add_transfer(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     src.add_argument(
         "--mesh", type=Path, help="mesh (metres unless --scale): placed upright on the table and scanned"
     )
+    src.add_argument(
+        "--scene", type=Path, help="raw tabletop cloud (PLY, PCD or NPY; world frame, z roughly up): "
+        "the table plane is removed and one object is taken (the largest, or the one --near)"
+    )
+    src.add_argument("--depth", type=Path, help="depth PNG of a tabletop scene (needs --intrinsics)")
+    p.add_argument("--intrinsics", type=Path, default=None,
+                   help="JSON with fx, fy, cx, cy [, depth_scale units per metre, default 1000] (--depth)")
+    p.add_argument("--T-world-camera", dest="T_world_camera", type=Path, default=None,
+                   help="JSON {\"T_world_camera\": 4x4 row-major} (--depth; default: the camera frame)")
+    p.add_argument("--near", default=None,
+                   help="x,y,z in metres: take the scene's object nearest this point (--scene, --depth)")
     p.add_argument("--scale", type=scale_arg, default=None, help="metres per mesh unit (--mesh only)")
     p.add_argument(
         "--surface",
@@ -85,6 +97,30 @@ def mesh_cloud(file: Path, scale: float | None, project: Project, max_points: in
     return check_scan(points, file, 0.0, max_points, float(obj.size["height_m"]))
 
 
+def _check_scene_options(args: argparse.Namespace) -> None:
+    if args.depth is None and (args.intrinsics is not None or args.T_world_camera is not None):
+        raise CliError("--intrinsics and --T-world-camera apply to --depth only")
+    if args.depth is not None and args.intrinsics is None:
+        raise CliError(f"--depth {args.depth}: needs --intrinsics (a JSON with fx, fy, cx, cy)")
+    if args.near is not None and args.scene is None and args.depth is None:
+        raise CliError("--near applies to --scene and --depth only")
+
+
+def scene_object(args: argparse.Namespace, cfg, max_points: int):
+    """The scene's object (surfgrasp/perception/scene.py); its points are checked like a cloud."""
+    from surfgrasp.perception.scene import SceneError, scene_object_from_files
+    from surfgrasp.transfer.cloud import CloudError, check_cloud
+
+    try:
+        seg = scene_object_from_files(scene=args.scene, depth=args.depth, intrinsics=args.intrinsics,
+                                      T_world_camera=args.T_world_camera, near=args.near, cfg=cfg,
+                                      max_points=max_points)
+        check_cloud(seg.points_P, max_points, f"{args.scene or args.depth}: the chosen object")
+    except (SceneError, CloudError) as err:
+        raise CliError(one_line(str(err))) from err
+    return seg
+
+
 def run_transfer_cmd(args: argparse.Namespace) -> int:
     from surfgrasp.transfer.auto import transfer_best
 
@@ -94,14 +130,19 @@ def run_transfer_cmd(args: argparse.Namespace) -> int:
     project = project_config()
     tcfg, surface = with_row(project.transfer, args.row, args.surface)
     surfaces = surfaces_for(surface)
-    check_output(args.out, "--out", (args.cloud, args.mesh))
-    check_output(args.trace, "--trace", (args.cloud, args.mesh))
+    _check_scene_options(args)
+    inputs = (args.cloud, args.mesh, args.scene, args.depth)
+    check_output(args.out, "--out", inputs)
+    check_output(args.trace, "--trace", inputs)
     models_dir = args.models or project.models_dir
     check_models_dir(models_dir)  # before scanning a mesh, which takes seconds
     max_points = args.max_points or tcfg.max_points
-    mesh = None
+    mesh, scene = None, None
     if args.cloud is not None:
         cloud = read_user_cloud(args.cloud, max_points, project.inputs)
+    elif args.scene is not None or args.depth is not None:
+        scene = scene_object(args, tcfg.scene, max_points)  # before loading the models
+        cloud = scene.points_P
     else:
         mesh = check_mesh(args.mesh, args.scale, project.inputs)  # before loading the models
     models = load_models(models_dir, surfaces, project.root, surface == "auto", tcfg.candidates.size_quantile)
@@ -111,6 +152,10 @@ def run_transfer_cmd(args: argparse.Namespace) -> int:
     if args.steps is not None:
         tcfg = replace(tcfg, fit=replace(tcfg.fit, steps=args.steps))
     best = transfer_best(models, cloud, tcfg, seed, project.sim.pregrasp_offset_m, device=args.device)
+    if scene is not None:  # the object was fitted in the table frame P: back into the world
+        best = replace(best, T_world_grasp=scene.to_world(best.T_world_grasp),
+                       T_world_pregrasp=scene.to_world(best.T_world_pregrasp))
+        cloud = scene.points_W
     out = {
         "T_world_grasp": np.round(best.T_world_grasp, 8).tolist(),
         "T_world_pregrasp": np.round(best.T_world_pregrasp, 8).tolist(),
@@ -120,6 +165,8 @@ def run_transfer_cmd(args: argparse.Namespace) -> int:
         "accepted": bool(best.accepted),
         "time_s": float(time.perf_counter() - t0),
     }
+    if scene is not None:
+        out["scene"] = scene.summary()
     text = json.dumps(out, indent=2)
     print(text)
     if args.out:

@@ -107,9 +107,11 @@ def with_base(obj_W: np.ndarray, low_W: np.ndarray, eps_m: float) -> np.ndarray:
 
 def scene_object_from_files(*, scene: Path | None = None, depth: Path | None = None,
                             intrinsics: Path | None = None, T_world_camera: Path | None = None,
-                            near: str | None = None, cfg: SceneConfig | None = None) -> SceneObject:
+                            near: str | None = None, cfg: SceneConfig | None = None,
+                            max_points: int | None = None) -> SceneObject:
     """The object of a scene given as a cloud file (PLY/PCD/NPY) or a depth PNG + intrinsics
-    JSON [+ T_world_camera JSON]; ``near`` is "x,y,z" in W (metres). SceneError names the bad input."""
+    JSON [+ T_world_camera JSON]; ``near`` is "x,y,z" in W (metres); a cloud file announcing
+    more than ``max_points`` is refused before it is read. SceneError names the bad input."""
     if (scene is None) == (depth is None):
         raise SceneError("give a scene cloud or a depth image, not both and not neither")
     if depth is not None:
@@ -123,7 +125,7 @@ def scene_object_from_files(*, scene: Path | None = None, depth: Path | None = N
         from surfgrasp.transfer.cloud import CloudError, read_cloud
 
         try:
-            points = read_cloud(Path(scene))
+            points = read_cloud(Path(scene), max_points)
         except CloudError as err:
             raise SceneError(str(err)) from err
     return segment_scene(points, cfg, parse_near(near) if near is not None else None)
