@@ -81,6 +81,7 @@ def run_one(path: str, kwargs: dict, decomposition: dict | None) -> dict:
     t0, c0 = time.perf_counter(), time.process_time()
     obj = load_external(path, **kw)
     cpu = time.process_time() - c0
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # before the probes below
     out = {"seconds": time.perf_counter() - t0, "import_cpu_s": cpu, "faces": len(obj.mesh.faces), "parts": len(obj.collision_parts),
            "watertight": bool(obj.mesh.is_watertight), "bodies": int(obj.mesh.body_count),
            "repairs": len(obj.repairs), "voxel_remesh": any("voxel" in r for r in obj.repairs)}
@@ -94,12 +95,12 @@ def run_one(path: str, kwargs: dict, decomposition: dict | None) -> dict:
         out["hole_points_covered"] = int(points_in_parts(obj.collision_parts, hole).sum())
         out["cavity_points_covered"] = int(points_in_parts(obj.collision_parts, np.array(CAVITY)).sum())
     out["concave_space_filled"] = concave_space_filled(obj)
-    out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    out["peak_mb"] = peak_mb
 
     return out
 
 
-def concave_space_filled(obj, n: int = 4000) -> float:
+def concave_space_filled(obj, n: int = 2000) -> float:
     """Fraction of the empty space inside the mesh's convex hull (a cup's cavity, a handle's
     hole) that the collision parts fill: 0 is a perfect decomposition, 1 the convex hull."""
     from surfgrasp.objects.collision import points_in_parts

@@ -11,7 +11,8 @@ from surfgrasp.objects.registry import generate_object
 from surfgrasp.perception.scene import SceneConfig, segment_scene
 from surfgrasp.sim.camera import scan_scene
 from surfgrasp.sim.config import ScanConfig, SimConfig
-from surfgrasp.sim.poses import rot_z, trans
+from surfgrasp.geometry.transforms import yaw_T
+from surfgrasp.sim.poses import trans
 from surfgrasp.sim.scene import Scene
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -25,7 +26,7 @@ def _three_object_scene(scene: Scene) -> dict[str, int]:
     bodies = {}
     for family, (x, y, yaw) in LAYOUT.items():
         obj = generate_object(family, 3)
-        bodies[family] = scene.load_object(obj, trans(x, y, scene.cfg.table_height_m + 0.003) @ rot_z(yaw))
+        bodies[family] = scene.load_object(obj, trans(x, y, scene.cfg.table_height_m + 0.003) @ yaw_T(yaw))
     for _ in range(3):
         for body in bodies.values():
             scene.settle(body)
