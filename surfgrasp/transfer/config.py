@@ -13,7 +13,7 @@ from typing import Optional
 from omegaconf import MISSING
 
 from surfgrasp.config.ranges import at_least, finite, fraction, nonneg, positive, ranged
-
+from surfgrasp.perception.config import SceneConfig
 from surfgrasp.training.config import FitConfig
 
 
@@ -100,6 +100,7 @@ class TransferConfig:
     opening: OpeningConfig = field(default_factory=OpeningConfig)
     nocs: NocsConfig = field(default_factory=NocsConfig)
     precision: PrecisionConfig = field(default_factory=PrecisionConfig)
+    scene: SceneConfig = field(default_factory=SceneConfig)  # raw scene clouds: table removal, clustering
 
 
 def row_config(cfg: TransferConfig, row: RowSpec) -> TransferConfig:
