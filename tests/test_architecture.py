@@ -25,6 +25,10 @@ EXEMPT = {
     "surfgrasp/tracking/": "logging: MLflow runs and Rerun traces, read by no stage",
     # Loads params.yaml, opens the run and the trace, times the stage: around the work.
     "surfgrasp/pipeline/session.py": "stage set-up: params, run, trace, wall time",
+    # Crash hygiene around the work (docs/faults.md): removes a killed run's temporaries,
+    # turns SIGTERM into an exception; and the owner (pid, host) that temporaries' names carry.
+    "surfgrasp/hygiene.py": "stage set-up: a killed run's leftovers, signals",
+    "surfgrasp/owner.py": "names the owner of temporaries and runs; no output holds it",
     # The typed view of params.yaml. A stage's values come from params.yaml, which DVC
     # tracks per key (the stage's `params`); no schema default reaches a stage
     # (test_params_yaml_spells_out_every_schema_field), so editing a schema changes no result.
@@ -36,6 +40,8 @@ EXEMPT = {
     "surfgrasp/sim/config.py": "config dataclasses: values from params.yaml",
     "surfgrasp/transfer/config.py": "config dataclasses: values from params.yaml",
     "surfgrasp/objects/params.py": "config dataclasses: values from params.yaml",
+    "surfgrasp/objects/import_config.py": "config dataclasses: values from params.yaml",
+    "surfgrasp/perception/config.py": "config dataclasses: values from params.yaml",
 }
 
 

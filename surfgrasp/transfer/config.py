@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from omegaconf import MISSING
 
 from surfgrasp.config.ranges import at_least, finite, fraction, nonneg, positive, ranged
-
+from surfgrasp.perception.config import SceneConfig
 from surfgrasp.training.config import FitConfig
 
 
@@ -83,7 +83,7 @@ class TransferConfig:
     fit: FitConfig = field(default_factory=FitConfig)
     max_fit_error: float = positive(0.05)  # best candidate's fit error (model units) above this: no grasp
     max_opening_m: float = positive(0.08)  # the Panda hand opens at most 8 cm
-    max_points: int = at_least(1, 200_000)  # clouds larger than this are rejected (the CLI's --max-points)
+    max_points: int = at_least(10, 200_000)  # clouds larger than this are rejected (the CLI's --max-points)
     processes: int = at_least(1, 1)  # stage transfer: single-threaded worker processes (results do not depend on it)
     trace_snapshots: int = nonneg(5)  # optimisation snapshots per object drawn into the trace
     trace_surface_points: int = nonneg(600)  # model-surface points per drawn candidate
@@ -91,4 +91,5 @@ class TransferConfig:
     opening: OpeningConfig = field(default_factory=OpeningConfig)
     nocs: NocsConfig = field(default_factory=NocsConfig)
     precision: PrecisionConfig = field(default_factory=PrecisionConfig)
+    scene: SceneConfig = field(default_factory=SceneConfig)  # raw scene clouds: table removal, clustering
 

@@ -8,7 +8,7 @@ import torch
 from surfgrasp.models.config import HYPER_MODES, EncodingConfig, HyperConfig, ModelConfig, paper_model_config
 from surfgrasp.models.encoding import band_weights, encoded_dim, positional_encoding
 from surfgrasp.models.local_surface import LocalSurfaceModel
-from surfgrasp.models.sdf_net import layer_dims
+from surfgrasp.models.sdf_net import LayerParams, layer_dims
 
 
 def test_band_weights_window():
@@ -73,9 +73,16 @@ def test_paper_size_parameter_count():
     dims = layer_dims(encoded_dim(3, cfg.encoding.n_freqs), cfg.hidden, cfg.n_layers)
     numels = [i * o for i, o in dims] + [o for _, o in dims]
     n = sum(cfg.code_dim * 256 + 256 + 257 * k for k in numels)
-    assert 50e6 < n < 56e6  # METHOD.md: about 53 M
+    assert 50e6 < n < 56e6  # docs/method.md#the-model: 53.4 M
 
 
 def test_config_is_plain_dataclass():
     d = dataclasses.asdict(ModelConfig())
     assert d["hyper"]["mode"] in HYPER_MODES and d["encoding"]["n_freqs"] == 5
+
+
+@pytest.mark.parametrize("half", [{"u": torch.zeros(1, 3, 2)}, {"v": torch.zeros(1, 2, 4)},
+                                  {"scale": torch.zeros(1, 4)}, {"shift": torch.zeros(1, 4)}])
+def test_layer_params_reject_half_a_modulation(half):
+    with pytest.raises(ValueError, match="come in pairs"):
+        LayerParams(weight=torch.zeros(3, 4), bias=torch.zeros(4), **half)
