@@ -4,8 +4,8 @@
 import sys
 from dataclasses import replace
 
-from surfgrasp.pipeline.session import stage_session
 from surfgrasp.artifacts import SURFACES
+from surfgrasp.pipeline.session import stage_session
 from surfgrasp.pipeline.train import train_surface
 
 
