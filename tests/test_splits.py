@@ -29,15 +29,23 @@ FAMILIES = ("mug", "bowl", "bottle", "can", "box", "bag", "headphones", "prim_cy
 
 def prepare_cfg(train=3, val=2, test=4, seed=0, test_seed=1000) -> PrepareConfig:
     counts = SplitCounts(**{f: SplitCount(train, val, test) for f in FAMILIES})
-    return PrepareConfig(seed=seed, test_seed=test_seed, counts=counts, families=FamilyParams(),
-                         grasp_locations=GraspLocations(), trace_objects=0)
+    return PrepareConfig(
+        seed=seed,
+        test_seed=test_seed,
+        counts=counts,
+        families=FamilyParams(),
+        grasp_locations=GraspLocations(),
+        trace_objects=0,
+    )
 
 
 def test_splits_are_disjoint_and_test_has_its_own_seed_stream():
     entries = procedural_entries(prepare_cfg())
     by_split = {s: {(e.family, e.seed) for e in entries if e.split == s} for s in ("train", "val", "test")}
     assert [len(v) for v in by_split.values()] == [27, 18, 36]
-    assert not (by_split["train"] & by_split["val"]) and not (by_split["test"] & (by_split["train"] | by_split["val"]))
+    assert not (by_split["train"] & by_split["val"]) and not (
+        by_split["test"] & (by_split["train"] | by_split["val"])
+    )
     # the test stream does not move with the train/val counts or the train/val seed ...
     test = {e.name: e.seed for e in entries if e.split == "test"}
     other = procedural_entries(prepare_cfg(train=7, val=6, seed=5))
@@ -58,15 +66,23 @@ def test_no_shared_geometry_across_splits():
 
 
 def test_a_shared_seed_is_an_error_naming_both_objects():
-    a, b = ObjectEntry("can_train_000", "can", "train", 7, "procedural"), ObjectEntry("can_test_003", "can", "test", 7, "p")
+    a, b = (
+        ObjectEntry("can_train_000", "can", "train", 7, "procedural"),
+        ObjectEntry("can_test_003", "can", "test", 7, "p"),
+    )
     with pytest.raises(ValueError, match="can_train_000 and can_test_003 share seed 7"):
         check_disjoint([a, b])
-    check_disjoint([a, ObjectEntry("mug_test_000", "mug", "test", 7, "procedural")])  # other family: other geometry
+    check_disjoint(
+        [a, ObjectEntry("mug_test_000", "mug", "test", 7, "procedural")]
+    )  # other family: other geometry
 
 
 def test_split_names_and_unknown_split():
-    index = [{"name": "a", "split": "val", "family": "mug"}, {"name": "b", "split": "test", "family": "mug"},
-             {"name": "c", "split": "val", "family": "bag"}]
+    index = [
+        {"name": "a", "split": "val", "family": "mug"},
+        {"name": "b", "split": "test", "family": "mug"},
+        {"name": "c", "split": "val", "family": "bag"},
+    ]
     assert split_names(index, "val") == ["a", "c"] and split_names(index, "val", ["bag"]) == ["c"]
     with pytest.raises(ValueError, match="unknown split 'holdout'"):
         split_names(index, "holdout")
@@ -78,7 +94,9 @@ def test_each_yaw_of_an_object_has_its_own_seed():
 
 
 def lift(success: bool) -> LiftResult:
-    return LiftResult(success, 0.1, 0.0, 0.2 if success else 0.0, 0.01, (success, success), "" if success else "x", 10)
+    return LiftResult(
+        success, 0.1, 0.0, 0.2 if success else 0.0, 0.01, (success, success), "" if success else "x", 10
+    )
 
 
 def test_n_is_objects_times_yaws_and_ablations_run_on_the_first_yaw():
@@ -125,8 +143,9 @@ def _tiny_model(root):
     from surfgrasp.models.config import HyperConfig, ModelConfig
     from surfgrasp.models.local_surface import LocalSurfaceModel
 
-    return LocalSurfaceModel(ModelConfig(code_dim=8, hidden=16, hyper=HyperConfig(hidden=16)),
-                             torch.Generator().manual_seed(0))
+    return LocalSurfaceModel(
+        ModelConfig(code_dim=8, hidden=16, hyper=HyperConfig(hidden=16)), torch.Generator().manual_seed(0)
+    )
 
 
 def _tiny_fit(model, seed):
@@ -138,7 +157,9 @@ def _tiny_fit(model, seed):
     cloud = np.random.default_rng(seed).uniform(-0.3, 0.3, (200, 3))
     T = torch.eye(4).repeat(3, 1, 1)
     T[:, 0, 3] = torch.tensor([0.0, 0.1, -0.1])
-    fit = fit_candidates(model, cloud, T, FitConfig(steps=4, n_free_pool=256), torch.Generator().manual_seed(seed))
+    fit = fit_candidates(
+        model, cloud, T, FitConfig(steps=4, n_free_pool=256), torch.Generator().manual_seed(seed)
+    )
     return fit.errors.numpy(), fit.T_C0_A.numpy()
 
 
@@ -198,11 +219,15 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
         err = 0.07 if i == 3 else 0.01  # one fit per row between the two thresholds
         return err, {"own": ok, "cloud": ok and i > 0}, {"own": 0.2, "cloud": 0.2}
 
-    runner = FakeRunner(rows, {"mugs-handle": {"ring"}, "bags-handle": {"top"}, "bowls-rim": {"ring"}}, outcome)
+    runner = FakeRunner(
+        rows, {"mugs-handle": {"ring"}, "bags-handle": {"top"}, "bowls-rim": {"ring"}}, outcome
+    )
     choices, metrics, trials = run_tune(cfg, None, runner)
     assert choices.patterns == {"mugs-handle": "ring", "bags-handle": "location", "bowls-rim": "ring"}
-    assert choices.surfaces == {"handle": {"sphere_radius": 0.5, "prune_keep": 4},
-                                "rim": {"sphere_radius": 0.25, "prune_keep": 4}}
+    assert choices.surfaces == {
+        "handle": {"sphere_radius": 0.5, "prune_keep": 4},
+        "rim": {"sphere_radius": 0.25, "prune_keep": 4},
+    }
     assert choices.max_fit_error == 0.1 and choices.cloud_opening_surfaces == []  # own opening holds more
     assert metrics["evidence"]["pattern"]["bags-handle"]["ring"]["success_rate"] == 0.25
     assert metrics["evidence"]["sphere_radius_by_row"]["bowls-rim"]["0.5"]["success_rate"] == 0.5

@@ -37,7 +37,9 @@ class Attempt:
     yaw_index: int = 0  # which of the object's scanned yaws
 
 
-def trial_specs(attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, record_every: int) -> list[TrialSpec | None]:
+def trial_specs(
+    attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, record_every: int
+) -> list[TrialSpec | None]:
     """Trial inputs per attempt (None where there is no grasp); objects loaded once each."""
     objects, specs = {}, []
     for a in attempts:
@@ -48,16 +50,29 @@ def trial_specs(attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, reco
             objects[a.obj] = read_object(ws.object_dir(a.obj))
         T_O_G = invert_T(a.T_W_O) @ a.T_W_G
         # Trajectories (for the trace) of each object's first yaw only: the trace stays small.
-        specs.append(TrialSpec(objects[a.obj], a.opening_m, T_O_G=T_O_G, yaw_rad=a.yaw_rad,
-                               sim_cfg=sim_cfg, record_every=record_every if a.yaw_index == 0 else 0))
+        specs.append(
+            TrialSpec(
+                objects[a.obj],
+                a.opening_m,
+                T_O_G=T_O_G,
+                yaw_rad=a.yaw_rad,
+                sim_cfg=sim_cfg,
+                record_every=record_every if a.yaw_index == 0 else 0,
+            )
+        )
     return specs
 
 
-def run_attempts(attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, processes: int,
-                 record_every: int = 0) -> list[LiftResult | None]:
+def run_attempts(
+    attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, processes: int, record_every: int = 0
+) -> list[LiftResult | None]:
     specs = trial_specs(attempts, ws, sim_cfg, record_every)
     todo = [s for s in specs if s is not None]
-    log.info("evaluate: %d lift trials (%d attempts without a grasp) on %d processes",
-             len(todo), len(specs) - len(todo), processes)
+    log.info(
+        "evaluate: %d lift trials (%d attempts without a grasp) on %d processes",
+        len(todo),
+        len(specs) - len(todo),
+        processes,
+    )
     done = iter(run_trials(todo, processes=processes))
     return [next(done) if s is not None else None for s in specs]

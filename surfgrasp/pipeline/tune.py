@@ -93,8 +93,13 @@ def tune_fit(models: dict, job: TuneJob) -> tuple[GraspResult, GraspResult, np.n
     rec = load_scan(Path(job.scan_file))
     cloud = rec.scan.points.astype(np.float64)
     oc = job.cfg
-    own, _ = transfer_ours(sm, cloud, replace(oc, opening=replace(oc.opening, surfaces=[])),
-                           torch.Generator().manual_seed(job.seed), job.offset_m)
+    own, _ = transfer_ours(
+        sm,
+        cloud,
+        replace(oc, opening=replace(oc.opening, surfaces=[])),
+        torch.Generator().manual_seed(job.seed),
+        job.offset_m,
+    )
     cloud_open = with_cloud_opening(own, cloud, replace(oc.opening, surfaces=[sm.surface]), oc.max_opening_m)
     return own, cloud_open, rec.scan.T_W_O, rec.yaw
 
@@ -132,27 +137,63 @@ class ValRunner:
         for row, st in todo:
             spec = tc.rows[row]
             for e in row_objects(self.index, spec, "val"):
-                oc = object_config(tc, resolve_pattern(st.pattern, e["grasp_location"]),
-                                   {"sphere_radius": st.sphere_radius, "prune_keep": st.prune_keep}, None)
+                oc = object_config(
+                    tc,
+                    resolve_pattern(st.pattern, e["grasp_location"]),
+                    {"sphere_radius": st.sphere_radius, "prune_keep": st.prune_keep},
+                    None,
+                )
                 for k in range(self.yaws):
-                    fits.append(TuneJob(row, st, e["name"], k, spec.surface, str(self.ws.scan_file(e["name"], k)), oc,
-                                        fit_seed(tc.seed, row, e["name"], k), self.cfg.sim.pregrasp_offset_m))
-        log.info("tune: %d fits of %d settings on %d processes", len(fits), len(todo), self.cfg.tune.processes)
-        loader = partial(load_models_at, surfaces=tuple(sorted(self.models)), quantile=tc.candidates.size_quantile)
+                    fits.append(
+                        TuneJob(
+                            row,
+                            st,
+                            e["name"],
+                            k,
+                            spec.surface,
+                            str(self.ws.scan_file(e["name"], k)),
+                            oc,
+                            fit_seed(tc.seed, row, e["name"], k),
+                            self.cfg.sim.pregrasp_offset_m,
+                        )
+                    )
+        log.info(
+            "tune: %d fits of %d settings on %d processes", len(fits), len(todo), self.cfg.tune.processes
+        )
+        loader = partial(
+            load_models_at, surfaces=tuple(sorted(self.models)), quantile=tc.candidates.size_quantile
+        )
         done = map_jobs(tune_fit, fits, loader, self.ws.root, self.cfg.tune.processes)
         attempts = []
         for job, (own, cloud_open, T_W_O, yaw) in zip(fits, done):
             for rule, r in (("own", own), ("cloud", cloud_open)):
-                attempts.append(Attempt(job.row, job.name, f"tune/{rule}", r.T_world_grasp, r.opening_m, T_W_O, yaw,
-                                        job.yaw_index))
+                attempts.append(
+                    Attempt(
+                        job.row,
+                        job.name,
+                        f"tune/{rule}",
+                        r.T_world_grasp,
+                        r.opening_m,
+                        T_W_O,
+                        yaw,
+                        job.yaw_index,
+                    )
+                )
         results = run_attempts(attempts, self.ws, self.cfg.sim, self.cfg.tune.processes)
         for i, (job, (own_fit, _, _, _)) in enumerate(zip(fits, done)):
             own, cl = results[2 * i], results[2 * i + 1]
-            self.cache.setdefault((job.row, job.setting), []).append(Outcome(
-                job.name, job.yaw_index, own_fit.fit_error,
-                {"own": bool(own and own.success), "cloud": bool(cl and cl.success)},
-                {"own": own.post_grasp_motion_cm if own and own.success else 0.0,
-                 "cloud": cl.post_grasp_motion_cm if cl and cl.success else 0.0}))
+            self.cache.setdefault((job.row, job.setting), []).append(
+                Outcome(
+                    job.name,
+                    job.yaw_index,
+                    own_fit.fit_error,
+                    {"own": bool(own and own.success), "cloud": bool(cl and cl.success)},
+                    {
+                        "own": own.post_grasp_motion_cm if own and own.success else 0.0,
+                        "cloud": cl.post_grasp_motion_cm if cl and cl.success else 0.0,
+                    },
+                )
+            )
 
     def outcomes(self, row: str, st: Setting) -> list[Outcome]:
         return self.cache[(row, st)]
@@ -187,8 +228,14 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
     surfaces = sorted({tc.rows[r].surface for r in rows})
     rule0 = {s: "cloud" if s in tc.opening.surfaces else "own" for s in surfaces}
     fit0 = {s: (tc.fit.sphere_radius, tc.fit.prune_keep) for s in surfaces}
-    evidence: dict[str, dict] = {"pattern": {}, "sphere_radius": {}, "sphere_radius_by_row": {}, "prune_keep": {},
-                                 "opening": {}, "max_fit_error": {}}
+    evidence: dict[str, dict] = {
+        "pattern": {},
+        "sphere_radius": {},
+        "sphere_radius_by_row": {},
+        "prune_keep": {},
+        "opening": {},
+        "max_fit_error": {},
+    }
 
     def setting(row: str, pattern: str, radius=None, keep=None) -> Setting:
         r0, k0 = fit0[tc.rows[row].surface]
@@ -213,21 +260,39 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
     vr.run([(r, setting(r, patterns[r], radius=x)) for r in rows for x in tu.sphere_radius])
     radius = {}
     for s in surfaces:
-        ev = {x: pooled(s, lambda r, x=x: setting(r, patterns[r], radius=x), rule0[s], tc.max_fit_error)
-              for x in tu.sphere_radius}
+        ev = {
+            x: pooled(s, lambda r, x=x: setting(r, patterns[r], radius=x), rule0[s], tc.max_fit_error)
+            for x in tu.sphere_radius
+        }
         evidence["sphere_radius"][s] = {f"{x:g}": v for x, v in ev.items()}
         radius[s] = pick(ev, fit0[s][0])
         # per row too, so that a row that would need its own radius shows in the val numbers
         for r in srows[s]:
             evidence["sphere_radius_by_row"][r] = {
-                f"{x:g}": summary(vr.outcomes(r, setting(r, patterns[r], radius=x)), rule0[s], tc.max_fit_error)
-                for x in tu.sphere_radius}
-    vr.run([(r, setting(r, patterns[r], radius=radius[s], keep=k)) for s in surfaces for r in srows[s]
-            for k in tu.prune_keep])
+                f"{x:g}": summary(
+                    vr.outcomes(r, setting(r, patterns[r], radius=x)), rule0[s], tc.max_fit_error
+                )
+                for x in tu.sphere_radius
+            }
+    vr.run(
+        [
+            (r, setting(r, patterns[r], radius=radius[s], keep=k))
+            for s in surfaces
+            for r in srows[s]
+            for k in tu.prune_keep
+        ]
+    )
     chosen_fit = {}
     for s in surfaces:
-        ev = {k: pooled(s, lambda r, k=k, x=radius[s]: setting(r, patterns[r], radius=x, keep=k), rule0[s],
-                        tc.max_fit_error) for k in tu.prune_keep}
+        ev = {
+            k: pooled(
+                s,
+                lambda r, k=k, x=radius[s]: setting(r, patterns[r], radius=x, keep=k),
+                rule0[s],
+                tc.max_fit_error,
+            )
+            for k in tu.prune_keep
+        }
         evidence["prune_keep"][s] = {str(k): v for k, v in ev.items()}
         chosen_fit[s] = (radius[s], pick(ev, fit0[s][1]))
 
@@ -250,18 +315,42 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
     evidence["max_fit_error"] = {f"{t:g}": v for t, v in ev.items()}
     max_err = pick(ev, tc.max_fit_error)
 
-    choices = Choices(patterns=patterns,
-                      surfaces={s: {"sphere_radius": float(chosen_fit[s][0]), "prune_keep": int(chosen_fit[s][1])}
-                                for s in surfaces},
-                      max_fit_error=float(max_err),
-                      cloud_opening_surfaces=[s for s in surfaces if rules[s] == "cloud"])
-    per_row = {r: {**summary(vr.outcomes(r, final(r)), rules[tc.rows[r].surface], max_err), "setting": final(r).label()}
-               for r in rows}
-    metrics = {"split": "val", "objects": {r: vr.objects(r) for r in rows},
-               "yaws": vr.yaws, "settings_tried": len(vr.cache), "chosen": choices.to_json(), "rows": per_row,
-               "evidence": evidence}
-    trials = [{"row": r, "setting": st.label(), "object": o.obj, "yaw_index": o.yaw_index,
-               "fit_error": o.fit_error if np.isfinite(o.fit_error) else None,
-               "success_own_opening": o.success["own"], "success_cloud_opening": o.success["cloud"]}
-              for (r, st), outs_ in vr.cache.items() for o in outs_]
+    choices = Choices(
+        patterns=patterns,
+        surfaces={
+            s: {"sphere_radius": float(chosen_fit[s][0]), "prune_keep": int(chosen_fit[s][1])}
+            for s in surfaces
+        },
+        max_fit_error=float(max_err),
+        cloud_opening_surfaces=[s for s in surfaces if rules[s] == "cloud"],
+    )
+    per_row = {
+        r: {
+            **summary(vr.outcomes(r, final(r)), rules[tc.rows[r].surface], max_err),
+            "setting": final(r).label(),
+        }
+        for r in rows
+    }
+    metrics = {
+        "split": "val",
+        "objects": {r: vr.objects(r) for r in rows},
+        "yaws": vr.yaws,
+        "settings_tried": len(vr.cache),
+        "chosen": choices.to_json(),
+        "rows": per_row,
+        "evidence": evidence,
+    }
+    trials = [
+        {
+            "row": r,
+            "setting": st.label(),
+            "object": o.obj,
+            "yaw_index": o.yaw_index,
+            "fit_error": o.fit_error if np.isfinite(o.fit_error) else None,
+            "success_own_opening": o.success["own"],
+            "success_cloud_opening": o.success["cloud"],
+        }
+        for (r, st), outs_ in vr.cache.items()
+        for o in outs_
+    ]
     return choices, metrics, trials

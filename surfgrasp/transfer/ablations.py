@@ -41,22 +41,39 @@ def demo_surface(sm: SurfaceModel, radius_units: float, model_points_A_units: np
         if len(pts):
             return pts
     if len(model_points_A_units) == 0:
-        raise ValueError(f"{sm.surface} model: no anchor mesh and no model surface inside its sphere "
-                         "for the candidates-only ablation")
+        raise ValueError(
+            f"{sm.surface} model: no anchor mesh and no model surface inside its sphere "
+            "for the candidates-only ablation"
+        )
     return np.asarray(model_points_A_units, float) * sm.metres_per_unit
 
 
-def transfer_candidates_only(sm: SurfaceModel, cloud_W: np.ndarray, cfg: TransferConfig,
-                             model_points_A_units: np.ndarray, pregrasp_offset_m: float) -> GraspResult:
+def transfer_candidates_only(
+    sm: SurfaceModel,
+    cloud_W: np.ndarray,
+    cfg: TransferConfig,
+    model_points_A_units: np.ndarray,
+    pregrasp_offset_m: float,
+) -> GraspResult:
     """The best unfitted candidate's grasp on a cloud (N, 3) in W [m]; ``model_points_A_units``
     (P, 3): the model's surface in A [model units] (tracing.model_surface_points), used
     only without an anchor mesh."""
     t0 = time.perf_counter()
-    T_W_C = candidate_frames(sm.T_O_D, sm.T_A_G, sm.anchor_features, sm.anchor_points, cloud_W, cfg.candidates)
+    T_W_C = candidate_frames(
+        sm.T_O_D, sm.T_A_G, sm.anchor_features, sm.anchor_points, cloud_W, cfg.candidates
+    )
     dist = candidate_distances(T_W_C, demo_surface(sm, cfg.fit.sphere_radius, model_points_A_units), cloud_W)
     j = int(np.argmin(dist))
     T_W_G = T_W_C[j] @ sm.T_A_G
-    res = GraspResult(METHOD, sm.surface, T_W_G, pregrasp(T_W_G, pregrasp_offset_m),
-                      min(sm.opening_m, cfg.max_opening_m), float(dist[j] / sm.metres_per_unit), True,
-                      time.perf_counter() - t0, {"candidate": j, "candidates": len(T_W_C)})
+    res = GraspResult(
+        METHOD,
+        sm.surface,
+        T_W_G,
+        pregrasp(T_W_G, pregrasp_offset_m),
+        min(sm.opening_m, cfg.max_opening_m),
+        float(dist[j] / sm.metres_per_unit),
+        True,
+        time.perf_counter() - t0,
+        {"candidate": j, "candidates": len(T_W_C)},
+    )
     return with_cloud_opening(res, cloud_W, cfg.opening, cfg.max_opening_m)

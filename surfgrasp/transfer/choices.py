@@ -38,9 +38,15 @@ class Choices:
     cloud_opening_surfaces: list[str] | None = None  # None: transfer.opening.surfaces
 
     def to_json(self) -> dict:
-        return {"format": FORMAT, "patterns": dict(self.patterns),
-                "surfaces": {s: dict(v) for s, v in self.surfaces.items()}, "max_fit_error": self.max_fit_error,
-                "cloud_opening_surfaces": None if self.cloud_opening_surfaces is None else list(self.cloud_opening_surfaces)}
+        return {
+            "format": FORMAT,
+            "patterns": dict(self.patterns),
+            "surfaces": {s: dict(v) for s, v in self.surfaces.items()},
+            "max_fit_error": self.max_fit_error,
+            "cloud_opening_surfaces": None
+            if self.cloud_opening_surfaces is None
+            else list(self.cloud_opening_surfaces),
+        }
 
 
 def read_choices(path: Path) -> Choices:
@@ -54,15 +60,23 @@ def read_choices(path: Path) -> Choices:
     for surface, fit in d.get("surfaces", {}).items():
         bad = set(fit) - set(FIT_KEYS)
         if bad:
-            raise ChoicesError(f"{path}: surface {surface!r} sets {sorted(bad)}; allowed: {', '.join(FIT_KEYS)}")
+            raise ChoicesError(
+                f"{path}: surface {surface!r} sets {sorted(bad)}; allowed: {', '.join(FIT_KEYS)}"
+            )
     m = d.get("max_fit_error")
     if m is not None and not (isinstance(m, (int, float)) and m > 0):
         raise ChoicesError(f"{path}: max_fit_error {m!r}; expected a positive number or null")
     cloud = d.get("cloud_opening_surfaces")
     if cloud is not None and not (isinstance(cloud, list) and all(isinstance(x, str) for x in cloud)):
-        raise ChoicesError(f"{path}: cloud_opening_surfaces {cloud!r}; expected a list of surface names or null")
-    return Choices(dict(d.get("patterns", {})), {s: dict(v) for s, v in d.get("surfaces", {}).items()},
-                   None if m is None else float(m), cloud)
+        raise ChoicesError(
+            f"{path}: cloud_opening_surfaces {cloud!r}; expected a list of surface names or null"
+        )
+    return Choices(
+        dict(d.get("patterns", {})),
+        {s: dict(v) for s, v in d.get("surfaces", {}).items()},
+        None if m is None else float(m),
+        cloud,
+    )
 
 
 def resolve_pattern(choice: str, grasp_location: str) -> str:
@@ -72,25 +86,43 @@ def resolve_pattern(choice: str, grasp_location: str) -> str:
     if choice != "location":
         raise ChoicesError(f"row pattern {choice!r}; allowed: {', '.join(ROW_PATTERNS)}")
     if grasp_location not in PATTERNS:
-        raise ChoicesError(f"grasp location {grasp_location!r} of the object's type; allowed: {', '.join(PATTERNS)}")
+        raise ChoicesError(
+            f"grasp location {grasp_location!r} of the object's type; allowed: {', '.join(PATTERNS)}"
+        )
     return grasp_location
 
 
-def object_config(cfg: TransferConfig, pattern: str, fit: dict, max_fit_error: float | None,
-                  cloud_opening_surfaces: list[str] | None = None) -> TransferConfig:
+def object_config(
+    cfg: TransferConfig,
+    pattern: str,
+    fit: dict,
+    max_fit_error: float | None,
+    cloud_opening_surfaces: list[str] | None = None,
+) -> TransferConfig:
     """``cfg`` with one candidate pattern, fitting overrides, threshold and opening rule applied."""
     fit = {k: v for k, v in fit.items() if v is not None}
-    opening = cfg.opening if cloud_opening_surfaces is None else replace(cfg.opening, surfaces=list(cloud_opening_surfaces))
-    return replace(cfg, candidates=replace(cfg.candidates, pattern=pattern), fit=replace(cfg.fit, **fit),
-                   max_fit_error=cfg.max_fit_error if max_fit_error is None else max_fit_error, opening=opening)
+    opening = (
+        cfg.opening
+        if cloud_opening_surfaces is None
+        else replace(cfg.opening, surfaces=list(cloud_opening_surfaces))
+    )
+    return replace(
+        cfg,
+        candidates=replace(cfg.candidates, pattern=pattern),
+        fit=replace(cfg.fit, **fit),
+        max_fit_error=cfg.max_fit_error if max_fit_error is None else max_fit_error,
+        opening=opening,
+    )
 
 
-def chosen_config(cfg: TransferConfig, choices: Choices, row: str, surface: str,
-                  grasp_location: str) -> TransferConfig:
+def chosen_config(
+    cfg: TransferConfig, choices: Choices, row: str, surface: str, grasp_location: str
+) -> TransferConfig:
     """The transfer config of one object of ``row`` under the val choices."""
     pattern = resolve_pattern(choices.patterns.get(row, "ring"), grasp_location)
-    return object_config(cfg, pattern, choices.surfaces.get(surface, {}), choices.max_fit_error,
-                         choices.cloud_opening_surfaces)
+    return object_config(
+        cfg, pattern, choices.surfaces.get(surface, {}), choices.max_fit_error, choices.cloud_opening_surfaces
+    )
 
 
 def ring_config(cfg: TransferConfig) -> TransferConfig:

@@ -55,8 +55,14 @@ def _call(fn: Callable[[Any, Any], Any], job: Any) -> Any:
     return fn(_STATE["state"], job)
 
 
-def map_jobs(fn: Callable[[Any, Any], Any], jobs: Sequence[Any], loader: Callable[[Path], Any], root: Path,
-             processes: int, threads: int = 1) -> list:
+def map_jobs(
+    fn: Callable[[Any, Any], Any],
+    jobs: Sequence[Any],
+    loader: Callable[[Path], Any],
+    root: Path,
+    processes: int,
+    threads: int = 1,
+) -> list:
     """``[fn(state, job) for job in jobs]`` with ``state = loader(root)``, on ``processes``
     spawned workers (``threads`` torch threads each) or, for ``processes`` <= 1, here.
     ``fn`` and ``loader`` must be module-level functions (they are pickled)."""
@@ -64,5 +70,7 @@ def map_jobs(fn: Callable[[Any, Any], Any], jobs: Sequence[Any], loader: Callabl
         state = loader(Path(root))
         return [fn(state, j) for j in jobs]
     ctx = mp.get_context("spawn")  # forking a process that holds torch/open3d threads is unsafe
-    with ctx.Pool(min(processes, len(jobs)), initializer=_init, initargs=(loader, str(root), threads)) as pool:
+    with ctx.Pool(
+        min(processes, len(jobs)), initializer=_init, initargs=(loader, str(root), threads)
+    ) as pool:
         return pool.map(partial(_call, fn), jobs, chunksize=1)

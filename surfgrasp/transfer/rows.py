@@ -16,19 +16,24 @@ from surfgrasp.transfer.surface_model import (
 log = logging.getLogger(__name__)
 
 
-def load_models(ws: Workspace, surfaces: set[str], quantile: float, ablation: bool = False) -> dict[str, SurfaceModel]:
+def load_models(
+    ws: Workspace, surfaces: set[str], quantile: float, ablation: bool = False
+) -> dict[str, SurfaceModel]:
     """The trained surface models among ``surfaces`` (``ablation``: those of stage
     train_ablation); missing ones are skipped with a warning."""
     out = {}
     for s in sorted(surfaces):
         try:
-            out[s] = load_surface_model(ws, s, quantile=quantile,
-                                        models_dir=ws.ablation_models_dir if ablation else None)
+            out[s] = load_surface_model(
+                ws, s, quantile=quantile, models_dir=ws.ablation_models_dir if ablation else None
+            )
         except ModelMissingError as err:
-            log.warning("transfer: %s; %s", err, "its ablation method is skipped" if ablation else "its rows are skipped")
+            log.warning(
+                "transfer: %s; %s",
+                err,
+                "its ablation method is skipped" if ablation else "its rows are skipped",
+            )
     return out
-
-
 
 
 def row_objects(index: list[dict], row: RowSpec, split: str = "test") -> list[dict]:
