@@ -122,8 +122,8 @@ LEGACY_SCRATCH_AGE_S = 3600.0  # no V-HACD call runs this long
 def scratch_dir():
     """A fresh folder under this process's scratch root, removed on exit.
 
-    The root ``<tmp>/surfgrasp_vhacd_<pid>`` is removed when the interpreter exits; roots
-    of dead processes (a crash, a kill) are removed the first time a process makes one.
+    The root ``<tmp>/surfgrasp_vhacd_<pid>`` is removed once empty (and at interpreter
+    exit); what a crash or a kill leaves is removed when any process next makes its root.
     """
     root = _scratch_root()
     path = Path(tempfile.mkdtemp(dir=root))
@@ -131,6 +131,8 @@ def scratch_dir():
         yield path
     finally:
         shutil.rmtree(path, ignore_errors=True)
+        with contextlib.suppress(OSError):  # left only while another call of this process uses it
+            root.rmdir()
 
 
 _ROOT: list[Path] = []

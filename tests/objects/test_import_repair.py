@@ -169,9 +169,7 @@ def test_vhacd_leaves_no_folder_behind(tmp_path, monkeypatch):
     parts = col.convex_decompose(trimesh.creation.box((0.05, 0.05, 0.05)),
                                  col.DecompositionConfig(vhacd_resolution=20_000))
     assert len(parts) >= 1
-    roots = list(tmp_path.glob(f"{col.SCRATCH_PREFIX}*"))
-    assert roots == [tmp_path / f"{col.SCRATCH_PREFIX}{os.getpid()}"]  # the stale one is gone
-    assert list(roots[0].iterdir()) == []  # and the call's own folder too
+    assert list(tmp_path.glob(f"{col.SCRATCH_PREFIX}*")) == []  # the stale one, the call's own too
 
 
 def test_unknown_decomposition_method_is_named():
