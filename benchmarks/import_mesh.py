@@ -31,12 +31,15 @@ ROOT = Path(__file__).resolve().parents[1]
 BASELINE_REV = "1d5e909"  # the last revision with the union + voxel remesh + V-HACD import
 TARGET_S, TARGET_MB = 10.0, 2048.0
 # Probe points (canonical frame O, metres) in each mug's handle hole and in its cavity.
-HOLES = {"pybullet_mug": [[x, 0.0, z] for x in (0.052, 0.057, 0.062) for z in (0.045, 0.055)],
-         "many_bodies_200": [[x, 0.0, z] for x in (0.045, 0.05, 0.054) for z in (0.045, 0.05, 0.055)],
-         "holey_50k": [[x, 0.0, z] for x in (0.045, 0.05, 0.054) for z in (0.045, 0.05, 0.055)]}
+HOLES = {
+    "pybullet_mug": [[x, 0.0, z] for x in (0.052, 0.057, 0.062) for z in (0.045, 0.055)],
+    "many_bodies_200": [[x, 0.0, z] for x in (0.045, 0.05, 0.054) for z in (0.045, 0.05, 0.055)],
+    "holey_50k": [[x, 0.0, z] for x in (0.045, 0.05, 0.054) for z in (0.045, 0.05, 0.055)],
+}
 CAVITY = [[0.0, 0.0, z] for z in (0.02, 0.05, 0.09)] + [[0.02, 0.0, 0.06], [-0.02, 0.01, 0.06]]
 DECOMPOSITIONS = [("vhacd", {"vhacd_resolution": r}) for r in (50_000, 100_000, 200_000)] + [
-    ("coacd", {"coacd_threshold": t, "coacd_preprocess_resolution": 30}) for t in (0.1, 0.2)]
+    ("coacd", {"coacd_threshold": t, "coacd_preprocess_resolution": 30}) for t in (0.1, 0.2)
+]
 
 
 def meshes(folder: Path) -> dict[str, tuple[Path, dict]]:
@@ -82,9 +85,16 @@ def run_one(path: str, kwargs: dict, decomposition: dict | None) -> dict:
     obj = load_external(path, **kw)
     cpu = time.process_time() - c0
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # before the probes below
-    out = {"seconds": time.perf_counter() - t0, "import_cpu_s": cpu, "faces": len(obj.mesh.faces), "parts": len(obj.collision_parts),
-           "watertight": bool(obj.mesh.is_watertight), "bodies": int(obj.mesh.body_count),
-           "repairs": len(obj.repairs), "voxel_remesh": any("voxel" in r for r in obj.repairs)}
+    out = {
+        "seconds": time.perf_counter() - t0,
+        "import_cpu_s": cpu,
+        "faces": len(obj.mesh.faces),
+        "parts": len(obj.collision_parts),
+        "watertight": bool(obj.mesh.is_watertight),
+        "bodies": int(obj.mesh.body_count),
+        "repairs": len(obj.repairs),
+        "voxel_remesh": any("voxel" in r for r in obj.repairs),
+    }
     if getattr(obj, "import_report", None):
         out["times_s"] = obj.import_report.get("times_s", {})
     from surfgrasp.objects.collision import points_in_parts
@@ -114,15 +124,18 @@ def concave_space_filled(obj, n: int = 2000) -> float:
     return float(points_in_parts(obj.collision_parts, empty).mean()) if len(empty) else 0.0
 
 
-def in_subprocess(path: Path, kwargs: dict, pythonpath: Path, timeout_s: float,
-                  decomposition: dict | None = None) -> dict:
+def in_subprocess(
+    path: Path, kwargs: dict, pythonpath: Path, timeout_s: float, decomposition: dict | None = None
+) -> dict:
     """run_one in a fresh interpreter (its own peak memory); {"error": ...} on failure or timeout."""
     args = [sys.executable, str(Path(__file__).resolve()), "--one", str(path), "--kwargs", json.dumps(kwargs)]
     if decomposition is not None:
         args += ["--decomposition-cfg", json.dumps(decomposition)]
     env = {**os.environ, "PYTHONPATH": str(pythonpath)}
     try:
-        proc = subprocess.run(args, capture_output=True, text=True, timeout=timeout_s, env=env, cwd=pythonpath)
+        proc = subprocess.run(
+            args, capture_output=True, text=True, timeout=timeout_s, env=env, cwd=pythonpath, check=False
+        )
     except subprocess.TimeoutExpired:
         return {"error": f"timeout after {timeout_s:.0f} s"}
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
@@ -141,12 +154,18 @@ def baseline_tree(rev: str, dest: Path) -> Path:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--baseline-rev", default=BASELINE_REV, help="git revision of the old import ('' skips it)")
-    ap.add_argument("--timeout", type=float, default=400.0, help="seconds per import before it counts as failed")
+    ap.add_argument(
+        "--baseline-rev", default=BASELINE_REV, help="git revision of the old import ('' skips it)"
+    )
+    ap.add_argument(
+        "--timeout", type=float, default=400.0, help="seconds per import before it counts as failed"
+    )
     ap.add_argument("--only", default="", help="comma-separated mesh names (default: all)")
     ap.add_argument("--decomposition", action="store_true", help="also measure the decomposition choices")
     ap.add_argument("--methods", default="vhacd,coacd", help="decomposition methods to measure")
-    ap.add_argument("--decomposition-timeout", type=float, default=120.0, help="seconds per decomposition run")
+    ap.add_argument(
+        "--decomposition-timeout", type=float, default=120.0, help="seconds per decomposition run"
+    )
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--kwargs", default="{}", help=argparse.SUPPRESS)
     ap.add_argument("--decomposition-cfg", default=None, help=argparse.SUPPRESS)
@@ -162,8 +181,10 @@ def main() -> None:
             cases = {k: v for k, v in cases.items() if k in args.only.split(",")}
         old_root = baseline_tree(args.baseline_rev, tmp / "baseline") if args.baseline_rev else None
         results = {}
-        print(f"{'mesh':22s} {'new s':>7s} {'cpu s':>6s} {'new MB':>7s} {'old s':>7s} {'cpu s':>6s} {'old MB':>7s} "
-              f"{'x faster':>8s}  repairs")
+        print(
+            f"{'mesh':22s} {'new s':>7s} {'cpu s':>6s} {'new MB':>7s} {'old s':>7s} {'cpu s':>6s} {'old MB':>7s} "
+            f"{'x faster':>8s}  repairs"
+        )
         for name, (path, kw) in cases.items():
             new = in_subprocess(path, kw, ROOT, args.timeout)
             old = in_subprocess(path, kw, old_root, args.timeout) if old_root else {}
@@ -171,33 +192,68 @@ def main() -> None:
             if "seconds" in new and "seconds" in old:
                 row["speedup"] = old["seconds"] / new["seconds"]
                 row["memory_ratio"] = old["peak_mb"] / new["peak_mb"]
-            row["meets_target"] = bool(new.get("seconds", np.inf) < TARGET_S and new.get("peak_mb", np.inf) < TARGET_MB)
+            row["meets_target"] = bool(
+                new.get("seconds", np.inf) < TARGET_S and new.get("peak_mb", np.inf) < TARGET_MB
+            )
             results[name] = row
-            print(f"{name:22s} {new.get('seconds', np.nan):7.2f} {new.get('import_cpu_s', np.nan):6.2f} "
-                  f"{new.get('peak_mb', np.nan):7.0f} {old.get('seconds', np.nan):7.2f} "
-                  f"{old.get('import_cpu_s', np.nan):6.2f} {old.get('peak_mb', np.nan):7.0f} "
-                  f"{row.get('speedup', np.nan):8.1f}  {new.get('repairs', new.get('error', ''))}", flush=True)
+            print(
+                f"{name:22s} {new.get('seconds', np.nan):7.2f} {new.get('import_cpu_s', np.nan):6.2f} "
+                f"{new.get('peak_mb', np.nan):7.0f} {old.get('seconds', np.nan):7.2f} "
+                f"{old.get('import_cpu_s', np.nan):6.2f} {old.get('peak_mb', np.nan):7.0f} "
+                f"{row.get('speedup', np.nan):8.1f}  {new.get('repairs', new.get('error', ''))}",
+                flush=True,
+            )
         decomposition = []
         if args.decomposition:
-            for name in HOLES:
+            for name, probes in HOLES.items():
                 if name not in cases:
                     continue
                 path, kw = cases[name]
                 for method, params in [d for d in DECOMPOSITIONS if d[0] in args.methods.split(",")]:
-                    r = in_subprocess(path, kw, ROOT, args.decomposition_timeout, {"method": method, **params})
+                    r = in_subprocess(
+                        path, kw, ROOT, args.decomposition_timeout, {"method": method, **params}
+                    )
                     t = r.get("times_s", {}).get("decompose", np.nan)
-                    decomposition.append({"mesh": name, "method": method, **params,
-                                          "seconds": t, **{k: r.get(k) for k in (
-                                              "import_cpu_s", "parts", "hole_points_covered",
-                                              "cavity_points_covered", "concave_space_filled", "error")}})
-                    print(f"  {name:18s} {method} {params}: {t:6.2f} s (import cpu {r.get('import_cpu_s', np.nan):.2f} s), "
-                          f"{r.get('parts')} parts, hole covered "
-                          f"{r.get('hole_points_covered')}/{len(HOLES[name])}, cavity covered "
-                          f"{r.get('cavity_points_covered')}/{len(CAVITY)}, concave space filled "
-                          f"{r.get('concave_space_filled', np.nan):.1%} {r.get('error', '')}", flush=True)
-    print(json.dumps({"cores": os.cpu_count(), "baseline_rev": args.baseline_rev, "target_s": TARGET_S,
-                      "target_mb": TARGET_MB, "meshes": results, "decomposition": decomposition,
-                      "all_meet_target": all(r["meets_target"] for r in results.values())}))
+                    decomposition.append(
+                        {
+                            "mesh": name,
+                            "method": method,
+                            **params,
+                            "seconds": t,
+                            **{
+                                k: r.get(k)
+                                for k in (
+                                    "import_cpu_s",
+                                    "parts",
+                                    "hole_points_covered",
+                                    "cavity_points_covered",
+                                    "concave_space_filled",
+                                    "error",
+                                )
+                            },
+                        }
+                    )
+                    print(
+                        f"  {name:18s} {method} {params}: {t:6.2f} s (import cpu {r.get('import_cpu_s', np.nan):.2f} s), "
+                        f"{r.get('parts')} parts, hole covered "
+                        f"{r.get('hole_points_covered')}/{len(probes)}, cavity covered "
+                        f"{r.get('cavity_points_covered')}/{len(CAVITY)}, concave space filled "
+                        f"{r.get('concave_space_filled', np.nan):.1%} {r.get('error', '')}",
+                        flush=True,
+                    )
+    print(
+        json.dumps(
+            {
+                "cores": os.cpu_count(),
+                "baseline_rev": args.baseline_rev,
+                "target_s": TARGET_S,
+                "target_mb": TARGET_MB,
+                "meshes": results,
+                "decomposition": decomposition,
+                "all_meet_target": all(r["meets_target"] for r in results.values()),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -30,8 +30,17 @@ def run(capsys, *args):
 
 
 def test_scene_object_is_fitted_in_the_table_frame_and_reported_in_the_world(capsys, models, tmp_path):  # noqa: F811
-    code, out, _ = run(capsys, "--scene", _scene(tmp_path), "--surface", "handle", "--models", models,
-                       "--near", "0.1,0.05,0.8")
+    code, out, _ = run(
+        capsys,
+        "--scene",
+        _scene(tmp_path),
+        "--surface",
+        "handle",
+        "--models",
+        models,
+        "--near",
+        "0.1,0.05,0.8",
+    )
     data = json.loads(out)
     assert code in (0, 1) and data["scene"]["clusters"] and data["scene"]["chosen"] == 0
     assert abs(data["scene"]["plane_height_m"] - 0.75) < 0.003 and data["scene"]["plane_tilt_deg"] < 1.0

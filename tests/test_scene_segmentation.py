@@ -7,8 +7,14 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from surfgrasp.perception.scene import (SceneConfig, SceneError, depth_to_points, parse_near,
-                                        scene_object_from_files, segment_scene)
+from surfgrasp.perception.scene import (
+    SceneConfig,
+    SceneError,
+    depth_to_points,
+    parse_near,
+    scene_object_from_files,
+    segment_scene,
+)
 
 
 def _tilt(deg: float) -> np.ndarray:
@@ -28,9 +34,11 @@ def _box_points(rng, centre, size, n):
 
 def _scene(rng, tilt_deg=0.0, noise=0.001):
     table = np.column_stack([rng.uniform(-0.4, 0.4, (20000, 2)), np.zeros(20000)])
-    objs = {"big": _box_points(rng, (0.15, 0.0), np.array([0.08, 0.08, 0.12]), 6000),
-            "mid": _box_points(rng, (-0.1, 0.1), np.array([0.06, 0.06, 0.08]), 3000),
-            "small": _box_points(rng, (-0.1, -0.15), np.array([0.04, 0.04, 0.05]), 1500)}
+    objs = {
+        "big": _box_points(rng, (0.15, 0.0), np.array([0.08, 0.08, 0.12]), 6000),
+        "mid": _box_points(rng, (-0.1, 0.1), np.array([0.06, 0.06, 0.08]), 3000),
+        "small": _box_points(rng, (-0.1, -0.15), np.array([0.04, 0.04, 0.05]), 1500),
+    }
     pts = np.vstack([table, *objs.values()]) + rng.normal(0, noise, (20000 + 10500, 3))
     R = _tilt(tilt_deg)
     return pts @ R.T + [0, 0, 0.7], objs, R
@@ -38,7 +46,7 @@ def _scene(rng, tilt_deg=0.0, noise=0.001):
 
 @pytest.mark.parametrize("tilt_deg", [0.0, 12.0])
 def test_largest_or_nearest_object_in_the_plane_frame(tilt_deg):
-    pts, objs, R = _scene(np.random.default_rng(0), tilt_deg)
+    pts, _objs, R = _scene(np.random.default_rng(0), tilt_deg)
     seg = segment_scene(pts, SceneConfig())
     assert len(seg.cluster_sizes) == 3 and seg.chosen == 0
     assert np.allclose(seg.plane_W[:3], R[:, 2], atol=0.01)  # the up normal of the tilted table
@@ -83,15 +91,17 @@ def test_depth_files_round_trip_and_errors(tmp_path):
     (tmp_path / "K.json").write_text(json.dumps({"fx": 80, "fy": 80, "cx": 30, "cy": 20}))
     (tmp_path / "T.json").write_text(json.dumps({"T_world_camera": np.eye(4).tolist()}))
     with pytest.raises(SceneError, match="above the table|plane"):  # a wall of constant depth: no object
-        scene_object_from_files(depth=tmp_path / "d.png", intrinsics=tmp_path / "K.json",
-                                T_world_camera=tmp_path / "T.json")
+        scene_object_from_files(
+            depth=tmp_path / "d.png", intrinsics=tmp_path / "K.json", T_world_camera=tmp_path / "T.json"
+        )
     (tmp_path / "bad.json").write_text(json.dumps({"fx": 80}))
     with pytest.raises(SceneError, match="bad.json: intrinsics need numbers fx, fy, cx, cy"):
         scene_object_from_files(depth=tmp_path / "d.png", intrinsics=tmp_path / "bad.json")
     (tmp_path / "skew.json").write_text(json.dumps((2 * np.eye(4)).tolist()))
     with pytest.raises(SceneError, match="skew.json: T_world_camera is not a rigid"):
-        scene_object_from_files(depth=tmp_path / "d.png", intrinsics=tmp_path / "K.json",
-                                T_world_camera=tmp_path / "skew.json")
+        scene_object_from_files(
+            depth=tmp_path / "d.png", intrinsics=tmp_path / "K.json", T_world_camera=tmp_path / "skew.json"
+        )
     with pytest.raises(SceneError, match="needs intrinsics"):
         scene_object_from_files(depth=tmp_path / "d.png")
     with pytest.raises(SceneError, match="not both"):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import itertools
 import os
 import shutil
 import sys
@@ -28,8 +29,9 @@ def hull(points: np.ndarray) -> trimesh.Trimesh:
     return trimesh.convex.convex_hull(np.asarray(points, dtype=np.float64))
 
 
-def wall_wedges(z_levels: np.ndarray, r_outer: np.ndarray, r_inner: np.ndarray,
-                cp: CollisionParams, centre_xy=(0.0, 0.0)) -> list[trimesh.Trimesh]:
+def wall_wedges(
+    z_levels: np.ndarray, r_outer: np.ndarray, r_inner: np.ndarray, cp: CollisionParams, centre_xy=(0.0, 0.0)
+) -> list[trimesh.Trimesh]:
     """Wedges of an axisymmetric wall, sectors x slabs; radii sampled at ``z_levels`` (L,).
 
     Each wedge is the hull of the inner and outer wall points over one angular sector and
@@ -42,8 +44,10 @@ def wall_wedges(z_levels: np.ndarray, r_outer: np.ndarray, r_inner: np.ndarray,
         phi = np.linspace(phis[i], phis[i + 1], 3)
         for j, sl in enumerate(slabs):
             sl = np.append(sl, sl[-1] + 1) if j < len(slabs) - 1 else sl
-            pts = [circle_points(r, z, phi, centre_xy) for r, z in
-                   zip(np.concatenate([r_outer[sl], r_inner[sl]]), np.tile(z_levels[sl], 2))]
+            pts = [
+                circle_points(r, z, phi, centre_xy)
+                for r, z in zip(np.concatenate([r_outer[sl], r_inner[sl]]), np.tile(z_levels[sl], 2))
+            ]
             parts.append(hull(np.vstack(pts)))
     return parts
 
@@ -51,13 +55,15 @@ def wall_wedges(z_levels: np.ndarray, r_outer: np.ndarray, r_inner: np.ndarray,
 def disc(radius_m: float, z0: float, z1: float, sections: int = 32, centre_xy=(0.0, 0.0)) -> trimesh.Trimesh:
     """Convex disc (prism) of a radius between heights z0 and z1."""
     phi = np.linspace(0.0, 2 * np.pi, sections, endpoint=False)
-    return hull(np.vstack([circle_points(radius_m, z0, phi, centre_xy), circle_points(radius_m, z1, phi, centre_xy)]))
+    return hull(
+        np.vstack([circle_points(radius_m, z0, phi, centre_xy), circle_points(radius_m, z1, phi, centre_xy)])
+    )
 
 
 def tube_segments(rings: np.ndarray, cp: CollisionParams) -> list[trimesh.Trimesh]:
     """Chain of hulls over consecutive groups of cross-section rings (P, K, 3)."""
     bounds = np.linspace(0, len(rings) - 1, cp.tube_segments + 1).round().astype(int)
-    return [hull(rings[a:b + 1].reshape(-1, 3)) for a, b in zip(bounds[:-1], bounds[1:])]
+    return [hull(rings[a : b + 1].reshape(-1, 3)) for a, b in itertools.pairwise(bounds)]
 
 
 def points_in_parts(parts: list[trimesh.Trimesh], points: np.ndarray, tol: float = 0.0) -> np.ndarray:
@@ -82,19 +88,23 @@ def convex_decompose(mesh: trimesh.Trimesh, cfg: DecompositionConfig | None = No
     if not parts:
         raise RuntimeError(f"{cfg.method} produced no convex parts")
     parts.sort(key=lambda p: -p.volume)
-    return parts[:cfg.max_parts]
+    return parts[: cfg.max_parts]
 
 
-def coacd_parts(mesh: trimesh.Trimesh, threshold: float, preprocess_resolution: int,
-                max_parts: int) -> list[trimesh.Trimesh]:
+def coacd_parts(
+    mesh: trimesh.Trimesh, threshold: float, preprocess_resolution: int, max_parts: int
+) -> list[trimesh.Trimesh]:
     """CoACD (collision-aware, keeps concave features such as holes open) into convex hulls."""
     import coacd
 
     coacd.set_log_level("error")
-    hulls = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices, dtype=np.float64),
-                                       np.asarray(mesh.faces, dtype=np.int64)),
-                            threshold=threshold, preprocess_resolution=preprocess_resolution,
-                            max_convex_hull=max_parts, seed=0)
+    hulls = coacd.run_coacd(
+        coacd.Mesh(np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)),
+        threshold=threshold,
+        preprocess_resolution=preprocess_resolution,
+        max_convex_hull=max_parts,
+        seed=0,
+    )
     return [hull(v) for v, _ in hulls if len(v) >= 4]
 
 
@@ -109,8 +119,15 @@ def vhacd(mesh: trimesh.Trimesh, resolution: int, concavity: float) -> list[trim
         src, dst, log = (str(tmp / n) for n in ("in.obj", "out.obj", "log.txt"))
         mesh.export(src)
         with _stdout_to(log + ".stdout"):  # V-HACD prints progress bars on the C stdout
-            pybullet.vhacd(src, dst, log, resolution=resolution, concavity=concavity,
-                           maxNumVerticesPerCH=64, minVolumePerCH=1e-7)
+            pybullet.vhacd(
+                src,
+                dst,
+                log,
+                resolution=resolution,
+                concavity=concavity,
+                maxNumVerticesPerCH=64,
+                minVolumePerCH=1e-7,
+            )
         return _read_obj_groups(Path(dst))
 
 
@@ -160,7 +177,7 @@ def remove_stale_scratch(base: Path) -> list[Path]:
     """
     removed = []
     for path in base.glob(f"{SCRATCH_PREFIX}*"):
-        suffix = path.name[len(SCRATCH_PREFIX):]
+        suffix = path.name[len(SCRATCH_PREFIX) :]
         if suffix.isdigit() and _pid_alive(int(suffix)):
             continue
         if not suffix.isdigit() and time.time() - path.stat().st_mtime < LEGACY_SCRATCH_AGE_S:
@@ -215,4 +232,6 @@ def _read_obj_groups(path: Path) -> list[trimesh.Trimesh]:
 
 def circle_points(r: float, z: float, phi: np.ndarray, centre_xy=(0.0, 0.0)) -> np.ndarray:
     """(len(phi), 3) points of a horizontal circle of radius r at height z."""
-    return np.column_stack([centre_xy[0] + r * np.cos(phi), centre_xy[1] + r * np.sin(phi), np.full(len(phi), z)])
+    return np.column_stack(
+        [centre_xy[0] + r * np.cos(phi), centre_xy[1] + r * np.sin(phi), np.full(len(phi), z)]
+    )

@@ -30,8 +30,12 @@ def _cup_shell(sections: int, levels: int) -> trimesh.Trimesh:
     """A closed cup (outer wall, rim, inner wall, floor) as one revolved solid."""
     z = np.linspace(0.0, MUG_HEIGHT_M, levels)
     zi = np.linspace(0.008, MUG_HEIGHT_M, levels)[::-1]
-    profile = np.vstack([np.column_stack([np.full(levels, MUG_RADIUS_M), z]),
-                         np.column_stack([np.full(levels, MUG_RADIUS_M - 0.004), zi])])
+    profile = np.vstack(
+        [
+            np.column_stack([np.full(levels, MUG_RADIUS_M), z]),
+            np.column_stack([np.full(levels, MUG_RADIUS_M - 0.004), zi]),
+        ]
+    )
     return revolve(profile, 0.0, 0.008, sections)
 
 
@@ -54,8 +58,11 @@ def many_bodies_mug(n_bodies: int = 200, seed: int = 0) -> trimesh.Trimesh:
         h = MUG_HEIGHT_M / rings
         box = trimesh.creation.box((0.005, 2.2 * np.pi * MUG_RADIUS_M / per_ring, h * 1.2))
         T = trimesh.transformations.rotation_matrix(phi, [0, 0, 1])
-        T[:3, 3] = [(MUG_RADIUS_M - 0.0025) * np.cos(phi), (MUG_RADIUS_M - 0.0025) * np.sin(phi),
-                    h * (ring + 0.5)]
+        T[:3, 3] = [
+            (MUG_RADIUS_M - 0.0025) * np.cos(phi),
+            (MUG_RADIUS_M - 0.0025) * np.sin(phi),
+            h * (ring + 0.5),
+        ]
         box.apply_transform(T)
         pieces.append(box)
     for p in _handle_path(n_handle):
@@ -80,8 +87,12 @@ def holey_mug(target_faces: int = 50_000, n_holes: int = 12, seed: int = 0) -> t
     k = rings.shape[1]
     idx = np.arange(rings.shape[0] * k).reshape(-1, k)
     nxt = np.roll(idx, -1, axis=1)
-    quads = np.vstack([np.stack([idx[:-1], nxt[:-1], nxt[1:]], -1).reshape(-1, 3),
-                       np.stack([idx[:-1], nxt[1:], idx[1:]], -1).reshape(-1, 3)])
+    quads = np.vstack(
+        [
+            np.stack([idx[:-1], nxt[:-1], nxt[1:]], -1).reshape(-1, 3),
+            np.stack([idx[:-1], nxt[1:], idx[1:]], -1).reshape(-1, 3),
+        ]
+    )
     handle = trimesh.Trimesh(rings.reshape(-1, 3), quads, process=False)
     if handle.volume < 0:
         handle.invert()
@@ -99,6 +110,8 @@ def holey_mug(target_faces: int = 50_000, n_holes: int = 12, seed: int = 0) -> t
         if s % 3 == 0:
             part.invert()
         strips.append(part)
-    debris = [trimesh.creation.box((0.001, 0.001, 0.001)).apply_translation([MUG_RADIUS_M - 0.002, 0, z])
-              for z in (0.02, 0.05, 0.08)]
+    debris = [
+        trimesh.creation.box((0.001, 0.001, 0.001)).apply_translation([MUG_RADIUS_M - 0.002, 0, z])
+        for z in (0.02, 0.05, 0.08)
+    ]
     return trimesh.util.concatenate([*strips, handle, *debris])

@@ -16,7 +16,7 @@ import trimesh
 
 from .collision import convex_decompose
 from .import_config import DecompositionConfig, ImportConfig
-from .repair import ImportReport, RepairConfig, repair_mesh
+from .repair import ImportReport, repair_mesh
 from .spec import ObjectModel
 
 SUPPORTED_SUFFIXES = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
@@ -56,8 +56,13 @@ def footprint_centre_xy(mesh: trimesh.Trimesh) -> np.ndarray:
     return 0.5 * (foot.min(axis=0) + foot.max(axis=0))
 
 
-def to_canonical(mesh: trimesh.Trimesh, scale: float | None, target_height_m: float | None,
-                 y_up: bool, yaw_rad: float = 0.0) -> trimesh.Trimesh:
+def to_canonical(
+    mesh: trimesh.Trimesh,
+    scale: float | None,
+    target_height_m: float | None,
+    y_up: bool,
+    yaw_rad: float = 0.0,
+) -> trimesh.Trimesh:
     """Rotate y-up to z-up if asked, yaw about +z, scale, then lowest point to z=0 and the
     footprint centre to the origin (a mug's handle does not shift its origin)."""
     if scale is not None and target_height_m is not None:
@@ -76,9 +81,16 @@ def to_canonical(mesh: trimesh.Trimesh, scale: float | None, target_height_m: fl
     return mesh
 
 
-def load_external(path, *, scale: float | None = None, target_height_m: float | None = None,
-                  y_up: bool = False, yaw_rad: float = 0.0, name: str | None = None,
-                  cfg: ImportConfig | None = None) -> ObjectModel:
+def load_external(
+    path,
+    *,
+    scale: float | None = None,
+    target_height_m: float | None = None,
+    y_up: bool = False,
+    yaw_rad: float = 0.0,
+    name: str | None = None,
+    cfg: ImportConfig | None = None,
+) -> ObjectModel:
     """Load a mesh file into an ObjectModel in O (family 'external', seed -1, no grasps).
 
     ``scale`` multiplies file units into metres; ``target_height_m`` instead scales to a
@@ -99,13 +111,27 @@ def load_external(path, *, scale: float | None = None, target_height_m: float | 
         mesh = to_canonical(mesh, scale, target_height_m, y_up, yaw_rad)
     with report.timed("decompose"):
         parts = convex_decompose(mesh, cfg.collision)
-    report.collision = {**{f.name: getattr(cfg.collision, f.name) for f in fields(DecompositionConfig)},
-                        "parts": len(parts)}
+    report.collision = {
+        **{f.name: getattr(cfg.collision, f.name) for f in fields(DecompositionConfig)},
+        "parts": len(parts),
+    }
     report.times_s["total"] = time.perf_counter() - t0
     lo, hi = mesh.bounds
-    size = {"extent_x_m": float(hi[0] - lo[0]), "extent_y_m": float(hi[1] - lo[1]),
-            "extent_z_m": float(hi[2] - lo[2]), "height_m": float(hi[2] - lo[2])}
+    size = {
+        "extent_x_m": float(hi[0] - lo[0]),
+        "extent_y_m": float(hi[1] - lo[1]),
+        "extent_z_m": float(hi[2] - lo[2]),
+        "height_m": float(hi[2] - lo[2]),
+    }
     default = file.parent.parent.name if file.name == SHAPENET_MESH.name else file.stem
-    return ObjectModel(name=name or default, family="external", seed=-1, mesh=mesh,
-                       collision_parts=parts, grasps={}, size=size, repairs=list(report.repairs),
-                       import_report=report.to_json())
+    return ObjectModel(
+        name=name or default,
+        family="external",
+        seed=-1,
+        mesh=mesh,
+        collision_parts=parts,
+        grasps={},
+        size=size,
+        repairs=list(report.repairs),
+        import_report=report.to_json(),
+    )

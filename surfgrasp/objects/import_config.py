@@ -14,10 +14,18 @@ DECOMPOSITION_METHODS = ("vhacd", "coacd")
 class RepairConfig:
     """How a raw mesh is made watertight (surfgrasp/objects/repair.py)."""
 
-    max_faces: int = at_least(100, 20_000)  # decimate above this many faces: later steps scale with the face count
-    min_body_fraction: float = fraction(0.01)  # disjoint solids below this fraction of the largest volume are dropped
-    max_dropped_fraction: float = fraction(0.1)  # dropping more volume than this means several objects: rejected
-    voxels_per_extent: int = at_least(8, 128)  # last-resort voxel remesh resolution along a body's largest side
+    max_faces: int = at_least(
+        100, 20_000
+    )  # decimate above this many faces: later steps scale with the face count
+    min_body_fraction: float = fraction(
+        0.01
+    )  # disjoint solids below this fraction of the largest volume are dropped
+    max_dropped_fraction: float = fraction(
+        0.1
+    )  # dropping more volume than this means several objects: rejected
+    voxels_per_extent: int = at_least(
+        8, 128
+    )  # last-resort voxel remesh resolution along a body's largest side
     allow_remesh: bool = True  # False: a body MeshFix cannot close makes the mesh unrepairable
 
 
@@ -31,7 +39,9 @@ class DecompositionConfig:
 
     method: str = "vhacd"  # "vhacd" (pybullet's V-HACD) or "coacd"
     max_parts: int = at_least(1, 32)  # at most this many hulls (the largest by volume are kept)
-    vhacd_resolution: int = at_least(10_000, 200_000)  # V-HACD voxels; 50k-100k fill part of a mug's cavity and hole
+    vhacd_resolution: int = at_least(
+        10_000, 200_000
+    )  # V-HACD voxels; 50k-100k fill part of a mug's cavity and hole
     vhacd_concavity: float = positive(0.0025)  # V-HACD's max concavity (relative, after its normalisation)
     coacd_threshold: float = positive(0.05)  # CoACD's concavity threshold (relative to the bounding box)
     coacd_preprocess_resolution: int = at_least(10, 50)  # CoACD's manifold preprocessing voxel resolution

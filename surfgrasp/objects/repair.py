@@ -50,8 +50,13 @@ class ImportReport:
 
     def to_json(self, times: bool = True) -> dict:
         """JSON-ready; ``times=False`` leaves out the seconds (meta.json stays byte-deterministic)."""
-        out = {"repairs": list(self.repairs), "faces_in": self.faces_in, "bodies_in": self.bodies_in,
-               "faces_out": self.faces_out, "collision": dict(self.collision)}
+        out = {
+            "repairs": list(self.repairs),
+            "faces_in": self.faces_in,
+            "bodies_in": self.bodies_in,
+            "faces_out": self.faces_out,
+            "collision": dict(self.collision),
+        }
         if times:
             out["times_s"] = {k: round(v, 4) for k, v in self.times_s.items()}
         return out
@@ -69,8 +74,7 @@ class _Timer:
         self.times[self.step] = self.times.get(self.step, 0.0) + time.perf_counter() - self.t0
 
 
-def repair_mesh(mesh: trimesh.Trimesh, name: str, cfg: RepairConfig,
-                report: ImportReport) -> trimesh.Trimesh:
+def repair_mesh(mesh: trimesh.Trimesh, name: str, cfg: RepairConfig, report: ImportReport) -> trimesh.Trimesh:
     """One watertight, consistently wound, positive-volume single solid from ``mesh``.
 
     ``name`` (the file) starts every error message. Raises ValueError if the mesh is
@@ -122,9 +126,11 @@ def decimate(mesh: trimesh.Trimesh, max_faces: int, report: ImportReport) -> tri
     import fast_simplification
 
     n = len(mesh.faces)
-    v, f = fast_simplification.simplify(np.asarray(mesh.vertices, dtype=np.float64),
-                                        np.asarray(mesh.faces, dtype=np.int64),
-                                        target_reduction=1.0 - max_faces / n)
+    v, f = fast_simplification.simplify(
+        np.asarray(mesh.vertices, dtype=np.float64),
+        np.asarray(mesh.faces, dtype=np.int64),
+        target_reduction=1.0 - max_faces / n,
+    )
     out = trimesh.Trimesh(v, f, process=False)
     out.merge_vertices()
     out.update_faces(out.nondegenerate_faces() & out.unique_faces())
@@ -149,8 +155,9 @@ def decimate_closed(mesh: trimesh.Trimesh, max_faces: int, report: ImportReport)
     return mesh
 
 
-def close_body(body: trimesh.Trimesh, index: int, cfg: RepairConfig,
-               report: ImportReport) -> trimesh.Trimesh | None:
+def close_body(
+    body: trimesh.Trimesh, index: int, cfg: RepairConfig, report: ImportReport
+) -> trimesh.Trimesh | None:
     """The body as a closed, outward-wound solid, by the cheapest repair that works.
 
     None for a body that encloses no volume even after repair (a stray sheet or edge).
@@ -231,8 +238,10 @@ def meshfix(body: trimesh.Trimesh) -> trimesh.Trimesh | None:
     import pymeshfix
 
     with _quiet_stderr():  # MeshFix prints "could not fix everything" on C stderr; the result is checked
-        v, f = pymeshfix.clean_from_arrays(np.ascontiguousarray(body.vertices, dtype=np.float64),
-                                           np.ascontiguousarray(body.faces, dtype=np.int32))
+        v, f = pymeshfix.clean_from_arrays(
+            np.ascontiguousarray(body.vertices, dtype=np.float64),
+            np.ascontiguousarray(body.faces, dtype=np.int32),
+        )
     if len(f) < 4:
         return None
     fixed = trimesh.Trimesh(v, f, process=False)
@@ -254,8 +263,9 @@ def _quiet_stderr():
         os.close(saved)
 
 
-def voxel_remesh(body: trimesh.Trimesh, voxels_per_extent: int, index: int,
-                 report: ImportReport) -> trimesh.Trimesh | None:
+def voxel_remesh(
+    body: trimesh.Trimesh, voxels_per_extent: int, index: int, report: ImportReport
+) -> trimesh.Trimesh | None:
     """Filled voxel grid + marching cubes (moves the surface by up to one voxel); largest piece."""
     pitch = float(body.extents.max()) / voxels_per_extent
     grid = body.voxelized(pitch).fill()
@@ -271,16 +281,24 @@ def union_bodies(bodies: list[trimesh.Trimesh], report: ImportReport) -> trimesh
     """Boolean union of closed bodies in one manifold3d batch (overlaps and inner bodies vanish)."""
     import manifold3d
 
-    solids = [manifold3d.Manifold(manifold3d.Mesh(np.asarray(b.vertices, dtype=np.float32),
-                                                  np.asarray(b.faces, dtype=np.uint32))) for b in bodies]
+    solids = [
+        manifold3d.Manifold(
+            manifold3d.Mesh(np.asarray(b.vertices, dtype=np.float32), np.asarray(b.faces, dtype=np.uint32))
+        )
+        for b in bodies
+    ]
     out = manifold3d.Manifold.batch_boolean(solids, manifold3d.OpType.Add).to_mesh()
     report.repairs.append(f"manifold_union({len(bodies)} bodies)")
-    return trimesh.Trimesh(np.asarray(out.vert_properties[:, :3], dtype=np.float64),
-                           np.asarray(out.tri_verts, dtype=np.int64), process=False)
+    return trimesh.Trimesh(
+        np.asarray(out.vert_properties[:, :3], dtype=np.float64),
+        np.asarray(out.tri_verts, dtype=np.int64),
+        process=False,
+    )
 
 
-def keep_main_solid(solid: trimesh.Trimesh, name: str, cfg: RepairConfig,
-                    report: ImportReport) -> trimesh.Trimesh:
+def keep_main_solid(
+    solid: trimesh.Trimesh, name: str, cfg: RepairConfig, report: ImportReport
+) -> trimesh.Trimesh:
     """Drop disjoint fragments much smaller than the largest solid.
 
     Several large solids left (parts that only touch, e.g. a handle flush against a body)
@@ -294,17 +312,29 @@ def keep_main_solid(solid: trimesh.Trimesh, name: str, cfg: RepairConfig,
     keep = volumes >= cfg.min_body_fraction * volumes.max()
     dropped = float(volumes[~keep].sum() / volumes.sum())
     if keep.sum() > 1 and cfg.allow_remesh:
-        joined = voxel_remesh(trimesh.util.concatenate([p for p, k in zip(pieces, keep) if k]),
-                              cfg.voxels_per_extent, -1, report)
-        if joined is not None and joined.is_watertight and abs(joined.volume) >= (1 - dropped) * volumes.sum() * 0.9:
+        joined = voxel_remesh(
+            trimesh.util.concatenate([p for p, k in zip(pieces, keep) if k]),
+            cfg.voxels_per_extent,
+            -1,
+            report,
+        )
+        if (
+            joined is not None
+            and joined.is_watertight
+            and abs(joined.volume) >= (1 - dropped) * volumes.sum() * 0.9
+        ):
             if len(joined.faces) > cfg.max_faces:
                 joined = decimate_closed(joined, cfg.max_faces, report)
             pieces, volumes = [joined], np.array([abs(joined.volume)])
             keep = np.array([True])
     if keep.sum() > 1 or dropped > cfg.max_dropped_fraction:
         fractions = np.sort(volumes / volumes.sum())[::-1][:5].round(3).tolist()
-        raise ValueError(f"{name}: {len(volumes)} separate solids after repair (volume fractions {fractions}); "
-                         f"one object per file is allowed")
+        raise ValueError(
+            f"{name}: {len(volumes)} separate solids after repair (volume fractions {fractions}); "
+            f"one object per file is allowed"
+        )
     if (~keep).any():
-        report.repairs.append(f"drop_fragments({int((~keep).sum())} of {len(keep)}, {dropped:.2%} of the volume)")
+        report.repairs.append(
+            f"drop_fragments({int((~keep).sum())} of {len(keep)}, {dropped:.2%} of the volume)"
+        )
     return pieces[int(np.argmax(volumes))]

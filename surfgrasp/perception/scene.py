@@ -22,7 +22,7 @@ import numpy as np
 
 from .config import SceneConfig
 
-__all__ = ["SceneConfig", "SceneError", "SceneObject", "segment_scene", "scene_object_from_files"]
+__all__ = ["SceneConfig", "SceneError", "SceneObject", "scene_object_from_files", "segment_scene"]
 
 
 class SceneError(ValueError):
@@ -47,13 +47,18 @@ class SceneObject:
     def summary(self) -> dict:
         """JSON-ready description (for the CLI's output)."""
         tilt = float(np.degrees(np.arccos(np.clip(self.plane_W[2], -1.0, 1.0))))
-        return {"clusters": list(self.cluster_sizes), "chosen": int(self.chosen),
-                "object_points": int(len(self.points_P)), "plane_tilt_deg": round(tilt, 3),
-                "plane_height_m": round(float(-self.plane_W[3]), 6)}
+        return {
+            "clusters": list(self.cluster_sizes),
+            "chosen": int(self.chosen),
+            "object_points": len(self.points_P),
+            "plane_tilt_deg": round(tilt, 3),
+            "plane_height_m": round(float(-self.plane_W[3]), 6),
+        }
 
 
-def segment_scene(points_W: np.ndarray, cfg: SceneConfig | None = None,
-                  near_W: np.ndarray | None = None) -> SceneObject:
+def segment_scene(
+    points_W: np.ndarray, cfg: SceneConfig | None = None, near_W: np.ndarray | None = None
+) -> SceneObject:
     """The object of a scene cloud (N, 3) in W: largest cluster, or the one nearest ``near_W`` (3,)."""
     import open3d as o3d
 
@@ -70,20 +75,32 @@ def segment_scene(points_W: np.ndarray, cfg: SceneConfig | None = None,
     height = pts @ plane[:3] + plane[3]
     above = pts[height > cfg.min_height_m]
     if len(above) < cfg.min_object_points:
-        raise SceneError(f"scene cloud: only {len(above)} points above the table plane "
-                         f"(at least {cfg.min_object_points} needed for an object)")
-    labels = np.asarray(o3d.geometry.PointCloud(o3d.utility.Vector3dVector(above)).cluster_dbscan(
-        cfg.cluster_eps_m, cfg.cluster_min_points))
+        raise SceneError(
+            f"scene cloud: only {len(above)} points above the table plane "
+            f"(at least {cfg.min_object_points} needed for an object)"
+        )
+    labels = np.asarray(
+        o3d.geometry.PointCloud(o3d.utility.Vector3dVector(above)).cluster_dbscan(
+            cfg.cluster_eps_m, cfg.cluster_min_points
+        )
+    )
     ids, sizes = np.unique(labels[labels >= 0], return_counts=True)
     order = np.argsort(-sizes, kind="stable")
     ids, sizes = ids[order], sizes[order]
     keep = sizes >= cfg.min_object_points
     ids, sizes = ids[keep], sizes[keep]
     if len(ids) == 0:
-        raise SceneError(f"scene cloud: no cluster of at least {cfg.min_object_points} points above the table")
-    chosen = 0 if near_W is None else _nearest_cluster(above, labels, ids, np.asarray(near_W, dtype=np.float64))
-    obj_W = with_base(above[labels == ids[chosen]], pts[(height > cfg.base_height_m) & (height <= cfg.min_height_m)],
-                      cfg.cluster_eps_m)
+        raise SceneError(
+            f"scene cloud: no cluster of at least {cfg.min_object_points} points above the table"
+        )
+    chosen = (
+        0 if near_W is None else _nearest_cluster(above, labels, ids, np.asarray(near_W, dtype=np.float64))
+    )
+    obj_W = with_base(
+        above[labels == ids[chosen]],
+        pts[(height > cfg.base_height_m) & (height <= cfg.min_height_m)],
+        cfg.cluster_eps_m,
+    )
     T_W_P = plane_frame(plane, obj_W.mean(axis=0))
     T_P_W = np.linalg.inv(T_W_P)
     obj_P = obj_W @ T_P_W[:3, :3].T + T_P_W[:3, 3]
@@ -105,10 +122,16 @@ def with_base(obj_W: np.ndarray, low_W: np.ndarray, eps_m: float) -> np.ndarray:
     return np.vstack([obj_W, low_W[np.isfinite(d)]])
 
 
-def scene_object_from_files(*, scene: Path | None = None, depth: Path | None = None,
-                            intrinsics: Path | None = None, T_world_camera: Path | None = None,
-                            near: str | None = None, cfg: SceneConfig | None = None,
-                            max_points: int | None = None) -> SceneObject:
+def scene_object_from_files(
+    *,
+    scene: Path | None = None,
+    depth: Path | None = None,
+    intrinsics: Path | None = None,
+    T_world_camera: Path | None = None,
+    near: str | None = None,
+    cfg: SceneConfig | None = None,
+    max_points: int | None = None,
+) -> SceneObject:
     """The object of a scene given as a cloud file (PLY/PCD/NPY) or a depth PNG + intrinsics
     JSON [+ T_world_camera JSON]; ``near`` is "x,y,z" in W (metres); a cloud file announcing
     more than ``max_points`` is refused before it is read. SceneError names the bad input."""
@@ -149,15 +172,17 @@ def table_plane(pcd, cfg: SceneConfig) -> np.ndarray:
     o3d.utility.random.seed(cfg.seed)
     if len(pcd.points) < 3:
         raise SceneError("scene cloud: fewer than 3 points after downsampling")
-    model, inliers = pcd.segment_plane(cfg.plane_distance_m, 3, cfg.plane_iterations)
+    model, _inliers = pcd.segment_plane(cfg.plane_distance_m, 3, cfg.plane_iterations)
     plane = np.asarray(model, dtype=np.float64)
     plane /= np.linalg.norm(plane[:3])
     if plane[2] < 0:
         plane = -plane
     tilt = np.degrees(np.arccos(np.clip(plane[2], -1.0, 1.0)))
     if tilt > cfg.max_tilt_deg:
-        raise SceneError(f"scene cloud: the dominant plane is tilted {tilt:.1f} deg from +z "
-                         f"(at most {cfg.max_tilt_deg} allowed: give the cloud in a z-up world frame)")
+        raise SceneError(
+            f"scene cloud: the dominant plane is tilted {tilt:.1f} deg from +z "
+            f"(at most {cfg.max_tilt_deg} allowed: give the cloud in a z-up world frame)"
+        )
     return plane
 
 
@@ -181,8 +206,9 @@ def _nearest_cluster(points: np.ndarray, labels: np.ndarray, ids: np.ndarray, ne
     return int(np.argmin(dists))
 
 
-def depth_to_points(depth_m: np.ndarray, K: np.ndarray, T_W_Cam: np.ndarray | None = None,
-                    max_depth_m: float = np.inf) -> np.ndarray:
+def depth_to_points(
+    depth_m: np.ndarray, K: np.ndarray, T_W_Cam: np.ndarray | None = None, max_depth_m: float = np.inf
+) -> np.ndarray:
     """(M, 3) W points of the valid pixels (0 < depth < max_depth_m) of a metric depth image (H, W).
 
     Camera frame as in surfgrasp/sim/camera.py (OpenCV: +z optical axis, pixel centres at +0.5).
@@ -198,8 +224,9 @@ def depth_to_points(depth_m: np.ndarray, K: np.ndarray, T_W_Cam: np.ndarray | No
     return pts
 
 
-def read_depth_inputs(depth_png: Path, intrinsics_json: Path, T_json: Path | None = None
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+def read_depth_inputs(
+    depth_png: Path, intrinsics_json: Path, T_json: Path | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """(depth (H, W) metres, K (3, 3), T_W_Cam (4, 4) or None) from files.
 
     The PNG holds depth in ``depth_scale`` units per metre (16-bit millimetres: 1000);
@@ -229,8 +256,10 @@ def read_intrinsics(path: Path) -> tuple[np.ndarray, float]:
         fx, fy, cx, cy = (float(data[k]) for k in ("fx", "fy", "cx", "cy"))
         scale = float(data.get("depth_scale", 1000.0))
     except (KeyError, TypeError, ValueError) as exc:
-        raise SceneError(f"{path}: intrinsics need numbers fx, fy, cx, cy (and optional depth_scale); "
-                         f"got keys {sorted(data) if isinstance(data, dict) else type(data).__name__}") from exc
+        raise SceneError(
+            f"{path}: intrinsics need numbers fx, fy, cx, cy (and optional depth_scale); "
+            f"got keys {sorted(data) if isinstance(data, dict) else type(data).__name__}"
+        ) from exc
     if fx <= 0 or fy <= 0 or scale <= 0:
         raise SceneError(f"{path}: fx, fy and depth_scale must be positive, got {fx}, {fy}, {scale}")
     return np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]]), scale
@@ -243,7 +272,11 @@ def read_pose(path: Path) -> np.ndarray:
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
         raise SceneError(f"{path}: T_world_camera must be a finite 4x4 matrix, got shape {T.shape}")
     R = T[:3, :3]
-    if not np.allclose(R @ R.T, np.eye(3), atol=1e-4) or np.linalg.det(R) < 0 or not np.allclose(T[3], [0, 0, 0, 1]):
+    if (
+        not np.allclose(R @ R.T, np.eye(3), atol=1e-4)
+        or np.linalg.det(R) < 0
+        or not np.allclose(T[3], [0, 0, 0, 1])
+    ):
         raise SceneError(f"{path}: T_world_camera is not a rigid transform (rotation and last row 0 0 0 1)")
     return T
 

@@ -66,23 +66,32 @@ def test_rod_through_the_handle_hole_touches_nothing(fixture, request):
     assert not points_in_parts(o.collision_parts, HOLE).any()
     cid = p.connect(p.DIRECT)
     try:
-        shapes = [p.createCollisionShape(p.GEOM_MESH, vertices=part.vertices.tolist(), physicsClientId=cid)
-                  for part in o.collision_parts]
-        obj = p.createMultiBody(0, baseCollisionShapeIndex=shapes[0], physicsClientId=cid,
-                                linkMasses=[0] * (len(shapes) - 1), linkCollisionShapeIndices=shapes[1:],
-                                linkVisualShapeIndices=[-1] * (len(shapes) - 1),
-                                linkPositions=[[0, 0, 0]] * (len(shapes) - 1),
-                                linkOrientations=[[0, 0, 0, 1]] * (len(shapes) - 1),
-                                linkInertialFramePositions=[[0, 0, 0]] * (len(shapes) - 1),
-                                linkInertialFrameOrientations=[[0, 0, 0, 1]] * (len(shapes) - 1),
-                                linkParentIndices=[0] * (len(shapes) - 1),
-                                linkJointTypes=[p.JOINT_FIXED] * (len(shapes) - 1),
-                                linkJointAxis=[[0, 0, 1]] * (len(shapes) - 1))
+        shapes = [
+            p.createCollisionShape(p.GEOM_MESH, vertices=part.vertices.tolist(), physicsClientId=cid)
+            for part in o.collision_parts
+        ]
+        obj = p.createMultiBody(
+            0,
+            baseCollisionShapeIndex=shapes[0],
+            physicsClientId=cid,
+            linkMasses=[0] * (len(shapes) - 1),
+            linkCollisionShapeIndices=shapes[1:],
+            linkVisualShapeIndices=[-1] * (len(shapes) - 1),
+            linkPositions=[[0, 0, 0]] * (len(shapes) - 1),
+            linkOrientations=[[0, 0, 0, 1]] * (len(shapes) - 1),
+            linkInertialFramePositions=[[0, 0, 0]] * (len(shapes) - 1),
+            linkInertialFrameOrientations=[[0, 0, 0, 1]] * (len(shapes) - 1),
+            linkParentIndices=[0] * (len(shapes) - 1),
+            linkJointTypes=[p.JOINT_FIXED] * (len(shapes) - 1),
+            linkJointAxis=[[0, 0, 1]] * (len(shapes) - 1),
+        )
         rod = p.createCollisionShape(p.GEOM_CYLINDER, radius=0.002, height=0.2, physicsClientId=cid)
         along_y = p.getQuaternionFromEuler([np.pi / 2, 0, 0])
 
         def contacts(x: float, z: float) -> int:
-            body = p.createMultiBody(0, rod, basePosition=[x, 0.0, z], baseOrientation=along_y, physicsClientId=cid)
+            body = p.createMultiBody(
+                0, rod, basePosition=[x, 0.0, z], baseOrientation=along_y, physicsClientId=cid
+            )
             n = len(p.getClosestPoints(body, obj, 0.0, physicsClientId=cid))
             p.removeBody(body, physicsClientId=cid)
             return n
@@ -103,7 +112,9 @@ def test_small_fragments_are_dropped_and_separate_objects_rejected():
     big = trimesh.creation.box((0.05, 0.05, 0.05))
     crumb = trimesh.creation.box((0.002, 0.002, 0.002)).apply_translation([0.2, 0.0, 0.0])
     solid, report = _report_of(trimesh.util.concatenate([big, crumb]))
-    assert np.isclose(solid.volume, big.volume) and any(r.startswith("drop_fragments(1 of 2") for r in report.repairs)
+    assert np.isclose(solid.volume, big.volume) and any(
+        r.startswith("drop_fragments(1 of 2") for r in report.repairs
+    )
     other = trimesh.creation.box((0.05, 0.05, 0.05)).apply_translation([0.2, 0.0, 0.0])
     with pytest.raises(ValueError, match=r"mesh.obj: 2 separate solids.*one object per file"):
         _report_of(trimesh.util.concatenate([big, other]))
@@ -136,7 +147,7 @@ def test_decimation_respects_the_face_limit():
     sphere = trimesh.creation.icosphere(subdivisions=5, radius=0.05)  # 20480 faces
     solid, report = _report_of(sphere, RepairConfig(max_faces=2000))
     assert len(solid.faces) <= 2000 and solid.is_watertight
-    assert report.repairs == ["decimate(20480->%d faces)" % len(solid.faces)]
+    assert report.repairs == [f"decimate(20480->{len(solid.faces)} faces)"]
     assert np.isclose(solid.volume, sphere.volume, rtol=0.02)
 
 
@@ -153,7 +164,10 @@ def test_textured_glb_imports(tmp_path):
 def test_scratch_folders_of_dead_processes_are_removed(tmp_path, monkeypatch):
     dead = tmp_path / f"{col.SCRATCH_PREFIX}999999999"
     alive = tmp_path / f"{col.SCRATCH_PREFIX}{os.getpid()}"
-    legacy_old, legacy_new = tmp_path / f"{col.SCRATCH_PREFIX}ab3k_x9q", tmp_path / f"{col.SCRATCH_PREFIX}zz1yq"
+    legacy_old, legacy_new = (
+        tmp_path / f"{col.SCRATCH_PREFIX}ab3k_x9q",
+        tmp_path / f"{col.SCRATCH_PREFIX}zz1yq",
+    )
     for d in (dead, alive, legacy_old, legacy_new):
         (d / "sub").mkdir(parents=True)
     os.utime(legacy_old, (0, 0))
@@ -166,8 +180,9 @@ def test_vhacd_leaves_no_folder_behind(tmp_path, monkeypatch):
     monkeypatch.setattr(col.tempfile, "tempdir", str(tmp_path))
     monkeypatch.setattr(col, "_ROOT", [])
     (tmp_path / f"{col.SCRATCH_PREFIX}999999999").mkdir()  # a crashed process's
-    parts = col.convex_decompose(trimesh.creation.box((0.05, 0.05, 0.05)),
-                                 col.DecompositionConfig(vhacd_resolution=20_000))
+    parts = col.convex_decompose(
+        trimesh.creation.box((0.05, 0.05, 0.05)), col.DecompositionConfig(vhacd_resolution=20_000)
+    )
     assert len(parts) >= 1
     assert list(tmp_path.glob(f"{col.SCRATCH_PREFIX}*")) == []  # the stale one, the call's own too
 

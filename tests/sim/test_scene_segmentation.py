@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from surfgrasp.geometry.transforms import yaw_T
 from surfgrasp.objects.registry import generate_object
 from surfgrasp.perception.scene import SceneConfig, segment_scene
 from surfgrasp.sim.camera import scan_scene
 from surfgrasp.sim.config import ScanConfig, SimConfig
-from surfgrasp.geometry.transforms import yaw_T
 from surfgrasp.sim.poses import trans
 from surfgrasp.sim.scene import Scene
 
@@ -33,7 +33,9 @@ def _three_object_scene(scene: Scene) -> dict[str, int]:
     return bodies
 
 
-def _purity_and_recall(chosen_W: np.ndarray, cloud: np.ndarray, ids: np.ndarray, body: int) -> tuple[float, float]:
+def _purity_and_recall(
+    chosen_W: np.ndarray, cloud: np.ndarray, ids: np.ndarray, body: int
+) -> tuple[float, float]:
     """Fraction of chosen points whose nearest raw point is the body's, and fraction of the
     body's (downsampled) raw points within 3 mm of a chosen point."""
     _, nn = cKDTree(cloud).query(chosen_W)
@@ -92,8 +94,9 @@ def test_grasp_transferred_on_the_segmented_mug_lifts_it_among_the_others():
         bodies = _three_object_scene(scene)
         cloud, _ = scan_scene(scene, params.sim.scan)
         seg = segment_scene(cloud, params.transfer.scene, near_W=scene.pose(bodies["mug"])[:3, 3])
-        res, _ = transfer_ours(sm, seg.points_P, params.transfer, torch.Generator().manual_seed(0),
-                               params.sim.pregrasp_offset_m)
+        res, _ = transfer_ours(
+            sm, seg.points_P, params.transfer, torch.Generator().manual_seed(0), params.sim.pregrasp_offset_m
+        )
         assert res.accepted, res.fit_error
         lift = lift_body(scene, bodies["mug"], seg.to_world(res.T_world_grasp), res.opening_m)
     assert lift.success, lift.failure
