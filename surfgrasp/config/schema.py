@@ -73,7 +73,7 @@ class PrepareConfig:
 
 @dataclass
 class SdfConfig:
-    """Stage `sample`: DeepSDF-style SDF samples per mesh (METHOD.md section 5)."""
+    """Stage `sample`: DeepSDF-style SDF samples per mesh (docs/method.md#training)."""
 
     seed: int = nonneg()
     num_samples: int = at_least(1)  # signed-distance samples per mesh
@@ -194,6 +194,8 @@ class Config:
 
     seed: int = nonneg()
     device: str = MISSING  # "cpu" or "cuda[:N]"
+    # true once composition checked the config (config/compose.py); no stage reads it
+    validated: bool = True
     data: DataConfig = MISSING
     model: ModelConfig = MISSING
     train: TrainStageConfig = MISSING
