@@ -182,7 +182,8 @@ def main() -> None:
         old_root = baseline_tree(args.baseline_rev, tmp / "baseline") if args.baseline_rev else None
         results = {}
         print(
-            f"{'mesh':22s} {'new s':>7s} {'cpu s':>6s} {'new MB':>7s} {'old s':>7s} {'cpu s':>6s} {'old MB':>7s} "
+            f"{'mesh':22s} {'new s':>7s} {'cpu s':>6s} {'new MB':>7s} "
+            f"{'old s':>7s} {'cpu s':>6s} {'old MB':>7s} "
             f"{'x faster':>8s}  repairs"
         )
         for name, (path, kw) in cases.items():
@@ -234,7 +235,8 @@ def main() -> None:
                         }
                     )
                     print(
-                        f"  {name:18s} {method} {params}: {t:6.2f} s (import cpu {r.get('import_cpu_s', np.nan):.2f} s), "
+                        f"  {name:18s} {method} {params}: {t:6.2f} s "
+                        f"(import cpu {r.get('import_cpu_s', np.nan):.2f} s), "
                         f"{r.get('parts')} parts, hole covered "
                         f"{r.get('hole_points_covered')}/{len(probes)}, cavity covered "
                         f"{r.get('cavity_points_covered')}/{len(CAVITY)}, concave space filled "
