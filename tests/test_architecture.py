@@ -40,6 +40,8 @@ EXEMPT = {
     "surfgrasp/sim/config.py": "config dataclasses: values from params.yaml",
     "surfgrasp/transfer/config.py": "config dataclasses: values from params.yaml",
     "surfgrasp/objects/params.py": "config dataclasses: values from params.yaml",
+    "surfgrasp/objects/import_config.py": "config dataclasses: values from params.yaml",
+    "surfgrasp/perception/config.py": "config dataclasses: values from params.yaml",
 }
 
 

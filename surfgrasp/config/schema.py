@@ -15,6 +15,7 @@ from omegaconf import MISSING
 from surfgrasp.config.inputs import InputLimits
 from surfgrasp.config.ranges import at_least, finite, fraction, nonneg, positive, ranged
 from surfgrasp.models.config import ModelConfig
+from surfgrasp.objects.import_config import ImportConfig
 from surfgrasp.objects.params import FamilyParams
 from surfgrasp.sim.config import ScanConfig, SimConfig
 from surfgrasp.training.config import TrainConfig
@@ -66,12 +67,13 @@ class PrepareConfig:
     counts: SplitCounts = MISSING
     families: FamilyParams = MISSING
     external: list[ExternalSource] = field(default_factory=list)
+    mesh_import: ImportConfig = field(default_factory=ImportConfig)  # repair and collision parts of external meshes
     trace_objects: int = nonneg()  # objects drawn into the trace per family
 
 
 @dataclass
 class SdfConfig:
-    """Stage `sample`: DeepSDF-style SDF samples per mesh (METHOD.md section 5)."""
+    """Stage `sample`: DeepSDF-style SDF samples per mesh (docs/method.md#training)."""
 
     seed: int = nonneg()
     num_samples: int = at_least(1)  # signed-distance samples per mesh
