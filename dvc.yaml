@@ -112,9 +112,15 @@ stages:
       - surfgrasp/training/fitting.py
       - surfgrasp/geometry
       - surfgrasp/models
+      - surfgrasp/objects  # the lift trials load each mug's object folder
+      - surfgrasp/sim
+      - surfgrasp/eval/stats.py
+      - surfgrasp/report/paper.py
+      - surfgrasp/pipeline/prepare.py
       - surfgrasp/pipeline/scan.py
       - surfgrasp/pipeline/transfer.py
       - surfgrasp/pipeline/train.py
+      - surfgrasp/pipeline/evaluate.py
       - surfgrasp/pipeline/precision.py
     params:
       - transfer.seed
@@ -122,8 +128,10 @@ stages:
       - transfer.fit
       - transfer.max_fit_error
       - transfer.max_opening_m
+      - transfer.opening
       - transfer.precision
-      - sim.pregrasp_offset_m
+      - sim
+      - evaluate.processes
     # Every output but metrics and plots is cached: DVC's run cache (which sweeps rely on)
     # skips stages with uncached ordinary outputs.
     outs:

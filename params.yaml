@@ -513,6 +513,8 @@ transfer:
     - 40.0
     - 60.0
     - 80.0
+    representative_split: val
+    representative_points: 20000
   precision:
     surface: handle
     families:
@@ -523,9 +525,21 @@ transfer:
     - 20.0
     - 30.0
     - 40.0
+    methods:
+    - ours
+    - ours-ring
+    - naive
+    candidates:
+      n_per_base: 8
+      se3_std: 0.2
+      scale_min: 0.5
+      scale_max: 2.0
+      isotropic_scale: true
+      add_flip: false
     timing_counts:
     - 8
     - 12
+    timing_objects: 4
     pos_norm_cm: 0.0
     rot_norm_deg: 0.0
 align:

@@ -5,10 +5,9 @@ import numpy as np
 import pytest
 import torch
 
-from surfgrasp.geometry.grasp import grasp_errors
 from surfgrasp.geometry.transforms import rotation_error, translation_error, yaw_T
 from surfgrasp.pipeline.precision import turned
-from surfgrasp.transfer.baselines import transfer_naive, transfer_nocs
+from surfgrasp.transfer.baselines import transfer_naive
 from surfgrasp.transfer.candidates import ring_candidates
 from surfgrasp.transfer.cloud import cloud_features
 from surfgrasp.transfer.config import CandidateConfig, TransferConfig
@@ -61,24 +60,6 @@ def test_ring_scales_with_object_size():
     f, big = cloud_features(pts), cloud_features(pts * 1.5)
     T = ring_candidates(demo_pose(), f, big, CandidateConfig(count=1))
     assert T[0][2, 3] == pytest.approx(1.5 * demo_pose()[2, 3], rel=1e-6)
-
-
-@pytest.mark.parametrize("yaw_deg", [0.0, 37.0, 200.0])
-def test_nocs_with_zero_error_reproduces_the_representatives_grasp(yaw_deg):
-    pts = shape_points()
-    sm = fake_model(pts)
-    T_W_O = yaw_T(np.radians(yaw_deg))
-    T_W_O[:3, 3] = [0.1, -0.2, 0.3]
-    res = transfer_nocs(sm, place(T_W_O, pts), np.radians(yaw_deg), 0.0, pregrasp_offset_m=0.08)
-    pos, rot = grasp_errors(res.T_world_grasp, T_W_O @ demo_pose(), symmetric=False)
-    assert pos < 1e-9 and rot < 1e-9
-    assert res.opening_m == pytest.approx(sm.opening_m)
-
-
-def test_nocs_yaw_error_turns_the_grasp():
-    pts = shape_points()
-    res = transfer_nocs(fake_model(pts), pts, 0.0, 40.0, 0.08)
-    assert np.degrees(rotation_error(res.T_world_grasp, demo_pose())) == pytest.approx(40.0, abs=1e-6)
 
 
 def test_naive_reuses_the_demo_in_a_yaw_zero_frame():

@@ -57,4 +57,4 @@ transfer:
   candidates: {count: 4, yaw_step_deg: 90.0}
   fit: {steps: 10, prune_after: 3, prune_keep: 2}
   nocs: {yaw_errors_deg: [0.0, 40.0]}
-  precision: {yaws_deg: [0.0, 20.0], timing_counts: [4]}
+  precision: {yaws_deg: [0.0, 20.0], timing_counts: [4], timing_objects: 1, candidates: {n_per_base: 4}}

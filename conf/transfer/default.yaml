@@ -57,12 +57,23 @@ opening:  # each method's own opening, except on these surfaces: read off the cl
   finger_reach_m: 0.05
   pad_half_length_m: 0.009
   min_opening_m: 0.01
-nocs:
+nocs:  # docs/baselines.md
   yaw_errors_deg: [0.0, 20.0, 40.0, 60.0, 80.0]
-precision:
+  representative_split: val   # one representative per family: its first val object, with its expert grasp
+  representative_points: 20000  # area-weighted samples of its mesh: its canonical-frame cloud
+precision:  # Table 2 (surfgrasp/pipeline/precision.py, docs/baselines.md)
   surface: handle
   families: [mug]
   yaws_deg: [0.0, 10.0, 20.0, 30.0, 40.0]
+  methods: [ours, ours-ring, naive]  # ours: candidates around the expert grasp; ours-ring: the Table 3 ring
+  candidates:  # ours: se(3) perturbations of the expert grasp's frame at yaw 0 (model units)
+    n_per_base: 8        # the paper's timing uses 8 candidates
+    se3_std: 0.2         # release: 0.2 per twist dimension
+    scale_min: 0.5       # release: initial scale code uniform in [0.5, 2]
+    scale_max: 2.0
+    isotropic_scale: true
+    add_flip: false      # the release's 180 deg flip about x would approach a handle from inside the cup
   timing_counts: [8, 12]
+  timing_objects: 4      # objects timed per ring candidate count (0: all)
   pos_norm_cm: 0.0
   rot_norm_deg: 0.0

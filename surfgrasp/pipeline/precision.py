@@ -1,9 +1,20 @@
-"""Stage `precision`: spatial precision of the handle grasp on test mugs (paper Table 2).
+"""Stage `precision`: spatial precision and lift success of the handle grasp on the test
+mugs (paper Table 2, docs/baselines.md).
 
 Each mug's scan (stage `scan`) is turned about the vertical axis through its true origin
-so that the mug stands at yaw 0 plus the perturbation (0, 10, ... deg); the expert grasp
+so that the mug stands at yaw 0 plus the perturbation (0, 10, ... 40 deg); the expert grasp
 is turned with it. This rotates the cloud rather than rescanning: the views' coverage is
-the scan's, the pose is exact. Ours and naive are compared with the expert grasp.
+the scan's, the pose is exact. Methods (``transfer.precision.methods``, one entry of
+``METHODS`` each):
+
+- ``ours``: the paper's protocol. Candidates are drawn around the mug's expert grasp *at
+  yaw 0* (se(3) perturbations of that frame, ``transfer.precision.candidates``) and stay
+  there while the mug turns, so the fit has to pull them onto the turned handle.
+- ``ours-ring``: the Table 3 transfer (12 ring candidates around the object), for scale.
+- ``naive``: the anchor's grasp in a yaw-0 frame at the cloud's centroid.
+
+Every method's grasp at every yaw is lift-tested in PyBullet on the mug placed at that yaw
+(stage `evaluate`'s trials); a rejected fit counts as a failure.
 
 Normalised error: per grasp, pos/P + rot/R, where P [cm] and R [deg] are the largest
 cell means over the table (or ``pos_norm_cm``/``rot_norm_deg``), then divided by the
@@ -14,27 +25,34 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
 from tqdm import tqdm
 
 from surfgrasp import io
+from surfgrasp.config.schema import Config
+from surfgrasp.eval.stats import success_summary
 from surfgrasp.geometry.grasp import grasp_errors
-from surfgrasp.geometry.transforms import yaw_T
+from surfgrasp.geometry.transforms import invert_T, yaw_T
 from surfgrasp.paths import Workspace
+from surfgrasp.pipeline.evaluate import Attempt, run_attempts
 from surfgrasp.pipeline.prepare import read_index
 from surfgrasp.pipeline.scan import load_scan, object_seed
 from surfgrasp.pipeline.train import read_grasp
 from surfgrasp.pipeline.transfer import true_yaw
 from surfgrasp.report.paper import TABLE2, TABLE2_YAWS
+from surfgrasp.training.fitting import PerturbConfig, perturb_candidates
 from surfgrasp.transfer.baselines import transfer_naive
+from surfgrasp.transfer.candidates import metres_to_units
 from surfgrasp.transfer.config import TransferConfig
-from surfgrasp.transfer.ours import transfer_ours
+from surfgrasp.transfer.ours import fit_grasp, transfer_ours
+from surfgrasp.transfer.result import GraspResult
 from surfgrasp.transfer.surface_model import SurfaceModel, load_surface_model
 
 log = logging.getLogger(__name__)
-
 
 
 def turned(points: np.ndarray, T_W_O: np.ndarray, yaw_rad: float) -> tuple[np.ndarray, np.ndarray]:
@@ -48,32 +66,94 @@ def turned(points: np.ndarray, T_W_O: np.ndarray, yaw_rad: float) -> tuple[np.nd
     return points @ M[:3, :3].T + M[:3, 3], M @ T_W_O
 
 
+@dataclass(frozen=True)
+class Case:
+    """One mug at one yaw perturbation."""
+
+    name: str
+    yaw_deg: float
+    cloud_W: np.ndarray  # (N, 3) the turned scan [m]
+    T_W_O: np.ndarray  # the turned true pose
+    T_W_E: np.ndarray  # the expert grasp at this yaw
+    T_W_E0: np.ndarray  # the expert grasp at yaw 0: where Table 2's candidates are drawn
+    seed: int  # of this case's fitting
+
+
+@dataclass(frozen=True)
+class Context:
+    """What a method may use besides the case: the surface model and the settings."""
+
+    sm: SurfaceModel
+    cfg: TransferConfig
+    offset_m: float
+    ws: Workspace
+
+
+MethodFn = Callable[[Case], GraspResult]
+
+
+def expert_candidates(sm: SurfaceModel, T_W_E0: np.ndarray, pc: PerturbConfig,
+                      generator: torch.Generator) -> tuple[np.ndarray, torch.Tensor]:
+    """(T_W_C (K, 4, 4) in model units, initial scale codes (K, 3)): se(3) perturbations of
+    the frame whose unfitted grasp is the expert's, T_W_C0 = T_W_E0 inv(T_A_G)."""
+    base = metres_to_units(T_W_E0 @ invert_T(sm.T_A_G), sm.metres_per_unit)
+    T, scale0 = perturb_candidates(torch.tensor(base[None]), pc, generator)
+    return T.double().numpy(), scale0
+
+
+def _ours(ctx: Context) -> MethodFn:
+    pc = ctx.cfg.precision.candidates
+
+    def run(case: Case) -> GraspResult:
+        t0 = time.perf_counter()
+        # The same candidates at every yaw of a mug: only the mug turns.
+        T, scale0 = expert_candidates(ctx.sm, case.T_W_E0, pc,
+                                      torch.Generator().manual_seed(object_seed(ctx.cfg.seed, f"precision/{case.name}")))
+        gen = torch.Generator().manual_seed(case.seed)
+        return fit_grasp(ctx.sm, case.cloud_W, T, ctx.cfg, gen, ctx.offset_m, scale0=scale0, t0=t0)[0]
+    return run
+
+
+def _ours_ring(ctx: Context) -> MethodFn:
+    def run(case: Case) -> GraspResult:
+        gen = torch.Generator().manual_seed(case.seed)
+        return transfer_ours(ctx.sm, case.cloud_W, ctx.cfg, gen, ctx.offset_m)[0]
+    return run
+
+
+def _naive(ctx: Context) -> MethodFn:
+    return lambda case: transfer_naive(ctx.sm, case.cloud_W, ctx.offset_m)
+
+
+# Table 2's methods: name -> factory (called once per stage run, e.g. to load a model).
+METHODS: dict[str, Callable[[Context], MethodFn]] = {"ours": _ours, "ours-ring": _ours_ring, "naive": _naive}
+
+
 def precision_objects(ws: Workspace, families: list[str], surface: str) -> list[str]:
     return [e["name"] for e in read_index(ws)
             if e["split"] == "test" and e["family"] in families and surface in e["grasps"]]
 
 
-def evaluate_object(sm: SurfaceModel, ws: Workspace, name: str, cfg: TransferConfig, offset_m: float) -> dict:
-    """Errors {method: {yaw_deg: (pos_m, rot_rad)}} of one object."""
+def object_cases(ws: Workspace, name: str, cfg: TransferConfig) -> list[Case]:
+    """The object's scan turned to every configured yaw."""
     rec = load_scan(ws.scan_file(name))
     T_O_E = read_grasp(ws, name, cfg.precision.surface).T_obj_grasp
-    out: dict = {"ours": {}, "naive": {}}
+    pts = rec.scan.points.astype(np.float64)
+    T_W_O0 = turned(pts, rec.scan.T_W_O, 0.0)[1]
+    out = []
     for yaw in cfg.precision.yaws_deg:
-        cloud, T_W_O = turned(rec.scan.points.astype(np.float64), rec.scan.T_W_O, np.radians(yaw))
-        T_W_E = T_W_O @ T_O_E
-        gen = torch.Generator().manual_seed(object_seed(cfg.seed, f"precision/{name}/{yaw:g}"))
-        ours, _ = transfer_ours(sm, cloud, cfg, gen, offset_m)
-        out["ours"][yaw] = grasp_errors(ours.T_world_grasp, T_W_E)
-        out["naive"][yaw] = grasp_errors(transfer_naive(sm, cloud, offset_m).T_world_grasp, T_W_E)
+        cloud, T_W_O = turned(pts, rec.scan.T_W_O, np.radians(yaw))
+        out.append(Case(name, float(yaw), cloud, T_W_O, T_W_O @ T_O_E, T_W_O0 @ T_O_E,
+                        object_seed(cfg.seed, f"precision/{name}/{yaw:g}")))
     return out
 
 
 def time_candidates(sm: SurfaceModel, ws: Workspace, names: list[str], cfg: TransferConfig, offset_m: float) -> dict:
-    """Mean wall time per object [s] of ours with each configured candidate count (yaw 0)."""
-    from dataclasses import replace
-
+    """Mean wall time per object [s] of ours with each configured ring candidate count (yaw 0)."""
+    p = cfg.precision
+    names = names[: p.timing_objects] if p.timing_objects > 0 else names
     out = {}
-    for n in cfg.precision.timing_counts:
+    for n in p.timing_counts:
         c = replace(cfg, candidates=replace(cfg.candidates, count=n, yaw_step_deg=360.0 / n))
         times = []
         for name in names:
@@ -85,53 +165,97 @@ def time_candidates(sm: SurfaceModel, ws: Workspace, names: list[str], cfg: Tran
     return out
 
 
-def summarise(errs: list[dict], cfg: TransferConfig) -> dict:
-    """Per method and yaw: medians [cm, deg] and the normalised error's mean and std."""
-    cells = {(m, y): np.array([[e[m][y][0] * 100, np.degrees(e[m][y][1])] for e in errs])
-             for m in ("ours", "naive") for y in cfg.precision.yaws_deg}
+def summarise(errs: dict, success: dict, methods: list[str], yaws: list[float], cfg: TransferConfig) -> dict:
+    """Per method and yaw: medians [cm, deg], the normalised error's mean and std, and the
+    lift success (rate, 95% Wilson interval, n).
+
+    ``errs[method][yaw]``: (n, 2) position [m] and orientation [rad] errors per object;
+    ``success[method][yaw]``: (n,) bool lift outcomes (the normalisation spans every method)."""
+    cells = {(m, y): np.column_stack([np.asarray(errs[m][y])[:, 0] * 100, np.degrees(np.asarray(errs[m][y])[:, 1])])
+             for m in methods for y in yaws}
     P = cfg.precision.pos_norm_cm or max(v[:, 0].mean() for v in cells.values())
     R = cfg.precision.rot_norm_deg or max(v[:, 1].mean() for v in cells.values())
     raw = {k: v[:, 0] / max(P, 1e-9) + v[:, 1] / max(R, 1e-9) for k, v in cells.items()}
     top = max(float(v.mean()) for v in raw.values())
-    out: dict = {"ours": {}, "naive": {}}
+    out: dict = {m: {} for m in methods}
     for (m, y), v in cells.items():
         s = raw[(m, y)] / top
-        out[m][f"{y:g}"] = {"pos_err_median_cm": float(np.median(v[:, 0])), "rot_err_median_deg": float(np.median(v[:, 1])),
-                            "normalized_err_mean": float(s.mean()), "normalized_err_std": float(s.std())}
+        lift = success_summary(list(success[m][y]), [0.0] * len(success[m][y]))
+        out[m][f"{y:g}"] = {"pos_err_median_cm": float(np.median(v[:, 0])),
+                            "rot_err_median_deg": float(np.median(v[:, 1])),
+                            "normalized_err_mean": float(s.mean()), "normalized_err_std": float(s.std()),
+                            **{k: lift[k] for k in ("success_rate", "ci_low", "ci_high", "n")}}
+    out["methods"] = list(methods)
     out["normalisation"] = {"pos_cm": float(P), "rot_deg": float(R), "sum_max": top}
     return out
 
 
 def markdown_table(summary: dict, yaws: list[float]) -> str:
-    """Table 2 (normalised error, and median cm / deg) beside the paper's numbers."""
+    """Table 2 (normalised error, median cm / deg, lift success) beside the paper's numbers."""
     head = "| method | " + " | ".join(f"{y:g} deg" for y in yaws) + " |"
     lines = [head, "|" + " --- |" * (len(yaws) + 1)]
-    for m in ("ours", "naive"):
+    for m in summary["methods"]:
         cells = [summary[m][f"{y:g}"] for y in yaws]
-        lines.append(f"| {m} (normalised) | " + " | ".join(f"{c['normalized_err_mean']:.2f} ± {c['normalized_err_std']:.2f}" for c in cells) + " |")
-        lines.append(f"| {m} (median cm / deg) | " + " | ".join(f"{c['pos_err_median_cm']:.2f} / {c['rot_err_median_deg']:.1f}" for c in cells) + " |")
-        paper = [TABLE2[m][TABLE2_YAWS.index(int(y))] if int(y) in TABLE2_YAWS else None for y in yaws]
-        lines.append(f"| {m} (paper) | " + " | ".join("-" if v is None else f"{v:.2f}" for v in paper) + " |")
+        lines.append(f"| {m} (normalised) | " + " | ".join(
+            f"{c['normalized_err_mean']:.2f} ± {c['normalized_err_std']:.2f}" for c in cells) + " |")
+        lines.append(f"| {m} (median cm / deg) | " + " | ".join(
+            f"{c['pos_err_median_cm']:.2f} / {c['rot_err_median_deg']:.1f}" for c in cells) + " |")
+        lines.append(f"| {m} (lift success %) | " + " | ".join(
+            f"{100 * c['success_rate']:.0f} [{100 * c['ci_low']:.0f}, {100 * c['ci_high']:.0f}] (n={c['n']})"
+            for c in cells) + " |")
+    for m, per_yaw in TABLE2.items():
+        paper = [per_yaw[TABLE2_YAWS.index(int(y))] if int(y) in TABLE2_YAWS else None for y in yaws]
+        lines.append(f"| paper {m} (normalised / success %) | " + " | ".join(
+            "-" if v is None else f"{v[0]:.2f} ± {v[1]:.1f} / {v[2]}" for v in paper) + " |")
     return "\n".join(lines) + "\n"
 
 
-def run_precision(cfg: TransferConfig, offset_m: float, ws: Workspace, trace, progress: bool = True) -> dict:
-    p = cfg.precision
-    sm = load_surface_model(ws.model_dir(p.surface), quantile=cfg.candidates.size_quantile)
+def lift_outcomes(ws: Workspace, cfg: Config, cases: list[Case], grasps: dict[str, list[GraspResult]]) -> dict:
+    """{method: [success per case]}: every grasp lift-tested on its mug placed at the case's yaw."""
+    attempts = [Attempt("precision", c.name, m, r.T_world_grasp if r.accepted else None, r.opening_m,
+                        c.T_W_O, true_yaw(c.T_W_O))
+                for m, results in grasps.items() for c, r in zip(cases, results)]
+    results = run_attempts(attempts, ws, cfg.sim, cfg.evaluate.processes)
+    out: dict[str, list[bool]] = {m: [] for m in grasps}
+    for a, r in zip(attempts, results):
+        out[a.method].append(bool(r is not None and r.success))
+    return out
+
+
+def run_precision(cfg: Config, ws: Workspace, trace, progress: bool = True) -> dict:
+    tc, p = cfg.transfer, cfg.transfer.precision
+    unknown = [m for m in p.methods if m not in METHODS]
+    if unknown:
+        raise ValueError(f"transfer.precision.methods: unknown {unknown} (known: {sorted(METHODS)})")
+    sm = load_surface_model(ws.model_dir(p.surface), quantile=tc.candidates.size_quantile)
     sm = load_surface_model(ws.model_dir(p.surface), ws.object_dir(sm.anchor) / "mesh.obj",
-                            quantile=cfg.candidates.size_quantile)
+                            quantile=tc.candidates.size_quantile)
     names = precision_objects(ws, p.families, p.surface)
     if not names:
         raise ValueError(f"precision: no test objects of {p.families} with a '{p.surface}' expert grasp")
-    errs = [evaluate_object(sm, ws, n, cfg, offset_m) for n in tqdm(names, desc="precision", disable=not progress)]
-    summary = summarise(errs, cfg)
-    summary["time_s"] = time_candidates(sm, ws, names, cfg, offset_m)
+    ctx = Context(sm, tc, cfg.sim.pregrasp_offset_m, ws)
+    fns = {m: METHODS[m](ctx) for m in p.methods}
+    cases = [c for n in names for c in object_cases(ws, n, tc)]
+    grasps: dict[str, list[GraspResult]] = {m: [] for m in p.methods}
+    for c in tqdm(cases, desc="precision", disable=not progress):
+        for m, fn in fns.items():
+            grasps[m].append(fn(c))
+    lifted = lift_outcomes(ws, cfg, cases, grasps)
+    errs = {m: {y: [] for y in p.yaws_deg} for m in p.methods}
+    success = {m: {y: [] for y in p.yaws_deg} for m in p.methods}
+    for m in p.methods:
+        for c, r, ok in zip(cases, grasps[m], lifted[m]):
+            errs[m][c.yaw_deg].append(grasp_errors(r.T_world_grasp, c.T_W_E))
+            success[m][c.yaw_deg].append(ok)
+    summary = summarise(errs, success, p.methods, p.yaws_deg, tc)
+    summary["time_s"] = time_candidates(sm, ws, names, tc, cfg.sim.pregrasp_offset_m)
     summary["objects"] = len(names)
     table = markdown_table(summary, p.yaws_deg)
     io.write_text(ws.precision_table, table)
     log.info("precision (Table 2):\n%s", table)
     for y in p.yaws_deg:
         trace.step(int(y))
-        for m in ("ours", "naive"):
+        for m in p.methods:
             trace.scalar(f"metrics/{m}/normalized_err", summary[m][f"{y:g}"]["normalized_err_mean"])
+            trace.scalar(f"metrics/{m}/success_rate", summary[m][f"{y:g}"]["success_rate"])
     return summary

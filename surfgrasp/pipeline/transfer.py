@@ -19,7 +19,8 @@ from surfgrasp.config.schema import Config
 from surfgrasp.paths import Workspace
 from surfgrasp.pipeline.prepare import read_index
 from surfgrasp.pipeline.scan import ScanRecord, load_scan, object_seed
-from surfgrasp.transfer.baselines import transfer_naive, transfer_nocs
+from surfgrasp.transfer.baselines import (NocsRepresentative, load_representative, representative_name,
+                                          transfer_naive, transfer_nocs)
 from surfgrasp.transfer.config import RowSpec, TransferConfig, row_config
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import transfer_ours
@@ -50,20 +51,35 @@ def load_models(ws: Workspace, surfaces: set[str], quantile: float) -> dict[str,
     return out
 
 
-def row_objects(index: list[dict], row: RowSpec) -> list[str]:
-    return [e["name"] for e in index if e["split"] == "test" and e["family"] in row.families]
+def row_objects(index: list[dict], row: RowSpec) -> list[tuple[str, str]]:
+    """(name, family) of the row's test objects."""
+    return [(e["name"], e["family"]) for e in index if e["split"] == "test" and e["family"] in row.families]
+
+
+def nocs_representatives(ws: Workspace, index: list[dict],
+                         cfg: TransferConfig) -> dict[tuple[str, str], NocsRepresentative]:
+    """{(family, surface): NOCS representative} for every family of every row."""
+    out = {}
+    for spec in cfg.rows.values():
+        for family in spec.families:
+            if (family, spec.surface) not in out:
+                name = representative_name(index, family, spec.surface, cfg.nocs.representative_split)
+                out[(family, spec.surface)] = load_representative(
+                    ws.object_dir(name), spec.surface, cfg.nocs.representative_points, object_seed(cfg.seed, name))
+    return out
 
 
 def transfer_all_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig, seed: int,
-                         offset_m: float, tracer=None) -> list[GraspResult]:
-    """Ours, naive and NOCS at every configured yaw error on one scan."""
+                         offset_m: float, nocs_rep: NocsRepresentative, tracer=None) -> list[GraspResult]:
+    """Ours, naive and NOCS (from the object type's representative) at every configured yaw
+    error on one scan."""
     cloud = rec.scan.points.astype(np.float64)
     gen = torch.Generator().manual_seed(seed)
     every = max(1, cfg.fit.steps // max(1, cfg.trace_snapshots))
     ours, _ = transfer_ours(sm, cloud, cfg, gen, offset_m, tracer=tracer, snapshot_every=every)
     yaw = true_yaw(rec.scan.T_W_O)
     baselines = [transfer_naive(sm, cloud, offset_m)]
-    baselines += [transfer_nocs(sm, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
+    baselines += [transfer_nocs(nocs_rep, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
     # Every method opens the hand by the same rule (ours already did inside transfer_ours).
     return [ours] + [with_cloud_opening(r, cloud, cfg.opening, cfg.max_opening_m) for r in baselines]
 
@@ -98,6 +114,7 @@ def run_transfer(cfg: Config, ws: Workspace, trace, progress: bool = True) -> di
     tc = cfg.transfer
     index = read_index(ws)
     models = load_models(ws, {r.surface for r in tc.rows.values()}, tc.candidates.size_quantile)
+    reps = nocs_representatives(ws, index, tc)
     surf_pts = {s: model_surface_points(m, tc.fit.sphere_radius, tc.trace_surface_points) for s, m in models.items()}
     records, skipped = [], []
     for row, spec in tc.rows.items():
@@ -105,12 +122,14 @@ def run_transfer(cfg: Config, ws: Workspace, trace, progress: bool = True) -> di
             skipped.append(row)
             continue
         sm = models[spec.surface]
-        for i, name in enumerate(tqdm(row_objects(index, spec), desc=f"transfer {row}", disable=not progress)):
+        for i, (name, family) in enumerate(tqdm(row_objects(index, spec), desc=f"transfer {row}",
+                                                 disable=not progress)):
             rec = load_scan(ws.scan_file(name))
             entity = f"world/transfer/{row}/{name}"
             tracer = partial(FitTracer, trace, entity, sm, surface_A_units=surf_pts[spec.surface])
             seed = object_seed(tc.seed, f"{row}/{name}")
-            results = transfer_all_methods(sm, rec, row_config(tc, spec), seed, cfg.sim.pregrasp_offset_m, tracer)
+            results = transfer_all_methods(sm, rec, row_config(tc, spec), seed, cfg.sim.pregrasp_offset_m,
+                                           reps[(family, spec.surface)], tracer)
             trace_object(trace, entity, rec, results, i)
             records += [grasp_record(row, name, rec, seed, r) for r in results]
     ws.transfer_dir.mkdir(parents=True, exist_ok=True)

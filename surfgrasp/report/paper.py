@@ -3,13 +3,15 @@
 # Table 1: two-way Chamfer x 1e-3, (reconstructed, perturbed).
 TABLE1 = {"mugs": (1.5, 17.5), "chairs": (5.8, 20.7), "planes": (7.8, 25.2), "cars": (0.8, 20.1)}
 
-# Table 2: normalised spatial error (max 1) per yaw perturbation in degrees.
+# Table 2 on 16 mugs' handles: per method, per yaw perturbation in degrees,
+# (normalised error mean, its std, lift success %). NDF ran on points sampled from the CAD model.
 TABLE2_YAWS = (0, 10, 20, 30, 40)
 TABLE2 = {
-    "ours": (0.16, 0.15, 0.16, 0.16, 0.47),
-    "naive": (0.18, None, None, None, 1.00),  # the summary gives 0.18 at 0 deg rising to 1.00
+    "ours": ((0.16, 0.1, 100), (0.15, 0.1, 100), (0.16, 0.1, 100), (0.16, 0.1, 100), (0.47, 0.7, 81)),
+    "ndf": ((0.29, 0.2, 100), (0.42, 0.2, 88), (0.30, 0.1, 100), (0.53, 0.8, 88), (0.43, 0.2, 94)),
+    "naive": ((0.18, 0.1, 100), (0.30, 0.1, 100), (0.52, 0.1, 100), (0.76, 0.1, 0), (1.00, 0.1, 0)),
 }
-TABLE2_SUCCESS_OURS = "100% up to 30 deg, 81% at 40 deg"
+TABLE2_OBJECTS = 16
 
 # Table 3: (success %, post-grasp motion cm) of ours per row; the number of test objects.
 TABLE3_OURS = {

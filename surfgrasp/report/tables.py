@@ -36,22 +36,39 @@ def table1(align: Mapping[str, Any]) -> str:
     return ours + "\n\n" + theirs
 
 
+def precision_methods(precision: Mapping[str, Any]) -> list[str]:
+    """Table 2's methods in the stage's order (older metrics files: ours and naive)."""
+    return list(precision.get("methods", [m for m in ("ours", "naive") if m in precision]))
+
+
 def table2(precision: Mapping[str, Any]) -> str:
-    """Spatial precision: normalised error (max 1) and median errors per yaw perturbation."""
+    """Spatial precision and lift success per yaw perturbation, ours beside the paper's full
+    Table 2 (ours, NDF, naive), then our median errors."""
+    methods = precision_methods(precision)
     yaws = [str(y) for y in paper.TABLE2_YAWS]
-    header = ["method"] + [f"{y}°" for y in yaws]
-    rows = []
-    for method in ("ours", "naive"):
-        per_yaw = precision.get(method, {})
-        rows.append([f"{method} (normalised)"] + [
-            f"{per_yaw[y]['normalized_err_mean']:.2f} ± {per_yaw[y]['normalized_err_std']:.2f}" if y in per_yaw else "-"
-            for y in yaws])
-        rows.append([f"{method} (cm / deg)"] + [
-            f"{per_yaw[y]['pos_err_median_cm']:.2f} / {per_yaw[y]['rot_err_median_deg']:.1f}" if y in per_yaw else "-"
-            for y in yaws])
-    for method, values in paper.TABLE2.items():
-        rows.append([f"paper {method}"] + list(values))
-    return markdown_table(header, rows)
+
+    def ours_cell(method: str, y: str) -> str:
+        c = precision.get(method, {}).get(y)
+        if c is None:
+            return "-"
+        text = f"{c['normalized_err_mean']:.2f} ± {c['normalized_err_std']:.2f}"
+        if "success_rate" in c:
+            text += f" / {100 * c['success_rate']:.0f} [{100 * c['ci_low']:.0f}, {100 * c['ci_high']:.0f}]"
+        return text
+
+    header = ["yaw"] + methods + [f"paper {m}" for m in paper.TABLE2]
+    rows = [[f"{y}°"] + [ours_cell(m, y) for m in methods]
+            + [f"{v[i][0]:.2f} ± {v[i][1]:.1f} / {v[i][2]}" for v in paper.TABLE2.values()]
+            for i, y in enumerate(yaws)]
+    medians = markdown_table(["yaw"] + [f"{m} (cm / deg)" for m in methods], [
+        [f"{y}°"] + [f"{c['pos_err_median_cm']:.2f} / {c['rot_err_median_deg']:.1f}"
+                     if (c := precision.get(m, {}).get(y)) else "-" for m in methods] for y in yaws])
+    caption = (f"Cells: normalised error mean ± std (the table's worst cell is 1) / lift success % "
+               f"[95% Wilson interval], {precision.get('objects', '?')} test mugs per cell; `ours` starts from "
+               "candidates around the expert grasp at 0°, `ours-ring` from the Table 3 ring. The paper's "
+               f"cells: {paper.TABLE2_OBJECTS} mugs, NDF on points sampled from the CAD model.")
+    return (caption + "\n\n" + markdown_table(header, rows)
+            + "\n\nMedian position / orientation error:\n\n" + medians)
 
 
 def table3(evaluate: Mapping[str, Any], methods: list[str]) -> str:

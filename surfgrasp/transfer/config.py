@@ -11,7 +11,7 @@ from typing import Optional
 
 from omegaconf import MISSING
 
-from surfgrasp.training.fitting import FitConfig
+from surfgrasp.training.fitting import FitConfig, PerturbConfig
 from surfgrasp.transfer.opening import OpeningConfig
 
 
@@ -49,9 +49,17 @@ class CandidateConfig:
 
 @dataclass
 class NocsConfig:
-    """NOCS baseline: the cloud normalised into the unit cube, given the canonical pose."""
+    """NOCS baseline (docs/baselines.md): the cloud normalised per axis into [0, 1]^3, given
+    the canonical pose with a yaw error; the grasp from one representative per family."""
 
     yaw_errors_deg: list[float] = field(default_factory=lambda: [0.0, 20.0, 40.0, 60.0, 80.0])
+    representative_split: str = "val"  # each family's representative: its first object of this split
+    representative_points: int = 20000  # samples of the representative's mesh (its canonical cloud)
+
+
+def _expert_perturbation() -> PerturbConfig:
+    # The release's se(3) noise and initial scale range; no 180 deg flip (docs/baselines.md).
+    return PerturbConfig(n_per_base=8, se3_std=0.2, scale_min=0.5, scale_max=2.0)
 
 
 @dataclass
@@ -61,7 +69,12 @@ class PrecisionConfig:
     surface: str = "handle"
     families: list[str] = field(default_factory=lambda: ["mug"])
     yaws_deg: list[float] = field(default_factory=lambda: [0.0, 10.0, 20.0, 30.0, 40.0])
-    timing_counts: list[int] = field(default_factory=lambda: [8, 12])  # candidate counts timed
+    # Table 2's columns, each one entry of surfgrasp.pipeline.precision.METHODS
+    methods: list[str] = field(default_factory=lambda: ["ours", "ours-ring", "naive"])
+    # ours: candidates drawn around each mug's expert grasp at yaw 0 (the base frame, model units)
+    candidates: PerturbConfig = field(default_factory=_expert_perturbation)
+    timing_counts: list[int] = field(default_factory=lambda: [8, 12])  # ring candidate counts timed
+    timing_objects: int = 4  # objects timed per count (0: all)
     pos_norm_cm: float = 0.0  # position error that counts as 1 when normalising (0: table max)
     rot_norm_deg: float = 0.0  # orientation error that counts as 1 (0: table max)
 

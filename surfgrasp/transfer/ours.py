@@ -43,10 +43,21 @@ def transfer_ours(sm: SurfaceModel, cloud_W: np.ndarray, cfg: TransferConfig, ge
     """
     t0 = time.perf_counter()
     T_W_C = candidate_frames(sm.T_O_D, sm.T_A_G, sm.anchor_features, sm.anchor_points, cloud_W, cfg.candidates)
-    mpu = sm.metres_per_unit
-    T_units = torch.tensor(metres_to_units(T_W_C, mpu), dtype=torch.float32)
     on_snapshot = tracer(T_W_C) if tracer is not None else None
-    fit = fit_candidates(sm.net, cloud_W / mpu, T_units, cfg.fit, generator, device=device,
+    return fit_grasp(sm, cloud_W, metres_to_units(T_W_C, sm.metres_per_unit), cfg, generator, pregrasp_offset_m,
+                     device=device, on_snapshot=on_snapshot, snapshot_every=snapshot_every, t0=t0)
+
+
+def fit_grasp(sm: SurfaceModel, cloud_W: np.ndarray, T_W_C_units: np.ndarray, cfg: TransferConfig,
+              generator: torch.Generator, pregrasp_offset_m: float, scale0: torch.Tensor | None = None,
+              device: str = "cpu", on_snapshot: SnapshotFn | None = None, snapshot_every: int = 0,
+              t0: float | None = None) -> tuple[GraspResult, FitResult]:
+    """Ours from given candidate frames T_W_C (K, 4, 4) in model units (initial scale codes
+    ``scale0`` (K, 3), ones by default); ``t0``: when the timed work began (now)."""
+    t0 = time.perf_counter() if t0 is None else t0
+    mpu = sm.metres_per_unit
+    T_units = torch.tensor(np.asarray(T_W_C_units), dtype=torch.float32)
+    fit = fit_candidates(sm.net, cloud_W / mpu, T_units, cfg.fit, generator, scale0=scale0, device=device,
                          on_snapshot=on_snapshot, snapshot_every=snapshot_every)
     j = fit.best
     T_W_G = grasp_from_fit(sm, fit, j)
@@ -55,5 +66,5 @@ def transfer_ours(sm: SurfaceModel, cloud_W: np.ndarray, cfg: TransferConfig, ge
     res = GraspResult("ours", sm.surface, T_W_G, pregrasp(T_W_G, pregrasp_offset_m),
                       min(sm.opening_m * s, cfg.max_opening_m), err, bool(err <= cfg.max_fit_error),
                       time.perf_counter() - t0,
-                      {"candidate": j, "candidates": len(T_W_C), "scale": s, "fit_time_s": fit.wall_time_s})
+                      {"candidate": j, "candidates": len(T_units), "scale": s, "fit_time_s": fit.wall_time_s})
     return with_cloud_opening(res, cloud_W, cfg.opening, cfg.max_opening_m), fit

@@ -33,13 +33,13 @@ class SurfaceModel:
     opening_m: float
     metres_per_unit: float
     anchor_features: CloudFeatures | None  # of the anchor in its frame O; None: unknown
-    anchor_points: np.ndarray | None  # (n, 3) anchor surface points in O (NOCS's representative)
+    anchor_points: np.ndarray | None  # (n, 3) anchor surface points in O (candidate placement)
 
 
 def load_surface_model(directory: Path, anchor_mesh: Path | None = None, device: str = "cpu",
                        quantile: float = 0.95) -> SurfaceModel:
     """Load ``artifacts/models/<surface>``; ``anchor_mesh`` (the anchor's mesh.obj, optional)
-    gives the anchor's size, used to scale candidate placement and by the NOCS baseline."""
+    gives the anchor's size and surface, used to scale and place candidates."""
     directory = Path(directory)
     for name in ("model.safetensors", "config.json", "demo.json"):
         if not (directory / name).is_file():
