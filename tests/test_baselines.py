@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from surfgrasp import io
+from surfgrasp.artifacts import Workspace
 from surfgrasp.geometry.grasp import grasp_errors
 from surfgrasp.geometry.transforms import yaw_T
 from surfgrasp.objects.grasps import grasp_frame
@@ -35,7 +36,8 @@ def side_grasp_O(a: float, h: float) -> np.ndarray:
     return grasp_frame((a / 2, 0.0, h / 2), (-1, 0, 0), (0, 1, 0))
 
 
-def representative(a: float, b: float, h: float, T_O_G: np.ndarray, opening: float = 0.04) -> NocsRepresentative:
+def representative(a: float, b: float, h: float, T_O_G: np.ndarray,
+                   opening: float = 0.04) -> NocsRepresentative:
     lo, size = unit_box(box_points(a, b, h))
     return NocsRepresentative("rep", "cylinder", T_O_G, opening, lo, size)
 
@@ -124,17 +126,18 @@ def test_representative_is_the_first_val_object_of_the_family():
 def test_load_representative_samples_its_mesh_in_its_frame(tmp_path):
     import trimesh
 
-    d = tmp_path / "box_val_000"
-    d.mkdir()
+    ws = Workspace(tmp_path)
+    ws.object_dir("box_val_000").mkdir(parents=True)
     mesh = trimesh.creation.box([0.2, 0.1, 0.1])
     mesh.apply_translation([0, 0, 0.05])
-    mesh.export(d / "mesh.obj")
+    mesh.export(ws.mesh_file("box_val_000"))
     T = side_grasp_O(0.2, 0.1)
-    io.write_json(d / "meta.json", {"grasps": {"cylinder": {"T_obj_grasp": T.tolist(), "opening_m": 0.11}}})
-    rep = load_representative(d, "cylinder", 5000, seed=0)
+    grasps = {"cylinder": {"T_obj_grasp": T.tolist(), "opening_m": 0.11}}
+    io.write_json(ws.meta_file("box_val_000"), {"grasps": grasps})
+    rep = load_representative(ws, "box_val_000", "cylinder", 5000, seed=0)
     np.testing.assert_allclose(rep.lo, [-0.1, -0.05, 0.0], atol=3e-3)
     np.testing.assert_allclose(rep.size, [0.2, 0.1, 0.1], atol=6e-3)
     np.testing.assert_allclose(rep.grasp_nocs, [1.0, 0.5, 0.5], atol=0.03)
     assert rep.name == "box_val_000" and rep.opening_m == 0.11
     with pytest.raises(ValueError, match="no 'handle' grasp"):
-        load_representative(d, "handle", 100, seed=0)
+        load_representative(ws, "box_val_000", "handle", 100, seed=0)

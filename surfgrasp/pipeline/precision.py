@@ -33,18 +33,16 @@ import torch
 from tqdm import tqdm
 
 from surfgrasp import io
+from surfgrasp.artifacts import Workspace, load_scan, object_seed, read_grasp, read_index
 from surfgrasp.config.schema import Config
 from surfgrasp.eval.stats import success_summary
 from surfgrasp.geometry.grasp import grasp_errors
-from surfgrasp.geometry.transforms import invert_T, yaw_T
-from surfgrasp.paths import Workspace
-from surfgrasp.pipeline.evaluate import Attempt, run_attempts
-from surfgrasp.pipeline.prepare import read_index
-from surfgrasp.pipeline.scan import load_scan, object_seed
-from surfgrasp.pipeline.train import read_grasp
-from surfgrasp.pipeline.transfer import true_yaw
+from surfgrasp.geometry.transforms import invert_T, yaw_of, yaw_T
+from surfgrasp.objects.io import read_object
 from surfgrasp.report.paper import TABLE2, TABLE2_YAWS
-from surfgrasp.training.fitting import PerturbConfig, perturb_candidates
+from surfgrasp.sim.parallel import TrialSpec, run_trials
+from surfgrasp.training.config import PerturbConfig
+from surfgrasp.training.fitting import perturb_candidates
 from surfgrasp.transfer.baselines import transfer_naive
 from surfgrasp.transfer.candidates import metres_to_units
 from surfgrasp.transfer.config import TransferConfig
@@ -61,7 +59,7 @@ def turned(points: np.ndarray, T_W_O: np.ndarray, yaw_rad: float) -> tuple[np.nd
     o = T_W_O[:3, 3]
     M = np.eye(4)
     M[:3, 3] = o
-    M = M @ yaw_T(yaw_rad - true_yaw(T_W_O))
+    M = M @ yaw_T(yaw_rad - yaw_of(T_W_O))
     M[:3, 3] -= M[:3, :3] @ o
     return points @ M[:3, :3].T + M[:3, 3], M @ T_W_O
 
@@ -107,8 +105,8 @@ def _ours(ctx: Context) -> MethodFn:
     def run(case: Case) -> GraspResult:
         t0 = time.perf_counter()
         # The same candidates at every yaw of a mug: only the mug turns.
-        T, scale0 = expert_candidates(ctx.sm, case.T_W_E0, pc,
-                                      torch.Generator().manual_seed(object_seed(ctx.cfg.seed, f"precision/{case.name}")))
+        draw = torch.Generator().manual_seed(object_seed(ctx.cfg.seed, f"precision/{case.name}"))
+        T, scale0 = expert_candidates(ctx.sm, case.T_W_E0, pc, draw)
         gen = torch.Generator().manual_seed(case.seed)
         return fit_grasp(ctx.sm, case.cloud_W, T, ctx.cfg, gen, ctx.offset_m, scale0=scale0, t0=t0)[0]
     return run
@@ -148,7 +146,8 @@ def object_cases(ws: Workspace, name: str, cfg: TransferConfig) -> list[Case]:
     return out
 
 
-def time_candidates(sm: SurfaceModel, ws: Workspace, names: list[str], cfg: TransferConfig, offset_m: float) -> dict:
+def time_candidates(sm: SurfaceModel, ws: Workspace, names: list[str], cfg: TransferConfig,
+                    offset_m: float) -> dict:
     """Mean wall time per object [s] of ours with each configured ring candidate count (yaw 0)."""
     p = cfg.precision
     names = names[: p.timing_objects] if p.timing_objects > 0 else names
@@ -159,7 +158,8 @@ def time_candidates(sm: SurfaceModel, ws: Workspace, names: list[str], cfg: Tran
         for name in names:
             rec = load_scan(ws.scan_file(name))
             t0 = time.perf_counter()
-            transfer_ours(sm, rec.scan.points.astype(np.float64), c, torch.Generator().manual_seed(0), offset_m)
+            cloud = rec.scan.points.astype(np.float64)
+            transfer_ours(sm, cloud, c, torch.Generator().manual_seed(0), offset_m)
             times.append(time.perf_counter() - t0)
         out[str(n)] = float(np.mean(times))
     return out
@@ -171,8 +171,8 @@ def summarise(errs: dict, success: dict, methods: list[str], yaws: list[float], 
 
     ``errs[method][yaw]``: (n, 2) position [m] and orientation [rad] errors per object;
     ``success[method][yaw]``: (n,) bool lift outcomes (the normalisation spans every method)."""
-    cells = {(m, y): np.column_stack([np.asarray(errs[m][y])[:, 0] * 100, np.degrees(np.asarray(errs[m][y])[:, 1])])
-             for m in methods for y in yaws}
+    arr = {(m, y): np.asarray(errs[m][y], float).reshape(-1, 2) for m in methods for y in yaws}
+    cells = {k: np.column_stack([v[:, 0] * 100, np.degrees(v[:, 1])]) for k, v in arr.items()}
     P = cfg.precision.pos_norm_cm or max(v[:, 0].mean() for v in cells.values())
     R = cfg.precision.rot_norm_deg or max(v[:, 1].mean() for v in cells.values())
     raw = {k: v[:, 0] / max(P, 1e-9) + v[:, 1] / max(R, 1e-9) for k, v in cells.items()}
@@ -210,15 +210,25 @@ def markdown_table(summary: dict, yaws: list[float]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def lift_outcomes(ws: Workspace, cfg: Config, cases: list[Case], grasps: dict[str, list[GraspResult]]) -> dict:
-    """{method: [success per case]}: every grasp lift-tested on its mug placed at the case's yaw."""
-    attempts = [Attempt("precision", c.name, m, r.T_world_grasp if r.accepted else None, r.opening_m,
-                        c.T_W_O, true_yaw(c.T_W_O))
-                for m, results in grasps.items() for c, r in zip(cases, results)]
-    results = run_attempts(attempts, ws, cfg.sim, cfg.evaluate.processes)
+def lift_outcomes(ws: Workspace, cfg: Config, cases: list[Case],
+                  grasps: dict[str, list[GraspResult]]) -> dict[str, list[bool]]:
+    """{method: [success per case]}: every grasp lift-tested, as stage `evaluate` does, on its
+    mug placed upright at the case's yaw (the grasp in the mug's frame); no grasp (a rejected
+    fit) is a failure without simulating."""
+    objects = {n: read_object(ws.object_dir(n)) for n in dict.fromkeys(c.name for c in cases)}
+    keys, specs = [], []
+    for m, results in grasps.items():
+        for c, r in zip(cases, results):
+            keys.append(m)
+            specs.append(TrialSpec(objects[c.name], r.opening_m, T_O_G=invert_T(c.T_W_O) @ r.T_world_grasp,
+                                   yaw_rad=yaw_of(c.T_W_O), sim_cfg=cfg.sim) if r.accepted else None)
+    todo = [s for s in specs if s is not None]
+    log.info("precision: %d lift trials (%d without a grasp) on %d processes",
+             len(todo), len(specs) - len(todo), cfg.evaluate.processes)
+    done = iter(run_trials(todo, processes=cfg.evaluate.processes))
     out: dict[str, list[bool]] = {m: [] for m in grasps}
-    for a, r in zip(attempts, results):
-        out[a.method].append(bool(r is not None and r.success))
+    for m, s in zip(keys, specs):
+        out[m].append(bool(next(done).success) if s is not None else False)
     return out
 
 
@@ -227,9 +237,7 @@ def run_precision(cfg: Config, ws: Workspace, trace, progress: bool = True) -> d
     unknown = [m for m in p.methods if m not in METHODS]
     if unknown:
         raise ValueError(f"transfer.precision.methods: unknown {unknown} (known: {sorted(METHODS)})")
-    sm = load_surface_model(ws.model_dir(p.surface), quantile=tc.candidates.size_quantile)
-    sm = load_surface_model(ws.model_dir(p.surface), ws.object_dir(sm.anchor) / "mesh.obj",
-                            quantile=tc.candidates.size_quantile)
+    sm = load_surface_model(ws, p.surface, quantile=tc.candidates.size_quantile)
     names = precision_objects(ws, p.families, p.surface)
     if not names:
         raise ValueError(f"precision: no test objects of {p.families} with a '{p.surface}' expert grasp")

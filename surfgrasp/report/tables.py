@@ -64,7 +64,8 @@ def table2(precision: Mapping[str, Any]) -> str:
         [f"{y}°"] + [f"{c['pos_err_median_cm']:.2f} / {c['rot_err_median_deg']:.1f}"
                      if (c := precision.get(m, {}).get(y)) else "-" for m in methods] for y in yaws])
     caption = (f"Cells: normalised error mean ± std (the table's worst cell is 1) / lift success % "
-               f"[95% Wilson interval], {precision.get('objects', '?')} test mugs per cell; `ours` starts from "
+               f"[95% Wilson interval], {precision.get('objects', '?')} test mugs per cell; "
+               "`ours` starts from "
                "candidates around the expert grasp at 0°, `ours-ring` from the Table 3 ring. The paper's "
                f"cells: {paper.TABLE2_OBJECTS} mugs, NDF on points sampled from the CAD model.")
     return (caption + "\n\n" + markdown_table(header, rows)

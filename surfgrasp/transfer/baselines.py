@@ -16,11 +16,10 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from surfgrasp import io
+from surfgrasp.artifacts import Workspace, read_grasp
 from surfgrasp.geometry.transforms import yaw_T
 from surfgrasp.transfer.cloud import cloud_features
 from surfgrasp.transfer.result import GraspResult, pregrasp
@@ -99,21 +98,18 @@ def representative_name(index: list[dict], family: str, surface: str, split: str
     return names[0]
 
 
-def load_representative(object_dir: Path, surface: str, points: int, seed: int) -> NocsRepresentative:
-    """The representative from its object folder: ``points`` area-weighted samples of its
-    mesh (in O, so no pose is needed: the canonical cloud of the paper's CAD instance)."""
+def load_representative(ws: Workspace, name: str, surface: str, points: int, seed: int) -> NocsRepresentative:
+    """The representative ``name`` with its expert ``surface`` grasp and ``points``
+    area-weighted samples of its mesh (in O, so no pose is needed: the canonical cloud of the
+    paper's CAD instance)."""
     import trimesh  # heavy: only where a representative is loaded
 
-    object_dir = Path(object_dir)
-    meta = io.read_json(object_dir / "meta.json")
-    if surface not in meta["grasps"]:
-        raise ValueError(f"{object_dir / 'meta.json'}: NOCS representative has no '{surface}' grasp")
-    grasp = meta["grasps"][surface]
-    mesh = trimesh.load(object_dir / "mesh.obj", force="mesh", process=False)
+    grasp = read_grasp(ws, name, surface)
+    mesh = trimesh.load(ws.mesh_file(name), force="mesh", process=False)
     pts = np.asarray(trimesh.sample.sample_surface(mesh, points, seed=seed)[0])
     lo, size = unit_box(pts)
-    return NocsRepresentative(object_dir.name, surface, np.asarray(grasp["T_obj_grasp"], float),
-                              float(grasp["opening_m"]), lo, size)
+    return NocsRepresentative(name, surface, np.asarray(grasp.T_obj_grasp, float), float(grasp.opening_m),
+                              lo, size)
 
 
 def nocs_grasp(rep: NocsRepresentative, cloud_W: np.ndarray, yaw_rad: float) -> tuple[np.ndarray, float]:

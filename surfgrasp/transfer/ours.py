@@ -42,10 +42,12 @@ def transfer_ours(sm: SurfaceModel, cloud_W: np.ndarray, cfg: TransferConfig, ge
     ``snapshot_every`` fitting steps (trace drawing; not timed separately).
     """
     t0 = time.perf_counter()
-    T_W_C = candidate_frames(sm.T_O_D, sm.T_A_G, sm.anchor_features, sm.anchor_points, cloud_W, cfg.candidates)
+    T_W_C = candidate_frames(sm.T_O_D, sm.T_A_G, sm.anchor_features, sm.anchor_points, cloud_W,
+                             cfg.candidates)
     on_snapshot = tracer(T_W_C) if tracer is not None else None
-    return fit_grasp(sm, cloud_W, metres_to_units(T_W_C, sm.metres_per_unit), cfg, generator, pregrasp_offset_m,
-                     device=device, on_snapshot=on_snapshot, snapshot_every=snapshot_every, t0=t0)
+    return fit_grasp(sm, cloud_W, metres_to_units(T_W_C, sm.metres_per_unit), cfg, generator,
+                     pregrasp_offset_m, device=device, on_snapshot=on_snapshot,
+                     snapshot_every=snapshot_every, t0=t0)
 
 
 def fit_grasp(sm: SurfaceModel, cloud_W: np.ndarray, T_W_C_units: np.ndarray, cfg: TransferConfig,
