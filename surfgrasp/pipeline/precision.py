@@ -27,10 +27,11 @@ import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import partial
+from pathlib import Path
 
 import numpy as np
 import torch
-from tqdm import tqdm
 
 from surfgrasp import io
 from surfgrasp.artifacts import Workspace, load_scan, object_seed, read_grasp, read_index
@@ -47,6 +48,7 @@ from surfgrasp.transfer.baselines import transfer_naive
 from surfgrasp.transfer.candidates import metres_to_units
 from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.ours import fit_grasp, transfer_ours
+from surfgrasp.transfer.pool import map_jobs
 from surfgrasp.transfer.result import GraspResult
 from surfgrasp.transfer.surface_model import SurfaceModel, load_surface_model
 
@@ -127,6 +129,18 @@ def _naive(ctx: Context) -> MethodFn:
 METHODS: dict[str, Callable[[Context], MethodFn]] = {"ours": _ours, "ours-ring": _ours_ring, "naive": _naive}
 
 
+def load_methods(cfg: TransferConfig, offset_m: float, root: Path) -> dict[str, MethodFn]:
+    """The configured methods on the workspace at ``root`` (in each worker process)."""
+    ws = Workspace(root)
+    sm = load_surface_model(ws, cfg.precision.surface, quantile=cfg.candidates.size_quantile)
+    ctx = Context(sm, cfg, offset_m, ws)
+    return {m: METHODS[m](ctx) for m in cfg.precision.methods}
+
+
+def run_case(fns: dict[str, MethodFn], case: Case) -> dict[str, GraspResult]:
+    return {m: fn(case) for m, fn in fns.items()}
+
+
 def precision_objects(ws: Workspace, families: list[str], surface: str) -> list[str]:
     return [e["name"] for e in read_index(ws)
             if e["split"] == "test" and e["family"] in families and surface in e["grasps"]]
@@ -148,7 +162,8 @@ def object_cases(ws: Workspace, name: str, cfg: TransferConfig) -> list[Case]:
 
 def time_candidates(sm: SurfaceModel, ws: Workspace, names: list[str], cfg: TransferConfig,
                     offset_m: float) -> dict:
-    """Mean wall time per object [s] of ours with each configured ring candidate count (yaw 0)."""
+    """Mean wall time per object [s] of ours with each configured ring candidate count (yaw 0),
+    on the first ``timing_objects`` objects."""
     p = cfg.precision
     names = names[: p.timing_objects] if p.timing_objects > 0 else names
     out = {}
@@ -232,7 +247,7 @@ def lift_outcomes(ws: Workspace, cfg: Config, cases: list[Case],
     return out
 
 
-def run_precision(cfg: Config, ws: Workspace, trace, progress: bool = True) -> dict:
+def run_precision(cfg: Config, ws: Workspace, trace) -> dict:
     tc, p = cfg.transfer, cfg.transfer.precision
     unknown = [m for m in p.methods if m not in METHODS]
     if unknown:
@@ -241,13 +256,14 @@ def run_precision(cfg: Config, ws: Workspace, trace, progress: bool = True) -> d
     names = precision_objects(ws, p.families, p.surface)
     if not names:
         raise ValueError(f"precision: no test objects of {p.families} with a '{p.surface}' expert grasp")
-    ctx = Context(sm, tc, cfg.sim.pregrasp_offset_m, ws)
-    fns = {m: METHODS[m](ctx) for m in p.methods}
     cases = [c for n in names for c in object_cases(ws, n, tc)]
-    grasps: dict[str, list[GraspResult]] = {m: [] for m in p.methods}
-    for c in tqdm(cases, desc="precision", disable=not progress):
-        for m, fn in fns.items():
-            grasps[m].append(fn(c))
+    # Cases are independent and seeded one by one: single-threaded workers give the same
+    # grasps in the same order as one process (surfgrasp/transfer/pool.py).
+    log.info("precision: %d mugs x %d yaws, methods %s, on %d processes", len(names), len(p.yaws_deg),
+             p.methods, cfg.evaluate.processes)
+    outputs = map_jobs(run_case, cases, partial(load_methods, tc, cfg.sim.pregrasp_offset_m), ws.root,
+                       cfg.evaluate.processes)
+    grasps = {m: [o[m] for o in outputs] for m in p.methods}
     lifted = lift_outcomes(ws, cfg, cases, grasps)
     errs = {m: {y: [] for y in p.yaws_deg} for m in p.methods}
     success = {m: {y: [] for y in p.yaws_deg} for m in p.methods}
@@ -256,7 +272,13 @@ def run_precision(cfg: Config, ws: Workspace, trace, progress: bool = True) -> d
             errs[m][c.yaw_deg].append(grasp_errors(r.T_world_grasp, c.T_W_E))
             success[m][c.yaw_deg].append(ok)
     summary = summarise(errs, success, p.methods, p.yaws_deg, tc)
-    summary["time_s"] = time_candidates(sm, ws, names, tc, cfg.sim.pregrasp_offset_m)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # as the workers: the time of one object on one core
+    try:
+        summary["time_s"] = time_candidates(sm, ws, names, tc, cfg.sim.pregrasp_offset_m)
+    finally:
+        torch.set_num_threads(threads)
+    summary["method_time_s"] = {m: float(np.mean([r.time_s for r in grasps[m]])) for m in p.methods}
     summary["objects"] = len(names)
     table = markdown_table(summary, p.yaws_deg)
     io.write_text(ws.precision_table, table)

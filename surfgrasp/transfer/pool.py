@@ -1,0 +1,68 @@
+"""Transfer jobs on worker processes, one torch thread each.
+
+Fitting one object is many small tensor operations (a few hundred points per candidate):
+torch's intra-op threads barely help on 2 cores and, on a loaded machine, their spinning
+costs far more than they gain (measured: 7 s per object with 1 thread vs 84 s with 2 on
+a machine with load 10). Objects are independent and seeded one by one, so running them
+on ``processes`` single-threaded workers gives the same results in the same order, at up
+to ``processes`` times the throughput. Each worker loads the surface models once.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from collections.abc import Callable, Sequence
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+_STATE: dict[str, Any] = {}
+
+
+class SnapshotRecorder:
+    """A ``tracer`` for transfer_ours that records the snapshots instead of drawing them,
+    so a worker can hand them back to the process that writes the trace."""
+
+    def __init__(self):
+        self.T_W_C: np.ndarray | None = None
+        self.snapshots: list[tuple[int, torch.Tensor, torch.Tensor]] = []
+
+    def __call__(self, T_W_C: np.ndarray):
+        self.T_W_C = np.asarray(T_W_C)
+        return self.record
+
+    def record(self, step: int, H_A_C: torch.Tensor, alive: torch.Tensor) -> None:
+        self.snapshots.append((step, H_A_C.clone(), alive.clone()))
+
+    def replay(self, make_tracer: Callable[[np.ndarray], Callable]) -> None:
+        """Draw the recorded snapshots through ``make_tracer(T_W_C)`` (e.g. a FitTracer)."""
+        if self.T_W_C is None:
+            return
+        draw = make_tracer(self.T_W_C)
+        for step, H, alive in self.snapshots:
+            draw(step, H, alive)
+
+
+def _init(loader: Callable[[Path], Any], root: str, threads: int) -> None:
+    torch.set_num_threads(threads)
+    _STATE["state"] = loader(Path(root))
+
+
+def _call(fn: Callable[[Any, Any], Any], job: Any) -> Any:
+    return fn(_STATE["state"], job)
+
+
+def map_jobs(fn: Callable[[Any, Any], Any], jobs: Sequence[Any], loader: Callable[[Path], Any], root: Path,
+             processes: int, threads: int = 1) -> list:
+    """``[fn(state, job) for job in jobs]`` with ``state = loader(root)``, on ``processes``
+    spawned workers (``threads`` torch threads each) or, for ``processes`` <= 1, here.
+    ``fn`` and ``loader`` must be module-level functions (they are pickled)."""
+    if processes <= 1 or len(jobs) <= 1:
+        state = loader(Path(root))
+        return [fn(state, j) for j in jobs]
+    ctx = mp.get_context("spawn")  # forking a process that holds torch/open3d threads is unsafe
+    with ctx.Pool(min(processes, len(jobs)), initializer=_init, initargs=(loader, str(root), threads)) as pool:
+        return pool.map(partial(_call, fn), jobs, chunksize=1)
