@@ -81,12 +81,14 @@ class Case:
 
 @dataclass(frozen=True)
 class Context:
-    """What a method may use besides the case: the surface model and the settings."""
+    """What a method may use besides the case: the surface model, the settings (``config``
+    whole, e.g. for a baseline's own section) and the workspace (to load a model once)."""
 
     sm: SurfaceModel
     cfg: TransferConfig
     offset_m: float
     ws: Workspace
+    config: Config
 
 
 MethodFn = Callable[[Case], GraspResult]
@@ -129,12 +131,12 @@ def _naive(ctx: Context) -> MethodFn:
 METHODS: dict[str, Callable[[Context], MethodFn]] = {"ours": _ours, "ours-ring": _ours_ring, "naive": _naive}
 
 
-def load_methods(cfg: TransferConfig, offset_m: float, root: Path) -> dict[str, MethodFn]:
+def load_methods(config: Config, root: Path) -> dict[str, MethodFn]:
     """The configured methods on the workspace at ``root`` (in each worker process)."""
-    ws = Workspace(root)
-    sm = load_surface_model(ws, cfg.precision.surface, quantile=cfg.candidates.size_quantile)
-    ctx = Context(sm, cfg, offset_m, ws)
-    return {m: METHODS[m](ctx) for m in cfg.precision.methods}
+    ws, tc = Workspace(root), config.transfer
+    sm = load_surface_model(ws, tc.precision.surface, quantile=tc.candidates.size_quantile)
+    ctx = Context(sm, tc, config.sim.pregrasp_offset_m, ws, config)
+    return {m: METHODS[m](ctx) for m in tc.precision.methods}
 
 
 def run_case(fns: dict[str, MethodFn], case: Case) -> dict[str, GraspResult]:
@@ -261,8 +263,7 @@ def run_precision(cfg: Config, ws: Workspace, trace) -> dict:
     # grasps in the same order as one process (surfgrasp/transfer/pool.py).
     log.info("precision: %d mugs x %d yaws, methods %s, on %d processes", len(names), len(p.yaws_deg),
              p.methods, cfg.evaluate.processes)
-    outputs = map_jobs(run_case, cases, partial(load_methods, tc, cfg.sim.pregrasp_offset_m), ws.root,
-                       cfg.evaluate.processes)
+    outputs = map_jobs(run_case, cases, partial(load_methods, cfg), ws.root, cfg.evaluate.processes)
     grasps = {m: [o[m] for o in outputs] for m in p.methods}
     lifted = lift_outcomes(ws, cfg, cases, grasps)
     errs = {m: {y: [] for y in p.yaws_deg} for m in p.methods}
