@@ -127,7 +127,7 @@ def _naive(ctx: Context) -> MethodFn:
     return lambda case: transfer_naive(ctx.sm, case.cloud_W, ctx.offset_m)
 
 
-# Table 2's methods: name -> factory (called once per stage run, e.g. to load a model).
+# Table 2's methods: name -> factory (called once per worker process, e.g. to load a model).
 METHODS: dict[str, Callable[[Context], MethodFn]] = {"ours": _ours, "ours-ring": _ours_ring, "naive": _naive}
 
 
