@@ -71,6 +71,36 @@ stages:
         - metrics/train_${item}.json:
             cache: false
 
+  # The model.hyper.mode ablation: the handle and rim models again with ablation.hyper_mode.
+  train_ablation:
+    foreach: [handle, rim]
+    do:
+      cmd: python stages/train_ablation.py ${item}
+      deps:
+        - stages/train_ablation.py
+        - surfgrasp/artifacts.py
+        - surfgrasp/io.py
+        - data/meshes
+        - data/sdf
+        - surfgrasp/geometry
+        - surfgrasp/models
+        - surfgrasp/training
+        - surfgrasp/pipeline/train.py
+      params:
+        - device
+        - model
+        - ablation
+        - train.seed
+        - train.surfaces.${item}
+        - train.snapshots
+        - train.log_every
+      outs:
+        - artifacts/ablation_models/${item}
+        - artifacts/traces/train_ablation_${item}.rrd
+      metrics:
+        - metrics/train_ablation_${item}.json:
+            cache: false
+
   scan:
     cmd: python stages/scan.py
     deps:
@@ -79,6 +109,7 @@ stages:
       - surfgrasp/io.py
       - data/meshes
       - surfgrasp/sim
+      - surfgrasp/geometry/transforms.py
       - surfgrasp/objects
       - surfgrasp/pipeline/scan.py
     params:
@@ -90,10 +121,11 @@ stages:
       - metrics/scan.json:
           cache: false
 
-  transfer:
-    cmd: python stages/transfer.py
+  # Every transfer setting is chosen here, on the val split (pipeline/tune.py).
+  tune:
+    cmd: python stages/tune.py
     deps:
-      - stages/transfer.py
+      - stages/tune.py
       - surfgrasp/artifacts.py
       - surfgrasp/io.py
       - artifacts/scans
@@ -103,10 +135,45 @@ stages:
       - surfgrasp/training/fitting.py
       - surfgrasp/geometry
       - surfgrasp/models
+      - surfgrasp/sim
+      - surfgrasp/objects/io.py
+      - surfgrasp/objects/spec.py
+      - surfgrasp/eval/stats.py
+      - surfgrasp/eval/attempts.py
+      - surfgrasp/pipeline/tune.py
+    params:
+      - tune
+      - transfer
+      - sim
+    outs:
+      - artifacts/tune  # choices.json (read by transfer), trials.json
+      - artifacts/traces/tune.rrd
+    metrics:
+      - metrics/tune.json:
+          cache: false
+
+  transfer:
+    cmd: python stages/transfer.py
+    deps:
+      - stages/transfer.py
+      - surfgrasp/artifacts.py
+      - surfgrasp/io.py
+      - artifacts/scans
+      - artifacts/models
+      - artifacts/tune  # choices.json: the settings chosen on val
+      - artifacts/ablation_models
+      - data/meshes
+      - surfgrasp/transfer
+      - surfgrasp/training/fitting.py
+      - surfgrasp/geometry
+      - surfgrasp/models
       - surfgrasp/pipeline/transfer.py
     params:
       - transfer
       - sim.pregrasp_offset_m
+      - sim.scan_yaws
+      - ablation.hyper_mode
+      - ablation.rows
     outs:
       - artifacts/transfer
       - artifacts/traces/transfer.rrd
@@ -188,6 +255,7 @@ stages:
       - surfgrasp/geometry/transforms.py
       - surfgrasp/objects/io.py
       - surfgrasp/objects/spec.py
+      - surfgrasp/eval/attempts.py
       - surfgrasp/eval/stats.py
       - surfgrasp/pipeline/evaluate.py
     params:
@@ -207,6 +275,8 @@ stages:
       - surfgrasp/artifacts.py
       - surfgrasp/io.py
       - metrics/align.json
+      - metrics/prepare.json
+      - metrics/tune.json
       - metrics/precision.json
       - metrics/evaluate.json
       - metrics/train_handle.json
@@ -220,7 +290,10 @@ stages:
       - sim.hold_s
       - sim.success_lift_fraction
       - sim.success_contact_dist_m
-      - transfer.opening.surfaces
+      - data.prepare.seed
+      - data.prepare.test_seed
+      - sim.scan_seed
+      - sim.scan_yaws
     outs:
       - artifacts/report/report.md  # cached (run cache); the plots and metrics are in git
       - artifacts/traces/report.rrd

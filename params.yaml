@@ -194,34 +194,54 @@ data:
         wall_slabs: 4
         tube_segments: 12
     seed: 0
+    test_seed: 1000
     counts:
       mug:
         train: 12
-        test: 8
+        val: 6
+        test: 15
       bowl:
         train: 0
-        test: 6
+        val: 6
+        test: 65
       bottle:
         train: 0
-        test: 6
+        val: 6
+        test: 35
       can:
         train: 0
-        test: 4
+        val: 6
+        test: 16
       box:
         train: 0
-        test: 4
+        val: 6
+        test: 16
       bag:
         train: 0
-        test: 6
+        val: 6
+        test: 23
       headphones:
         train: 0
-        test: 6
+        val: 6
+        test: 22
       prim_cylinder:
         train: 8
+        val: 0
         test: 0
       prim_cuboid:
         train: 8
+        val: 0
         test: 0
+    grasp_locations:
+      mug: ring
+      bowl: ring
+      bottle: ring
+      can: ring
+      box: side
+      bag: top
+      headphones: radial
+      prim_cylinder: ring
+      prim_cuboid: ring
     external:
     - path: pybullet_data:objects/mug.obj
       family: mug
@@ -231,6 +251,20 @@ data:
       target_height_m: 0.1
       y_up: false
       yaw_deg: -90.0
+    mesh_import:
+      repair:
+        max_faces: 20000
+        min_body_fraction: 0.01
+        max_dropped_fraction: 0.1
+        voxels_per_extent: 128
+        allow_remesh: true
+      collision:
+        method: vhacd
+        max_parts: 32
+        vhacd_resolution: 200000
+        vhacd_concavity: 0.0025
+        coacd_threshold: 0.05
+        coacd_preprocess_resolution: 50
     trace_objects: 3
   sdf:
     seed: 0
@@ -423,6 +457,7 @@ sim:
     outlier_std_ratio: 2.0
     voxel_size_m: 0.003
   scan_seed: 0
+  scan_yaws: 3
 transfer:
   seed: 0
   candidates:
@@ -459,6 +494,7 @@ transfer:
   max_fit_error: 0.05
   max_opening_m: 0.08
   max_points: 200000
+  processes: 2
   trace_snapshots: 5
   trace_surface_points: 600
   rows:
@@ -474,21 +510,14 @@ transfer:
       families:
       - bag
       surface: handle
-      pattern: top
     bowls-rim:
       families:
       - bowl
       surface: rim
-      fit:
-        sphere_radius: 0.25
     headphones-rim:
       families:
       - headphones
       surface: rim
-      pattern: radial
-      fit:
-        sphere_radius: 0.25
-        prune_keep: 6
     bottles-cylinder:
       families:
       - bottle
@@ -497,7 +526,6 @@ transfer:
       families:
       - box
       surface: cylinder
-      pattern: side
     cans-cylinder:
       families:
       - can
@@ -546,6 +574,17 @@ transfer:
     timing_objects: 4
     pos_norm_cm: 0.0
     rot_norm_deg: 0.0
+  scene:
+    voxel_m: 0.003
+    plane_distance_m: 0.004
+    plane_iterations: 500
+    max_tilt_deg: 30.0
+    min_height_m: 0.006
+    base_height_m: 0.002
+    cluster_eps_m: 0.012
+    cluster_min_points: 10
+    min_object_points: 50
+    seed: 0
 align:
   loop:
     total_steps: 800
@@ -596,6 +635,26 @@ evaluate:
   processes: 2
   record_every_steps: 24
   trace_points: 400
+tune:
+  yaws: 1
+  sphere_radius:
+  - 0.25
+  - 0.5
+  prune_keep:
+  - 4
+  - 6
+  max_fit_error:
+  - 0.05
+  - 0.1
+  processes: 2
+ablation:
+  hyper_mode: full
+  surfaces:
+  - handle
+  - rim
+  rows:
+  - mugs-handle
+  - mugs-rim
 report:
   experiment_note: 'experiment demo (CPU-sized: fewer objects, shapes and steps than
     the paper)'
@@ -604,5 +663,10 @@ tracking:
   tracking_uri: ''
   experiment: surfgrasp
   rerun: true
+inputs:
+  max_mesh_faces: 300000
+  min_object_size_m: 0.02
+  max_object_size_m: 0.8
 seed: 0
 device: cpu
+validated: true

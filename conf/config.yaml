@@ -8,10 +8,17 @@ defaults:
   - transfer: default
   - align: default
   - evaluate: default
+  - tune: default
+  - ablation: default
   - report: default
   - tracking: default
+  - inputs: default
   - _self_
   - experiment: demo
 
 seed: 0
 device: cpu
+# Resolving this checks the whole composed config against the schema and its ranges, so a
+# bad override fails while composing, also in `dvc exp run -S` before DVC writes params.yaml
+# or deletes any output (surfgrasp/config/compose.py, docs/faults.md).
+validated: ${surfgrasp.validate:}

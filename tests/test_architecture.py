@@ -25,6 +25,10 @@ EXEMPT = {
     "surfgrasp/tracking/": "logging: MLflow runs and Rerun traces, read by no stage",
     # Loads params.yaml, opens the run and the trace, times the stage: around the work.
     "surfgrasp/pipeline/session.py": "stage set-up: params, run, trace, wall time",
+    # Crash hygiene around the work (docs/faults.md): removes a killed run's temporaries,
+    # turns SIGTERM into an exception; and the owner (pid, host) that temporaries' names carry.
+    "surfgrasp/hygiene.py": "stage set-up: a killed run's leftovers, signals",
+    "surfgrasp/owner.py": "names the owner of temporaries and runs; no output holds it",
     # The typed view of params.yaml. A stage's values come from params.yaml, which DVC
     # tracks per key (the stage's `params`); no schema default reaches a stage
     # (test_params_yaml_spells_out_every_schema_field), so editing a schema changes no result.
@@ -36,6 +40,8 @@ EXEMPT = {
     "surfgrasp/sim/config.py": "config dataclasses: values from params.yaml",
     "surfgrasp/transfer/config.py": "config dataclasses: values from params.yaml",
     "surfgrasp/objects/params.py": "config dataclasses: values from params.yaml",
+    "surfgrasp/objects/import_config.py": "config dataclasses: values from params.yaml",
+    "surfgrasp/perception/config.py": "config dataclasses: values from params.yaml",
 }
 
 
@@ -85,7 +91,7 @@ def imports_of(path: Path) -> set[Path]:
                 base = node.module or ""
             names.add(base)
             # `from pkg import mod` imports the submodule pkg.mod when there is one.
-            names.update(f"{base}.{alias.name}" for alias in node.names if _module_file(f"{base}.{alias.name}"))
+            names.update(f"{base}.{a.name}" for a in node.names if _module_file(f"{base}.{a.name}"))
     files = set()
     for name in names:
         for dotted in _with_parents(name):
@@ -114,8 +120,8 @@ def _rel(path: Path) -> str:
 
 def _docstring_only(path: Path) -> bool:
     body = ast.parse(path.read_text(encoding="utf-8")).body
-    return all(isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant) and isinstance(n.value.value, str)
-               for n in body)
+    return all(isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant)
+               and isinstance(n.value.value, str) for n in body)
 
 
 def exempt(path: Path) -> bool:
@@ -135,7 +141,8 @@ def stages() -> list[tuple[str, Path, list[str]]]:
             variants = [(f"{name}@{item}", stage["do"], item) for item in stage["foreach"]]
         for full, body, item in variants:
             cmd = body["cmd"] if item is None else body["cmd"].replace("${item}", str(item))
-            deps = [str(d) if item is None else str(d).replace("${item}", str(item)) for d in body.get("deps", [])]
+            deps = [str(d) if item is None else str(d).replace("${item}", str(item))
+                    for d in body.get("deps", [])]
             script = next(w for w in cmd.split() if w.startswith("stages/") and w.endswith(".py"))
             out.append((full, ROOT / script, deps))
     return out
@@ -174,8 +181,9 @@ def test_closure_follows_function_level_and_relative_imports():
     assert "surfgrasp/objects/collision.py" in prepare  # `from . import collision as col`
     assert not any(p.startswith("surfgrasp/models/") and p != "surfgrasp/models/config.py"
                    and p != "surfgrasp/models/__init__.py" for p in prepare), "prepare reaches the model"
-    assert not any(p.startswith("surfgrasp/sim/") and p not in ("surfgrasp/sim/config.py", "surfgrasp/sim/__init__.py")
-                   for p in prepare), "prepare reaches the simulator"
+    light_sim = ("surfgrasp/sim/config.py", "surfgrasp/sim/__init__.py")
+    assert not any(p.startswith("surfgrasp/sim/") and p not in light_sim for p in prepare), \
+        "prepare reaches the simulator"
 
 
 def test_the_deps_check_fails_on_an_uncovered_import():
@@ -198,7 +206,7 @@ def test_exempt_entries_exist_and_light_packages_stay_light():
             mods = ([a.name for a in node.names] if isinstance(node, ast.Import)
                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
             for m in mods:
-                assert m.split(".")[0] not in heavy, f"{entry} imports {m}: config and artifacts modules stay light"
+                assert m.split(".")[0] not in heavy, f"{entry} imports {m}: config and artifacts stay light"
     schema_closure = {_rel(p) for p in closure(SRC / "config" / "schema.py")}
     assert all(exempt(ROOT / p) or p in ("surfgrasp/config/schema.py",) or p.startswith("surfgrasp/io")
                or p == "surfgrasp/artifacts.py" for p in schema_closure), sorted(schema_closure)
@@ -282,16 +290,6 @@ def test_cycle_finder_finds_a_known_cycle():
     assert _cycles({a: {b}, b: {c}, c: set()}) == []
 
 
-_CLI_MODULES = ("surfgrasp/cli.py", "surfgrasp/cli_sim.py", "surfgrasp/sweep/compare.py")
-
-
-def test_no_import_cycle_outside_the_cli():
-    cycles = [c for c in _cycles(_graph()) if not any(_rel(p) in _CLI_MODULES for p in c)]
-    assert not cycles, "import cycles: " + "; ".join(" <-> ".join(sorted(_rel(p) for p in c)) for c in cycles)
-
-
-@pytest.mark.xfail((SRC / "cli_sim.py").is_file(), strict=True,
-                   reason="cli.py <-> cli_sim.py, until the surfgrasp/cli/ package replaces them (issue 15)")
 def test_no_import_cycle_in_the_package():
     cycles = _cycles(_graph())
     assert not cycles, "import cycles: " + "; ".join(" <-> ".join(sorted(_rel(p) for p in c)) for c in cycles)
@@ -303,3 +301,13 @@ def test_stage_deps_name_only_modules_it_imports(stage, script, deps):
     reached = {_rel(p) for p in closure(script)}
     stale = [d for d in deps if d.startswith("surfgrasp") and not any(_covered(r, [d]) for r in reached)]
     assert not stale, f"stage {stage}: dvc.yaml deps it does not import: {stale}"
+
+
+def test_pipeline_modules_do_not_import_each_other():
+    """Stage modules share code through the package (artifacts.py for stage outputs), so
+    editing one stage's module reruns that stage only."""
+    pipeline = SRC / "pipeline"
+    allowed = {pipeline / "__init__.py", pipeline / "session.py"}
+    for module in sorted(pipeline.glob("*.py")):
+        others = {p for p in imports_of(module) if p.parent == pipeline and p not in allowed}
+        assert not others, f"{_rel(module)} imports {sorted(_rel(p) for p in others)}"

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from surfgrasp import io
-from surfgrasp.cli import main
+from surfgrasp.cli.app import main
 from surfgrasp.models.config import ModelConfig
 from surfgrasp.models.io import save_model
 from surfgrasp.models.local_surface import LocalSurfaceModel
@@ -37,6 +37,28 @@ def cloud_file(tmp_path):
     return path
 
 
+@pytest.fixture
+def lenient_project(tmp_path, monkeypatch, root):
+    """A project (found through DVC_ROOT) whose params.yaml accepts any fit error."""
+    from omegaconf import OmegaConf
+
+    proj = tmp_path / "lenient"
+    proj.mkdir()
+    for marker in ("dvc.yaml", "pyproject.toml"):
+        (proj / marker).write_text((root / marker).read_text())
+    cfg = OmegaConf.load(root / "params.yaml")
+    cfg.transfer.max_fit_error = 1e9
+    (proj / "params.yaml").write_text(OmegaConf.to_yaml(cfg))
+    monkeypatch.setenv("DVC_ROOT", str(proj))
+    return proj
+
+
+def max_fit_error():
+    from surfgrasp.cli.common import project_config
+
+    return project_config().transfer.max_fit_error
+
+
 def run(capsys, *args):
     code = main(["transfer", "--steps", "5", *map(str, args)])
     out = capsys.readouterr()
@@ -46,13 +68,19 @@ def run(capsys, *args):
 def test_success_prints_and_writes_the_grasp_json(capsys, models, cloud_file, tmp_path):
     out_file = tmp_path / "grasp.json"
     code, out, _ = run(capsys, "--cloud", cloud_file, "--surface", "handle", "--models", models, "--out", out_file)
-    assert code in (0, 1)  # 1: the fit is above the acceptance threshold (untrained model)
     data = json.loads(out)
+    # The model is untrained: its fit error is above the threshold, so the grasp is rejected (exit 1).
+    assert data["fit_error"] > max_fit_error() and data["accepted"] is False and code == 1
     assert data == json.loads(out_file.read_text())
     assert set(data) >= {"T_world_grasp", "T_world_pregrasp", "opening_m", "fit_error", "surface", "time_s"}
     T, P = np.array(data["T_world_grasp"]), np.array(data["T_world_pregrasp"])
     assert T.shape == (4, 4) and np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-6)
     assert np.allclose(P[:3, 2], T[:3, 2]) and np.linalg.norm(P[:3, 3] - T[:3, 3]) > 0.01  # backed off along z
+
+
+def test_accepted_grasp_exits_0(capsys, models, cloud_file, lenient_project):
+    code, out, _ = run(capsys, "--cloud", cloud_file, "--surface", "handle", "--models", models)
+    assert json.loads(out)["accepted"] is True and code == 0
 
 
 def _npy(tmp_path, arr, name="c.npy"):
@@ -95,19 +123,26 @@ def test_unknown_surface(capsys, cloud_file, models):
 
 def test_auto_uses_the_models_that_exist(capsys, cloud_file, models):
     code, out, _ = run(capsys, "--cloud", cloud_file, "--surface", "auto", "--models", models)
-    assert code in (0, 1) and json.loads(out)["surface"] == "handle"
+    assert code == 1 and json.loads(out)["surface"] == "handle"  # untrained: rejected
 
 
-def test_row_settings_and_surface(capsys, cloud_file, models):
-    """--row takes a Table 3 row's pattern, fit settings and (with auto) its surface from the
-    project's params.yaml; an unknown row is named."""
-    from surfgrasp.cli import _project_config, with_row
+def test_row_settings_and_surface(capsys, cloud_file, models, tmp_path):
+    """--row takes a Table 3 row's surface and the settings chosen on val (the ring and
+    transfer.fit without artifacts/tune/choices.json); an unknown row is named."""
+    from surfgrasp import io
+    from surfgrasp.cli.common import project_config, with_row
+    from surfgrasp.transfer.choices import Choices
 
-    _, tcfg, _, _ = _project_config()
+    project = project_config()
+    root, tcfg = project.root, project.transfer
     rc, surface = with_row(tcfg, "headphones-rim", "auto")
-    spec = tcfg.rows["headphones-rim"]
-    assert surface == "rim" and rc.candidates.pattern == spec.pattern
-    assert rc.fit.sphere_radius == (spec.fit.sphere_radius or tcfg.fit.sphere_radius)
+    assert surface == "rim" and rc.candidates.pattern == "ring" and rc.fit == tcfg.fit
+    (tmp_path / "artifacts/tune").mkdir(parents=True)
+    io.write_json(tmp_path / "artifacts/tune/choices.json",
+                  Choices({"headphones-rim": "location"}, {"rim": {"sphere_radius": 0.25, "prune_keep": 6}}).to_json())
+    (tmp_path / "params.yaml").write_text((root / "params.yaml").read_text())
+    rc, _ = with_row(tcfg, "headphones-rim", "auto", tmp_path)
+    assert rc.candidates.pattern == "radial" and (rc.fit.sphere_radius, rc.fit.prune_keep) == (0.25, 6)
     assert with_row(tcfg, "headphones-rim", "handle")[1] == "handle"
     assert with_row(tcfg, None, "auto") == (tcfg, "auto")
     code, _, err = run(capsys, "--cloud", cloud_file, "--row", "teapots-spout", "--models", models)
@@ -115,4 +150,4 @@ def test_row_settings_and_surface(capsys, cloud_file, models):
     code, _, err = run(capsys, "--cloud", cloud_file, "--row", "mugs-rim", "--models", models)
     assert code == 2 and "no trained surface model" in err  # the row's surface, rim, is not in `models`
     code, out, _ = run(capsys, "--cloud", cloud_file, "--row", "mugs-handle", "--models", models)
-    assert code in (0, 1) and json.loads(out)["surface"] == "handle"
+    assert code == 1 and json.loads(out)["surface"] == "handle"  # untrained: rejected

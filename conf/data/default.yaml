@@ -3,18 +3,31 @@ defaults:
   - _self_
 
 prepare:
-  seed: ${seed}
-  # Objects per family; the experiment (demo, smoke, paper) sets these.
+  seed: ${seed}  # train and val objects
+  test_seed: 1000  # test objects: their own seed stream (surfgrasp/pipeline/prepare.py split_seed)
+  # Objects per family and split; the experiment (demo, smoke, paper) sets these.
   counts:
-    mug: {train: 0, test: 0}
-    bowl: {train: 0, test: 0}
-    bottle: {train: 0, test: 0}
-    can: {train: 0, test: 0}
-    box: {train: 0, test: 0}
-    bag: {train: 0, test: 0}
-    headphones: {train: 0, test: 0}
-    prim_cylinder: {train: 0, test: 0}
-    prim_cuboid: {train: 0, test: 0}
+    mug: {train: 0, val: 0, test: 0}
+    bowl: {train: 0, val: 0, test: 0}
+    bottle: {train: 0, val: 0, test: 0}
+    can: {train: 0, val: 0, test: 0}
+    box: {train: 0, val: 0, test: 0}
+    bag: {train: 0, val: 0, test: 0}
+    headphones: {train: 0, val: 0, test: 0}
+    prim_cylinder: {train: 0, val: 0, test: 0}
+    prim_cuboid: {train: 0, val: 0, test: 0}
+  # Where each object type's demonstrated grasp sits (the candidate pattern that carries
+  # it; config/schema.py GraspLocations). Declared, like the paper's per-type grasp pose.
+  grasp_locations:
+    mug: ring
+    bowl: ring
+    bottle: ring
+    can: ring
+    box: side  # the box's side grasp, behind its near face
+    bag: top  # the strap apex is the bag's top
+    headphones: radial  # on the ear cups, off the object's axis
+    prim_cylinder: ring
+    prim_cuboid: ring
   external:
     # pybullet_data's mug, imported as an unseen real-world-style test object.
     - path: pybullet_data:objects/mug.obj
@@ -25,6 +38,22 @@ prepare:
       target_height_m: 0.1
       y_up: false
       yaw_deg: -90.0  # its handle points to +y
+  # External meshes: per-body repair, then convex collision parts (surfgrasp/objects/repair.py,
+  # collision.py); benchmarks/import_mesh.py measured these choices.
+  mesh_import:
+    repair:
+      max_faces: 20000  # decimate above this: every later step scales with the face count
+      min_body_fraction: 0.01  # disjoint solids smaller than this fraction of the largest are dropped
+      max_dropped_fraction: 0.1  # dropping more volume than this means several objects: rejected
+      voxels_per_extent: 128  # last-resort voxel remesh resolution along the largest side
+      allow_remesh: true
+    collision:
+      method: vhacd  # CoACD took minutes per mug (benchmarks/import_mesh.py --decomposition)
+      max_parts: 32
+      vhacd_resolution: 200000  # 50k-100k voxels fill part of a mug's cavity
+      vhacd_concavity: 0.0025
+      coacd_threshold: 0.05
+      coacd_preprocess_resolution: 50
   trace_objects: 3
 
 sdf:

@@ -3,7 +3,7 @@ per-shape latent codes (shape code, pose/scale refinement code).
 
 Frames (docs/conventions.md): training samples live in the demonstration frame ``D``,
 the network in the model's aligned frame ``A``. The refinement matrix
-``H = se3_exp(beta) @ diag(C, 1)`` maps D-points into A (METHOD.md: ``X' = H [X 1]^T``),
+``H = se3_exp(beta) @ diag(C, 1)`` maps D-points into A (docs/method.md#the-alignment: ``X' = H [X 1]^T``),
 so ``H = T_A_D`` and the paper's ``i T_DA = inv(H_i)``. At inference the same holds with
 the candidate frame in place of D: ``H = T_A_C``. All lengths are in model units.
 """
@@ -75,6 +75,8 @@ class RefinementCodes(nn.Module):
     pins that shape's H to the identity: the anchor defines the common frame A.
     """
 
+    free: Tensor  # (n,) buffer: 0 for the anchor, 1 for every other shape
+
     def __init__(self, n: int, fix_pose: bool = False, fix_scale: bool = False, anchor: int | None = None):
         super().__init__()
         self.beta = nn.Parameter(torch.zeros(n, 6), requires_grad=not fix_pose)
@@ -87,7 +89,9 @@ class RefinementCodes(nn.Module):
 
     def effective(self, idx: Tensor | None = None) -> tuple[Tensor, Tensor]:
         """(beta (B, 6), C (B, 3)) with the anchor replaced by the identity."""
-        beta, scale, free = self.beta, self.scale, self.free
+        beta: Tensor = self.beta
+        scale: Tensor = self.scale
+        free = self.free
         if idx is not None:
             beta, scale, free = beta[idx], scale[idx], free[idx]
         # Multiplying (not indexing) keeps the anchor's gradient exactly zero, so Adam

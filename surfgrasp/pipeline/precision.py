@@ -38,7 +38,7 @@ from surfgrasp.artifacts import Workspace, load_scan, object_seed, read_grasp, r
 from surfgrasp.config.schema import Config
 from surfgrasp.eval.stats import success_summary
 from surfgrasp.geometry.grasp import grasp_errors
-from surfgrasp.geometry.transforms import invert_T, yaw_of, yaw_T
+from surfgrasp.geometry.transforms import invert_T, transform_points, yaw_of, yaw_T
 from surfgrasp.objects.io import read_object
 from surfgrasp.report.paper import TABLE2, TABLE2_YAWS
 from surfgrasp.sim.parallel import TrialSpec, run_trials
@@ -63,7 +63,7 @@ def turned(points: np.ndarray, T_W_O: np.ndarray, yaw_rad: float) -> tuple[np.nd
     M[:3, 3] = o
     M = M @ yaw_T(yaw_rad - yaw_of(T_W_O))
     M[:3, 3] -= M[:3, :3] @ o
-    return points @ M[:3, :3].T + M[:3, 3], M @ T_W_O
+    return transform_points(M, points), M @ T_W_O
 
 
 @dataclass(frozen=True)

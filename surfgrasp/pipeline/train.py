@@ -1,4 +1,4 @@
-"""Stage `train@<surface>`: learn one self-aligning local-surface model (METHOD.md section 4).
+"""Stage `train@<surface>`: learn one self-aligning local-surface model (docs/method.md#training).
 
 Frames: the anchor's demonstrated grasp defines the demonstration frame D (``T_O_D`` =
 the anchor's ``T_obj_grasp``); every training object's samples are expressed in D by that
@@ -13,6 +13,7 @@ import logging
 import shutil
 import zlib
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -28,7 +29,7 @@ from surfgrasp.artifacts import (
 )
 from surfgrasp.config.schema import SurfaceSpec
 from surfgrasp.geometry.grasp import grasp_errors, rigid_part, units_to_metres
-from surfgrasp.geometry.transforms import invert_T
+from surfgrasp.geometry.transforms import invert_T, transform_points
 from surfgrasp.models.config import ModelConfig
 from surfgrasp.models.io import save_model
 from surfgrasp.models.local_surface import LatentCodes, LocalSurfaceModel, new_model
@@ -67,7 +68,7 @@ def local_samples(ws: Workspace, name: str, T_D_O: np.ndarray, keep_m: float, ca
     points = np.concatenate([s.points, s.surface_points]).astype(np.float64)
     sdf = np.concatenate([s.sdf, np.zeros(len(s.surface_points), np.float32)])
     on_surface = np.concatenate([np.zeros(len(s.points), bool), np.ones(len(s.surface_points), bool)])
-    points_D = points @ T_D_O[:3, :3].T + T_D_O[:3, 3]
+    points_D = transform_points(T_D_O, points)
     keep = np.flatnonzero(np.linalg.norm(points_D, axis=1) <= keep_m)
     if len(keep) == 0:
         raise ValueError(f"{ws.sdf_file(name)}: no samples within {keep_m} m of the demonstration frame")
@@ -164,15 +165,19 @@ class TrainingMonitor:
         for i, name in enumerate(self.tset.names):
             surf = (data.on_surface[i] & data.valid[i]).numpy()
             pts_D = data.points[i].numpy()[surf][:TRACE_POINTS_PER_SHAPE] / self.mpu
-            pts_A = pts_D @ H[i][:3, :3].T + H[i][:3, 3]
+            pts_A = transform_points(H[i], pts_D)
             inside = np.linalg.norm(pts_A, axis=1) <= self.radius
             color = np.repeat(PALETTE[i % len(PALETTE)][None], int(inside.sum()), axis=0)
             self.trace.points(f"world/aligned/{name}/samples", pts_A[inside] * self.mpu, color, radius=0.0006)
 
 
 def train_surface(surface: str, spec: SurfaceSpec, model_cfg: ModelConfig, seed: int, ws: Workspace,
-                  run, trace, snapshots: int, log_every: int, device: str = "cpu") -> dict:
-    """Train one surface model end to end; returns the metrics of metrics/train_<surface>.json."""
+                  run, trace, snapshots: int, log_every: int, device: str = "cpu",
+                  out_dir: Path | None = None, checkpoint_dir: Path | None = None) -> dict:
+    """Train one surface model end to end; returns the metrics of metrics/train_<surface>.json.
+    ``out_dir``, ``checkpoint_dir``: default ``ws.model_dir(surface)``, ``ws.checkpoint_dir(surface)``."""
+    out_dir = out_dir or ws.model_dir(surface)
+    checkpoint_dir = checkpoint_dir or ws.checkpoint_dir(surface)
     tset = build_training_set(ws, surface, spec, seed)
     metres_per_unit = spec.sphere_radius_m / spec.loop.sphere_radius
     data = tset.data_m.scaled(1.0 / metres_per_unit)
@@ -181,15 +186,15 @@ def train_surface(surface: str, spec: SurfaceSpec, model_cfg: ModelConfig, seed:
     snapshot_every = max(1, loop.total_steps // max(1, snapshots))
     loop = replace(loop, snapshot_every=snapshot_every, anchor=0)
     model, gen = new_model(model_cfg, seed)
-    guard_checkpoints(ws.checkpoint_dir(surface), [spec, model_cfg, seed, tset.names, data.points.sum().item()])
+    guard_checkpoints(checkpoint_dir, [spec, model_cfg, seed, tset.names, data.points.sum().item()])
     monitor = TrainingMonitor(tset, run, trace, log_every, metres_per_unit, loop.sphere_radius)
     trace_demo(trace, tset)
     result = train_local_surface(
-        model, data, loop, gen, device=device, checkpoint_dir=ws.checkpoint_dir(surface), resume=True,
+        model, data, loop, gen, device=device, checkpoint_dir=checkpoint_dir, resume=True,
         on_step=monitor.on_step, on_snapshot=monitor.on_snapshot, state={"alignment_history": monitor.history},
     )
     model.cpu()
-    with io.atomic_dir(ws.model_dir(surface)) as out:
+    with io.atomic_dir(out_dir) as out:
         grasps = save_surface_model(out, surface, spec, tset, model, result.codes.cpu(), result, metres_per_unit)
     stats = grasp_error_stats(grasps, tset.expert)
     trace_grasps(trace, ws, tset, grasps)
