@@ -194,6 +194,10 @@ stages:
       - surfgrasp/training/fitting.py
       - surfgrasp/geometry
       - surfgrasp/models
+      - surfgrasp/sim  # the lift trials
+      - surfgrasp/objects/io.py
+      - surfgrasp/objects/spec.py
+      - surfgrasp/eval/stats.py
       - surfgrasp/pipeline/precision.py
       - surfgrasp/report/paper.py
     params:
@@ -202,8 +206,10 @@ stages:
       - transfer.fit
       - transfer.max_fit_error
       - transfer.max_opening_m
+      - transfer.opening
       - transfer.precision
-      - sim.pregrasp_offset_m
+      - sim
+      - evaluate.processes
     # Every output but metrics and plots is cached: DVC's run cache (which sweeps rely on)
     # skips stages with uncached ordinary outputs.
     outs:

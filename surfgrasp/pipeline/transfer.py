@@ -25,6 +25,7 @@ from surfgrasp.artifacts import (
     ScanRecord,
     Workspace,
     load_scan,
+    object_seed,
     read_index,
     write_grasps,
 )
@@ -32,7 +33,13 @@ from surfgrasp.config.schema import Config
 from surfgrasp.geometry.transforms import yaw_of
 from surfgrasp.tracking.trace import TRACE_SPACING_M
 from surfgrasp.transfer.ablations import transfer_candidates_only
-from surfgrasp.transfer.baselines import transfer_naive, transfer_nocs
+from surfgrasp.transfer.baselines import (
+    NocsRepresentative,
+    load_representative,
+    representative_name,
+    transfer_naive,
+    transfer_nocs,
+)
 from surfgrasp.transfer.choices import chosen_config, read_choices, ring_config
 from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.opening import with_cloud_opening
@@ -51,16 +58,30 @@ ABLATION_YAWS = 1  # ablations run on each object's first yaw only (the issue: o
 TRACED_PER_ROW = 4  # objects per row whose fits go into the trace (all 200 would make it ~100 MB)
 
 
+def nocs_representatives(ws: Workspace, index: list[dict],
+                         cfg: TransferConfig) -> dict[tuple[str, str], NocsRepresentative]:
+    """{(family, surface): NOCS representative} for every family of every row."""
+    out = {}
+    for spec in cfg.rows.values():
+        for family in spec.families:
+            if (family, spec.surface) not in out:
+                name = representative_name(index, family, spec.surface, cfg.nocs.representative_split)
+                out[(family, spec.surface)] = load_representative(
+                    ws, name, spec.surface, cfg.nocs.representative_points, object_seed(cfg.seed, name))
+    return out
+
+
 def transfer_all_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig, seed: int,
-                         offset_m: float, tracer=None) -> list[GraspResult]:
-    """Ours, naive and NOCS at every configured yaw error on one scan."""
+                         offset_m: float, nocs_rep: NocsRepresentative, tracer=None) -> list[GraspResult]:
+    """Ours, naive and NOCS (from the object type's representative) at every configured yaw
+    error on one scan."""
     cloud = rec.scan.points.astype(np.float64)
     gen = torch.Generator().manual_seed(seed)
     every = max(1, cfg.fit.steps // max(1, cfg.trace_snapshots))
     ours, _ = transfer_ours(sm, cloud, cfg, gen, offset_m, tracer=tracer, snapshot_every=every)
     yaw = yaw_of(rec.scan.T_W_O)
     baselines = [transfer_naive(sm, cloud, offset_m)]
-    baselines += [transfer_nocs(sm, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
+    baselines += [transfer_nocs(nocs_rep, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
     # Every method opens the hand by the same rule (ours already did inside transfer_ours).
     return [ours] + [with_cloud_opening(r, cloud, cfg.opening, cfg.max_opening_m) for r in baselines]
 
@@ -81,6 +102,7 @@ class TransferJob:
     ablate: bool  # also the ablations (first yaw)
     trace: bool  # record the fit's snapshots
     hyper_method: str = ""  # also ours with the train_ablation model under this method name ("": no)
+    nocs_rep: NocsRepresentative | None = None  # the NOCS representative of the object's family
 
 
 def load_state(root: Path, surfaces: tuple[str, ...], quantile: float, radius: dict, points: int,
@@ -97,7 +119,7 @@ def run_job(state: dict, job: TransferJob) -> tuple[list[GraspResult], SnapshotR
     sm = state["models"][job.surface]
     rec = load_scan(Path(job.scan_file))
     recorder = SnapshotRecorder() if job.trace else None
-    results = transfer_all_methods(sm, rec, job.chosen, job.seed, job.offset_m, recorder)
+    results = transfer_all_methods(sm, rec, job.chosen, job.seed, job.offset_m, job.nocs_rep, recorder)
     if job.ablate:
         results += ablation_methods(sm, rec, job.base, job.chosen, job.seed, job.offset_m, state["abl_pts"][job.surface],
                                     results[0])
@@ -163,6 +185,7 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
     tc, ab = cfg.transfer, cfg.ablation
     hyper_method = f"ours-{ab.hyper_mode}"
     index = read_index(ws)
+    reps = nocs_representatives(ws, index, tc)
     choices = read_choices(ws.choices_file)
     surfaces = {r.surface for r in tc.rows.values()}
     models = load_models(ws, surfaces, tc.candidates.size_quantile)
@@ -180,7 +203,8 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
                 jobs.append(TransferJob(row, e["name"], k, spec.surface, str(ws.scan_file(e["name"], k)), chosen, tc,
                                         fit_seed(tc.seed, row, e["name"], k), cfg.sim.pregrasp_offset_m,
                                         ablate=k < ABLATION_YAWS, trace=k == 0 and i < TRACED_PER_ROW,
-                                        hyper_method=hyper_method if k < ABLATION_YAWS and row in ab.rows else ""))
+                                        hyper_method=hyper_method if k < ABLATION_YAWS and row in ab.rows else "",
+                                        nocs_rep=reps[(e["family"], spec.surface)]))
     log.info("transfer: %d scans on %d processes", len(jobs), tc.processes)
     ablation_surfaces = tuple(sorted({tc.rows[r].surface for r in ab.rows if r in tc.rows}))
     loader = partial(load_state, surfaces=tuple(sorted(models)), quantile=tc.candidates.size_quantile,

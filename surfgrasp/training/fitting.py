@@ -23,25 +23,7 @@ from torch import Tensor
 
 from surfgrasp.geometry.se3 import se3_exp, transform_points
 from surfgrasp.models.local_surface import LocalSurfaceModel, refinement_matrix, sdf_unit_factor
-from surfgrasp.training.config import FitConfig
-
-
-@dataclass
-class PerturbConfig:
-    """Initial perturbation of base frames into candidates (release: 16, 0.2, [0.5, 2], flip)."""
-
-    n_per_base: int = 1
-    """Candidates drawn per base frame."""
-    se3_std: float = 0.0
-    """Std of the se(3) noise per twist dimension (release: 0.2)."""
-    scale_min: float = 1.0
-    """Lower bound of the uniform initial scale code (release: 0.5)."""
-    scale_max: float = 1.0
-    """Upper bound of the uniform initial scale code (release: 2.0)."""
-    isotropic_scale: bool = True
-    """One scale for all three axes."""
-    add_flip: bool = False
-    """Also add every candidate rotated 180 deg about its x axis (release: True)."""
+from surfgrasp.training.config import FitConfig, PerturbConfig
 
 
 @dataclass

@@ -13,7 +13,7 @@ from omegaconf import MISSING
 
 from surfgrasp.config.ranges import at_least, finite, fraction, nonneg, positive, ranged
 from surfgrasp.perception.config import SceneConfig
-from surfgrasp.training.config import FitConfig
+from surfgrasp.training.config import FitConfig, PerturbConfig
 
 
 @dataclass
@@ -57,9 +57,17 @@ class CandidateConfig:
 
 @dataclass
 class NocsConfig:
-    """NOCS baseline: the cloud normalised into the unit cube, given the canonical pose."""
+    """NOCS baseline (docs/baselines.md): the cloud normalised per axis into [0, 1]^3, given
+    the canonical pose with a yaw error; the grasp from one representative per family."""
 
     yaw_errors_deg: list[float] = ranged(factory=lambda: [0.0, 20.0, 40.0, 60.0, 80.0], ge=0, le=180)
+    representative_split: str = "val"  # each family's representative: its first object of this split
+    representative_points: int = at_least(10, 20000)  # samples of its mesh: its canonical cloud
+
+
+def _expert_perturbation() -> PerturbConfig:
+    # The release's se(3) noise and initial scale range; no 180 deg flip (docs/baselines.md).
+    return PerturbConfig(n_per_base=8, se3_std=0.2, scale_min=0.5, scale_max=2.0)
 
 
 @dataclass
@@ -69,7 +77,12 @@ class PrecisionConfig:
     surface: str = "handle"
     families: list[str] = field(default_factory=lambda: ["mug"])
     yaws_deg: list[float] = finite(factory=lambda: [0.0, 10.0, 20.0, 30.0, 40.0])
-    timing_counts: list[int] = at_least(1, factory=lambda: [8, 12])  # candidate counts timed
+    # Table 2's columns, each one entry of surfgrasp.pipeline.precision.METHODS
+    methods: list[str] = field(default_factory=lambda: ["ours", "ours-ring", "naive"])
+    # ours: candidates drawn around each mug's expert grasp at yaw 0 (the base frame, model units)
+    candidates: PerturbConfig = field(default_factory=_expert_perturbation)
+    timing_counts: list[int] = at_least(1, factory=lambda: [8, 12])  # ring candidate counts timed
+    timing_objects: int = nonneg(4)  # objects timed per count (0: all)
     pos_norm_cm: float = nonneg(0.0)  # position error that counts as 1 when normalising (0: table max)
     rot_norm_deg: float = nonneg(0.0)  # orientation error that counts as 1 (0: table max)
 

@@ -33,7 +33,7 @@ class SurfaceModel:
     opening_m: float
     metres_per_unit: float
     anchor_features: CloudFeatures | None  # of the anchor in its frame O; None: unknown
-    anchor_points: np.ndarray | None  # (n, 3) anchor surface points in O (NOCS's representative)
+    anchor_points: np.ndarray | None  # (n, 3) anchor surface points in O (candidate placement)
 
 
 def checked_demo(directory: Path) -> dict:
@@ -72,7 +72,7 @@ def load_surface_model(ws: Workspace | None, surface: str, device: str = "cpu", 
                        models_dir: Path | None = None) -> SurfaceModel:
     """Load the trained model of ``surface`` from ``models_dir`` (default: the workspace's
     artifacts/models) with its anchor's surface points and size, read from the anchor's
-    mesh in the workspace (used to scale candidate placement and by the NOCS baseline;
+    mesh in the workspace (used to scale and place candidates;
     unknown, None, without a workspace or when the mesh is absent). ModelMissingError for a
     missing file, ModelFileError (naming the file) for one that exists but cannot be used."""
     directory = Path(models_dir if models_dir is not None else ws.models_dir) / surface
