@@ -405,7 +405,7 @@ CASES: dict[str, Case] = {
     f"{P}-not-yaml": Case(
         lambda t: transfer(t),
         2,
-        r"params.yaml: not valid YAML at line \d+ \(expected",
+        r"params.yaml: not valid YAML at line \d+, column \d+ \(expected",
         params_text="transfer:\n  max_points: [1, 2\n",
     ),
     f"{P}-wrong-type": Case(
@@ -441,7 +441,7 @@ CASES: dict[str, Case] = {
     f"{P}-a-list": Case(
         lambda t: transfer(t),
         2,
-        r"params.yaml: expected a mapping of config groups, got a list",
+        r"params.yaml: not a surfgrasp config \(a list, not a mapping of config groups\)",
         params_text="- 1\n- 2\n",
     ),
 }

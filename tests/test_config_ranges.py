@@ -45,8 +45,8 @@ def test_the_coverage_check_finds_an_undeclared_field():
     ("train.surfaces.handle.sphere_radius_m=0.0", "train.surfaces.handle.sphere_radius_m = 0.0: must be > 0"),
     ("transfer.fit.loss.w_sdf=nan", "transfer.fit.loss.w_sdf = nan: must be >= 0"),
     ("transfer.precision.timing_counts=[8,0]", "transfer.precision.timing_counts[1] = 0: must be >= 1"),
-    ("transfer.rows.bowls-rim.fit.sphere_radius=-0.1",
-     "transfer.rows.bowls-rim.fit.sphere_radius = -0.1: must be > 0"),
+    ("tune.sphere_radius=[0.25,-0.1]", "tune.sphere_radius[1] = -0.1: must be > 0"),
+    ("transfer.precision.candidates.se3_std=-1", "transfer.precision.candidates.se3_std = -1.0: must be >= 0"),
     ("data.prepare.families.mug.height_m=[0.12,0.08]",
      "data.prepare.families.mug.height_m = [0.12, 0.08]: must be [low, high] with low <= high"),
     ("sim.scan.fov_y_rad=4.0", "sim.scan.fov_y_rad = 4.0: must be in (0, 3.14159)"),
@@ -62,7 +62,8 @@ def test_in_range_values_and_unset_optionals_pass(root):
     cfg = compose_config(["data.prepare.counts.mug.train=0", "data.sdf.near_fraction=1.0"], root / "conf")
     assert cfg.data.prepare.counts.mug.train == 0
     typed = load_params(root / "params.yaml")
-    assert typed.transfer.rows["mugs-handle"].fit.sphere_radius is None and range_errors(typed) == []
+    unset = [source for source in typed.data.prepare.external if source.scale is None]
+    assert unset and range_errors(typed) == []
 
 
 def test_range_text():

@@ -211,9 +211,9 @@ class TuneConfig:
     """Stage `tune`: the transfer settings chosen on the val split (pipeline/tune.py)."""
 
     yaws: int = nonneg()  # val yaws per object used (0: all sim.scan_yaws)
-    sphere_radius: list[float] = MISSING  # per surface; model units (transfer.fit.sphere_radius)
-    prune_keep: list[int] = MISSING  # per surface; candidates kept after pruning
-    max_fit_error: list[float] = MISSING  # acceptance thresholds, model units
+    sphere_radius: list[float] = positive()  # per surface; model units (transfer.fit.sphere_radius)
+    prune_keep: list[int] = at_least(1)  # per surface; candidates kept after pruning
+    max_fit_error: list[float] = positive()  # acceptance thresholds, model units
     processes: int = at_least(1)  # fit and lift-trial worker processes
 
 

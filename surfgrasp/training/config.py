@@ -127,13 +127,13 @@ class FitConfig:
 class PerturbConfig:
     """Initial perturbation of base frames into candidates (release: 16, 0.2, [0.5, 2], flip)."""
 
-    n_per_base: int = 1
+    n_per_base: int = at_least(1, 1)
     """Candidates drawn per base frame."""
-    se3_std: float = 0.0
+    se3_std: float = nonneg(0.0)
     """Std of the se(3) noise per twist dimension (release: 0.2)."""
-    scale_min: float = 1.0
+    scale_min: float = positive(1.0)
     """Lower bound of the uniform initial scale code (release: 0.5)."""
-    scale_max: float = 1.0
+    scale_max: float = positive(1.0)
     """Upper bound of the uniform initial scale code (release: 2.0)."""
     isotropic_scale: bool = True
     """One scale for all three axes."""
