@@ -117,7 +117,7 @@ def top_candidates(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor_points: np.ndarr
                    cloud_W: np.ndarray, cfg: CandidateConfig) -> np.ndarray:
     """Candidate frames T_W_C (K, 4, 4) in metres: the demo frame approaching straight down
     at the cloud's highest point, turned about the vertical by the candidate yaws."""
-    R_down = minimal_rotation(approach_direction(T_O_D, T_A_G), [0.0, 0.0, -1.0]) @ np.asarray(T_O_D, float)[:3, :3]
+    R_down = minimal_rotation(approach_direction(T_O_D, T_A_G), np.array([0.0, 0.0, -1.0])) @ np.asarray(T_O_D, float)[:3, :3]
     origin = top_point(cloud_W, cfg.surface_band_m)
     origin[2] -= demo_depth(T_O_D, T_A_G, anchor_points, cfg.surface_band_m)
     T_C = np.eye(4)

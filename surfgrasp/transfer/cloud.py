@@ -79,7 +79,7 @@ def read_cloud(path: Path, max_points: int | None = None) -> np.ndarray:
         if not _looks_like(path, suffix):
             raise CloudError(f"{path}: not a readable {suffix[1:].upper()} point cloud")
         _check_count(path, _header_count(path, suffix), max_points)
-        return np.asarray(o3d.io.read_point_cloud(str(path)).points)
+        return np.asarray(o3d.io.read_point_cloud(path).points)
     raise CloudError(f"{path}: unsupported point-cloud format '{suffix}' (use .ply, .pcd or .npy)")
 
 

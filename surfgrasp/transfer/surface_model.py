@@ -75,7 +75,11 @@ def load_surface_model(ws: Workspace | None, surface: str, device: str = "cpu", 
     mesh in the workspace (used to scale and place candidates;
     unknown, None, without a workspace or when the mesh is absent). ModelMissingError for a
     missing file, ModelFileError (naming the file) for one that exists but cannot be used."""
-    directory = Path(models_dir if models_dir is not None else ws.models_dir) / surface
+    if models_dir is None:
+        if ws is None:
+            raise ValueError("load_surface_model needs a workspace or a models_dir")
+        models_dir = ws.models_dir
+    directory = Path(models_dir) / surface
     for name in (MODEL_FILE, MODEL_CONFIG_FILE, DEMO_FILE):
         if not (directory / name).is_file():
             raise ModelMissingError(f"{directory}: no trained surface model ({name} missing); "
