@@ -61,6 +61,38 @@ stages:
         - metrics/train_${item}.json:
             cache: false
 
+  # The NDF baseline (docs/ndf.md): occupancy network on the training mugs plus extra
+  # procedural mugs generated and labelled inside the stage.
+  train_ndf:
+    cmd: python stages/train_ndf.py
+    deps:
+      - stages/train_ndf.py
+      - data/meshes
+      - data/sdf
+      - surfgrasp/ndf
+      - surfgrasp/objects
+      - surfgrasp/sdf
+      - surfgrasp/geometry
+      - surfgrasp/models
+      - surfgrasp/training
+      - surfgrasp/pipeline/train_ndf.py
+      - surfgrasp/pipeline/train.py
+      - surfgrasp/pipeline/prepare.py
+      - surfgrasp/pipeline/sample.py
+    params:
+      - device
+      - ndf.model
+      - ndf.train
+      - data.sdf
+      - data.prepare.families
+    outs:
+      - artifacts/models/ndf
+      - artifacts/traces/train_ndf.rrd
+      # artifacts/checkpoints/ndf is scratch (resume), as for train@<surface>
+    metrics:
+      - metrics/train_ndf.json:
+          cache: false
+
   scan:
     cmd: python stages/scan.py
     deps:
@@ -91,9 +123,12 @@ stages:
       - surfgrasp/models
       - surfgrasp/pipeline/scan.py
       - surfgrasp/pipeline/transfer.py
+      - surfgrasp/ndf
+      - surfgrasp/pipeline/ndf_transfer.py
     params:
       - transfer
       - sim.pregrasp_offset_m
+      - ndf.transfer
     outs:
       - artifacts/transfer
       - artifacts/traces/transfer.rrd
@@ -116,6 +151,8 @@ stages:
       - surfgrasp/pipeline/transfer.py
       - surfgrasp/pipeline/train.py
       - surfgrasp/pipeline/precision.py
+      - surfgrasp/ndf
+      - surfgrasp/pipeline/ndf_transfer.py
     params:
       - transfer.seed
       - transfer.candidates
@@ -124,6 +161,7 @@ stages:
       - transfer.max_opening_m
       - transfer.precision
       - sim.pregrasp_offset_m
+      - ndf.transfer
     # Every output but metrics and plots is cached: DVC's run cache (which sweeps rely on)
     # skips stages with uncached ordinary outputs.
     outs:
@@ -187,6 +225,7 @@ stages:
       - metrics/train_handle.json
       - metrics/train_rim.json
       - metrics/train_cylinder.json
+      - metrics/train_ndf.json
       - surfgrasp/report
       - surfgrasp/pipeline/report.py
     params:

@@ -580,6 +580,56 @@ evaluate:
 report:
   experiment_note: 'experiment demo (CPU-sized: fewer objects, shapes and steps than
     the paper)'
+ndf:
+  model:
+    latent_channels: 32
+    encoder_hidden: 32
+    encoder_layers: 3
+    encoder_knn: 16
+    decoder_hidden: 64
+    decoder_layers: 4
+    units_per_m: 10.0
+    negative_slope: 0.2
+  train:
+    seed: 0
+    families:
+    - mug
+    extra_shapes: 12
+    val_shapes: 4
+    samples_per_shape: 10000
+    steps: 800
+    batch_shapes: 8
+    cloud_points: 256
+    query_points: 1024
+    lr: 0.001
+    occupancy_margin_m: 0.004
+    scale_jitter: 0.1
+    checkpoint_every: 200
+    log_every: 50
+    val_every: 200
+    val_rotations: 2
+    torch_threads: 0
+  transfer:
+    seed: 0
+    rows:
+    - mugs-handle
+    - mugs-rim
+    query_points: 200
+    query_half_extent_m:
+    - 0.02
+    - 0.045
+    - 0.03
+    query_center_m:
+    - 0.0
+    - 0.0
+    - -0.01
+    starts: 10
+    steps: 100
+    lr: 0.01
+    init_translation_std_m: 0.02
+    demo_points: 2000
+    cad_points: 2000
+    max_cloud_points: 2000
 tracking:
   mlflow: true
   tracking_uri: ''

@@ -9,6 +9,7 @@ defaults:
   - align: default
   - evaluate: default
   - report: default
+  - ndf: default
   - tracking: default
   - _self_
   - experiment: demo

@@ -5,7 +5,7 @@ from surfgrasp.pipeline.transfer import run_transfer
 
 
 def main() -> None:
-    with stage_session("transfer", ["transfer", "sim.pregrasp_offset_m"]) as s:
+    with stage_session("transfer", ["transfer", "sim.pregrasp_offset_m", "ndf.transfer"]) as s:
         s.finish(run_transfer(s.cfg, s.ws, s.trace))
 
 

@@ -23,6 +23,9 @@ def write_metrics(ws: Workspace) -> None:
     for s in ("handle", "rim", "cylinder"):
         io.write_json(ws.metrics_file(f"train_{s}"), {"objects": 12, "steps": 2000, "grasp_pos_err_median_cm": 0.1,
                                                       "grasp_rot_err_median_deg": 1.0, "final_sdf_loss": 0.003})
+    io.write_json(ws.metrics_file("train_ndf"), {"training_shapes": 24, "extra_shapes": 12, "steps": 800,
+                                                 "train_wall_s": 200.0, "val_iou": 0.61, "val_accuracy": 0.8,
+                                                 "val_shapes": 4})
 
 
 def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
@@ -40,5 +43,7 @@ def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert summary["ours_success_min"] == 1.0
     assert "except for cylinder grasps" in text  # the opening rule of the evaluation
+    assert "IoU 0.61" in text and "paper ndf (CAD points) | 0.29" in text  # the NDF baseline
+    assert "NDF: not run" in text  # this precision file has no ndf timings
     build_report(ws, out, SIM, "experiment test", ("handle", "cylinder"))
     assert "except for handle, cylinder grasps" in (out / "report.md").read_text()

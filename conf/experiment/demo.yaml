@@ -20,3 +20,19 @@ align:  # Table 1 on 2 cores: 3 categories x 2 repetitions, about 1 minute each
   max_samples_per_shape: 10000
   grid_resolution: 64
   loop: {total_steps: 800, batch_shapes: 6, samples_per_shape: 700}
+ndf:  # the NDF baseline on 2 cores: training about 3-4 minutes, about 1-2 s per transfer (docs/ndf.md)
+  train:
+    extra_shapes: 12           # procedural mugs generated and labelled in the stage, on top of the 12 train mugs
+    val_shapes: 4
+    samples_per_shape: 10000
+    steps: 800
+    batch_shapes: 8
+    cloud_points: 256
+    query_points: 1024
+    occupancy_margin_m: 0.004  # walls thickened by 4 mm: the 3-5 mm walls are too thin a target for 800 steps
+    checkpoint_every: 200
+    val_every: 200
+  transfer:
+    query_points: 200
+    steps: 100
+    starts: 10

@@ -37,3 +37,23 @@ align:  # Table 1: 64 shapes per category (fewer where a family has fewer), 5 re
   loop: {total_steps: 8000, batch_shapes: 16, samples_per_shape: 2000}
 report:
   experiment_note: "experiment paper (the paper's object counts and the release's network and steps)"
+ndf:  # NDF at its release's sizes, for a GPU
+  model: {latent_channels: 256, encoder_hidden: 128, encoder_layers: 4, decoder_hidden: 128, decoder_layers: 5}
+  train:
+    extra_shapes: 200
+    val_shapes: 16
+    samples_per_shape: 100000
+    steps: 50000
+    batch_shapes: 16
+    cloud_points: 1024
+    query_points: 2048
+    lr: 0.0001
+    occupancy_margin_m: 0.0
+    checkpoint_every: 2000
+    log_every: 100
+    val_every: 2000
+    val_rotations: 4
+  transfer:
+    query_points: 500
+    steps: 500
+    starts: 10

@@ -58,3 +58,8 @@ transfer:
   fit: {steps: 10, prune_after: 3, prune_keep: 2}
   nocs: {yaw_errors_deg: [0.0, 40.0]}
   precision: {yaws_deg: [0.0, 20.0], timing_counts: [4]}
+ndf:
+  model: {latent_channels: 8, encoder_hidden: 8, encoder_layers: 1, decoder_hidden: 16, decoder_layers: 2, encoder_knn: 8}
+  train: {extra_shapes: 1, val_shapes: 1, samples_per_shape: 2000, steps: 6, batch_shapes: 2, cloud_points: 64,
+          query_points: 128, checkpoint_every: 3, log_every: 2, val_every: 3, val_rotations: 1}
+  transfer: {query_points: 50, starts: 2, steps: 3, demo_points: 300, cad_points: 300, max_cloud_points: 300}

@@ -13,6 +13,7 @@ from typing import Optional
 from omegaconf import MISSING
 
 from surfgrasp.models.local_surface import ModelConfig
+from surfgrasp.ndf.config import NdfConfig
 from surfgrasp.objects.params import FamilyParams
 from surfgrasp.training.local_trainer import TrainConfig
 from surfgrasp.sim.config import ScanConfig, SimConfig
@@ -193,4 +194,5 @@ class Config:
     align: AlignConfig = MISSING
     evaluate: EvaluateConfig = MISSING
     report: ReportConfig = MISSING
+    ndf: NdfConfig = MISSING  # the NDF baseline (surfgrasp/ndf/config.py)
     tracking: TrackingConfig = MISSING

@@ -19,7 +19,15 @@ PLOTS = ("success_vs_nocs_yaw.png", "precision_vs_yaw.png", "time_vs_candidates.
 def _methods(evaluate: dict) -> list[str]:
     found = {m for per_method in evaluate.values() for m in per_method}
     nocs = sorted((m for m in found if m.startswith("nocs-")), key=lambda m: int(m.split("-")[1]))
-    return [m for m in ("ours", "naive") if m in found] + nocs
+    return [m for m in ("ours", "naive", "ndf", "ndf-cad") if m in found] + nocs
+
+
+def ndf_training_line(ws: Workspace) -> str:
+    """The NDF baseline's occupancy network in one sentence (metrics/train_ndf.json)."""
+    m = io.read_json(ws.metrics_file("train_ndf"))
+    return (f"NDF occupancy network (baseline, docs/ndf.md): {m['training_shapes']} training mugs "
+            f"({m['extra_shapes']} extra procedural), {m['steps']} steps in {m['train_wall_s']:.0f} s; occupancy "
+            f"IoU {m['val_iou']:.2f} (accuracy {m['val_accuracy']:.2f}) on {m['val_shapes']} held-out mugs.")
 
 
 def nocs_yaws(evaluate: dict) -> list[int]:
@@ -49,12 +57,14 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
             ["surface", "objects", "steps", "median grasp position error (cm)", "median orientation error (deg)", "final SDF L1"],
             [[s, m["objects"], m["steps"], m["grasp_pos_err_median_cm"], m["grasp_rot_err_median_deg"], f"{m['final_sdf_loss']:.4f}"]
              for s, m in train.items()]),
+        ndf_training_line(ws),
         "## Table 1: shape alignment (two-way Chamfer x 1e-3)",
         tables.table1(align),
         "## Table 2: spatial precision on mug handles",
         "Normalised error: position and orientation errors divided by the table's maxima, averaged.",
         tables.table2(precision),
         f"Time per object: " + ", ".join(f"{k} candidates {v:.2f} s" for k, v in sorted(precision["time_s"].items(), key=lambda kv: int(kv[0]))) + " (paper: 4.62 s for 8 on a GPU).",
+        tables.ndf_timing(precision),
         f"![precision]({PLOTS[1]})  ![time]({PLOTS[2]})",
         "## Table 3: grasp success % [95% Wilson interval] / post-grasp motion (cm)",
         "Success: after closing, lifting by {lift_height_m} m and holding {hold_s} s, the object rose by at least "

@@ -1,8 +1,10 @@
 """Stage `transfer`: grasps on the scanned test objects, per Table 3 row and method.
 
 Methods: ``ours`` (batched candidate fitting), ``naive`` (the demo grasp reused in a
-yaw-0 frame at the cloud's centroid) and ``nocs_<e>deg`` (unit-cube normalisation given
-the canonical yaw with error e). Output artifacts/transfer/grasps.json (README: format).
+yaw-0 frame at the cloud's centroid), ``nocs_<e>deg`` (unit-cube normalisation given
+the canonical yaw with error e) and, on ``ndf.transfer.rows``, ``ndf`` / ``ndf-cad``
+(Neural Descriptor Fields on the scan / on mesh points; pipeline/ndf_transfer.py).
+Output artifacts/transfer/grasps.json (README: format).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from tqdm import tqdm
 from surfgrasp import io
 from surfgrasp.config.schema import Config
 from surfgrasp.paths import Workspace
+from surfgrasp.pipeline.ndf_transfer import NdfRunner
 from surfgrasp.pipeline.prepare import read_index
 from surfgrasp.pipeline.scan import ScanRecord, load_scan, object_seed
 from surfgrasp.transfer.baselines import transfer_naive, transfer_nocs
@@ -74,7 +77,7 @@ def trace_object(trace, entity: str, rec: ScanRecord, results: list[GraspResult]
     trace.pose(entity, offset, static=True)
     trace.points(f"{entity}/cloud", rec.scan.points, radius=0.001, static=True)
     for r in results:
-        if r.method in ("ours", "naive"):
+        if r.method in ("ours", "naive", "ndf"):
             trace.frame(f"{entity}/grasps/{r.method}", r.T_world_grasp, static=True, label=r.method)
 
 
@@ -99,6 +102,7 @@ def run_transfer(cfg: Config, ws: Workspace, trace, progress: bool = True) -> di
     index = read_index(ws)
     models = load_models(ws, {r.surface for r in tc.rows.values()}, tc.candidates.size_quantile)
     surf_pts = {s: model_surface_points(m, tc.fit.sphere_radius, tc.trace_surface_points) for s, m in models.items()}
+    ndf = NdfRunner.load(ws, cfg.ndf.transfer)
     records, skipped = [], []
     for row, spec in tc.rows.items():
         if spec.surface not in models:
@@ -111,6 +115,9 @@ def run_transfer(cfg: Config, ws: Workspace, trace, progress: bool = True) -> di
             tracer = partial(FitTracer, trace, entity, sm, surface_A_units=surf_pts[spec.surface])
             seed = object_seed(tc.seed, f"{row}/{name}")
             results = transfer_all_methods(sm, rec, row_config(tc, spec), seed, cfg.sim.pregrasp_offset_m, tracer)
+            if ndf.runs_row(row):
+                results += ndf.transfer(ws, sm, name, rec.scan.points.astype(np.float64), rec.scan.T_W_O, seed,
+                                        cfg.sim.pregrasp_offset_m)
             trace_object(trace, entity, rec, results, i)
             records += [grasp_record(row, name, rec, seed, r) for r in results]
     ws.transfer_dir.mkdir(parents=True, exist_ok=True)

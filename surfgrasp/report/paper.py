@@ -8,7 +8,10 @@ TABLE2_YAWS = (0, 10, 20, 30, 40)
 TABLE2 = {
     "ours": (0.16, 0.15, 0.16, 0.16, 0.47),
     "naive": (0.18, None, None, None, 1.00),  # the summary gives 0.18 at 0 deg rising to 1.00
+    "ndf": (0.29, 0.42, 0.30, 0.53, 0.43),  # NDF on points sampled from the CAD model
 }
+TABLE2_SUCCESS_NDF = (100, 88, 100, 88, 94)  # lift success % per yaw
+TABLE2_TIME_S = {"ours": 4.62, "ndf": 62.2}  # 8 candidates / 8 poses, on the paper's GPU
 TABLE2_SUCCESS_OURS = "100% up to 30 deg, 81% at 40 deg"
 
 # Table 3: (success %, post-grasp motion cm) of ours per row; the number of test objects.

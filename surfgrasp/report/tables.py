@@ -41,7 +41,7 @@ def table2(precision: Mapping[str, Any]) -> str:
     yaws = [str(y) for y in paper.TABLE2_YAWS]
     header = ["method"] + [f"{y}°" for y in yaws]
     rows = []
-    for method in ("ours", "naive"):
+    for method in [m for m in ("ours", "naive", "ndf", "ndf-cad") if m in precision]:
         per_yaw = precision.get(method, {})
         rows.append([f"{method} (normalised)"] + [
             f"{per_yaw[y]['normalized_err_mean']:.2f} ± {per_yaw[y]['normalized_err_std']:.2f}" if y in per_yaw else "-"
@@ -50,8 +50,22 @@ def table2(precision: Mapping[str, Any]) -> str:
             f"{per_yaw[y]['pos_err_median_cm']:.2f} / {per_yaw[y]['rot_err_median_deg']:.1f}" if y in per_yaw else "-"
             for y in yaws])
     for method, values in paper.TABLE2.items():
-        rows.append([f"paper {method}"] + list(values))
+        rows.append([f"paper {method}" + (" (CAD points)" if method == "ndf" else "")] + list(values))
+    rows.append(["paper ndf success %"] + list(paper.TABLE2_SUCCESS_NDF))
     return markdown_table(header, rows)
+
+
+def ndf_timing(precision: Mapping[str, Any]) -> str:
+    """One sentence: NDF's time per transfer (scan, CAD) beside the paper's."""
+    t = precision.get("ndf_time_s")
+    if not t:
+        return "NDF: not run (no trained model in artifacts/models/ndf)."
+    parts = [f"{m} {v['per_transfer_mean']:.2f} s" for m, v in t.items()]
+    any_v = next(iter(t.values()))
+    return (f"NDF time per transfer ({any_v['starts']} starts x {any_v['steps']} steps in one batch): "
+            + ", ".join(parts) + f" (paper: {paper.TABLE2_TIME_S['ndf']} s for 8 poses, ours "
+            f"{paper.TABLE2_TIME_S['ours']} s). `ndf` runs on the wrist-camera scan, `ndf-cad` on points "
+            "sampled from the mesh at the true pose, as the paper ran NDF.")
 
 
 def table3(evaluate: Mapping[str, Any], methods: list[str]) -> str:

@@ -1,0 +1,139 @@
+"""The NDF occupancy network and its descriptor field (docs/ndf.md).
+
+Encoder: ``VNPointNet`` on the cloud centred on its mean and scaled to model units, a
+latent z of C vectors (rotates with the cloud), normalised to unit RMS length. Decoder: an MLP on rotation-invariant
+features of a query point q (in the same centred, scaled frame) with z, as in VN-OccNet:
+the C inner products <z_c, q>, |q|^2 and the C x 3 products z Z'^T with Z' = VNLinear(z)
+(3 vectors); every one is unchanged when q and z rotate together. The occupancy logit is
+the last layer; the descriptor of q is the concatenation of the hidden layers' activations.
+
+Encode once, query many: :meth:`NdfNet.encode` then :meth:`NdfNet.decode` (or
+:func:`encode_cloud` / :func:`cloud_descriptors` in metres).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from safetensors.torch import load_file
+from torch import Tensor, nn
+
+from surfgrasp.models.io import atomic_save_json, atomic_save_tensors
+from surfgrasp.ndf.config import NdfModelConfig
+from surfgrasp.ndf.vn import VNLinear, VNPointNet
+
+MODEL_NAME = "ndf"  # artifacts/models/ndf, artifacts/checkpoints/ndf
+MODEL_FILE, CONFIG_FILE = "model.safetensors", "config.json"
+INVARIANT_DIRECTIONS = 3  # vectors of Z' in the z Z'^T invariant
+
+
+class NdfNet(nn.Module):
+    def __init__(self, cfg: NdfModelConfig):
+        super().__init__()
+        self.cfg = cfg
+        C, H = cfg.latent_channels, cfg.decoder_hidden
+        self.encoder = VNPointNet(cfg.encoder_hidden, cfg.encoder_layers, C, cfg.negative_slope, cfg.encoder_knn)
+        self.z_dirs = VNLinear(C, INVARIANT_DIRECTIONS)
+        dims = [C + 1 + C * INVARIANT_DIRECTIONS] + [H] * cfg.decoder_layers
+        self.hidden = nn.ModuleList(nn.Linear(a, b) for a, b in zip(dims[:-1], dims[1:]))
+        self.head = nn.Linear(H, 1)
+
+    @property
+    def descriptor_dim(self) -> int:
+        return self.cfg.decoder_hidden * self.cfg.decoder_layers
+
+    def encode(self, points: Tensor) -> Tensor:
+        """Centred clouds (B, N, 3) in model units -> latents (B, C, 3), scaled to unit RMS
+        vector length. Mean pooling of a centred cloud's features cancels most of them
+        (a mug is nearly symmetric about its axis): untrained latents are ~1e-3 of the
+        cloud's size, which would leave the decoder's inner products without gradient.
+        The common scale factor is invariant, so equivariance is kept."""
+        z = self.encoder(points)
+        return z / (z.square().sum(-1).mean(-1)[:, None, None] + 1e-12).sqrt()
+
+    def invariants(self, z: Tensor, q: Tensor) -> Tensor:
+        """Rotation-invariant decoder input (B, Q, C + 1 + 3C) of queries q (B, Q, 3)."""
+        dots = torch.einsum("bcd,bqd->bqc", z, q)
+        norm = (q * q).sum(-1, keepdim=True)
+        zz = torch.einsum("bcd,bkd->bck", z, self.z_dirs(z)).flatten(1)
+        return torch.cat([dots, norm, zz[:, None, :].expand(-1, q.shape[1], -1)], dim=-1)
+
+    def decode(self, z: Tensor, q: Tensor) -> tuple[Tensor, Tensor]:
+        """(occupancy logits (B, Q), descriptors (B, Q, L * H)) of queries q (B, Q, 3)."""
+        h = self.invariants(z, q)
+        acts = []
+        for layer in self.hidden:
+            h = torch.relu(layer(h))
+            acts.append(h)
+        return self.head(h)[..., 0], torch.cat(acts, dim=-1)
+
+    def forward(self, points: Tensor, q: Tensor) -> Tensor:
+        return self.decode(self.encode(points), q)[0]
+
+
+@dataclass
+class Latent:
+    """An encoded cloud: latent (1, C, 3), its centre [m] and the metres-to-units factor."""
+
+    z: Tensor
+    centre_m: np.ndarray
+    units_per_m: float
+
+    def to_units(self, points_m: np.ndarray) -> Tensor:
+        return torch.as_tensor((points_m - self.centre_m) * self.units_per_m, dtype=torch.float32)
+
+
+def encode_cloud(net: NdfNet, cloud_m: np.ndarray) -> Latent:
+    """Encode a cloud (N, 3) in metres once; queries then go through :func:`cloud_descriptors`."""
+    centre = np.asarray(cloud_m, np.float64).mean(0)
+    pts = torch.as_tensor((cloud_m - centre) * net.cfg.units_per_m, dtype=torch.float32)
+    with torch.no_grad():
+        z = net.encode(pts[None])
+    return Latent(z, centre, net.cfg.units_per_m)
+
+
+def cloud_descriptors(net: NdfNet, latent: Latent, queries_units: Tensor) -> Tensor:
+    """Descriptors (S, Q, D) of query batches (S, Q, 3) given in the latent's units frame."""
+    z = latent.z.expand(queries_units.shape[0], -1, -1)
+    return net.decode(z, queries_units)[1]
+
+
+def save_ndf(directory: Path, net: NdfNet, info: dict) -> None:
+    """``model.safetensors``, ``config.json`` (the model config) and ``train.json`` (``info``)."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    atomic_save_tensors(net.state_dict(), directory / MODEL_FILE)
+    atomic_save_json(dataclasses.asdict(net.cfg), directory / CONFIG_FILE)
+    atomic_save_json(info, directory / "train.json")
+
+
+class NdfMissingError(FileNotFoundError):
+    """No trained NDF model in the directory."""
+
+
+def load_ndf(directory: Path, device: str = "cpu") -> NdfNet:
+    directory = Path(directory)
+    for name in (MODEL_FILE, CONFIG_FILE):
+        if not (directory / name).is_file():
+            raise NdfMissingError(f"{directory}: no trained NDF model ({name} missing); "
+                                  "train it with `python stages/train_ndf.py`")
+    net = NdfNet(NdfModelConfig(**json.loads((directory / CONFIG_FILE).read_text())))
+    net.load_state_dict(load_file(str(directory / MODEL_FILE)))
+    return net.to(device).eval()
+
+
+def random_rotations(n: int, generator: torch.Generator) -> Tensor:
+    """n rotations (n, 3, 3) uniform on SO(3) (normalised Gaussian quaternions)."""
+    q = torch.randn(n, 4, generator=generator)
+    q = q / q.norm(dim=1, keepdim=True)
+    w, x, y, z = q.unbind(1)
+    return torch.stack([
+        1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+        2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+        2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y),
+    ], dim=1).reshape(n, 3, 3)

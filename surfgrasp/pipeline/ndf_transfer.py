@@ -1,0 +1,89 @@
+"""The NDF baseline inside stages `transfer` and `precision` (docs/ndf.md).
+
+Two methods per object: ``ndf`` on the wrist-camera scan, ``ndf-cad`` on points sampled
+from the object's mesh posed at its true scan pose (the paper ran NDF on CAD-sampled
+points: NDF did poorly on partial scans). Both use the demonstration of the row's surface
+model (the same anchor, demonstrated grasp and opening as ours), encoded once per surface
+from the anchor's mesh surface points.
+"""
+
+from __future__ import annotations
+
+import logging
+import zlib
+
+import numpy as np
+import torch
+
+from surfgrasp.ndf.config import NdfTransferConfig
+from surfgrasp.ndf.model import MODEL_NAME, NdfMissingError, NdfNet, load_ndf
+from surfgrasp.paths import Workspace
+from surfgrasp.transfer.ndf import NdfDemo, encode_demo, transfer_ndf
+from surfgrasp.transfer.result import GraspResult
+from surfgrasp.transfer.surface_model import SurfaceModel
+
+log = logging.getLogger(__name__)
+
+METHODS = ("ndf", "ndf-cad")
+
+
+def cad_cloud(ws: Workspace, name: str, T_W_O: np.ndarray, n: int, seed: int) -> np.ndarray:
+    """(n, 3) points sampled from data/meshes/<name>/mesh.obj, posed by T_W_O."""
+    import trimesh
+
+    mesh = trimesh.load(ws.object_dir(name) / "mesh.obj", force="mesh", process=False)
+    pts = np.asarray(trimesh.sample.sample_surface(mesh, n, seed=seed)[0], np.float64)
+    return pts @ T_W_O[:3, :3].T + T_W_O[:3, 3]
+
+
+class NdfRunner:
+    """The trained NDF, its demonstrations per surface, and both methods on one object."""
+
+    def __init__(self, net: NdfNet | None, cfg: NdfTransferConfig):
+        self.net, self.cfg = net, cfg
+        self.demos: dict[str, NdfDemo] = {}
+        self.times: dict[str, list[float]] = {m: [] for m in METHODS}
+
+    @classmethod
+    def load(cls, ws: Workspace, cfg: NdfTransferConfig) -> "NdfRunner":
+        """The runner of artifacts/models/ndf; without a trained model NDF is skipped (a warning)."""
+        try:
+            net = load_ndf(ws.model_dir(MODEL_NAME))
+        except NdfMissingError as err:
+            log.warning("NDF skipped: %s", err)
+            net = None
+        return cls(net, cfg)
+
+    @property
+    def available(self) -> bool:
+        return self.net is not None
+
+    def runs_row(self, row: str) -> bool:
+        return self.available and row in self.cfg.rows
+
+    def time_stats(self) -> dict:
+        """Mean and max wall time per transfer [s] of each method so far, with the count."""
+        return {m: {"per_transfer_mean": float(np.mean(v)), "per_transfer_max": float(np.max(v)), "transfers": len(v),
+                    "starts": self.cfg.starts, "steps": self.cfg.steps} for m, v in self.times.items() if v}
+
+    def demo(self, sm: SurfaceModel) -> NdfDemo:
+        if sm.surface not in self.demos:
+            if sm.anchor_points is None:
+                raise ValueError(f"NDF needs the anchor's ({sm.anchor}) mesh to encode the demonstration")
+            seed = int(np.random.SeedSequence([self.cfg.seed, zlib.crc32(sm.surface.encode())]).generate_state(1)[0])
+            self.demos[sm.surface] = encode_demo(self.net, sm.anchor_points, sm.T_O_D @ sm.T_A_G, sm.opening_m,
+                                                 sm.surface, self.cfg, seed)
+        return self.demos[sm.surface]
+
+    def transfer(self, ws: Workspace, sm: SurfaceModel, name: str, scan_W: np.ndarray, T_W_O: np.ndarray,
+                 seed: int, offset_m: float) -> list[GraspResult]:
+        """``ndf`` on the scan and ``ndf-cad`` on the posed mesh's points, each from its own seed."""
+        demo = self.demo(sm)
+        cad = cad_cloud(ws, name, T_W_O, self.cfg.cad_points, seed % (2 ** 31))
+        out = []
+        for method, cloud in zip(METHODS, (scan_W, cad)):
+            gen = torch.Generator().manual_seed(int(np.random.SeedSequence([seed, zlib.crc32(method.encode())])
+                                                    .generate_state(1)[0]))
+            out.append(transfer_ndf(self.net, demo, cloud, self.cfg, gen, offset_m, method))
+            self.times[method].append(out[-1].time_s)
+        return out

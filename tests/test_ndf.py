@@ -1,0 +1,198 @@
+"""NDF baseline: equivariance of the VN layers and the encoder, invariance of the descriptors,
+a small trained model's occupancy on held-out shapes, the pose optimisation's known answer,
+and the train_ndf stage on a tiny workspace."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from surfgrasp import io
+from surfgrasp.geometry.grasp import grasp_errors
+from surfgrasp.geometry.transforms import make_T, rot_z
+from surfgrasp.ndf.config import NdfModelConfig, NdfTransferConfig
+from surfgrasp.ndf.data import OccupancyShape, ShapeBank
+from surfgrasp.ndf.model import NdfNet, cloud_descriptors, encode_cloud, load_ndf, random_rotations
+from surfgrasp.ndf.vn import VNLeakyReLU, VNLinear, VNPointNet
+from surfgrasp.transfer.ndf import encode_demo, transfer_ndf
+
+TINY = NdfModelConfig(latent_channels=16, encoder_hidden=16, encoder_layers=2, decoder_hidden=32,
+                      decoder_layers=3, encoder_knn=8)
+
+
+def rotation(seed: int) -> torch.Tensor:
+    return random_rotations(1, torch.Generator().manual_seed(seed))[0]
+
+
+def asymmetric_cloud(n: int, seed: int) -> torch.Tensor:
+    """A lumpy, asymmetric cloud (a mug-like body plus a side blob), centred."""
+    g = torch.Generator().manual_seed(seed)
+    body = torch.randn(n, 3, generator=g) * torch.tensor([0.4, 0.3, 0.5])
+    blob = torch.randn(n // 4, 3, generator=g) * 0.1 + torch.tensor([0.6, 0.0, 0.2])
+    p = torch.cat([body, blob])
+    return p - p.mean(0)
+
+
+def test_vn_layers_commute_with_rotations():
+    torch.manual_seed(0)
+    x = torch.randn(5, 7, 3)
+    R = rotation(1)
+    for layer in (VNLinear(7, 4), VNLeakyReLU(7, 0.2), VNLeakyReLU(7, 0.0)):
+        torch.testing.assert_close(layer(x @ R.T), layer(x) @ R.T, atol=1e-5, rtol=1e-5)
+
+
+def test_vn_relu_is_not_linear():
+    """The learned-direction ReLU changes some vectors (else equivariance would be trivial)."""
+    torch.manual_seed(0)
+    act = VNLeakyReLU(8, 0.0)
+    x, y = torch.randn(100, 8, 3), torch.randn(100, 8, 3)
+    assert (act(x) - x).abs().max() > 1e-2 and (act(x + y) - act(x) - act(y)).abs().max() > 1e-2
+
+
+def test_encoder_latent_rotates_with_the_cloud():
+    torch.manual_seed(0)
+    enc = VNPointNet(hidden=16, layers=2, latent=8, negative_slope=0.2, knn=8)
+    p = asymmetric_cloud(200, 0)[None]
+    R = rotation(2)
+    z, zr = enc(p), enc(p @ R.T)
+    assert z.abs().max() > 1e-4  # a non-trivial latent
+    torch.testing.assert_close(zr, z @ R.T, atol=1e-5, rtol=1e-4)
+
+
+def test_descriptors_are_invariant_to_rotating_cloud_and_queries_together():
+    torch.manual_seed(0)
+    net = NdfNet(TINY)
+    p = asymmetric_cloud(200, 1)[None]
+    q = torch.randn(1, 50, 3)
+    R = rotation(3)
+    logits, d = net.decode(net.encode(p), q)
+    logits_r, d_r = net.decode(net.encode(p @ R.T), q @ R.T)
+    assert d.shape == (1, 50, TINY.decoder_hidden * TINY.decoder_layers)
+    torch.testing.assert_close(d_r, d, atol=1e-5, rtol=1e-4)
+    torch.testing.assert_close(logits_r, logits, atol=1e-5, rtol=1e-4)
+    # ... but rotating the queries alone changes them: the descriptor sees the pose.
+    assert (net.decode(net.encode(p), q @ R.T)[1] - d).abs().max() > 1e-3
+
+
+def test_translation_is_removed_by_centring():
+    torch.manual_seed(0)
+    net = NdfNet(TINY)
+    cloud = asymmetric_cloud(200, 2).double().numpy() * 0.05
+    q = np.random.default_rng(0).normal(size=(40, 3)) * 0.05
+    shift = np.array([0.3, -1.2, 0.7])
+    a, b = encode_cloud(net, cloud), encode_cloud(net, cloud + shift)
+    da = cloud_descriptors(net, a, a.to_units(q)[None])
+    db = cloud_descriptors(net, b, b.to_units(q + shift)[None])
+    torch.testing.assert_close(db, da, atol=1e-5, rtol=1e-4)
+
+
+def box_shape(rng: np.random.Generator, name: str) -> OccupancyShape:
+    """A random box: surface points on its faces, queries half inside (exact labels)."""
+    half = rng.uniform(0.02, 0.05, size=3)
+    face = rng.integers(0, 3, size=3000)
+    surf = rng.uniform(-1, 1, size=(3000, 3)) * half
+    surf[np.arange(3000), face] = np.sign(rng.uniform(-1, 1, 3000)) * half[face]
+    q = rng.uniform(-1.6, 1.6, size=(6000, 3)) * half
+    inside = np.all(np.abs(q) < half, axis=1)
+    return OccupancyShape(name, surf.astype(np.float32), q.astype(np.float32),
+                          np.where(inside, -1.0, 1.0).astype(np.float32))
+
+
+@pytest.mark.slow
+def test_small_model_predicts_occupancy_of_held_out_boxes():
+    """Trained for a few seconds on 8 random boxes (rotated each step), the model labels
+    the queries of 4 unseen boxes; about 24% of the queries are inside, so "all empty"
+    would score 0.76 accuracy and IoU 0: the threshold asks for accuracy >= 0.85 and IoU >= 0.5."""
+    from surfgrasp.ndf.config import NdfTrainConfig
+    from surfgrasp.pipeline.train_ndf import occupancy_scores
+
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    train = ShapeBank([box_shape(rng, f"train{i}") for i in range(8)])
+    val = ShapeBank([box_shape(rng, f"val{i}") for i in range(4)])
+    cfg = replace(TINY, units_per_m=10.0)
+    net = NdfNet(cfg)
+    opt = torch.optim.Adam(net.parameters(), lr=3e-3)
+    gen = torch.Generator().manual_seed(0)
+    p = train.occupied_fraction()
+    loss_fn = torch.nn.BCEWithLogitsLoss(pos_weight=torch.tensor((1 - p) / p))
+    for _ in range(250):
+        cloud, q, y = train.batch(torch.randint(8, (4,), generator=gen).tolist(), 128, 256, cfg.units_per_m, gen)
+        loss = loss_fn(net(cloud, q), y)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    scores = occupancy_scores(net, val, NdfTrainConfig(seed=0, cloud_points=128, val_rotations=2), cfg.units_per_m)
+    assert scores["val_accuracy"] >= 0.85 and scores["val_iou"] >= 0.5, scores
+
+
+@pytest.mark.slow
+def test_transfer_recovers_the_demo_grasp_on_a_turned_and_moved_copy():
+    """Known answer: the test cloud is the demo cloud turned by 50 deg about z and moved;
+    the descriptors match exactly at the demo's query points carried along, so the best of
+    10 starts must land there: grasp within 1 cm and 10 deg of the carried demo grasp."""
+    from surfgrasp.objects import generate_object
+    import trimesh
+
+    torch.manual_seed(0)
+    net = NdfNet(replace(TINY, units_per_m=10.0)).eval()
+    mug = generate_object("mug", 7)
+    cloud_O = np.asarray(trimesh.sample.sample_surface(mug.mesh, 800, seed=0)[0])
+    T_O_G = mug.grasps["handle"].T_obj_grasp
+    cfg = NdfTransferConfig(seed=0, query_points=200, starts=10, steps=150, demo_points=800, max_cloud_points=800)
+    demo = encode_demo(net, cloud_O, T_O_G, 0.04, "handle", cfg, seed=0)
+    T_W_O = make_T(rot_z(np.radians(50.0)), [0.4, -0.2, 0.01])
+    cloud_W = cloud_O @ T_W_O[:3, :3].T + T_W_O[:3, 3]
+    res = transfer_ndf(net, demo, cloud_W, cfg, torch.Generator().manual_seed(0), 0.05)
+    pos, rot = grasp_errors(res.T_world_grasp, T_W_O @ T_O_G)
+    assert res.method == "ndf" and res.surface == "handle" and len(res.extra["start_losses"]) == 10
+    assert res.fit_error == min(res.extra["start_losses"])
+    assert pos < 0.01 and np.degrees(rot) < 10.0, (pos, np.degrees(rot), res.extra["start_losses"])
+    R = res.T_world_grasp[:3, :3]
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-6)
+
+
+def write_tiny_workspace(root: Path) -> None:
+    """data/meshes/index.json and data/sdf/<obj>.npz of 2 train mugs (small samples)."""
+    from surfgrasp.objects import generate_object
+    from surfgrasp.sdf.sampler import SampleSpec, sample_sdf
+
+    (root / "dvc.yaml").write_text("stages: {}\n")
+    (root / "pyproject.toml").write_text("")
+    spec = SampleSpec(3000, 0.9, 0.0025, 1.0, 0.05, 800, 3)
+    entries = []
+    for i in range(2):
+        name = f"mug_train_{i:03d}"
+        obj = generate_object("mug", 100 + i)
+        io.save_npz(root / "data" / "sdf" / f"{name}.npz", sample_sdf(obj.mesh, spec, np.random.default_rng(i)).arrays())
+        entries.append({"name": name, "family": "mug", "split": "train", "seed": 100 + i, "source": "procedural",
+                        "grasps": sorted(obj.grasps)})
+    io.write_json(root / "data" / "meshes" / "index.json", {"objects": entries})
+
+
+@pytest.mark.slow
+def test_train_ndf_stage_writes_model_metrics_and_resumes(tmp_path):
+    from surfgrasp.config.compose import compose_config, validate
+    from surfgrasp.paths import Workspace
+    from surfgrasp.pipeline.train_ndf import train_ndf
+    from surfgrasp.tracking.mlflow_run import NullRun
+    from surfgrasp.tracking.trace import Trace, read_entities
+
+    write_tiny_workspace(tmp_path)
+    cfg = validate(compose_config(["experiment=smoke"], Path(__file__).resolve().parents[1] / "conf"), "smoke")
+    ws = Workspace(tmp_path)
+    with Trace(tmp_path / "t.rrd", "test", True) as trace:
+        m = train_ndf(cfg, ws, NullRun(), trace, progress=False)
+    assert m["training_shapes"] == 2 + cfg.ndf.train.extra_shapes and m["steps"] == cfg.ndf.train.steps
+    assert 0.0 <= m["val_iou"] <= 1.0 and m["resumed_at"] == 0 and m["val_history"]
+    net = load_ndf(ws.model_dir("ndf"))
+    assert net.cfg == cfg.ndf.model
+    assert any(e.endswith("/predicted_occupied") for e in read_entities(tmp_path / "t.rrd"))
+    with Trace(tmp_path / "t2.rrd", "test", False) as trace:
+        again = train_ndf(cfg, ws, NullRun(), trace, progress=False)
+    assert again["resumed_at"] == cfg.ndf.train.steps  # the finished checkpoint is picked up
+    assert again["val_iou"] == pytest.approx(m["val_iou"])
