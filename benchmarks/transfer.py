@@ -2,6 +2,9 @@
 
 Uses the demo model size (untrained: the cost does not depend on the weights) and the
 synthetic handle cloud. Prints a summary, then on the last line one JSON object.
+``--ndf-starts K`` (default 8; 0: skip) also times NDF's pose optimisation (docs/ndf.md) with
+K starts in one batch on the same cloud, at the configured NDF sizes, beside ours with K
+candidates (the paper's timing claim: ours 4.62 s for 8 candidates, NDF 62.2 s for 8 poses).
 Target: 12 candidates < 2 s on 2 CPU cores, and t(48) <= 2 t(12); pruning
 (``--prune-after N --keep k``: all candidates for N steps, then the best k) gets there.
 """
@@ -19,6 +22,28 @@ from surfgrasp.training.fitting import FitConfig, PerturbConfig, fit_candidates,
 from surfgrasp.training.synthetic import surface_points
 
 
+def bench_ndf(cloud: np.ndarray, starts: int, params: str, repeats: int) -> float:
+    """Best-of-``repeats`` wall time [s] of one NDF transfer with ``starts`` starts, at the
+    sizes of ``params`` (a composed params.yaml); untrained weights, as for ours."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from surfgrasp.config.compose import load_params
+    from surfgrasp.ndf.model import NdfNet
+    from surfgrasp.transfer.ndf import encode_demo, transfer_ndf
+
+    ndf = load_params(Path(params)).ndf
+    cfg = replace(ndf.transfer, starts=starts)
+    torch.manual_seed(0)
+    net = NdfNet(ndf.model).eval()
+    cloud_m = np.asarray(cloud, np.float64) * 0.07  # model units of ours -> metres (a 7 cm mug radius)
+    T_O_G = np.eye(4)
+    T_O_G[:3, 3] = cloud_m.mean(0)
+    demo = encode_demo(net, cloud_m, T_O_G, 0.04, "handle", cfg, seed=0)
+    return min(transfer_ndf(net, demo, cloud_m, cfg, torch.Generator().manual_seed(0), 0.05).time_s
+               for _ in range(repeats))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--device", default="cpu")
@@ -31,6 +56,8 @@ def main() -> None:
                     help="successive halving: steps with all candidates (0: no pruning)")
     ap.add_argument("--keep", type=int, default=FitConfig.prune_keep, help="candidates kept after pruning")
     ap.add_argument("--repeats", type=int, default=2, help="best of N")
+    ap.add_argument("--ndf-starts", type=int, default=8, help="NDF starts timed beside ours (0: skip NDF)")
+    ap.add_argument("--params", default="params.yaml", help="composed config giving the NDF sizes")
     args = ap.parse_args()
     if args.threads > 0:
         torch.set_num_threads(args.threads)
@@ -52,6 +79,15 @@ def main() -> None:
            "threads": torch.get_num_threads(), "times_s": {str(k): v for k, v in times.items()}}
     if 12 in times:
         out["ratio_to_12"] = {str(k): v / times[12] for k, v in times.items()}
+    if args.ndf_starts > 0:
+        k = args.ndf_starts
+        if k not in times:
+            T, s0 = perturb_candidates(torch.eye(4)[None].expand(k, 4, 4), pert, torch.Generator().manual_seed(k))
+            times[k] = min(fit_candidates(model, cloud, T, cfg, torch.Generator().manual_seed(0), s0,
+                                          args.device).wall_time_s for _ in range(args.repeats))
+        t_ndf = bench_ndf(cloud, k, args.params, args.repeats)
+        print(f"NDF {k} starts: {t_ndf:6.2f} s; ours {k} candidates: {times[k]:6.2f} s; NDF / ours {t_ndf / times[k]:.1f}")
+        out["ndf"] = {"starts": k, "ndf_s": t_ndf, "ours_s": times[k], "ndf_over_ours": t_ndf / times[k]}
     print(json.dumps(out))
 
 

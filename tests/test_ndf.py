@@ -196,3 +196,40 @@ def test_train_ndf_stage_writes_model_metrics_and_resumes(tmp_path):
         again = train_ndf(cfg, ws, NullRun(), trace, progress=False)
     assert again["resumed_at"] == cfg.ndf.train.steps  # the finished checkpoint is picked up
     assert again["val_iou"] == pytest.approx(m["val_iou"])
+
+
+def test_runner_gives_ndf_on_the_scan_and_ndf_cad_on_the_posed_mesh(tmp_path):
+    """Both methods per object, labelled, timed, with the row's demonstration; the CAD cloud
+    lies on the mesh at the given pose."""
+    import trimesh
+
+    from surfgrasp.objects import generate_object
+    from surfgrasp.paths import Workspace
+    from surfgrasp.pipeline.ndf_transfer import NdfRunner, cad_cloud
+    from surfgrasp.pipeline.precision import methods_of
+    from surfgrasp.transfer.surface_model import SurfaceModel
+
+    mug = generate_object("mug", 3)
+    ws = Workspace(tmp_path)
+    ws.object_dir("mug_test_000").mkdir(parents=True)
+    mug.mesh.export(ws.object_dir("mug_test_000") / "mesh.obj")
+    T_W_O = make_T(rot_z(0.4), [0.1, 0.2, 0.0])
+    pts = cad_cloud(ws, "mug_test_000", T_W_O, 300, seed=0)
+    back = (pts - T_W_O[:3, 3]) @ T_W_O[:3, :3]
+    assert np.abs(trimesh.proximity.signed_distance(mug.mesh, back[:50])).max() < 1e-4
+    anchor = np.asarray(trimesh.sample.sample_surface(mug.mesh, 500, seed=1)[0])
+    T_O_G = mug.grasps["handle"].T_obj_grasp
+    sm = SurfaceModel("handle", None, "mug_train_000", T_O_G, np.eye(4), 0.035, 0.07, None, anchor)
+    cfg = NdfTransferConfig(seed=0, query_points=30, starts=2, steps=2, demo_points=300, cad_points=300,
+                            max_cloud_points=300)
+    runner = NdfRunner(NdfNet(TINY).eval(), cfg)
+    assert runner.runs_row("mugs-handle") and not runner.runs_row("bowls-rim")
+    scan = pts[pts[:, 0] > np.median(pts[:, 0])]  # a partial view
+    out = runner.transfer(ws, sm, "mug_test_000", scan, T_W_O, seed=5, offset_m=0.05)
+    assert [r.method for r in out] == ["ndf", "ndf-cad"] and all(r.opening_m == 0.035 for r in out)
+    stats = runner.time_stats()
+    assert stats["ndf"]["transfers"] == 1 and stats["ndf-cad"]["per_transfer_mean"] > 0
+    assert runner.demo(sm) is runner.demo(sm)  # encoded once per surface
+    assert not NdfRunner(None, cfg).runs_row("mugs-handle")
+    errs = [{"ours": {}, "naive": {}, "ndf": {}, "ndf-cad": {}}, {"ours": {}, "naive": {}, "ndf": {}}]
+    assert methods_of(errs) == ["ours", "naive", "ndf"]
