@@ -608,7 +608,7 @@ ndf:
     log_every: 50
     val_every: 200
     val_rotations: 2
-    torch_threads: 0
+    torch_threads: 1
   transfer:
     seed: 0
     rows:

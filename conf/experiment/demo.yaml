@@ -32,6 +32,7 @@ ndf:  # the NDF baseline on 2 cores: training about 3-4 minutes, about 1-2 s per
     occupancy_margin_m: 0.004  # walls thickened by 4 mm: the 3-5 mm walls are too thin a target for 800 steps
     checkpoint_every: 200
     val_every: 200
+    torch_threads: 1  # the layers are small: a second thread costs more in synchronisation than it gains
   transfer:
     query_points: 200
     steps: 100

@@ -123,7 +123,7 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
     p_occ = min(max(train.occupied_fraction(), 1e-3), 1 - 1e-3)
     loss_fn = torch.nn.BCEWithLogitsLoss(pos_weight=torch.tensor((1 - p_occ) / p_occ, device=cfg.device))
     loss = acc = float("nan")
-    t_train = time.perf_counter()
+    t_train, cpu_train = time.perf_counter(), time.process_time()
     for step in tqdm(range(start, t.steps), desc="train_ndf", disable=not progress, initial=start, total=t.steps):
         idx = torch.randint(len(train), (t.batch_shapes,), generator=gen).tolist()
         cloud, q, y = train.batch(idx, t.cloud_points, t.query_points, mc.units_per_m, gen, t.scale_jitter)
@@ -146,7 +146,7 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
         if done % t.checkpoint_every == 0 or done == t.steps:
             save_checkpoint(ckpt_dir, done, {"net": net}, {"opt": opt}, {"gen": gen},
                             scalars={"history": history})
-    train_s = time.perf_counter() - t_train
+    train_s, train_cpu_s = time.perf_counter() - t_train, time.process_time() - cpu_train
     net.cpu().eval()
     scores = occupancy_scores(net, val, t, mc.units_per_m)
     info = {"training_shapes": train.names, "val_shapes": val.names, "steps": t.steps, **scores}
@@ -154,4 +154,6 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
         save_ndf(out, net, info)
     return {**scores, "final_bce": loss, "final_train_accuracy": acc, "training_shapes": len(train),
             "extra_shapes": t.extra_shapes, "val_shapes": len(val), "steps": t.steps, "resumed_at": start,
-            "data_s": data_s, "train_wall_s": train_s, "val_history": history}
+            "data_s": data_s, "train_wall_s": train_s,
+            "train_cpu_s": train_cpu_s,  # process CPU time: on a shared machine, wall time is not the cost
+            "val_history": history}
