@@ -38,9 +38,9 @@ def success_vs_nocs_yaw(evaluate: Mapping[str, Any], nocs_yaws: list[int], path:
 
 
 def precision_vs_yaw(precision: Mapping[str, Any], path: Path) -> None:
-    """Median position error of ours and naive transfer per yaw perturbation."""
+    """Median position error of ours, naive and NDF (where run) per yaw perturbation."""
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    for method in ("ours", "naive"):
+    for method in [m for m in ("ours", "naive", "ndf", "ndf-cad") if m in precision]:
         per_yaw = precision.get(method, {})
         yaws = sorted(int(y) for y in per_yaw)
         ax.plot(yaws, [per_yaw[str(y)]["pos_err_median_cm"] for y in yaws], "o-", label=method)
