@@ -11,6 +11,7 @@ defaults:
   - report: default
   - ndf: default
   - tracking: default
+  - inputs: default
   - _self_
   - experiment: demo
 

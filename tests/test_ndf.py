@@ -135,7 +135,7 @@ def test_transfer_recovers_the_demo_grasp_on_a_turned_and_moved_copy():
     """Known answer: the test cloud is the demo cloud turned by 50 deg about z and moved;
     the descriptors match exactly at the demo's query points carried along, so the best of
     10 starts must land there: grasp within 1 cm and 10 deg of the carried demo grasp."""
-    from surfgrasp.objects import generate_object
+    from surfgrasp.objects.registry import generate_object
     import trimesh
 
     torch.manual_seed(0)
@@ -158,7 +158,7 @@ def test_transfer_recovers_the_demo_grasp_on_a_turned_and_moved_copy():
 
 def write_tiny_workspace(root: Path) -> None:
     """data/meshes/index.json and data/sdf/<obj>.npz of 2 train mugs (small samples)."""
-    from surfgrasp.objects import generate_object
+    from surfgrasp.objects.registry import generate_object
     from surfgrasp.sdf.sampler import SampleSpec, sample_sdf
 
     (root / "dvc.yaml").write_text("stages: {}\n")
@@ -177,7 +177,7 @@ def write_tiny_workspace(root: Path) -> None:
 @pytest.mark.slow
 def test_train_ndf_stage_writes_model_metrics_and_resumes(tmp_path):
     from surfgrasp.config.compose import compose_config, validate
-    from surfgrasp.paths import Workspace
+    from surfgrasp.artifacts import Workspace
     from surfgrasp.pipeline.train_ndf import train_ndf
     from surfgrasp.tracking.mlflow_run import NullRun
     from surfgrasp.tracking.trace import Trace, read_entities
@@ -203,9 +203,9 @@ def test_runner_gives_ndf_on_the_scan_and_ndf_cad_on_the_posed_mesh(tmp_path):
     lies on the mesh at the given pose."""
     import trimesh
 
-    from surfgrasp.objects import generate_object
-    from surfgrasp.paths import Workspace
-    from surfgrasp.pipeline.ndf_transfer import NdfRunner, cad_cloud
+    from surfgrasp.objects.registry import generate_object
+    from surfgrasp.artifacts import Workspace
+    from surfgrasp.transfer.ndf_runner import NdfRunner, cad_cloud
     from surfgrasp.pipeline.precision import methods_of
     from surfgrasp.transfer.surface_model import SurfaceModel
 

@@ -15,10 +15,16 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from surfgrasp.artifacts import SdfSamples
 from surfgrasp.ndf.model import random_rotations
-from surfgrasp.objects import generate_object
+from surfgrasp.objects.registry import generate_object
 from surfgrasp.objects.params import FamilyParams
-from surfgrasp.sdf.sampler import SampleSpec, SdfSamples, sample_sdf
+from surfgrasp.sdf.sampler import SampleSpec, sample_sdf
+
+
+def sample_spec(cfg) -> SampleSpec:
+    """The sampler's spec from ``data.sdf`` (SdfConfig), field by field."""
+    return SampleSpec(**{f: getattr(cfg, f) for f in SampleSpec.__dataclass_fields__})
 
 
 @dataclass

@@ -23,12 +23,12 @@ import torch
 from safetensors.torch import load_file
 from torch import Tensor, nn
 
+from surfgrasp.artifacts import MODEL_CONFIG_FILE as CONFIG_FILE
+from surfgrasp.artifacts import MODEL_FILE, NDF_TRAIN_INFO_FILE
 from surfgrasp.models.io import atomic_save_json, atomic_save_tensors
 from surfgrasp.ndf.config import NdfModelConfig
 from surfgrasp.ndf.vn import VNLinear, VNPointNet
 
-MODEL_NAME = "ndf"  # artifacts/models/ndf, artifacts/checkpoints/ndf
-MODEL_FILE, CONFIG_FILE = "model.safetensors", "config.json"
 INVARIANT_DIRECTIONS = 3  # vectors of Z' in the z Z'^T invariant
 
 
@@ -109,7 +109,7 @@ def save_ndf(directory: Path, net: NdfNet, info: dict) -> None:
     directory.mkdir(parents=True, exist_ok=True)
     atomic_save_tensors(net.state_dict(), directory / MODEL_FILE)
     atomic_save_json(dataclasses.asdict(net.cfg), directory / CONFIG_FILE)
-    atomic_save_json(info, directory / "train.json")
+    atomic_save_json(info, directory / NDF_TRAIN_INFO_FILE)
 
 
 class NdfMissingError(FileNotFoundError):

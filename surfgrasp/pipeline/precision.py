@@ -4,7 +4,7 @@ Each mug's scan (stage `scan`) is turned about the vertical axis through its tru
 so that the mug stands at yaw 0 plus the perturbation (0, 10, ... deg); the expert grasp
 is turned with it. This rotates the cloud rather than rescanning: the views' coverage is
 the scan's, the pose is exact. Ours, naive and NDF (``ndf`` on the turned scan,
-``ndf-cad`` on mesh points at the turned pose; pipeline/ndf_transfer.py) are compared
+``ndf-cad`` on mesh points at the turned pose; transfer/ndf_runner.py) are compared
 with the expert grasp.
 
 Normalised error: per grasp, pos/P + rot/R, where P [cm] and R [deg] are the largest
@@ -22,23 +22,18 @@ import torch
 from tqdm import tqdm
 
 from surfgrasp import io
+from surfgrasp.artifacts import Workspace, load_scan, object_seed, read_grasp, read_index
 from surfgrasp.geometry.grasp import grasp_errors
-from surfgrasp.geometry.transforms import yaw_T
+from surfgrasp.geometry.transforms import transform_points, yaw_of, yaw_T
 from surfgrasp.ndf.config import NdfTransferConfig
-from surfgrasp.paths import Workspace
-from surfgrasp.pipeline.ndf_transfer import NdfRunner
-from surfgrasp.pipeline.prepare import read_index
-from surfgrasp.pipeline.scan import load_scan, object_seed
-from surfgrasp.pipeline.train import read_grasp
-from surfgrasp.pipeline.transfer import true_yaw
 from surfgrasp.report.paper import TABLE2, TABLE2_YAWS
 from surfgrasp.transfer.baselines import transfer_naive
 from surfgrasp.transfer.config import TransferConfig
+from surfgrasp.transfer.ndf_runner import NdfRunner
 from surfgrasp.transfer.ours import transfer_ours
 from surfgrasp.transfer.surface_model import SurfaceModel, load_surface_model
 
 log = logging.getLogger(__name__)
-
 
 
 def turned(points: np.ndarray, T_W_O: np.ndarray, yaw_rad: float) -> tuple[np.ndarray, np.ndarray]:
@@ -47,9 +42,9 @@ def turned(points: np.ndarray, T_W_O: np.ndarray, yaw_rad: float) -> tuple[np.nd
     o = T_W_O[:3, 3]
     M = np.eye(4)
     M[:3, 3] = o
-    M = M @ yaw_T(yaw_rad - true_yaw(T_W_O))
+    M = M @ yaw_T(yaw_rad - yaw_of(T_W_O))
     M[:3, 3] -= M[:3, :3] @ o
-    return points @ M[:3, :3].T + M[:3, 3], M @ T_W_O
+    return transform_points(M, points), M @ T_W_O
 
 
 def precision_objects(ws: Workspace, families: list[str], surface: str) -> list[str]:
@@ -138,9 +133,7 @@ PAPER_COLUMN = {"ours": "ours", "naive": "naive", "ndf-cad": "ndf"}
 def run_precision(cfg: TransferConfig, offset_m: float, ws: Workspace, trace, progress: bool = True,
                   ndf_cfg: NdfTransferConfig | None = None) -> dict:
     p = cfg.precision
-    sm = load_surface_model(ws.model_dir(p.surface), quantile=cfg.candidates.size_quantile)
-    sm = load_surface_model(ws.model_dir(p.surface), ws.object_dir(sm.anchor) / "mesh.obj",
-                            quantile=cfg.candidates.size_quantile)
+    sm = load_surface_model(ws, p.surface, quantile=cfg.candidates.size_quantile)
     names = precision_objects(ws, p.families, p.surface)
     if not names:
         raise ValueError(f"precision: no test objects of {p.families} with a '{p.surface}' expert grasp")

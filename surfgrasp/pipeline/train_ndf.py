@@ -19,15 +19,12 @@ import torch
 from tqdm import tqdm
 
 from surfgrasp import io
+from surfgrasp.artifacts import Workspace, load_samples, read_index
 from surfgrasp.config.schema import Config
 from surfgrasp.ndf.config import NdfTrainConfig
-from surfgrasp.ndf.data import OccupancyShape, ShapeBank, from_samples, generated_shapes
-from surfgrasp.ndf.model import MODEL_NAME, NdfNet, save_ndf
-from surfgrasp.paths import Workspace
-from surfgrasp.pipeline.prepare import read_index
-from surfgrasp.pipeline.sample import load_samples, sample_spec
-from surfgrasp.pipeline.train import guard_checkpoints
-from surfgrasp.training.checkpoint import load_latest, restore, save_checkpoint
+from surfgrasp.ndf.data import OccupancyShape, ShapeBank, from_samples, generated_shapes, sample_spec
+from surfgrasp.ndf.model import NdfNet, save_ndf
+from surfgrasp.training.checkpoint import guard_checkpoints, load_latest, restore, save_checkpoint
 
 log = logging.getLogger(__name__)
 
@@ -110,7 +107,7 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
     net = NdfNet(mc).to(cfg.device)
     opt = torch.optim.Adam(net.parameters(), lr=t.lr)
     gen = torch.Generator().manual_seed(t.seed)
-    ckpt_dir = ws.checkpoint_dir(MODEL_NAME)
+    ckpt_dir = ws.ndf_checkpoint_dir
     guard_checkpoints(ckpt_dir, [mc, t, train.names, float(sum(p.sum() for p in train.points))])
     start, history = 0, []
     ck = load_latest(ckpt_dir)
@@ -150,7 +147,7 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
     net.cpu().eval()
     scores = occupancy_scores(net, val, t, mc.units_per_m)
     info = {"training_shapes": train.names, "val_shapes": val.names, "steps": t.steps, **scores}
-    with io.atomic_dir(ws.model_dir(MODEL_NAME)) as out:
+    with io.atomic_dir(ws.ndf_model_dir) as out:
         save_ndf(out, net, info)
     return {**scores, "final_bce": loss, "final_train_accuracy": acc, "training_shapes": len(train),
             "extra_shapes": t.extra_shapes, "val_shapes": len(val), "steps": t.steps, "resumed_at": start,

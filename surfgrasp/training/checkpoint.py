@@ -9,13 +9,18 @@ safetensors file as ``<name>.state.<param index>.<key>``, the rest to JSON.
 from __future__ import annotations
 
 import json
+import logging
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
 import torch
 from safetensors.torch import load_file
 
+from surfgrasp import io
 from surfgrasp.models.io import atomic_save_json, atomic_save_tensors
+
+log = logging.getLogger(__name__)
 
 LATEST = "latest.json"
 
@@ -101,3 +106,16 @@ def restore(ck: Checkpoint, modules: dict[str, torch.nn.Module], optimizers: dic
         opt.load_state_dict(_unflatten_optimizer(name, ck.tensors, ck.meta))
     for name, g in generators.items():
         g.set_state(ck.tensors[f"rng.{name}"])
+
+
+def guard_checkpoints(directory: Path, identity: list) -> None:
+    """Drop checkpoints written for other params or data, so resuming never mixes runs."""
+    from surfgrasp.tracking.mlflow_run import params_hash
+
+    key = params_hash({"identity": repr(identity)})
+    marker = directory / "run_key.txt"
+    if directory.exists() and (not marker.is_file() or marker.read_text() != key):
+        log.info("%s: checkpoints belong to other params or data; starting afresh", directory)
+        shutil.rmtree(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    io.write_text(marker, key)

@@ -14,31 +14,20 @@ rest of the object) do not constrain the opening.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 
-from surfgrasp.geometry.transforms import invert_T
+from surfgrasp.geometry.transforms import invert_T, transform_points
+from surfgrasp.transfer.config import OpeningConfig
 from surfgrasp.transfer.result import GraspResult
-
-
-@dataclass
-class OpeningConfig:
-    """How wide the hand opens before the approach (metres)."""
-
-    surfaces: list[str] = field(default_factory=lambda: ["cylinder"])  # opened by the cloud; others keep their own
-    clearance_m: float = 0.007  # free space each side of the material, as the expert grasps
-    finger_half_width_m: float = 0.011  # the Panda pad is 2.2 cm wide along x of G
-    finger_reach_m: float = 0.05  # how far before the pads (along -z of G) the fingers sweep
-    pad_half_length_m: float = 0.009  # the pad spans +-9 mm along z of G around the origin
-    min_opening_m: float = 0.01  # never open less than this
 
 
 def cloud_opening(cloud_W: np.ndarray, T_W_G: np.ndarray, cfg: OpeningConfig, max_opening_m: float) -> float | None:
     """Opening [m] (at most ``max_opening_m``) that clears the cloud's material between the
     fingers; None when the slab between the fingers holds no point (closing on air)."""
     T_G_W = invert_T(T_W_G)
-    p = cloud_W @ T_G_W[:3, :3].T + T_G_W[:3, 3]
+    p = transform_points(T_G_W, cloud_W)
     half_span = max_opening_m / 2
     slab = ((np.abs(p[:, 0]) <= cfg.finger_half_width_m) & (p[:, 2] >= -cfg.finger_reach_m)
             & (p[:, 2] <= cfg.pad_half_length_m) & (np.abs(p[:, 1]) <= half_span))

@@ -16,8 +16,8 @@ import numpy as np
 import torch
 
 from surfgrasp.ndf.config import NdfTransferConfig
-from surfgrasp.ndf.model import MODEL_NAME, NdfMissingError, NdfNet, load_ndf
-from surfgrasp.paths import Workspace
+from surfgrasp.artifacts import Workspace
+from surfgrasp.ndf.model import NdfMissingError, NdfNet, load_ndf
 from surfgrasp.transfer.ndf import NdfDemo, encode_demo, transfer_ndf
 from surfgrasp.transfer.result import GraspResult
 from surfgrasp.transfer.surface_model import SurfaceModel
@@ -31,7 +31,7 @@ def cad_cloud(ws: Workspace, name: str, T_W_O: np.ndarray, n: int, seed: int) ->
     """(n, 3) points sampled from data/meshes/<name>/mesh.obj, posed by T_W_O."""
     import trimesh
 
-    mesh = trimesh.load(ws.object_dir(name) / "mesh.obj", force="mesh", process=False)
+    mesh = trimesh.load(ws.mesh_file(name), force="mesh", process=False)
     pts = np.asarray(trimesh.sample.sample_surface(mesh, n, seed=seed)[0], np.float64)
     return pts @ T_W_O[:3, :3].T + T_W_O[:3, 3]
 
@@ -48,7 +48,7 @@ class NdfRunner:
     def load(cls, ws: Workspace, cfg: NdfTransferConfig) -> "NdfRunner":
         """The runner of artifacts/models/ndf; without a trained model NDF is skipped (a warning)."""
         try:
-            net = load_ndf(ws.model_dir(MODEL_NAME))
+            net = load_ndf(ws.ndf_model_dir)
         except NdfMissingError as err:
             log.warning("NDF skipped: %s", err)
             net = None
