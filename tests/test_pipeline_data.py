@@ -132,3 +132,25 @@ def test_same_seed_gives_byte_identical_outputs(repro, tmp_path):
     dvc(other, "repro", "sample")
     assert tree_digest(other / "data/meshes") == tree_digest(project / "data/meshes")
     assert tree_digest(other / "data/sdf") == tree_digest(project / "data/sdf")
+
+
+def test_ndf_baseline_reaches_transfer_evaluate_precision_and_report(repro):
+    """NDF (docs/ndf.md): trained by train_ndf, run as `ndf` and `ndf-cad` on the mug rows,
+    lift-tested by evaluate, in Table 2 per yaw with ours' fields, and in the report."""
+    project, log = repro
+    assert "Running stage 'train_ndf'" in log
+    m = io.read_json(project / "metrics/train_ndf.json")
+    assert 0.0 <= m["val_iou"] <= 1.0 and m["training_shapes"] >= 2
+    grasps = io.read_json(project / "artifacts/transfer/grasps.json")["grasps"]
+    ndf_rows = {g["row"] for g in grasps if g["method"] in ("ndf", "ndf-cad")}
+    assert ndf_rows and ndf_rows <= {"mugs-handle", "mugs-rim"}
+    evaluate = io.read_json(project / "metrics/evaluate.json")
+    assert {"ndf", "ndf-cad"} <= set(evaluate["mugs-handle"])
+    precision = io.read_json(project / "metrics/precision.json")
+    for method in ("ndf", "ndf-cad"):
+        assert set(precision[method]) == set(precision["ours"])
+        for y, cell in precision[method].items():
+            assert set(cell) == set(precision["ours"][y])
+    assert precision["ndf_time_s"]["ndf"]["per_transfer_mean"] > 0
+    report = (project / "artifacts/report/report.md").read_text()
+    assert "paper ndf (CAD points)" in report and "NDF time per transfer" in report
