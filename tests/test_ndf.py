@@ -135,8 +135,9 @@ def test_transfer_recovers_the_demo_grasp_on_a_turned_and_moved_copy():
     """Known answer: the test cloud is the demo cloud turned by 50 deg about z and moved;
     the descriptors match exactly at the demo's query points carried along, so the best of
     10 starts must land there: grasp within 1 cm and 10 deg of the carried demo grasp."""
-    from surfgrasp.objects.registry import generate_object
     import trimesh
+
+    from surfgrasp.objects.registry import generate_object
 
     torch.manual_seed(0)
     net = NdfNet(replace(TINY, units_per_m=10.0)).eval()
@@ -176,8 +177,8 @@ def write_tiny_workspace(root: Path) -> None:
 
 @pytest.mark.slow
 def test_train_ndf_stage_writes_model_metrics_and_resumes(tmp_path):
-    from surfgrasp.config.compose import compose_config, validate
     from surfgrasp.artifacts import Workspace
+    from surfgrasp.config.compose import compose_config, validate
     from surfgrasp.pipeline.train_ndf import train_ndf
     from surfgrasp.tracking.mlflow_run import NullRun
     from surfgrasp.tracking.trace import Trace, read_entities
@@ -203,10 +204,10 @@ def test_runner_gives_ndf_on_the_scan_and_ndf_cad_on_the_posed_mesh(tmp_path):
     lies on the mesh at the given pose."""
     import trimesh
 
-    from surfgrasp.objects.registry import generate_object
     from surfgrasp.artifacts import Workspace
-    from surfgrasp.transfer.ndf_runner import NdfRunner, cad_cloud
+    from surfgrasp.objects.registry import generate_object
     from surfgrasp.pipeline.precision import methods_of
+    from surfgrasp.transfer.ndf_runner import NdfRunner, cad_cloud
     from surfgrasp.transfer.surface_model import SurfaceModel
 
     mug = generate_object("mug", 3)

@@ -17,8 +17,8 @@ from torch import Tensor
 
 from surfgrasp.artifacts import SdfSamples
 from surfgrasp.ndf.model import random_rotations
-from surfgrasp.objects.registry import generate_object
 from surfgrasp.objects.params import FamilyParams
+from surfgrasp.objects.registry import generate_object
 from surfgrasp.sdf.sampler import SampleSpec, sample_sdf
 
 

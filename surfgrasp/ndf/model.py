@@ -14,6 +14,7 @@ Encode once, query many: :meth:`NdfNet.encode` then :meth:`NdfNet.decode` (or
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,7 +41,7 @@ class NdfNet(nn.Module):
         self.encoder = VNPointNet(cfg.encoder_hidden, cfg.encoder_layers, C, cfg.negative_slope, cfg.encoder_knn)
         self.z_dirs = VNLinear(C, INVARIANT_DIRECTIONS)
         dims = [C + 1 + C * INVARIANT_DIRECTIONS] + [H] * cfg.decoder_layers
-        self.hidden = nn.ModuleList(nn.Linear(a, b) for a, b in zip(dims[:-1], dims[1:]))
+        self.hidden = nn.ModuleList(nn.Linear(a, b) for a, b in itertools.pairwise(dims))
         self.head = nn.Linear(H, 1)
 
     @property

@@ -15,8 +15,8 @@ import zlib
 import numpy as np
 import torch
 
-from surfgrasp.ndf.config import NdfTransferConfig
 from surfgrasp.artifacts import Workspace
+from surfgrasp.ndf.config import NdfTransferConfig
 from surfgrasp.ndf.model import NdfMissingError, NdfNet, load_ndf
 from surfgrasp.transfer.ndf import NdfDemo, encode_demo, transfer_ndf
 from surfgrasp.transfer.result import GraspResult
@@ -45,7 +45,7 @@ class NdfRunner:
         self.times: dict[str, list[float]] = {m: [] for m in METHODS}
 
     @classmethod
-    def load(cls, ws: Workspace, cfg: NdfTransferConfig) -> "NdfRunner":
+    def load(cls, ws: Workspace, cfg: NdfTransferConfig) -> NdfRunner:
         """The runner of artifacts/models/ndf; without a trained model NDF is skipped (a warning)."""
         try:
             net = load_ndf(ws.ndf_model_dir)
