@@ -17,3 +17,7 @@ defaults:
 
 seed: 0
 device: cpu
+# Resolving this checks the whole composed config against the schema and its ranges, so a
+# bad override fails while composing, also in `dvc exp run -S` before DVC writes params.yaml
+# or deletes any output (surfgrasp/config/compose.py, docs/faults.md).
+validated: ${surfgrasp.validate:}

@@ -3,6 +3,12 @@
 DVC composes conf/config.yaml into params.yaml itself during ``dvc exp run -S``
 (``hydra.enabled``); this module composes the same way (same Hydra call, same YAML
 dump) so that the committed params.yaml can be checked and rewritten.
+
+conf/config.yaml sets ``validated: ${surfgrasp.validate:}``: resolving it validates the rest
+of the composition (``register_resolver``), so every composition fails on a bad value before
+anything is written - DVC's included, which learns the resolver from the Hydra plugin module
+hydra_plugins/surfgrasp_config and composes while stashing an experiment, where a failure
+leaves the workspace as it was (docs/faults.md).
 """
 
 from __future__ import annotations
@@ -19,7 +25,8 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
-from omegaconf.errors import ConfigKeyError, MissingMandatoryValue, OmegaConfBaseException, ValidationError
+from omegaconf.errors import (ConfigKeyError, InterpolationResolutionError, MissingMandatoryValue,
+                              OmegaConfBaseException, ValidationError)
 
 from surfgrasp import io
 from surfgrasp.artifacts import find_root
@@ -43,6 +50,32 @@ class ConfigError(ValueError):
 def _first_line(text: str) -> str:
     """OmegaConf and Hydra append 'full_key: ...' and hints on further lines."""
     return text.strip().splitlines()[0] if text.strip() else ""
+
+
+RESOLVER = "surfgrasp.validate"
+VALIDATED_KEY = "validated"  # conf/config.yaml's key that carries the resolver; true once resolved
+# Nodes of a composition that are not pipeline config: `surfgrasp sweep`'s settings, Hydra's.
+_NOT_PIPELINE = (VALIDATED_KEY, "sweep", "hydra")
+
+
+class ComposeError(ConfigError, InterpolationResolutionError):
+    """A ConfigError raised while resolving, which OmegaConf passes on unwrapped."""
+
+
+def _validate_root(*, _root_: DictConfig) -> bool:
+    pipeline = OmegaConf.masked_copy(_root_, [k for k in _root_ if k not in _NOT_PIPELINE])
+    try:
+        OmegaConf.resolve(pipeline)
+        validate(pipeline, "composed config (conf/ + overrides)")
+    except ConfigError as err:  # DVC prints an error with its causes: no chain
+        raise ComposeError(str(err)) from None
+    return True
+
+
+def register_resolver() -> None:
+    """Register ``${surfgrasp.validate:}`` (idempotent)."""
+    if not OmegaConf.has_resolver(RESOLVER):
+        OmegaConf.register_new_resolver(RESOLVER, _validate_root)
 
 
 def validate(cfg: DictConfig, source: str) -> Config:
@@ -78,12 +111,15 @@ def typed(schema: type, node: Any, source: str, prefix: str = "") -> Any:
 
 def compose_config(overrides: Sequence[str] = (), conf_dir: Path | None = None) -> DictConfig:
     """Compose conf/config.yaml with Hydra override strings, resolved, like DVC does."""
+    register_resolver()
     conf_dir = (conf_dir or find_root() / "conf").resolve()
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(str(conf_dir), version_base=None):
             cfg = compose(config_name="config", overrides=list(overrides))
         OmegaConf.resolve(cfg)
+    except ComposeError:  # the validating resolver's, already one line naming key and value
+        raise
     except HydraException as err:  # a malformed override, an unknown key, group or option
         cause = err.__cause__
         if isinstance(cause, ConfigKeyError):
@@ -111,10 +147,10 @@ def load_params(path: Path) -> Config:
         node = OmegaConf.load(path)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         raise ConfigError(f"{path}: not valid YAML{where} ({getattr(err, 'problem', None) or err})") from err
     if not isinstance(node, DictConfig):
-        raise ConfigError(f"{path}: expected a mapping of config groups, got a list")
+        raise ConfigError(f"{path}: not a surfgrasp config (a list, not a mapping of config groups)")
     return validate(node, str(path))
 
 
