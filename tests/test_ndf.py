@@ -20,8 +20,14 @@ from surfgrasp.ndf.model import NdfNet, cloud_descriptors, encode_cloud, load_nd
 from surfgrasp.ndf.vn import VNLeakyReLU, VNLinear, VNPointNet
 from surfgrasp.transfer.ndf import encode_demo, transfer_ndf
 
-TINY = NdfModelConfig(latent_channels=16, encoder_hidden=16, encoder_layers=2, decoder_hidden=32,
-                      decoder_layers=3, encoder_knn=8)
+TINY = NdfModelConfig(
+    latent_channels=16,
+    encoder_hidden=16,
+    encoder_layers=2,
+    decoder_hidden=32,
+    decoder_layers=3,
+    encoder_knn=8,
+)
 
 
 def rotation(seed: int) -> torch.Tensor:
@@ -98,8 +104,9 @@ def box_shape(rng: np.random.Generator, name: str) -> OccupancyShape:
     surf[np.arange(3000), face] = np.sign(rng.uniform(-1, 1, 3000)) * half[face]
     q = rng.uniform(-1.6, 1.6, size=(6000, 3)) * half
     inside = np.all(np.abs(q) < half, axis=1)
-    return OccupancyShape(name, surf.astype(np.float32), q.astype(np.float32),
-                          np.where(inside, -1.0, 1.0).astype(np.float32))
+    return OccupancyShape(
+        name, surf.astype(np.float32), q.astype(np.float32), np.where(inside, -1.0, 1.0).astype(np.float32)
+    )
 
 
 @pytest.mark.slow
@@ -121,12 +128,16 @@ def test_small_model_predicts_occupancy_of_held_out_boxes():
     p = train.occupied_fraction()
     loss_fn = torch.nn.BCEWithLogitsLoss(pos_weight=torch.tensor((1 - p) / p))
     for _ in range(250):
-        cloud, q, y = train.batch(torch.randint(8, (4,), generator=gen).tolist(), 128, 256, cfg.units_per_m, gen)
+        cloud, q, y = train.batch(
+            torch.randint(8, (4,), generator=gen).tolist(), 128, 256, cfg.units_per_m, gen
+        )
         loss = loss_fn(net(cloud, q), y)
         opt.zero_grad()
         loss.backward()
         opt.step()
-    scores = occupancy_scores(net, val, NdfTrainConfig(seed=0, cloud_points=128, val_rotations=2), cfg.units_per_m)
+    scores = occupancy_scores(
+        net, val, NdfTrainConfig(seed=0, cloud_points=128, val_rotations=2), cfg.units_per_m
+    )
     assert scores["val_accuracy"] >= 0.85 and scores["val_iou"] >= 0.5, scores
 
 
@@ -144,7 +155,9 @@ def test_transfer_recovers_the_demo_grasp_on_a_turned_and_moved_copy():
     mug = generate_object("mug", 7)
     cloud_O = np.asarray(trimesh.sample.sample_surface(mug.mesh, 800, seed=0)[0])
     T_O_G = mug.grasps["handle"].T_obj_grasp
-    cfg = NdfTransferConfig(seed=0, query_points=200, starts=10, steps=150, demo_points=800, max_cloud_points=800)
+    cfg = NdfTransferConfig(
+        seed=0, query_points=200, starts=10, steps=150, demo_points=800, max_cloud_points=800
+    )
     demo = encode_demo(net, cloud_O, T_O_G, 0.04, "handle", cfg, seed=0)
     T_W_O = make_T(rot_z(np.radians(50.0)), [0.4, -0.2, 0.01])
     cloud_W = cloud_O @ T_W_O[:3, :3].T + T_W_O[:3, 3]
@@ -169,9 +182,20 @@ def write_tiny_workspace(root: Path) -> None:
     for i in range(2):
         name = f"mug_train_{i:03d}"
         obj = generate_object("mug", 100 + i)
-        io.save_npz(root / "data" / "sdf" / f"{name}.npz", sample_sdf(obj.mesh, spec, np.random.default_rng(i)).arrays())
-        entries.append({"name": name, "family": "mug", "split": "train", "seed": 100 + i, "source": "procedural",
-                        "grasps": sorted(obj.grasps)})
+        io.save_npz(
+            root / "data" / "sdf" / f"{name}.npz",
+            sample_sdf(obj.mesh, spec, np.random.default_rng(i)).arrays(),
+        )
+        entries.append(
+            {
+                "name": name,
+                "family": "mug",
+                "split": "train",
+                "seed": 100 + i,
+                "source": "procedural",
+                "grasps": sorted(obj.grasps),
+            }
+        )
     io.write_json(root / "data" / "meshes" / "index.json", {"objects": entries})
 
 
@@ -184,7 +208,9 @@ def test_train_ndf_stage_writes_model_metrics_and_resumes(tmp_path):
     from surfgrasp.tracking.trace import Trace, read_entities
 
     write_tiny_workspace(tmp_path)
-    cfg = validate(compose_config(["experiment=smoke"], Path(__file__).resolve().parents[1] / "conf"), "smoke")
+    cfg = validate(
+        compose_config(["experiment=smoke"], Path(__file__).resolve().parents[1] / "conf"), "smoke"
+    )
     ws = Workspace(tmp_path)
     with Trace(tmp_path / "t.rrd", "test", True) as trace:
         m = train_ndf(cfg, ws, NullRun(), trace, progress=False)
@@ -221,8 +247,9 @@ def test_runner_gives_ndf_on_the_scan_and_ndf_cad_on_the_posed_mesh(tmp_path):
     anchor = np.asarray(trimesh.sample.sample_surface(mug.mesh, 500, seed=1)[0])
     T_O_G = mug.grasps["handle"].T_obj_grasp
     sm = SurfaceModel("handle", None, "mug_train_000", T_O_G, np.eye(4), 0.035, 0.07, None, anchor)
-    cfg = NdfTransferConfig(seed=0, query_points=30, starts=2, steps=2, demo_points=300, cad_points=300,
-                            max_cloud_points=300)
+    cfg = NdfTransferConfig(
+        seed=0, query_points=30, starts=2, steps=2, demo_points=300, cad_points=300, max_cloud_points=300
+    )
     runner = NdfRunner(NdfNet(TINY).eval(), cfg)
     assert runner.runs_row("mugs-handle") and not runner.runs_row("bowls-rim")
     scan = pts[pts[:, 0] > np.median(pts[:, 0])]  # a partial view

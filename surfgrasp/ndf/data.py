@@ -39,8 +39,12 @@ def from_samples(name: str, s: SdfSamples, cap: int, rng: np.random.Generator) -
     keep = np.arange(len(s.sdf))
     if len(keep) > cap:
         keep = np.sort(rng.choice(keep, size=cap, replace=False))
-    return OccupancyShape(name, s.surface_points.astype(np.float32), s.points[keep].astype(np.float32),
-                          s.sdf[keep].astype(np.float32))
+    return OccupancyShape(
+        name,
+        s.surface_points.astype(np.float32),
+        s.points[keep].astype(np.float32),
+        s.sdf[keep].astype(np.float32),
+    )
 
 
 def generated_seed(seed: int, namespace: str, index: int) -> int:
@@ -49,8 +53,15 @@ def generated_seed(seed: int, namespace: str, index: int) -> int:
     return int(np.random.SeedSequence(words).generate_state(1)[0])
 
 
-def generated_shapes(family: str, namespace: str, count: int, seed: int, params: FamilyParams,
-                     spec: SampleSpec, samples_per_shape: int) -> list[OccupancyShape]:
+def generated_shapes(
+    family: str,
+    namespace: str,
+    count: int,
+    seed: int,
+    params: FamilyParams,
+    spec: SampleSpec,
+    samples_per_shape: int,
+) -> list[OccupancyShape]:
     """``count`` procedural objects of ``family`` with SDF-sampler occupancy labels."""
     spec = replace(spec, num_samples=samples_per_shape)
     out = []
@@ -80,8 +91,15 @@ class ShapeBank:
     def __len__(self) -> int:
         return len(self.names)
 
-    def batch(self, idx: list[int], cloud_points: int, query_points: int, units_per_m: float,
-              gen: torch.Generator, scale_jitter: float = 0.0) -> tuple[Tensor, Tensor, Tensor]:
+    def batch(
+        self,
+        idx: list[int],
+        cloud_points: int,
+        query_points: int,
+        units_per_m: float,
+        gen: torch.Generator,
+        scale_jitter: float = 0.0,
+    ) -> tuple[Tensor, Tensor, Tensor]:
         """(clouds (B, N, 3), queries (B, Q, 3), labels (B, Q)): each shape's cloud is
         centred on its mean, scaled to units and turned by its own random rotation, the
         queries by the same centre, scale and rotation."""

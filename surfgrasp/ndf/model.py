@@ -1,8 +1,9 @@
 """The NDF occupancy network and its descriptor field (docs/ndf.md).
 
 Encoder: ``VNPointNet`` on the cloud centred on its mean and scaled to model units, a
-latent z of C vectors (rotates with the cloud), normalised to unit RMS length. Decoder: an MLP on rotation-invariant
-features of a query point q (in the same centred, scaled frame) with z, as in VN-OccNet:
+latent z of C vectors (rotates with the cloud), normalised to unit RMS length.
+Decoder: an MLP on rotation-invariant features of a query point q (in the same
+centred, scaled frame) with z, as in VN-OccNet:
 the C inner products <z_c, q>, |q|^2 and the C x 3 products z Z'^T with Z' = VNLinear(z)
 (3 vectors); every one is unchanged when q and z rotate together. The occupancy logit is
 the last layer; the descriptor of q is the concatenation of the hidden layers' activations.
@@ -38,7 +39,9 @@ class NdfNet(nn.Module):
         super().__init__()
         self.cfg = cfg
         C, H = cfg.latent_channels, cfg.decoder_hidden
-        self.encoder = VNPointNet(cfg.encoder_hidden, cfg.encoder_layers, C, cfg.negative_slope, cfg.encoder_knn)
+        self.encoder = VNPointNet(
+            cfg.encoder_hidden, cfg.encoder_layers, C, cfg.negative_slope, cfg.encoder_knn
+        )
         self.z_dirs = VNLinear(C, INVARIANT_DIRECTIONS)
         dims = [C + 1 + C * INVARIANT_DIRECTIONS] + [H] * cfg.decoder_layers
         self.hidden = nn.ModuleList(nn.Linear(a, b) for a, b in itertools.pairwise(dims))
@@ -121,8 +124,10 @@ def load_ndf(directory: Path, device: str = "cpu") -> NdfNet:
     directory = Path(directory)
     for name in (MODEL_FILE, CONFIG_FILE):
         if not (directory / name).is_file():
-            raise NdfMissingError(f"{directory}: no trained NDF model ({name} missing); "
-                                  "train it with `python stages/train_ndf.py`")
+            raise NdfMissingError(
+                f"{directory}: no trained NDF model ({name} missing); "
+                "train it with `python stages/train_ndf.py`"
+            )
     net = NdfNet(NdfModelConfig(**json.loads((directory / CONFIG_FILE).read_text())))
     net.load_state_dict(load_file(str(directory / MODEL_FILE)))
     return net.to(device).eval()
@@ -133,8 +138,17 @@ def random_rotations(n: int, generator: torch.Generator) -> Tensor:
     q = torch.randn(n, 4, generator=generator)
     q = q / q.norm(dim=1, keepdim=True)
     w, x, y, z = q.unbind(1)
-    return torch.stack([
-        1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
-        2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
-        2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y),
-    ], dim=1).reshape(n, 3, 3)
+    return torch.stack(
+        [
+            1 - 2 * (y * y + z * z),
+            2 * (x * y - z * w),
+            2 * (x * z + y * w),
+            2 * (x * y + z * w),
+            1 - 2 * (x * x + z * z),
+            2 * (y * z - x * w),
+            2 * (x * z - y * w),
+            2 * (y * z + x * w),
+            1 - 2 * (x * x + y * y),
+        ],
+        dim=1,
+    ).reshape(n, 3, 3)

@@ -24,7 +24,7 @@ class VNLinear(nn.Module):
         super().__init__()
         self.weight = nn.Parameter(torch.empty(c_out, c_in))
         # Unit gain: a channel mix keeps the features' scale through the stack.
-        nn.init.normal_(self.weight, std=c_in ** -0.5)
+        nn.init.normal_(self.weight, std=c_in**-0.5)
 
     def forward(self, x: Tensor) -> Tensor:
         return torch.einsum("oc,...cd->...od", self.weight, x)

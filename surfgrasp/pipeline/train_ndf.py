@@ -36,21 +36,30 @@ def training_shapes(cfg: Config, ws: Workspace) -> list[OccupancyShape]:
     t = cfg.ndf.train
     names = [e["name"] for e in read_index(ws) if e["split"] == "train" and e["family"] in t.families]
     if not names:
-        raise ValueError(f"ndf.train.families {t.families}: data/meshes/index.json has no train objects of them")
+        raise ValueError(
+            f"ndf.train.families {t.families}: data/meshes/index.json has no train objects of them"
+        )
     rng = np.random.default_rng([t.seed, zlib.crc32(b"ndf/train")])
     shapes = [from_samples(n, load_samples(ws, n), t.samples_per_shape, rng) for n in names]
     spec = sample_spec(cfg.data.sdf)
     for family in t.families:
         per = t.extra_shapes // len(t.families)
-        shapes += generated_shapes(family, "extra", per, t.seed, cfg.data.prepare.families, spec, t.samples_per_shape)
+        shapes += generated_shapes(
+            family, "extra", per, t.seed, cfg.data.prepare.families, spec, t.samples_per_shape
+        )
     return shapes
 
 
 def val_shapes(cfg: Config) -> list[OccupancyShape]:
     t = cfg.ndf.train
     per = max(1, t.val_shapes // len(t.families))
-    return [s for f in t.families for s in generated_shapes(f, "val", per, t.seed, cfg.data.prepare.families,
-                                                             sample_spec(cfg.data.sdf), t.samples_per_shape)]
+    return [
+        s
+        for f in t.families
+        for s in generated_shapes(
+            f, "val", per, t.seed, cfg.data.prepare.families, sample_spec(cfg.data.sdf), t.samples_per_shape
+        )
+    ]
 
 
 def occupancy_scores(net: NdfNet, bank: ShapeBank, t: NdfTrainConfig, units_per_m: float) -> dict[str, float]:
@@ -75,7 +84,9 @@ def occupancy_scores(net: NdfNet, bank: ShapeBank, t: NdfTrainConfig, units_per_
     return {"val_iou": inter / max(union, 1.0), "val_accuracy": correct / max(total, 1.0)}
 
 
-def trace_snapshot(trace, net: NdfNet, bank: ShapeBank, t: NdfTrainConfig, units_per_m: float, step: int) -> None:
+def trace_snapshot(
+    trace, net: NdfNet, bank: ShapeBank, t: NdfTrainConfig, units_per_m: float, step: int
+) -> None:
     """Val clouds (turned by a random rotation) with the points predicted occupied."""
     gen = torch.Generator().manual_seed(t.seed + 2)
     trace.step(step)
@@ -88,8 +99,12 @@ def trace_snapshot(trace, net: NdfNet, bank: ShapeBank, t: NdfTrainConfig, units
             offset[0, 3] = 0.3 * i
             trace.pose(base, offset, static=True)
             trace.points(f"{base}/cloud", cloud[0].numpy() / units_per_m, radius=0.001)
-            trace.points(f"{base}/predicted_occupied", q[0][occ].numpy() / units_per_m,
-                         np.tile(np.array([[230, 90, 40]], np.uint8), (int(occ.sum()), 1)), radius=0.0015)
+            trace.points(
+                f"{base}/predicted_occupied",
+                q[0][occ].numpy() / units_per_m,
+                np.tile(np.array([[230, 90, 40]], np.uint8), (int(occ.sum()), 1)),
+                radius=0.0015,
+            )
 
 
 def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> dict:
@@ -101,8 +116,13 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
     train = ShapeBank(training_shapes(cfg, ws), t.occupancy_margin_m)
     val = ShapeBank(val_shapes(cfg), t.occupancy_margin_m)
     data_s = time.perf_counter() - t0
-    log.info("train_ndf: %d training shapes (%d extra procedural), %d val shapes, data %.1f s",
-             len(train), t.extra_shapes, len(val), data_s)
+    log.info(
+        "train_ndf: %d training shapes (%d extra procedural), %d val shapes, data %.1f s",
+        len(train),
+        t.extra_shapes,
+        len(val),
+        data_s,
+    )
     torch.manual_seed(t.seed)
     net = NdfNet(mc).to(cfg.device)
     opt = torch.optim.Adam(net.parameters(), lr=t.lr)
@@ -121,7 +141,9 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
     loss_fn = torch.nn.BCEWithLogitsLoss(pos_weight=torch.tensor((1 - p_occ) / p_occ, device=cfg.device))
     loss = acc = float("nan")
     t_train, cpu_train = time.perf_counter(), time.process_time()
-    for step in tqdm(range(start, t.steps), desc="train_ndf", disable=not progress, initial=start, total=t.steps):
+    for step in tqdm(
+        range(start, t.steps), desc="train_ndf", disable=not progress, initial=start, total=t.steps
+    ):
         idx = torch.randint(len(train), (t.batch_shapes,), generator=gen).tolist()
         cloud, q, y = train.batch(idx, t.cloud_points, t.query_points, mc.units_per_m, gen, t.scale_jitter)
         cloud, q, y = cloud.to(cfg.device), q.to(cfg.device), y.to(cfg.device)
@@ -141,16 +163,26 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
             trace.scalar("metrics/val_iou", scores["val_iou"])
             trace_snapshot(trace, net, val, t, mc.units_per_m, done)
         if done % t.checkpoint_every == 0 or done == t.steps:
-            save_checkpoint(ckpt_dir, done, {"net": net}, {"opt": opt}, {"gen": gen},
-                            scalars={"history": history})
+            save_checkpoint(
+                ckpt_dir, done, {"net": net}, {"opt": opt}, {"gen": gen}, scalars={"history": history}
+            )
     train_s, train_cpu_s = time.perf_counter() - t_train, time.process_time() - cpu_train
     net.cpu().eval()
     scores = occupancy_scores(net, val, t, mc.units_per_m)
     info = {"training_shapes": train.names, "val_shapes": val.names, "steps": t.steps, **scores}
     with io.atomic_dir(ws.ndf_model_dir) as out:
         save_ndf(out, net, info)
-    return {**scores, "final_bce": loss, "final_train_accuracy": acc, "training_shapes": len(train),
-            "extra_shapes": t.extra_shapes, "val_shapes": len(val), "steps": t.steps, "resumed_at": start,
-            "data_s": data_s, "train_wall_s": train_s,
-            "train_cpu_s": train_cpu_s,  # process CPU time: on a shared machine, wall time is not the cost
-            "val_history": history}
+    return {
+        **scores,
+        "final_bce": loss,
+        "final_train_accuracy": acc,
+        "training_shapes": len(train),
+        "extra_shapes": t.extra_shapes,
+        "val_shapes": len(val),
+        "steps": t.steps,
+        "resumed_at": start,
+        "data_s": data_s,
+        "train_wall_s": train_s,
+        "train_cpu_s": train_cpu_s,  # process CPU time: on a shared machine, wall time is not the cost
+        "val_history": history,
+    }

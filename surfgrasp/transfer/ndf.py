@@ -48,8 +48,15 @@ def gripper_query_points(T_O_G: np.ndarray, cfg: NdfTransferConfig, rng: np.rand
     return p_G @ T_O_G[:3, :3].T + T_O_G[:3, 3]
 
 
-def encode_demo(net: NdfNet, anchor_cloud_O: np.ndarray, T_O_G: np.ndarray, opening_m: float, surface: str,
-                cfg: NdfTransferConfig, seed: int) -> NdfDemo:
+def encode_demo(
+    net: NdfNet,
+    anchor_cloud_O: np.ndarray,
+    T_O_G: np.ndarray,
+    opening_m: float,
+    surface: str,
+    cfg: NdfTransferConfig,
+    seed: int,
+) -> NdfDemo:
     """Descriptors of the query points around the demonstrated grasp on the anchor cloud."""
     rng = np.random.default_rng(seed)
     latent = encode_cloud(net, subsample(anchor_cloud_O, cfg.demo_points, rng))
@@ -59,8 +66,9 @@ def encode_demo(net: NdfNet, anchor_cloud_O: np.ndarray, T_O_G: np.ndarray, open
     return NdfDemo(surface, np.asarray(T_O_G, float), float(opening_m), query, target)
 
 
-def optimise_pose(net: NdfNet, latent: Latent, demo: NdfDemo, cfg: NdfTransferConfig,
-                  generator: torch.Generator) -> tuple[np.ndarray, np.ndarray, int]:
+def optimise_pose(
+    net: NdfNet, latent: Latent, demo: NdfDemo, cfg: NdfTransferConfig, generator: torch.Generator
+) -> tuple[np.ndarray, np.ndarray, int]:
     """(T_W_O' (4, 4) of the best start, final losses (S,), best start index)."""
     u = latent.units_per_m
     c = demo.query_O.mean(0)
@@ -88,22 +96,37 @@ def optimise_pose(net: NdfNet, latent: Latent, demo: NdfDemo, cfg: NdfTransferCo
         for p in net.parameters():
             p.requires_grad_(True)
     j = int(final.argmin())
-    R = so3_exp(w.detach()[j:j + 1])[0].double().numpy()
+    R = so3_exp(w.detach()[j : j + 1])[0].double().numpy()
     T = np.eye(4)
     T[:3, :3] = R
     T[:3, 3] = latent.centre_m + t.detach()[j].double().numpy() / u - R @ c
     return T, final.numpy(), j
 
 
-def transfer_ndf(net: NdfNet, demo: NdfDemo, cloud_W: np.ndarray, cfg: NdfTransferConfig,
-                 generator: torch.Generator, pregrasp_offset_m: float, method: str = "ndf") -> GraspResult:
+def transfer_ndf(
+    net: NdfNet,
+    demo: NdfDemo,
+    cloud_W: np.ndarray,
+    cfg: NdfTransferConfig,
+    generator: torch.Generator,
+    pregrasp_offset_m: float,
+    method: str = "ndf",
+) -> GraspResult:
     """NDF grasp on a cloud (N, 3) in W [m]; ``method`` labels the cloud ("ndf": scan, "ndf-cad")."""
     t0 = time.perf_counter()
-    seed = int(torch.randint(2 ** 31 - 1, (1,), generator=generator))
+    seed = int(torch.randint(2**31 - 1, (1,), generator=generator))
     cloud = subsample(np.asarray(cloud_W, np.float64), cfg.max_cloud_points, np.random.default_rng(seed))
     latent = encode_cloud(net, cloud)
     T_W_O, final, j = optimise_pose(net, latent, demo, cfg, generator)
     T_W_G = T_W_O @ demo.T_O_G
-    return GraspResult(method, demo.surface, T_W_G, pregrasp(T_W_G, pregrasp_offset_m), demo.opening_m,
-                       float(final[j]), True, time.perf_counter() - t0,
-                       {"start": j, "starts": cfg.starts, "steps": cfg.steps, "start_losses": final.tolist()})
+    return GraspResult(
+        method,
+        demo.surface,
+        T_W_G,
+        pregrasp(T_W_G, pregrasp_offset_m),
+        demo.opening_m,
+        float(final[j]),
+        True,
+        time.perf_counter() - t0,
+        {"start": j, "starts": cfg.starts, "steps": cfg.steps, "start_losses": final.tolist()},
+    )

@@ -58,32 +58,64 @@ class NdfRunner:
     def available(self) -> bool:
         return self.net is not None
 
+    def trained(self) -> NdfNet:
+        if self.net is None:
+            raise RuntimeError("NDF: no trained model (artifacts/models/ndf); check `available` first")
+        return self.net
+
     def runs_row(self, row: str) -> bool:
         return self.available and row in self.cfg.rows
 
     def time_stats(self) -> dict:
         """Mean and max wall time per transfer [s] of each method so far, with the count."""
-        return {m: {"per_transfer_mean": float(np.mean(v)), "per_transfer_max": float(np.max(v)), "transfers": len(v),
-                    "starts": self.cfg.starts, "steps": self.cfg.steps} for m, v in self.times.items() if v}
+        return {
+            m: {
+                "per_transfer_mean": float(np.mean(v)),
+                "per_transfer_max": float(np.max(v)),
+                "transfers": len(v),
+                "starts": self.cfg.starts,
+                "steps": self.cfg.steps,
+            }
+            for m, v in self.times.items()
+            if v
+        }
 
     def demo(self, sm: SurfaceModel) -> NdfDemo:
         if sm.surface not in self.demos:
             if sm.anchor_points is None:
                 raise ValueError(f"NDF needs the anchor's ({sm.anchor}) mesh to encode the demonstration")
-            seed = int(np.random.SeedSequence([self.cfg.seed, zlib.crc32(sm.surface.encode())]).generate_state(1)[0])
-            self.demos[sm.surface] = encode_demo(self.net, sm.anchor_points, sm.T_O_D @ sm.T_A_G, sm.opening_m,
-                                                 sm.surface, self.cfg, seed)
+            seed = int(
+                np.random.SeedSequence([self.cfg.seed, zlib.crc32(sm.surface.encode())]).generate_state(1)[0]
+            )
+            self.demos[sm.surface] = encode_demo(
+                self.trained(),
+                sm.anchor_points,
+                sm.T_O_D @ sm.T_A_G,
+                sm.opening_m,
+                sm.surface,
+                self.cfg,
+                seed,
+            )
         return self.demos[sm.surface]
 
-    def transfer(self, ws: Workspace, sm: SurfaceModel, name: str, scan_W: np.ndarray, T_W_O: np.ndarray,
-                 seed: int, offset_m: float) -> list[GraspResult]:
+    def transfer(
+        self,
+        ws: Workspace,
+        sm: SurfaceModel,
+        name: str,
+        scan_W: np.ndarray,
+        T_W_O: np.ndarray,
+        seed: int,
+        offset_m: float,
+    ) -> list[GraspResult]:
         """``ndf`` on the scan and ``ndf-cad`` on the posed mesh's points, each from its own seed."""
         demo = self.demo(sm)
-        cad = cad_cloud(ws, name, T_W_O, self.cfg.cad_points, seed % (2 ** 31))
+        cad = cad_cloud(ws, name, T_W_O, self.cfg.cad_points, seed % (2**31))
         out = []
         for method, cloud in zip(METHODS, (scan_W, cad)):
-            gen = torch.Generator().manual_seed(int(np.random.SeedSequence([seed, zlib.crc32(method.encode())])
-                                                    .generate_state(1)[0]))
-            out.append(transfer_ndf(self.net, demo, cloud, self.cfg, gen, offset_m, method))
+            gen = torch.Generator().manual_seed(
+                int(np.random.SeedSequence([seed, zlib.crc32(method.encode())]).generate_state(1)[0])
+            )
+            out.append(transfer_ndf(self.trained(), demo, cloud, self.cfg, gen, offset_m, method))
             self.times[method].append(out[-1].time_s)
         return out
