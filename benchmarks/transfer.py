@@ -84,11 +84,13 @@ def main() -> None:
     if args.ndf_starts > 0:
         k = args.ndf_starts
         if k not in times:
-            T, s0 = perturb_candidates(torch.eye(4)[None].expand(k, 4, 4), pert, torch.Generator().manual_seed(k))
+            T, s0 = perturb_candidates(torch.eye(4)[None].expand(k, 4, 4), pert,
+                                       torch.Generator().manual_seed(k))
             times[k] = min(fit_candidates(model, cloud, T, cfg, torch.Generator().manual_seed(0), s0,
                                           args.device).wall_time_s for _ in range(args.repeats))
         t_ndf = bench_ndf(cloud, k, args.params, args.repeats)
-        print(f"NDF {k} starts: {t_ndf:6.2f} s; ours {k} candidates: {times[k]:6.2f} s; NDF / ours {t_ndf / times[k]:.1f}")
+        print(f"NDF {k} starts: {t_ndf:6.2f} s; ours {k} candidates: {times[k]:6.2f} s; "
+              f"NDF / ours {t_ndf / times[k]:.1f}")
         out["ndf"] = {"starts": k, "ndf_s": t_ndf, "ours_s": times[k], "ndf_over_ours": t_ndf / times[k]}
     print(json.dumps(out))
 

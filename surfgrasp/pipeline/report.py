@@ -26,8 +26,9 @@ def ndf_training_line(ws: Workspace) -> str:
     """The NDF baseline's occupancy network in one sentence (metrics/train_ndf.json)."""
     m = io.read_json(ws.metrics_file("train_ndf"))
     return (f"NDF occupancy network (baseline, docs/ndf.md): {m['training_shapes']} training mugs "
-            f"({m['extra_shapes']} extra procedural), {m['steps']} steps in {m['train_wall_s']:.0f} s; occupancy "
-            f"IoU {m['val_iou']:.2f} (accuracy {m['val_accuracy']:.2f}) on {m['val_shapes']} held-out mugs.")
+            f"({m['extra_shapes']} extra procedural), {m['steps']} steps in {m['train_wall_s']:.0f} s; "
+            f"occupancy IoU {m['val_iou']:.2f} (accuracy {m['val_accuracy']:.2f}) "
+            f"on {m['val_shapes']} held-out mugs.")
 
 
 def nocs_yaws(evaluate: dict) -> list[int]:
