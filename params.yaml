@@ -194,34 +194,54 @@ data:
         wall_slabs: 4
         tube_segments: 12
     seed: 0
+    test_seed: 1000
     counts:
       mug:
         train: 12
-        test: 8
+        val: 6
+        test: 15
       bowl:
         train: 0
-        test: 6
+        val: 6
+        test: 65
       bottle:
         train: 0
-        test: 6
+        val: 6
+        test: 35
       can:
         train: 0
-        test: 4
+        val: 6
+        test: 16
       box:
         train: 0
-        test: 4
+        val: 6
+        test: 16
       bag:
         train: 0
-        test: 6
+        val: 6
+        test: 23
       headphones:
         train: 0
-        test: 6
+        val: 6
+        test: 22
       prim_cylinder:
         train: 8
+        val: 0
         test: 0
       prim_cuboid:
         train: 8
+        val: 0
         test: 0
+    grasp_locations:
+      mug: ring
+      bowl: ring
+      bottle: ring
+      can: ring
+      box: side
+      bag: top
+      headphones: radial
+      prim_cylinder: ring
+      prim_cuboid: ring
     external:
     - path: pybullet_data:objects/mug.obj
       family: mug
@@ -437,6 +457,7 @@ sim:
     outlier_std_ratio: 2.0
     voxel_size_m: 0.003
   scan_seed: 0
+  scan_yaws: 3
 transfer:
   seed: 0
   candidates:
@@ -473,6 +494,7 @@ transfer:
   max_fit_error: 0.05
   max_opening_m: 0.08
   max_points: 200000
+  processes: 2
   trace_snapshots: 5
   trace_surface_points: 600
   rows:
@@ -488,21 +510,14 @@ transfer:
       families:
       - bag
       surface: handle
-      pattern: top
     bowls-rim:
       families:
       - bowl
       surface: rim
-      fit:
-        sphere_radius: 0.25
     headphones-rim:
       families:
       - headphones
       surface: rim
-      pattern: radial
-      fit:
-        sphere_radius: 0.25
-        prune_keep: 6
     bottles-cylinder:
       families:
       - bottle
@@ -511,7 +526,6 @@ transfer:
       families:
       - box
       surface: cylinder
-      pattern: side
     cans-cylinder:
       families:
       - can
@@ -531,6 +545,8 @@ transfer:
     - 40.0
     - 60.0
     - 80.0
+    representative_split: val
+    representative_points: 20000
   precision:
     surface: handle
     families:
@@ -541,9 +557,23 @@ transfer:
     - 20.0
     - 30.0
     - 40.0
+    methods:
+    - ours
+    - ours-ring
+    - naive
+    - ndf
+    - ndf-cad
+    candidates:
+      n_per_base: 8
+      se3_std: 0.2
+      scale_min: 0.5
+      scale_max: 2.0
+      isotropic_scale: true
+      add_flip: false
     timing_counts:
     - 8
     - 12
+    timing_objects: 4
     pos_norm_cm: 0.0
     rot_norm_deg: 0.0
   scene:
@@ -607,6 +637,26 @@ evaluate:
   processes: 2
   record_every_steps: 24
   trace_points: 400
+tune:
+  yaws: 1
+  sphere_radius:
+  - 0.25
+  - 0.5
+  prune_keep:
+  - 4
+  - 6
+  max_fit_error:
+  - 0.05
+  - 0.1
+  processes: 2
+ablation:
+  hyper_mode: full
+  surfaces:
+  - handle
+  - rim
+  rows:
+  - mugs-handle
+  - mugs-rim
 report:
   experiment_note: 'experiment demo (CPU-sized: fewer objects, shapes and steps than
     the paper)'

@@ -7,6 +7,12 @@ K starts in one batch on the same cloud, at the configured NDF sizes, beside our
 candidates (the paper's timing claim: ours 4.62 s for 8 candidates, NDF 62.2 s for 8 poses).
 Target: 12 candidates < 2 s on 2 CPU cores, and t(48) <= 2 t(12); pruning
 (``--prune-after N --keep k``: all candidates for N steps, then the best k) gets there.
+
+``--objects N``: instead, the throughput of stage transfer's fitting: N synthetic objects,
+12 candidates each, with the project's ``transfer.fit`` (params.yaml), on ``--processes``
+single-threaded workers (surfgrasp/transfer/pool.py) and, for comparison, in this process
+with ``--threads``. Target: about 0.5 s per object on 2 cores (Table 3's ~600 trials per
+method). Last line: one JSON object.
 """
 
 from __future__ import annotations
@@ -30,11 +36,13 @@ def bench_ndf(cloud: np.ndarray, starts: int, params: str, repeats: int) -> floa
     from dataclasses import replace
     from pathlib import Path
 
+    from surfgrasp.artifacts import find_root
     from surfgrasp.config.compose import load_params
     from surfgrasp.ndf.model import NdfNet
     from surfgrasp.transfer.ndf import encode_demo, transfer_ndf
 
-    ndf = load_params(Path(params)).ndf
+    root = find_root(Path(__file__).resolve().parent)
+    ndf = load_params(Path(params) if params else root / "params.yaml").ndf
     cfg = replace(ndf.transfer, starts=starts)
     torch.manual_seed(0)
     net = NdfNet(ndf.model).eval()
@@ -44,6 +52,50 @@ def bench_ndf(cloud: np.ndarray, starts: int, params: str, repeats: int) -> floa
     demo = encode_demo(net, cloud_m, T_O_G, 0.04, "handle", cfg, seed=0)
     return min(transfer_ndf(net, demo, cloud_m, cfg, torch.Generator().manual_seed(0), 0.05).time_s
                for _ in range(repeats))
+
+
+def _throughput_model(root) -> LocalSurfaceModel:
+    return LocalSurfaceModel(ModelConfig(), torch.Generator().manual_seed(0))
+
+
+def _throughput_fit(model: LocalSurfaceModel, job: tuple) -> float:
+    """Fit 12 perturbed candidates to the synthetic cloud of seed ``job[0]``; wall time [s]."""
+    seed, cfg = job
+    cloud = surface_points(2000, np.random.default_rng(seed), extent=0.9)
+    pert = PerturbConfig(se3_std=0.2, scale_min=0.5, scale_max=2.0)
+    T, s0 = perturb_candidates(torch.eye(4)[None].expand(12, 4, 4), pert, torch.Generator().manual_seed(seed))
+    return fit_candidates(model, cloud, T, cfg, torch.Generator().manual_seed(seed), s0).wall_time_s
+
+
+def object_throughput(objects: int, processes: int, threads: int, params: str = "") -> dict:
+    """Seconds per object of the fitting of stage transfer: in this process with ``threads``
+    torch threads, and on ``processes`` single-threaded workers (wall time / objects)."""
+    import time
+    from pathlib import Path
+
+    from surfgrasp.config.compose import load_params
+    from surfgrasp.artifacts import find_root
+    from surfgrasp.transfer.pool import map_jobs
+
+    root = find_root(Path(__file__).resolve().parent)
+    cfg = load_params(Path(params) if params else root / "params.yaml").transfer.fit
+    jobs = [(i, cfg) for i in range(objects)]
+    if threads > 0:
+        torch.set_num_threads(threads)
+    model = _throughput_model(root)
+    _throughput_fit(model, (objects, cfg))  # warm-up
+    t0 = time.perf_counter()
+    serial = [_throughput_fit(model, j) for j in jobs]
+    serial_s = (time.perf_counter() - t0) / objects
+    t0 = time.perf_counter()
+    map_jobs(_throughput_fit, jobs, _throughput_model, root, processes)
+    pooled_s = (time.perf_counter() - t0) / objects
+    print(f"{objects} objects x 12 candidates: {serial_s:.2f} s per object in-process "
+          f"({torch.get_num_threads()} threads, fit alone {np.mean(serial):.2f} s), "
+          f"{pooled_s:.2f} s per object on {processes} workers (worker start-up included)")
+    return {"objects": objects, "candidates": 12, "steps": cfg.steps, "prune_after": cfg.prune_after,
+            "prune_keep": cfg.prune_keep, "threads": torch.get_num_threads(), "processes": processes,
+            "s_per_object_in_process": serial_s, "s_per_object_workers": pooled_s}
 
 
 def main() -> None:
@@ -59,8 +111,14 @@ def main() -> None:
     ap.add_argument("--keep", type=int, default=FitConfig.prune_keep, help="candidates kept after pruning")
     ap.add_argument("--repeats", type=int, default=2, help="best of N")
     ap.add_argument("--ndf-starts", type=int, default=8, help="NDF starts timed beside ours (0: skip NDF)")
-    ap.add_argument("--params", default="params.yaml", help="composed config giving the NDF sizes")
+    ap.add_argument("--objects", type=int, default=0, help="throughput of stage transfer's fitting (0: off)")
+    ap.add_argument("--processes", type=int, default=2, help="workers for --objects")
+    ap.add_argument("--params", default="",
+                    help="params.yaml giving --objects' transfer.fit and the NDF sizes (default: the project's)")
     args = ap.parse_args()
+    if args.objects > 0:
+        print(json.dumps(object_throughput(args.objects, args.processes, args.threads, args.params)))
+        return
     if args.threads > 0:
         torch.set_num_threads(args.threads)
     model = LocalSurfaceModel(ModelConfig(), torch.Generator().manual_seed(0)).to(args.device)

@@ -8,6 +8,8 @@ defaults:
   - transfer: default
   - align: default
   - evaluate: default
+  - tune: default
+  - ablation: default
   - report: default
   - ndf: default
   - tracking: default

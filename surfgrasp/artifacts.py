@@ -15,7 +15,9 @@ Layout (below the project root):
 - ``artifacts/checkpoints/<surface>/`` (train's resume scratch, not a DVC output)
 - ``artifacts/models/ndf/{model.safetensors, config.json, train.json}`` (train_ndf; its
   resume scratch in ``artifacts/checkpoints/ndf/``)
-- ``artifacts/scans/<object>.npz`` (scan): :class:`ScanRecord`
+- ``artifacts/ablation_models/<surface>/`` (train_ablation@<surface>: the hyper-mode ablation)
+- ``artifacts/scans/<object>__yaw<k>.npz`` (scan): :class:`ScanRecord`
+- ``artifacts/tune/{choices.json, trials.json}`` (tune: the settings chosen on val)
 - ``artifacts/transfer/grasps.json`` (transfer), ``artifacts/precision/table2.md``
 - ``artifacts/align/{table1.md, results.json, meshes/<family>/<object>.obj}`` (align)
 - ``artifacts/evaluate/trials.json`` (evaluate), ``artifacts/report/report.md`` (report)
@@ -57,7 +59,7 @@ TRAINING_GRASPS_FILE = "training_grasps.json"
 NDF_MODEL = "ndf"
 NDF_TRAIN_INFO_FILE = "train.json"  # training and val shapes, steps, val IoU
 
-GRASPS_FORMAT = "surfgrasp.transfer.grasps/1"
+GRASPS_FORMAT = "surfgrasp.transfer.grasps/2"
 
 # -- output folders of align and report -------------------------------------------------
 ALIGN_RESULTS_FILE = "results.json"
@@ -170,14 +172,38 @@ class Workspace:
     def ndf_checkpoint_dir(self) -> Path:
         return self.checkpoint_dir(NDF_MODEL)
 
-    # -- stages scan, transfer, precision ------------------------------------------
+    # -- stage train_ablation@<surface> ----------------------------------------------
+    @property
+    def ablation_models_dir(self) -> Path:
+        """artifacts/ablation_models/<surface>/: the models trained with ``ablation.hyper_mode``
+        (the film/full ablation; each config.json names its mode)."""
+        return self.root / "artifacts" / "ablation_models"
+
+    def ablation_model_dir(self, surface: str) -> Path:
+        return self.ablation_models_dir / surface
+
+    def ablation_checkpoint_dir(self, surface: str) -> Path:
+        return self.root / "artifacts" / "checkpoints" / f"ablation_{surface}"
+
+    # -- stages scan, tune, transfer, precision ------------------------------------
     @property
     def scans_dir(self) -> Path:
-        """artifacts/scans/<object>.npz: merged world-frame clouds of the test objects."""
+        """artifacts/scans/<object>__yaw<k>.npz: merged world-frame clouds of the val and test
+        objects, each at ``sim.scan_yaws`` seeded yaws."""
         return self.root / "artifacts" / "scans"
 
-    def scan_file(self, name: str) -> Path:
-        return self.scans_dir / f"{name}.npz"
+    def scan_file(self, name: str, yaw_index: int = 0) -> Path:
+        """The scan of object ``name`` at its ``yaw_index``-th seeded yaw."""
+        return self.scans_dir / f"{name}__yaw{yaw_index}.npz"
+
+    @property
+    def tune_dir(self) -> Path:
+        """artifacts/tune/: choices.json (the val-chosen transfer settings), trials.json."""
+        return self.root / "artifacts" / "tune"
+
+    @property
+    def choices_file(self) -> Path:
+        return self.tune_dir / "choices.json"
 
     @property
     def transfer_dir(self) -> Path:
@@ -238,7 +264,8 @@ def write_index(meshes_dir: Path, entries: list[dict]) -> None:
 
 
 def read_index(ws: Workspace) -> list[dict]:
-    """The object index written by `prepare` (name, family, split, seed, source, grasps)."""
+    """The object index written by `prepare` (name, family, split, seed, source, grasps,
+    grasp_location: where the type's demonstrated grasp sits, config/schema.py GraspLocations)."""
     return io.read_json(ws.index_file)["objects"]
 
 
@@ -379,10 +406,10 @@ def read_training_grasps(model_dir: Path) -> list[dict]:
 
 
 # -- artifacts/transfer/grasps.json, artifacts/evaluate/trials.json ---------------------
-def write_grasps(ws: Workspace, records: list[dict]) -> None:
-    """Every transferred grasp (README: format)."""
+def write_grasps(ws: Workspace, records: list[dict], choices: dict | None = None) -> None:
+    """Every transferred grasp (README: format), with the val choices it was made with."""
     ws.transfer_dir.mkdir(parents=True, exist_ok=True)
-    io.write_json(ws.grasps_file, {"format": GRASPS_FORMAT, "grasps": records})
+    io.write_json(ws.grasps_file, {"format": GRASPS_FORMAT, "choices": choices, "grasps": records})
 
 
 def read_grasps(ws: Workspace) -> list[dict]:

@@ -178,8 +178,9 @@ def add_row_option(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--row",
         default=None,
-        help="fit with a Table 3 row's settings (transfer.rows: candidate pattern, fit), e.g. "
-        "headphones-rim; with --surface auto, also its surface",
+        help="fit with a Table 3 row's settings as stage tune chose them on val "
+        "(artifacts/tune/choices.json: candidate pattern, fit), e.g. headphones-rim; "
+        "with --surface auto, also its surface",
     )
 
 
@@ -266,17 +267,28 @@ def check_limits(project: Project, source: Path) -> None:
         )
 
 
-def with_row(tcfg: TransferConfig, row: str | None, surface: str) -> tuple[TransferConfig, str]:
-    """(transfer config, surface argument) for ``--row``: the row's pattern and fitting
-    settings, and its surface where the surface is left to ``auto``."""
-    from surfgrasp.transfer.config import row_config
+def with_row(tcfg: TransferConfig, row: str | None, surface: str,
+             root: Path | None = None) -> tuple[TransferConfig, str]:
+    """(transfer config, surface argument) for ``--row``: the row's candidate pattern and
+    its surface's fitting settings as chosen on val (the ring and ``transfer.fit`` where the
+    project has no artifacts/tune/choices.json), and its surface where that is ``auto``."""
+    from surfgrasp.transfer.choices import Choices, chosen_config, read_choices
 
     if row is None:
         return tcfg, surface
     if row not in tcfg.rows:
         raise CliError(f"unknown row '{row}': choose one of {', '.join(tcfg.rows) or '(none configured)'}")
     spec = tcfg.rows[row]
-    return row_config(tcfg, spec), spec.surface if surface == "auto" else surface
+    choices, location = Choices(), "ring"
+    if root is not None:
+        from surfgrasp.artifacts import Workspace
+
+        ws = Workspace(Path(root))
+        if ws.choices_file.is_file():
+            choices = read_choices(ws.choices_file)
+        locations = vars(load_params_file(ws.params_file).data.prepare.grasp_locations)
+        location = locations.get(spec.families[0], "ring")
+    return chosen_config(tcfg, choices, row, spec.surface, location), spec.surface if surface == "auto" else surface
 
 
 def surfaces_for(arg: str) -> list[str]:

@@ -117,7 +117,7 @@ def run_try_cmd(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     project = project_config()
-    tcfg, surface = with_row(project.transfer, args.row, args.surface)
+    tcfg, surface = with_row(project.transfer, args.row, args.surface, project.root)
     if args.steps is not None:
         tcfg = replace(tcfg, fit=replace(tcfg.fit, steps=args.steps))
     surfaces = surfaces_for(surface)

@@ -22,9 +22,9 @@ from surfgrasp.cli.common import (
     check_models_dir,
     check_output,
     device_arg,
-    one_line,
     int_in,
     load_models,
+    one_line,
     project_config,
     scale_arg,
     seed_arg,
@@ -128,7 +128,7 @@ def run_transfer_cmd(args: argparse.Namespace) -> int:
     if args.scale is not None and args.mesh is None:
         raise CliError("--scale applies to --mesh only; a --cloud must be in metres")
     project = project_config()
-    tcfg, surface = with_row(project.transfer, args.row, args.surface)
+    tcfg, surface = with_row(project.transfer, args.row, args.surface, project.root)
     surfaces = surfaces_for(surface)
     _check_scene_options(args)
     inputs = (args.cloud, args.mesh, args.scene, args.depth)

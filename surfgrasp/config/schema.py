@@ -25,15 +25,16 @@ from surfgrasp.transfer.config import TransferConfig
 
 @dataclass
 class SplitCount:
-    """How many objects of one family to generate for training and for testing."""
+    """How many objects of one family to generate for training, validation and testing."""
 
     train: int = nonneg(0)
-    test: int = nonneg(0)
+    val: int = nonneg(0)  # transfer settings are chosen on these (stage `tune`)
+    test: int = nonneg(0)  # Table 2/3 objects, from their own seed stream (PrepareConfig.test_seed)
 
 
 @dataclass
 class SplitCounts:
-    """Objects per family and split; train and test objects never share a seed."""
+    """Objects per family and split; no two objects share a seed (prepare checks it)."""
 
     mug: SplitCount = MISSING
     bowl: SplitCount = MISSING
@@ -52,7 +53,7 @@ class ExternalSource:
 
     path: str = MISSING  # relative to the project root, or "pybullet_data:<relative path>"
     family: str = MISSING  # the family the objects stand in for (selects Table 3 rows)
-    split: str = "test"  # "train" or "test"
+    split: str = "test"  # "train", "val" or "test"
     name: Optional[str] = None  # object name; a folder source appends the file stem
     scale: Optional[float] = positive(None)  # metres per mesh unit; exclusive with target_height_m
     target_height_m: Optional[float] = positive(None)  # rescale so the upright height is this
@@ -61,11 +62,34 @@ class ExternalSource:
 
 
 @dataclass
+class GraspLocations:
+    """Where the demonstrated object-level grasp sits on each object type: the candidate
+    pattern of surfgrasp/transfer/candidates.py that carries it ("ring": around the vertical
+    axis at the demo's height and offset; "top": at the object's top, approaching down, as a
+    bag's strap apex; "side": behind the near face met along the approach, as a box's side;
+    "radial": on the material met along the radial line, as a headphone's ear cups). The paper
+    gives its method "the provided grasp pose for each object type"; this is that input.
+    Whether the transfer uses it or the plain ring is decided on val (stage `tune`)."""
+
+    mug: str = "ring"
+    bowl: str = "ring"
+    bottle: str = "ring"
+    can: str = "ring"
+    box: str = "ring"
+    bag: str = "ring"
+    headphones: str = "ring"
+    prim_cylinder: str = "ring"
+    prim_cuboid: str = "ring"
+
+
+@dataclass
 class PrepareConfig:
     """Stage `prepare`: procedural and external object meshes."""
 
-    seed: int = nonneg()
+    seed: int = nonneg()  # seed stream of the train and val objects
+    test_seed: int = nonneg()  # seed stream of the test objects (their own, see prepare.split_seed)
     counts: SplitCounts = MISSING
+    grasp_locations: GraspLocations = field(default_factory=GraspLocations)
     families: FamilyParams = MISSING
     external: list[ExternalSource] = field(default_factory=list)
     mesh_import: ImportConfig = field(default_factory=ImportConfig)  # repair and collision parts of external meshes
@@ -170,7 +194,8 @@ class SimSection(SimConfig):
     """Group `sim`: the PyBullet scene (SimConfig) plus the scanning camera of stage `scan`."""
 
     scan: ScanConfig = field(default_factory=ScanConfig)
-    scan_seed: int = nonneg()  # stage `scan`: the test objects' yaws and depth noise
+    scan_seed: int = nonneg()  # stage `scan`: the val/test objects' yaws and depth noise
+    scan_yaws: int = at_least(1)  # stage `scan`: seeded random yaws per val/test object (Table 3 n = objects x this)
 
 
 @dataclass
@@ -180,6 +205,28 @@ class EvaluateConfig:
     processes: int = at_least(1)  # worker processes; results do not depend on it
     record_every_steps: int = nonneg()  # trajectory sampling of each trial for the trace (0: none)
     trace_points: int = at_least(1)  # surface points drawing each object in the trace
+
+
+@dataclass
+class TuneConfig:
+    """Stage `tune`: the transfer settings chosen on the val split (pipeline/tune.py)."""
+
+    yaws: int = nonneg()  # val yaws per object used (0: all sim.scan_yaws)
+    sphere_radius: list[float] = MISSING  # per surface; model units (transfer.fit.sphere_radius)
+    prune_keep: list[int] = MISSING  # per surface; candidates kept after pruning
+    max_fit_error: list[float] = MISSING  # acceptance thresholds, model units
+    processes: int = at_least(1)  # fit and lift-trial worker processes
+
+
+@dataclass
+class AblationConfig:
+    """Ablation ``model.hyper.mode``: a second model of each of ``surfaces`` trained exactly
+    as stage train does but with this Hyper-Net mode (stage `train_ablation`); stage
+    transfer runs it as method ``ours-<mode>`` on ``rows`` (each object's first yaw)."""
+
+    hyper_mode: str = MISSING  # "full" (the release's), "film" or "lowrank" (models/hypernet.py)
+    surfaces: list[str] = MISSING  # dvc.yaml's train_ablation items
+    rows: list[str] = MISSING  # Table 3 rows that run it
 
 
 @dataclass
@@ -204,6 +251,8 @@ class Config:
     transfer: TransferConfig = MISSING
     align: AlignConfig = MISSING
     evaluate: EvaluateConfig = MISSING
+    tune: TuneConfig = MISSING
+    ablation: AblationConfig = MISSING
     report: ReportConfig = MISSING
     ndf: NdfConfig = MISSING  # the NDF baseline (surfgrasp/ndf/config.py)
     tracking: TrackingConfig = MISSING

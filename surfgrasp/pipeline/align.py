@@ -31,7 +31,12 @@ from surfgrasp.artifacts import (
     read_index,
 )
 from surfgrasp.config.schema import AlignConfig
-from surfgrasp.eval.alignment import chamfer_seed, reconstruct_shape, shape_scores, summarise_repeats
+from surfgrasp.eval.alignment import (
+    chamfer_seed,
+    reconstruct_shape,
+    shape_scores,
+    summarise_repeats,
+)
 from surfgrasp.eval.chamfer import CHAMFER_DEFINITION
 from surfgrasp.eval.table1 import table1_markdown
 from surfgrasp.geometry.transforms import transform_points

@@ -11,33 +11,16 @@ from __future__ import annotations
 
 import logging
 from collections import defaultdict
-from dataclasses import dataclass
 
 import numpy as np
 import trimesh
 
 from surfgrasp.artifacts import Workspace, read_grasps
+from surfgrasp.eval.attempts import Attempt, run_attempts, trial_specs  # noqa: F401 (the stage's API)
 from surfgrasp.eval.stats import success_summary
-from surfgrasp.geometry.transforms import invert_T
-from surfgrasp.objects.io import read_object
-from surfgrasp.sim.config import SimConfig
 from surfgrasp.sim.lift import LiftResult
-from surfgrasp.sim.parallel import TrialSpec, run_trials
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class Attempt:
-    """One method's grasp for one object of one Table 3 row."""
-
-    row: str
-    obj: str
-    method: str
-    T_W_G: np.ndarray | None  # None: the method gave no grasp
-    opening_m: float
-    T_W_O: np.ndarray  # the object's pose when it was scanned
-    yaw_rad: float  # the yaw it was placed at
 
 
 def load_attempts(ws: Workspace) -> list[Attempt]:
@@ -45,7 +28,7 @@ def load_attempts(ws: Workspace) -> list[Attempt]:
     return [
         Attempt(g["row"], g["object"], g["method"],
                 np.asarray(g["T_world_grasp"], float) if g["accepted"] else None, float(g["opening_m"]),
-                np.asarray(g["T_world_object"], float), float(g["yaw_rad"]))
+                np.asarray(g["T_world_object"], float), float(g["yaw_rad"]), int(g.get("yaw_index", 0)))
         for g in read_grasps(ws)
     ]
 
@@ -57,36 +40,19 @@ def method_key(method: str) -> str:
     return method
 
 
-def trial_specs(attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, record_every: int) -> list[TrialSpec | None]:
-    """Trial inputs per attempt (None where there is no grasp); objects loaded once each."""
-    objects, specs = {}, []
-    for a in attempts:
-        if a.T_W_G is None:
-            specs.append(None)
-            continue
-        if a.obj not in objects:
-            objects[a.obj] = read_object(ws.object_dir(a.obj))
-        T_O_G = invert_T(a.T_W_O) @ a.T_W_G
-        specs.append(TrialSpec(objects[a.obj], a.opening_m, T_O_G=T_O_G, yaw_rad=a.yaw_rad,
-                               sim_cfg=sim_cfg, record_every=record_every))
-    return specs
-
-
-def run_attempts(attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, processes: int,
-                 record_every: int = 0) -> list[LiftResult | None]:
-    specs = trial_specs(attempts, ws, sim_cfg, record_every)
-    todo = [s for s in specs if s is not None]
-    log.info("evaluate: %d lift trials (%d attempts without a grasp) on %d processes",
-             len(todo), len(specs) - len(todo), processes)
-    done = iter(run_trials(todo, processes=processes))
-    return [next(done) if s is not None else None for s in specs]
+# ``ours`` on the first yaw of each object only: the trials the ablations run on (transfer.py)
+OURS_ABLATION_KEY = "ours-yaw0"
 
 
 def summarise(attempts: list[Attempt], results: list[LiftResult | None]) -> dict:
-    """metrics/evaluate.json: per row, per method: success rate, Wilson CI, motion, n."""
+    """metrics/evaluate.json: per row, per method: success rate, Wilson CI, motion, n
+    (n = trials = objects x yaws; the ablations and ``ours-yaw0``: objects x 1)."""
     groups: dict[tuple[str, str], list[tuple[bool, float]]] = defaultdict(list)
     for a, r in zip(attempts, results):
-        groups[(a.row, method_key(a.method))].append((bool(r and r.success), r.post_grasp_motion_cm if r else 0.0))
+        value = (bool(r and r.success), r.post_grasp_motion_cm if r else 0.0)
+        groups[(a.row, method_key(a.method))].append(value)
+        if a.method == "ours" and a.yaw_index == 0:
+            groups[(a.row, OURS_ABLATION_KEY)].append(value)
     out: dict[str, dict] = {}
     for (row, method), values in sorted(groups.items()):
         out.setdefault(row, {})[method] = success_summary([v[0] for v in values], [v[1] for v in values])
@@ -97,7 +63,7 @@ def trial_rows(attempts: list[Attempt], results: list[LiftResult | None]) -> lis
     """Per-trial outcomes for artifacts/evaluate/trials.json."""
     rows = []
     for a, r in zip(attempts, results):
-        rows.append({"row": a.row, "object": a.obj, "method": method_key(a.method),
+        rows.append({"row": a.row, "object": a.obj, "yaw_index": a.yaw_index, "method": method_key(a.method),
                      "success": bool(r and r.success), "failure": r.failure if r else "no_grasp",
                      "post_grasp_motion_cm": r.post_grasp_motion_cm if r else None,
                      "lifted_height_m": r.lifted_height_m if r else None})
@@ -113,7 +79,7 @@ def trace_trials(trace, attempts: list[Attempt], results: list[LiftResult | None
         if a.obj not in samples:
             mesh = trimesh.load(ws.mesh_file(a.obj), force="mesh", process=False)
             samples[a.obj] = trimesh.sample.sample_surface(mesh, points, seed=0)[0]
-        base = f"world/trials/{a.row}/{method_key(a.method)}/{a.obj}"
+        base = f"world/trials/{a.row}/{method_key(a.method)}/{a.obj}/yaw{a.yaw_index}"
         trace.text(f"{base}/outcome", "success" if r.success else f"failure: {r.failure}", static=True)
         trace.points(f"{base}/object/surface", samples[a.obj], static=True, radius=0.0015)
         trace.frame(f"{base}/hand/axes", np.eye(4), length=0.04, static=True)

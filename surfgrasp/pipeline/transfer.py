@@ -1,63 +1,155 @@
-"""Stage `transfer`: grasps on the scanned test objects, per Table 3 row and method.
+"""Stage `transfer`: grasps on the scanned test objects, per Table 3 row, yaw and method.
 
-Methods: ``ours`` (batched candidate fitting), ``naive`` (the demo grasp reused in a
-yaw-0 frame at the cloud's centroid), ``nocs_<e>deg`` (unit-cube normalisation given
-the canonical yaw with error e) and, on ``ndf.transfer.rows``, ``ndf`` / ``ndf-cad``
-(Neural Descriptor Fields on the scan / on mesh points; transfer/ndf_runner.py).
+Methods on every scan (each test object at ``sim.scan_yaws`` yaws): ``ours`` (batched
+candidate fitting with the settings chosen on val, artifacts/tune/choices.json), ``naive``
+(the demo grasp reused in a yaw-0 frame at the cloud's centroid) and ``nocs_<e>deg``
+(unit-cube normalisation given the canonical yaw with error e). Ablations on the first
+yaw of each object: ``ours-ring`` (the ring and ``transfer.fit`` for every row, none of
+the val choices), ``candidates-only`` (the chosen candidates, unfitted; ablations.py) and,
+on ``ablation.rows``, ``ours-<ablation.hyper_mode>`` (ours with the model of stage
+train_ablation, trained with that Hyper-Net mode). On ``ndf.transfer.rows`` at every yaw,
+``ndf`` / ``ndf-cad``: Neural Descriptor Fields on the scan / on mesh points at the
+true pose (transfer/ndf_runner.py; the model is loaded once per worker).
 Output artifacts/transfer/grasps.json (README: format).
 """
 
 from __future__ import annotations
 
 import logging
+from dataclasses import dataclass, replace
 from functools import partial
+from pathlib import Path
 
 import numpy as np
 import torch
-from tqdm import tqdm
 
-from surfgrasp.artifacts import ScanRecord, Workspace, load_scan, object_seed, read_index, write_grasps
+from surfgrasp.artifacts import (
+    ScanRecord,
+    Workspace,
+    load_scan,
+    object_seed,
+    read_index,
+    write_grasps,
+)
 from surfgrasp.config.schema import Config
+from surfgrasp.ndf.config import NdfTransferConfig
 from surfgrasp.geometry.transforms import yaw_of
 from surfgrasp.tracking.trace import TRACE_SPACING_M
-from surfgrasp.transfer.baselines import transfer_naive, transfer_nocs
-from surfgrasp.transfer.config import RowSpec, TransferConfig, row_config
+from surfgrasp.transfer.ablations import transfer_candidates_only
+from surfgrasp.transfer.baselines import (
+    NocsRepresentative,
+    load_representative,
+    representative_name,
+    transfer_naive,
+    transfer_nocs,
+)
+from surfgrasp.transfer.choices import chosen_config, read_choices, ring_config
+from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.ndf_runner import NdfRunner
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import transfer_ours
+from surfgrasp.transfer.pool import SnapshotRecorder, map_jobs
 from surfgrasp.transfer.result import GraspResult
-from surfgrasp.transfer.surface_model import ModelMissingError, SurfaceModel, load_surface_model
+from surfgrasp.transfer.rows import fit_seed, load_models, row_objects
+from surfgrasp.transfer.surface_model import (
+    SurfaceModel,
+)
 from surfgrasp.transfer.tracing import FitTracer, model_surface_points
 
 log = logging.getLogger(__name__)
 
-def load_models(ws: Workspace, surfaces: set[str], quantile: float) -> dict[str, SurfaceModel]:
-    """The trained surface models among ``surfaces``; missing ones are skipped with a warning."""
+ABLATION_YAWS = 1  # ablations run on each object's first yaw only (the issue: one yaw is enough)
+TRACED_PER_ROW = 4  # objects per row whose fits go into the trace (all 200 would make it ~100 MB)
+
+
+def nocs_representatives(ws: Workspace, index: list[dict],
+                         cfg: TransferConfig) -> dict[tuple[str, str], NocsRepresentative]:
+    """{(family, surface): NOCS representative} for every family of every row."""
     out = {}
-    for s in sorted(surfaces):
-        try:
-            out[s] = load_surface_model(ws, s, quantile=quantile)
-        except ModelMissingError as err:
-            log.warning("transfer: %s; its rows are skipped", err)
+    for spec in cfg.rows.values():
+        for family in spec.families:
+            if (family, spec.surface) not in out:
+                name = representative_name(index, family, spec.surface, cfg.nocs.representative_split)
+                out[(family, spec.surface)] = load_representative(
+                    ws, name, spec.surface, cfg.nocs.representative_points, object_seed(cfg.seed, name))
     return out
 
 
-def row_objects(index: list[dict], row: RowSpec) -> list[str]:
-    return [e["name"] for e in index if e["split"] == "test" and e["family"] in row.families]
-
-
 def transfer_all_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig, seed: int,
-                         offset_m: float, tracer=None) -> list[GraspResult]:
-    """Ours, naive and NOCS at every configured yaw error on one scan."""
+                         offset_m: float, nocs_rep: NocsRepresentative, tracer=None) -> list[GraspResult]:
+    """Ours, naive and NOCS (from the object type's representative) at every configured yaw
+    error on one scan."""
     cloud = rec.scan.points.astype(np.float64)
     gen = torch.Generator().manual_seed(seed)
     every = max(1, cfg.fit.steps // max(1, cfg.trace_snapshots))
     ours, _ = transfer_ours(sm, cloud, cfg, gen, offset_m, tracer=tracer, snapshot_every=every)
     yaw = yaw_of(rec.scan.T_W_O)
     baselines = [transfer_naive(sm, cloud, offset_m)]
-    baselines += [transfer_nocs(sm, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
+    baselines += [transfer_nocs(nocs_rep, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
     # Every method opens the hand by the same rule (ours already did inside transfer_ours).
     return [ours] + [with_cloud_opening(r, cloud, cfg.opening, cfg.max_opening_m) for r in baselines]
+
+
+@dataclass(frozen=True)
+class TransferJob:
+    """One scan of one row's object: everything a worker needs (picklable)."""
+
+    row: str
+    name: str
+    yaw_index: int
+    surface: str
+    scan_file: str
+    chosen: TransferConfig  # the val choices applied
+    base: TransferConfig  # transfer as configured (ablation ours-ring)
+    seed: int
+    offset_m: float
+    ablate: bool  # also the ablations (first yaw)
+    trace: bool  # record the fit's snapshots
+    hyper_method: str = ""  # also ours with the train_ablation model under this method name ("": no)
+    nocs_rep: NocsRepresentative | None = None  # the NOCS representative of the object's family
+    ndf: bool = False  # also ndf and ndf-cad (a row of ndf.transfer.rows, with a trained NDF)
+
+
+def load_state(root: Path, surfaces: tuple[str, ...], quantile: float, radius: dict, points: int,
+               ablation_surfaces: tuple[str, ...] = (), ndf_cfg: NdfTransferConfig | None = None) -> dict:
+    """Per worker: the surface models, each one's surface points inside its chosen sphere,
+    the train_ablation models and the NDF (``ndf_cfg``: the jobs run it)."""
+    ws = Workspace(root)
+    models = load_models(ws, set(surfaces), quantile)
+    return {"ws": ws, "models": models,
+            "abl_pts": {s: model_surface_points(m, radius[s], points) for s, m in models.items()},
+            "hyper": load_models(ws, set(ablation_surfaces), quantile, ablation=True),
+            "ndf": NdfRunner.load(ws, ndf_cfg) if ndf_cfg is not None else None}
+
+
+def ndf_methods(state: dict, sm: SurfaceModel, job: TransferJob, rec: ScanRecord) -> list[GraspResult]:
+    """``ndf`` on the scan and ``ndf-cad`` on mesh points at the scan's true pose, opened by
+    the same rule as every other method."""
+    ndf: NdfRunner | None = state.get("ndf")
+    if ndf is None or not ndf.available:
+        return []
+    cloud = rec.scan.points.astype(np.float64)
+    results = ndf.transfer(state["ws"], sm, job.name, cloud, rec.scan.T_W_O, job.seed, job.offset_m)
+    return [with_cloud_opening(r, cloud, job.chosen.opening, job.chosen.max_opening_m) for r in results]
+
+
+def run_job(state: dict, job: TransferJob) -> tuple[list[GraspResult], SnapshotRecorder | None]:
+    """Every method on one scan (and the ablations where ``job.ablate``)."""
+    sm = state["models"][job.surface]
+    rec = load_scan(Path(job.scan_file))
+    recorder = SnapshotRecorder() if job.trace else None
+    results = transfer_all_methods(sm, rec, job.chosen, job.seed, job.offset_m, job.nocs_rep, recorder)
+    if job.ablate:
+        results += ablation_methods(sm, rec, job.base, job.chosen, job.seed, job.offset_m, state["abl_pts"][job.surface],
+                                    results[0])
+    if job.hyper_method and job.surface in state["hyper"]:
+        other, _ = transfer_ours(state["hyper"][job.surface], rec.scan.points.astype(np.float64), job.chosen,
+                                 torch.Generator().manual_seed(job.seed), job.offset_m)
+        other.method = job.hyper_method
+        results.append(other)
+    if job.ndf:
+        results += ndf_methods(state, sm, job, rec)
+    return results, recorder
 
 
 def trace_object(trace, entity: str, rec: ScanRecord, results: list[GraspResult], i: int) -> None:
@@ -70,9 +162,32 @@ def trace_object(trace, entity: str, rec: ScanRecord, results: list[GraspResult]
             trace.frame(f"{entity}/grasps/{r.method}", r.T_world_grasp, static=True, label=r.method)
 
 
-def grasp_record(row: str, name: str, rec: ScanRecord, seed: int, r: GraspResult) -> dict:
-    return {"row": row, "object": name, "object_seed": seed, "yaw_rad": rec.yaw,
-            "T_world_object": rec.scan.T_W_O.tolist(), **r.to_json()}
+def ablation_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig, chosen: TransferConfig, seed: int,
+                     offset_m: float, surface_A_units: np.ndarray, ours: GraspResult) -> list[GraspResult]:
+    """``ours-ring`` (ring, ``transfer.fit``) and ``candidates-only`` (the chosen candidates,
+    unfitted). Where val chose nothing else for the row, ours-ring is ``ours`` itself (the
+    same config and seed give the same fit), so it is not fitted twice."""
+    cloud = rec.scan.points.astype(np.float64)
+    ring_cfg = ring_config(cfg)
+    if ring_cfg == chosen:
+        ring = replace(ours, method="ours-ring", extra={**ours.extra, "same_as": "ours"})
+    else:
+        ring, _ = transfer_ours(sm, cloud, ring_cfg, torch.Generator().manual_seed(seed), offset_m)
+        ring.method = "ours-ring"
+    return [ring, transfer_candidates_only(sm, cloud, chosen, surface_A_units, offset_m)]
+
+
+def load_yaw(job: TransferJob) -> tuple[float, np.ndarray]:
+    """(commanded yaw [rad], settled T_W_O) of a job's scan."""
+    rec = load_scan(Path(job.scan_file))
+    return rec.yaw, rec.scan.T_W_O
+
+
+def grasp_record(row: str, name: str, yaw_index: int, pose: tuple[float, np.ndarray], seed: int,
+                 r: GraspResult) -> dict:
+    yaw, T_W_O = pose
+    return {"row": row, "object": name, "yaw_index": yaw_index, "object_seed": seed, "yaw_rad": yaw,
+            "T_world_object": T_W_O.tolist(), **r.to_json()}
 
 
 def timing_stats(records: list[dict]) -> dict:
@@ -85,29 +200,51 @@ def timing_stats(records: list[dict]) -> dict:
                   for m, v in methods.items()} for row, methods in out.items()}
 
 
-def run_transfer(cfg: Config, ws: Workspace, trace, progress: bool = True) -> dict:
-    """Every row's test objects through every method -> artifacts/transfer/grasps.json."""
-    tc = cfg.transfer
+def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
+    """Every row's test objects at every scanned yaw through every method, with the val
+    choices of artifacts/tune/choices.json -> artifacts/transfer/grasps.json."""
+    tc, ab = cfg.transfer, cfg.ablation
+    hyper_method = f"ours-{ab.hyper_mode}"
     index = read_index(ws)
-    models = load_models(ws, {r.surface for r in tc.rows.values()}, tc.candidates.size_quantile)
+    reps = nocs_representatives(ws, index, tc)
+    choices = read_choices(ws.choices_file)
+    surfaces = {r.surface for r in tc.rows.values()}
+    models = load_models(ws, surfaces, tc.candidates.size_quantile)
     surf_pts = {s: model_surface_points(m, tc.fit.sphere_radius, tc.trace_surface_points) for s, m in models.items()}
-    ndf = NdfRunner.load(ws, cfg.ndf.transfer)
-    records, skipped = [], []
+    # candidates-only scores the model surface inside the sphere the chosen fit would use
+    radius = {s: choices.surfaces.get(s, {}).get("sphere_radius") or tc.fit.sphere_radius for s in surfaces}
+    # NDF on its rows when stage train_ndf's model is there (else a warning, and no NDF)
+    ndf_rows = set(cfg.ndf.transfer.rows) if NdfRunner.load(ws, cfg.ndf.transfer).available else set()
+    jobs, skipped = [], []
     for row, spec in tc.rows.items():
         if spec.surface not in models:
             skipped.append(row)
             continue
-        sm = models[spec.surface]
-        for i, name in enumerate(tqdm(row_objects(index, spec), desc=f"transfer {row}", disable=not progress)):
-            rec = load_scan(ws.scan_file(name))
-            entity = f"world/transfer/{row}/{name}"
-            tracer = partial(FitTracer, trace, entity, sm, surface_A_units=surf_pts[spec.surface])
-            seed = object_seed(tc.seed, f"{row}/{name}")
-            results = transfer_all_methods(sm, rec, row_config(tc, spec), seed, cfg.sim.pregrasp_offset_m, tracer)
-            if ndf.runs_row(row):
-                results += ndf.transfer(ws, sm, name, rec.scan.points.astype(np.float64), rec.scan.T_W_O, seed,
-                                        cfg.sim.pregrasp_offset_m)
-            trace_object(trace, entity, rec, results, i)
-            records += [grasp_record(row, name, rec, seed, r) for r in results]
-    write_grasps(ws, records)
-    return {"rows": timing_stats(records), "skipped_rows": skipped, "grasps": len(records)}
+        for i, e in enumerate(row_objects(index, spec)):
+            chosen = chosen_config(tc, choices, row, spec.surface, e["grasp_location"])
+            for k in range(cfg.sim.scan_yaws):
+                jobs.append(TransferJob(row, e["name"], k, spec.surface, str(ws.scan_file(e["name"], k)), chosen, tc,
+                                        fit_seed(tc.seed, row, e["name"], k), cfg.sim.pregrasp_offset_m,
+                                        ablate=k < ABLATION_YAWS, trace=k == 0 and i < TRACED_PER_ROW,
+                                        hyper_method=hyper_method if k < ABLATION_YAWS and row in ab.rows else "",
+                                        nocs_rep=reps[(e["family"], spec.surface)], ndf=row in ndf_rows))
+    log.info("transfer: %d scans on %d processes", len(jobs), tc.processes)
+    ablation_surfaces = tuple(sorted({tc.rows[r].surface for r in ab.rows if r in tc.rows}))
+    loader = partial(load_state, surfaces=tuple(sorted(models)), quantile=tc.candidates.size_quantile,
+                     radius=radius, points=tc.trace_surface_points, ablation_surfaces=ablation_surfaces,
+                     ndf_cfg=cfg.ndf.transfer if any(j.ndf for j in jobs) else None)
+    outputs = map_jobs(run_job, jobs, loader, ws.root, tc.processes)
+    records, drawn = [], {}
+    for job, (results, recorder) in zip(jobs, outputs):
+        entity = f"world/transfer/{job.row}/{job.name}"
+        if recorder is not None:
+            sm = models[job.surface]
+            recorder.replay(partial(FitTracer, trace, entity, sm, surface_A_units=surf_pts[job.surface]))
+            rec = load_scan(Path(job.scan_file))
+            trace_object(trace, entity, rec, results, drawn.setdefault(job.row, 0))
+            drawn[job.row] += 1
+        pose = load_yaw(job)
+        records += [grasp_record(job.row, job.name, job.yaw_index, pose, job.seed, r) for r in results]
+    write_grasps(ws, records, choices.to_json())
+    return {"rows": timing_stats(records), "skipped_rows": skipped, "grasps": len(records),
+            "scans": len(jobs), "processes": tc.processes}

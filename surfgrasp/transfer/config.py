@@ -7,14 +7,13 @@ No torch import: the config schema, and with it every stage, imports this module
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from typing import Optional
+from dataclasses import dataclass, field
 
 from omegaconf import MISSING
 
 from surfgrasp.config.ranges import at_least, finite, fraction, nonneg, positive, ranged
 from surfgrasp.perception.config import SceneConfig
-from surfgrasp.training.config import FitConfig
+from surfgrasp.training.config import FitConfig, PerturbConfig
 
 
 @dataclass
@@ -31,29 +30,20 @@ class OpeningConfig:
 
 
 @dataclass
-class RowFit:
-    """A Table 3 row's own fitting settings; None keeps ``transfer.fit``'s value."""
-
-    sphere_radius: Optional[float] = positive(None)  # a smaller sphere fits only the surface near the grasp
-    prune_keep: Optional[int] = at_least(1, None)  # candidates kept after successive halving
-
-
-@dataclass
 class RowSpec:
-    """One row of the paper's Table 3: the test objects of some families, one surface model."""
+    """One row of the paper's Table 3: the test objects of some families, one surface model.
+    Its candidate pattern and the surface's fitting settings are chosen on val (stage
+    `tune`, surfgrasp/transfer/choices.py), not here."""
 
     families: list[str] = MISSING
     surface: str = MISSING  # handle, rim or cylinder
-    # candidate pattern of this row ("ring", "radial", "side", "top"); None: transfer.candidates.pattern
-    pattern: Optional[str] = None
-    fit: RowFit = field(default_factory=RowFit)
 
 
 @dataclass
 class CandidateConfig:
     """Candidate frames around the object from the demonstrated object-level grasp location."""
 
-    # "ring", "radial", "side" or "top" (surfgrasp/transfer/candidates.py explains each)
+    # "ring", "radial", "side" or "top" (candidates.py); per object from the val choices (choices.py)
     pattern: str = "ring"
     # "side"/"radial": radius of a line that meets material; "top": depth of the top band
     surface_band_m: float = positive(0.01)
@@ -67,9 +57,17 @@ class CandidateConfig:
 
 @dataclass
 class NocsConfig:
-    """NOCS baseline: the cloud normalised into the unit cube, given the canonical pose."""
+    """NOCS baseline (docs/baselines.md): the cloud normalised per axis into [0, 1]^3, given
+    the canonical pose with a yaw error; the grasp from one representative per family."""
 
     yaw_errors_deg: list[float] = ranged(factory=lambda: [0.0, 20.0, 40.0, 60.0, 80.0], ge=0, le=180)
+    representative_split: str = "val"  # each family's representative: its first object of this split
+    representative_points: int = at_least(10, 20000)  # samples of its mesh: its canonical cloud
+
+
+def _expert_perturbation() -> PerturbConfig:
+    # The release's se(3) noise and initial scale range; no 180 deg flip (docs/baselines.md).
+    return PerturbConfig(n_per_base=8, se3_std=0.2, scale_min=0.5, scale_max=2.0)
 
 
 @dataclass
@@ -79,7 +77,12 @@ class PrecisionConfig:
     surface: str = "handle"
     families: list[str] = field(default_factory=lambda: ["mug"])
     yaws_deg: list[float] = finite(factory=lambda: [0.0, 10.0, 20.0, 30.0, 40.0])
-    timing_counts: list[int] = at_least(1, factory=lambda: [8, 12])  # candidate counts timed
+    # Table 2's columns, each one entry of surfgrasp.pipeline.precision.METHODS
+    methods: list[str] = field(default_factory=lambda: ["ours", "ours-ring", "naive"])
+    # ours: candidates drawn around each mug's expert grasp at yaw 0 (the base frame, model units)
+    candidates: PerturbConfig = field(default_factory=_expert_perturbation)
+    timing_counts: list[int] = at_least(1, factory=lambda: [8, 12])  # ring candidate counts timed
+    timing_objects: int = nonneg(4)  # objects timed per count (0: all)
     pos_norm_cm: float = nonneg(0.0)  # position error that counts as 1 when normalising (0: table max)
     rot_norm_deg: float = nonneg(0.0)  # orientation error that counts as 1 (0: table max)
 
@@ -94,6 +97,7 @@ class TransferConfig:
     max_fit_error: float = positive(0.05)  # best candidate's fit error (model units) above this: no grasp
     max_opening_m: float = positive(0.08)  # the Panda hand opens at most 8 cm
     max_points: int = at_least(10, 200_000)  # clouds larger than this are rejected (the CLI's --max-points)
+    processes: int = at_least(1, 1)  # stage transfer: single-threaded worker processes (results do not depend on it)
     trace_snapshots: int = nonneg(5)  # optimisation snapshots per object drawn into the trace
     trace_surface_points: int = nonneg(600)  # model-surface points per drawn candidate
     rows: dict[str, RowSpec] = field(default_factory=dict)
@@ -102,12 +106,3 @@ class TransferConfig:
     precision: PrecisionConfig = field(default_factory=PrecisionConfig)
     scene: SceneConfig = field(default_factory=SceneConfig)  # raw scene clouds: table removal, clustering
 
-
-def row_config(cfg: TransferConfig, row: RowSpec) -> TransferConfig:
-    """The transfer config of one Table 3 row: its own candidate pattern and fitting
-    settings, where it sets them (``cfg`` itself when it sets none)."""
-    fit = {k: v for k, v in vars(row.fit).items() if v is not None}
-    if row.pattern is None and not fit:
-        return cfg
-    candidates = cfg.candidates if row.pattern is None else replace(cfg.candidates, pattern=row.pattern)
-    return replace(cfg, candidates=candidates, fit=replace(cfg.fit, **fit))

@@ -109,13 +109,28 @@ class NdfRunner:
         offset_m: float,
     ) -> list[GraspResult]:
         """``ndf`` on the scan and ``ndf-cad`` on the posed mesh's points, each from its own seed."""
+        return [self.transfer_one(ws, sm, name, scan_W, T_W_O, seed, offset_m, m) for m in METHODS]
+
+    def transfer_one(
+        self,
+        ws: Workspace,
+        sm: SurfaceModel,
+        name: str,
+        scan_W: np.ndarray,
+        T_W_O: np.ndarray,
+        seed: int,
+        offset_m: float,
+        method: str,
+    ) -> GraspResult:
+        """One of :data:`METHODS` (``ndf``: on ``scan_W``; ``ndf-cad``: on the mesh posed by
+        ``T_W_O``); the same result as that method's entry of :meth:`transfer`."""
+        if method not in METHODS:
+            raise ValueError(f"NDF method {method!r}: allowed {METHODS}")
         demo = self.demo(sm)
-        cad = cad_cloud(ws, name, T_W_O, self.cfg.cad_points, seed % (2**31))
-        out = []
-        for method, cloud in zip(METHODS, (scan_W, cad)):
-            gen = torch.Generator().manual_seed(
-                int(np.random.SeedSequence([seed, zlib.crc32(method.encode())]).generate_state(1)[0])
-            )
-            out.append(transfer_ndf(self.trained(), demo, cloud, self.cfg, gen, offset_m, method))
-            self.times[method].append(out[-1].time_s)
+        cloud = scan_W if method == "ndf" else cad_cloud(ws, name, T_W_O, self.cfg.cad_points, seed % (2**31))
+        gen = torch.Generator().manual_seed(
+            int(np.random.SeedSequence([seed, zlib.crc32(method.encode())]).generate_state(1)[0])
+        )
+        out = transfer_ndf(self.trained(), demo, cloud, self.cfg, gen, offset_m, method)
+        self.times[method].append(out.time_s)
         return out

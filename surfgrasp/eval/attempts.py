@@ -1,0 +1,78 @@
+"""Lift trials of grasps on scanned objects (stages `evaluate` and `tune`).
+
+Each trial places the object exactly as it was scanned (same yaw, same settling) and
+executes the grasp given in the object's frame, ``T_O_G = inv(T_W_O_scan) T_W_G``. An
+attempt without a grasp is not simulated. Trials run in worker processes; each is
+self-contained and deterministic, so results do not depend on the number of processes.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from surfgrasp.artifacts import Workspace
+from surfgrasp.geometry.transforms import invert_T
+from surfgrasp.objects.io import read_object
+from surfgrasp.sim.config import SimConfig
+from surfgrasp.sim.lift import LiftResult
+from surfgrasp.sim.parallel import TrialSpec, run_trials
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One method's grasp for one object of one Table 3 row."""
+
+    row: str
+    obj: str
+    method: str
+    T_W_G: np.ndarray | None  # None: the method gave no grasp
+    opening_m: float
+    T_W_O: np.ndarray  # the object's pose when it was scanned
+    yaw_rad: float  # the yaw it was placed at
+    yaw_index: int = 0  # which of the object's scanned yaws
+
+
+def trial_specs(
+    attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, record_every: int
+) -> list[TrialSpec | None]:
+    """Trial inputs per attempt (None where there is no grasp); objects loaded once each."""
+    objects, specs = {}, []
+    for a in attempts:
+        if a.T_W_G is None:
+            specs.append(None)
+            continue
+        if a.obj not in objects:
+            objects[a.obj] = read_object(ws.object_dir(a.obj))
+        T_O_G = invert_T(a.T_W_O) @ a.T_W_G
+        # Trajectories (for the trace) of each object's first yaw only: the trace stays small.
+        specs.append(
+            TrialSpec(
+                objects[a.obj],
+                a.opening_m,
+                T_O_G=T_O_G,
+                yaw_rad=a.yaw_rad,
+                sim_cfg=sim_cfg,
+                record_every=record_every if a.yaw_index == 0 else 0,
+            )
+        )
+    return specs
+
+
+def run_attempts(
+    attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, processes: int, record_every: int = 0
+) -> list[LiftResult | None]:
+    specs = trial_specs(attempts, ws, sim_cfg, record_every)
+    todo = [s for s in specs if s is not None]
+    log.info(
+        "evaluate: %d lift trials (%d attempts without a grasp) on %d processes",
+        len(todo),
+        len(specs) - len(todo),
+        processes,
+    )
+    done = iter(run_trials(todo, processes=processes))
+    return [next(done) if s is not None else None for s in specs]
