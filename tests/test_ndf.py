@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -232,7 +233,9 @@ def test_runner_gives_ndf_on_the_scan_and_ndf_cad_on_the_posed_mesh(tmp_path):
 
     from surfgrasp.artifacts import Workspace
     from surfgrasp.objects.registry import generate_object
-    from surfgrasp.pipeline.precision import methods_of
+    from surfgrasp.ndf.model import NdfMissingError
+    from surfgrasp.pipeline.precision import METHODS, Case, Context
+    from surfgrasp.transfer.config import TransferConfig
     from surfgrasp.transfer.ndf_runner import NdfRunner, cad_cloud
     from surfgrasp.transfer.surface_model import SurfaceModel
 
@@ -259,5 +262,20 @@ def test_runner_gives_ndf_on_the_scan_and_ndf_cad_on_the_posed_mesh(tmp_path):
     assert stats["ndf"]["transfers"] == 1 and stats["ndf-cad"]["per_transfer_mean"] > 0
     assert runner.demo(sm) is runner.demo(sm)  # encoded once per surface
     assert not NdfRunner(None, cfg).runs_row("mugs-handle")
-    errs = [{"ours": {}, "naive": {}, "ndf": {}, "ndf-cad": {}}, {"ours": {}, "naive": {}, "ndf": {}}]
-    assert methods_of(errs) == ["ours", "naive", "ndf"]
+    again = NdfRunner(runner.net, cfg)  # one method alone gives what transfer gave for it
+    one = again.transfer_one(ws, sm, "mug_test_000", scan, T_W_O, 5, 0.05, "ndf-cad")
+    np.testing.assert_allclose(one.T_world_grasp, out[1].T_world_grasp)
+    with pytest.raises(ValueError, match="allowed"):
+        again.transfer_one(ws, sm, "mug_test_000", scan, T_W_O, 5, 0.05, "ndf-scan")
+    # Table 2's registry: both NDF methods, sharing the worker's runner, from the case's seed
+    config = SimpleNamespace(ndf=SimpleNamespace(transfer=cfg))
+    with pytest.raises(NdfMissingError, match="stage train_ndf"):
+        METHODS["ndf"](Context(sm, TransferConfig(), 0.05, ws, config))
+    ctx = Context(sm, TransferConfig(), 0.05, ws, config)
+    ctx.cache["ndf"] = NdfRunner(runner.net, cfg)
+    fns = {m: METHODS[m](ctx) for m in ("ndf", "ndf-cad")}
+    case = Case("mug_test_000", 0.0, scan, T_W_O, T_W_O, T_W_O, seed=5)
+    got = {m: fn(case) for m, fn in fns.items()}
+    assert [r.method for r in got.values()] == ["ndf", "ndf-cad"]
+    for r, ref in zip(got.values(), out):
+        np.testing.assert_allclose(r.T_world_grasp, ref.T_world_grasp)
