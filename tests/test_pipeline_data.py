@@ -174,6 +174,10 @@ def test_ndf_baseline_reaches_transfer_evaluate_precision_and_report(repro):
     grasps = io.read_json(project / "artifacts/transfer/grasps.json")["grasps"]
     ndf_rows = {g["row"] for g in grasps if g["method"] in ("ndf", "ndf-cad")}
     assert ndf_rows and ndf_rows <= {"mugs-handle", "mugs-rim"}
+    ours_scans = {(g["row"], g["object"], g["yaw_index"]) for g in grasps
+                  if g["method"] == "ours" and g["row"] in ndf_rows}
+    for method in ("ndf", "ndf-cad"):  # every scanned yaw of every mug-row object
+        assert {(g["row"], g["object"], g["yaw_index"]) for g in grasps if g["method"] == method} == ours_scans
     evaluate = io.read_json(project / "metrics/evaluate.json")
     assert {"ndf", "ndf-cad"} <= set(evaluate["mugs-handle"])
     precision = io.read_json(project / "metrics/precision.json")

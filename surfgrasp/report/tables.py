@@ -56,7 +56,7 @@ def table2(precision: Mapping[str, Any]) -> str:
             text += f" / {100 * c['success_rate']:.0f} [{100 * c['ci_low']:.0f}, {100 * c['ci_high']:.0f}]"
         return text
 
-    header = ["yaw"] + methods + [f"paper {m}" for m in paper.TABLE2]
+    header = ["yaw"] + methods + [f"paper {m}" + (" (CAD points)" if m == "ndf" else "") for m in paper.TABLE2]
     rows = [[f"{y}°"] + [ours_cell(m, y) for m in methods]
             + [f"{v[i][0]:.2f} ± {v[i][1]:.1f} / {v[i][2]}" for v in paper.TABLE2.values()]
             for i, y in enumerate(yaws)]
