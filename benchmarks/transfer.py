@@ -114,7 +114,7 @@ def main() -> None:
     ap.add_argument("--objects", type=int, default=0, help="throughput of stage transfer's fitting (0: off)")
     ap.add_argument("--processes", type=int, default=2, help="workers for --objects")
     ap.add_argument("--params", default="",
-                    help="params.yaml giving --objects' transfer.fit and the NDF sizes (default: the project's)")
+                    help="params.yaml of --objects' transfer.fit and the NDF sizes (default: the project's)")
     args = ap.parse_args()
     if args.objects > 0:
         print(json.dumps(object_throughput(args.objects, args.processes, args.threads, args.params)))

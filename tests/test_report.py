@@ -65,7 +65,7 @@ def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
     assert summary["ours_success_min"] == 1.0
     assert "except for cylinder grasps" in text  # the opening rule of the evaluation
     assert "IoU 0.61" in text  # the NDF baseline's training line
-    assert "paper ndf (CAD points)" in text and "0.29 ± 0.2 / 100" in text  # the paper's NDF (CAD points) column
+    assert "paper ndf (CAD points)" in text and "0.29 ± 0.2 / 100" in text  # the paper's NDF column
     assert "NDF: not run" in text  # this precision file has no ndf timings
     write_metrics(ws, ("handle", "cylinder"))  # the opening rule chosen on val
     build_report(ws, out, SIM, "experiment test", SEEDS)

@@ -56,7 +56,8 @@ def table2(precision: Mapping[str, Any]) -> str:
             text += f" / {100 * c['success_rate']:.0f} [{100 * c['ci_low']:.0f}, {100 * c['ci_high']:.0f}]"
         return text
 
-    header = ["yaw"] + methods + [f"paper {m}" + (" (CAD points)" if m == "ndf" else "") for m in paper.TABLE2]
+    header = (["yaw"] + methods
+              + [f"paper {m}" + (" (CAD points)" if m == "ndf" else "") for m in paper.TABLE2])
     rows = [[f"{y}°"] + [ours_cell(m, y) for m in methods]
             + [f"{v[i][0]:.2f} ± {v[i][1]:.1f} / {v[i][2]}" for v in paper.TABLE2.values()]
             for i, y in enumerate(yaws)]
@@ -67,8 +68,8 @@ def table2(precision: Mapping[str, Any]) -> str:
                f"[95% Wilson interval], {precision.get('objects', '?')} test mugs per cell; "
                "`ours` starts from "
                "candidates around the expert grasp at 0°, `ours-ring` from the Table 3 ring. The paper's "
-               f"cells: {paper.TABLE2_OBJECTS} mugs, NDF on points sampled from the CAD model (our `ndf-cad`; "
-               "`ndf` runs on the wrist-camera scan).")
+               f"cells: {paper.TABLE2_OBJECTS} mugs, NDF on points sampled from the CAD model "
+               "(our `ndf-cad`; `ndf` runs on the wrist-camera scan).")
     return (caption + "\n\n" + markdown_table(header, rows)
             + "\n\nMedian position / orientation error:\n\n" + medians)
 
