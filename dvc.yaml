@@ -71,6 +71,37 @@ stages:
         - metrics/train_${item}.json:
             cache: false
 
+  # The NDF baseline (docs/ndf.md): occupancy network on the training mugs plus extra
+  # procedural mugs generated and labelled inside the stage.
+  train_ndf:
+    cmd: python stages/train_ndf.py
+    deps:
+      - stages/train_ndf.py
+      - surfgrasp/artifacts.py
+      - surfgrasp/io.py
+      - data/meshes
+      - data/sdf
+      - surfgrasp/ndf
+      - surfgrasp/objects
+      - surfgrasp/sdf
+      - surfgrasp/geometry
+      - surfgrasp/models
+      - surfgrasp/training
+      - surfgrasp/pipeline/train_ndf.py
+    params:
+      - device
+      - ndf.model
+      - ndf.train
+      - data.sdf
+      - data.prepare.families
+    outs:
+      - artifacts/models/ndf
+      - artifacts/traces/train_ndf.rrd
+      # artifacts/checkpoints/ndf is scratch (resume), as for train@<surface>
+    metrics:
+      - metrics/train_ndf.json:
+          cache: false
+
   # The model.hyper.mode ablation: the handle and rim models again with ablation.hyper_mode.
   train_ablation:
     foreach: [handle, rim]
@@ -168,12 +199,14 @@ stages:
       - surfgrasp/geometry
       - surfgrasp/models
       - surfgrasp/pipeline/transfer.py
+      - surfgrasp/ndf
     params:
       - transfer
       - sim.pregrasp_offset_m
       - sim.scan_yaws
       - ablation.hyper_mode
       - ablation.rows
+      - ndf.transfer
     outs:
       - artifacts/transfer
       - artifacts/traces/transfer.rrd
@@ -200,6 +233,7 @@ stages:
       - surfgrasp/eval/stats.py
       - surfgrasp/pipeline/precision.py
       - surfgrasp/report/paper.py
+      - surfgrasp/ndf
     params:
       - transfer.seed
       - transfer.candidates
@@ -210,6 +244,7 @@ stages:
       - transfer.precision
       - sim
       - evaluate.processes
+      - ndf.transfer
     # Every output but metrics and plots is cached: DVC's run cache (which sweeps rely on)
     # skips stages with uncached ordinary outputs.
     outs:
@@ -282,6 +317,7 @@ stages:
       - metrics/train_handle.json
       - metrics/train_rim.json
       - metrics/train_cylinder.json
+      - metrics/train_ndf.json
       - surfgrasp/report
       - surfgrasp/pipeline/report.py
     params:

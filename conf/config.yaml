@@ -11,6 +11,7 @@ defaults:
   - tune: default
   - ablation: default
   - report: default
+  - ndf: default
   - tracking: default
   - inputs: default
   - _self_

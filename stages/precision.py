@@ -5,7 +5,8 @@ from surfgrasp.pipeline.session import stage_session
 
 # What run_precision reads (dvc.yaml lists the same); `sim` drives the scans' lift trials.
 PARAMS = ["transfer.seed", "transfer.candidates", "transfer.fit", "transfer.max_fit_error",
-          "transfer.max_opening_m", "transfer.opening", "transfer.precision", "sim", "evaluate.processes"]
+          "transfer.max_opening_m", "transfer.opening", "transfer.precision", "sim", "evaluate.processes",
+          "ndf.transfer"]
 
 
 def main() -> None:

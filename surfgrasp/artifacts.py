@@ -13,6 +13,8 @@ Layout (below the project root):
 - ``artifacts/models/<surface>/{model.safetensors, config.json, codes.safetensors,
   codes.json, demo.json, training_grasps.json}`` (train@<surface>)
 - ``artifacts/checkpoints/<surface>/`` (train's resume scratch, not a DVC output)
+- ``artifacts/models/ndf/{model.safetensors, config.json, train.json}`` (train_ndf; its
+  resume scratch in ``artifacts/checkpoints/ndf/``)
 - ``artifacts/ablation_models/<surface>/`` (train_ablation@<surface>: the hyper-mode ablation)
 - ``artifacts/scans/<object>__yaw<k>.npz`` (scan): :class:`ScanRecord`
 - ``artifacts/tune/{choices.json, trials.json}`` (tune: the settings chosen on val)
@@ -52,6 +54,10 @@ CODES_FILE = "codes.safetensors"
 CODES_META_FILE = "codes.json"
 DEMO_FILE = "demo.json"
 TRAINING_GRASPS_FILE = "training_grasps.json"
+
+# -- the NDF baseline's model folder (artifacts/models/ndf/, stage train_ndf) ------------
+NDF_MODEL = "ndf"
+NDF_TRAIN_INFO_FILE = "train.json"  # training and val shapes, steps, val IoU
 
 GRASPS_FORMAT = "surfgrasp.transfer.grasps/2"
 
@@ -153,8 +159,18 @@ class Workspace:
 
     def checkpoint_dir(self, surface: str) -> Path:
         """Training checkpoints, so an interrupted run resumes: scratch, not a DVC output
-        (keyed by params and data, see pipeline/train.py guard_checkpoints)."""
+        (keyed by params and data, see training/checkpoint.py guard_checkpoints)."""
         return self.root / "artifacts" / "checkpoints" / surface
+
+    # -- stage train_ndf (the NDF baseline; docs/ndf.md) ----------------------------
+    @property
+    def ndf_model_dir(self) -> Path:
+        """artifacts/models/ndf/{model.safetensors, config.json, train.json}."""
+        return self.model_dir(NDF_MODEL)
+
+    @property
+    def ndf_checkpoint_dir(self) -> Path:
+        return self.checkpoint_dir(NDF_MODEL)
 
     # -- stage train_ablation@<surface> ----------------------------------------------
     @property

@@ -34,6 +34,9 @@ def write_metrics(ws: Workspace, cloud_surfaces=("cylinder",)) -> None:
     for s in ("handle", "rim", "cylinder"):
         io.write_json(ws.metrics_file(f"train_{s}"), {"objects": 12, "steps": 2000, "grasp_pos_err_median_cm": 0.1,
                                                       "grasp_rot_err_median_deg": 1.0, "final_sdf_loss": 0.003})
+    io.write_json(ws.metrics_file("train_ndf"), {"training_shapes": 24, "extra_shapes": 12, "steps": 800,
+                                                 "train_wall_s": 200.0, "val_iou": 0.61, "val_accuracy": 0.8,
+                                                 "val_shapes": 4})
 
 
 def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
@@ -61,6 +64,19 @@ def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert summary["ours_success_min"] == 1.0
     assert "except for cylinder grasps" in text  # the opening rule of the evaluation
+    assert "IoU 0.61" in text  # the NDF baseline's training line
+    assert "paper ndf (CAD points)" in text and "0.29 ± 0.2 / 100" in text  # the paper's NDF column
+    assert "NDF: not run" in text  # this precision file has no ndf timings
     write_metrics(ws, ("handle", "cylinder"))  # the opening rule chosen on val
     build_report(ws, out, SIM, "experiment test", SEEDS)
     assert "except for handle, cylinder grasps" in (out / "report.md").read_text()
+
+
+def test_ndf_timing_line_quotes_both_methods_and_the_paper():
+    from surfgrasp.report.tables import ndf_timing
+
+    t = {m: {"per_transfer_mean": v, "per_transfer_max": v, "transfers": 2, "starts": 8, "steps": 50}
+         for m, v in (("ndf", 3.25), ("ndf-cad", 2.5))}
+    line = ndf_timing({"ndf_time_s": t})
+    assert "8 starts x 50 steps" in line and "ndf 3.25 s" in line and "ndf-cad 2.50 s" in line
+    assert "62.2 s for 8 poses" in line

@@ -64,7 +64,9 @@ precision:  # Table 2 (surfgrasp/pipeline/precision.py, docs/baselines.md)
   surface: handle
   families: [mug]
   yaws_deg: [0.0, 10.0, 20.0, 30.0, 40.0]
-  methods: [ours, ours-ring, naive]  # ours: candidates around the expert grasp; ours-ring: the Table 3 ring
+  # ours: candidates around the expert grasp; ours-ring: the Table 3 ring; ndf / ndf-cad: the NDF
+  # baseline on the scan / on mesh points at the true pose (docs/ndf.md)
+  methods: [ours, ours-ring, naive, ndf, ndf-cad]
   candidates:  # ours: se(3) perturbations of the expert grasp's frame at yaw 0 (model units)
     n_per_base: 8        # the paper's timing uses 8 candidates
     se3_std: 0.2         # release: 0.2 per twist dimension

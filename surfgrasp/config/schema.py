@@ -15,6 +15,7 @@ from omegaconf import MISSING
 from surfgrasp.config.inputs import InputLimits
 from surfgrasp.config.ranges import at_least, finite, fraction, nonneg, positive, ranged
 from surfgrasp.models.config import ModelConfig
+from surfgrasp.ndf.config import NdfConfig
 from surfgrasp.objects.import_config import ImportConfig
 from surfgrasp.objects.params import FamilyParams
 from surfgrasp.sim.config import ScanConfig, SimConfig
@@ -253,5 +254,6 @@ class Config:
     tune: TuneConfig = MISSING
     ablation: AblationConfig = MISSING
     report: ReportConfig = MISSING
+    ndf: NdfConfig = MISSING  # the NDF baseline (surfgrasp/ndf/config.py)
     tracking: TrackingConfig = MISSING
     inputs: InputLimits = MISSING  # the CLI's limits on mesh and cloud files

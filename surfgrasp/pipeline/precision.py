@@ -12,6 +12,9 @@ the scan's, the pose is exact. Methods (``transfer.precision.methods``, one entr
   there while the mug turns, so the fit has to pull them onto the turned handle.
 - ``ours-ring``: the Table 3 transfer (12 ring candidates around the object), for scale.
 - ``naive``: the anchor's grasp in a yaw-0 frame at the cloud's centroid.
+- ``ndf`` / ``ndf-cad``: the NDF baseline (docs/ndf.md, transfer/ndf_runner.py) on the
+  turned scan / on points sampled from the mesh at the turned pose (the paper's NDF ran
+  on CAD-sampled points); the model of stage train_ndf, loaded once per worker.
 
 Every method's grasp at every yaw is lift-tested in PyBullet on the mug placed at that yaw
 (stage `evaluate`'s trials); a rejected fit counts as a failure.
@@ -26,7 +29,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 
@@ -39,6 +42,7 @@ from surfgrasp.config.schema import Config
 from surfgrasp.eval.stats import success_summary
 from surfgrasp.geometry.grasp import grasp_errors
 from surfgrasp.geometry.transforms import invert_T, transform_points, yaw_of, yaw_T
+from surfgrasp.ndf.model import NdfMissingError
 from surfgrasp.objects.io import read_object
 from surfgrasp.report.paper import TABLE2, TABLE2_YAWS
 from surfgrasp.sim.parallel import TrialSpec, run_trials
@@ -47,6 +51,9 @@ from surfgrasp.training.fitting import perturb_candidates
 from surfgrasp.transfer.baselines import transfer_naive
 from surfgrasp.transfer.candidates import metres_to_units
 from surfgrasp.transfer.config import TransferConfig
+from surfgrasp.transfer.ndf_runner import METHODS as NDF_METHODS
+from surfgrasp.transfer.ndf_runner import NdfRunner
+from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import fit_grasp, transfer_ours
 from surfgrasp.transfer.pool import map_jobs
 from surfgrasp.transfer.result import GraspResult
@@ -89,6 +96,7 @@ class Context:
     offset_m: float
     ws: Workspace
     config: Config
+    cache: dict = field(default_factory=dict)  # what methods of one worker share (the NDF)
 
 
 MethodFn = Callable[[Case], GraspResult]
@@ -127,8 +135,35 @@ def _naive(ctx: Context) -> MethodFn:
     return lambda case: transfer_naive(ctx.sm, case.cloud_W, ctx.offset_m)
 
 
+def _ndf_runner(ctx: Context) -> NdfRunner:
+    """The worker's NDF (one per context, shared by ``ndf`` and ``ndf-cad``); a configured
+    NDF method without stage train_ndf's model is an error, not a silent skip."""
+    runner = ctx.cache.get("ndf")
+    if runner is None:
+        runner = NdfRunner.load(ctx.ws, ctx.config.ndf.transfer)
+        if not runner.available:
+            raise NdfMissingError(f"transfer.precision.methods: NDF needs a trained model in "
+                                  f"{ctx.ws.ndf_model_dir} (stage train_ndf)")
+        ctx.cache["ndf"] = runner
+    return runner
+
+
+def _ndf(method: str) -> Callable[[Context], MethodFn]:
+    def factory(ctx: Context) -> MethodFn:
+        runner = _ndf_runner(ctx)
+
+        def run(case: Case) -> GraspResult:
+            # both NDF methods from the same case seed, as in stage transfer
+            r = runner.transfer_one(ctx.ws, ctx.sm, case.name, case.cloud_W, case.T_W_O, case.seed,
+                                    ctx.offset_m, method)
+            return with_cloud_opening(r, case.cloud_W, ctx.cfg.opening, ctx.cfg.max_opening_m)
+        return run
+    return factory
+
+
 # Table 2's methods: name -> factory (called once per worker process, e.g. to load a model).
-METHODS: dict[str, Callable[[Context], MethodFn]] = {"ours": _ours, "ours-ring": _ours_ring, "naive": _naive}
+METHODS: dict[str, Callable[[Context], MethodFn]] = {"ours": _ours, "ours-ring": _ours_ring, "naive": _naive,
+                                                     **{m: _ndf(m) for m in NDF_METHODS}}
 
 
 def load_methods(config: Config, root: Path) -> dict[str, MethodFn]:
@@ -280,6 +315,11 @@ def run_precision(cfg: Config, ws: Workspace, trace) -> dict:
     finally:
         torch.set_num_threads(threads)
     summary["method_time_s"] = {m: float(np.mean([r.time_s for r in grasps[m]])) for m in p.methods}
+    nc = cfg.ndf.transfer
+    summary["ndf_time_s"] = {m: {"per_transfer_mean": float(np.mean([r.time_s for r in grasps[m]])),
+                                 "per_transfer_max": float(np.max([r.time_s for r in grasps[m]])),
+                                 "transfers": len(grasps[m]), "starts": nc.starts, "steps": nc.steps}
+                             for m in p.methods if m in NDF_METHODS}
     summary["objects"] = len(names)
     table = markdown_table(summary, p.yaws_deg)
     io.write_text(ws.precision_table, table)

@@ -20,7 +20,16 @@ def _methods(evaluate: dict) -> list[str]:
     """Table 3's methods (the ablations have their own table)."""
     found = {m for per_method in evaluate.values() for m in per_method}
     nocs = sorted((m for m in found if m.startswith("nocs-")), key=lambda m: int(m.split("-")[1]))
-    return [m for m in ("ours", "naive") if m in found] + nocs
+    return [m for m in ("ours", "naive", "ndf", "ndf-cad") if m in found] + nocs
+
+
+def ndf_training_line(ws: Workspace) -> str:
+    """The NDF baseline's occupancy network in one sentence (metrics/train_ndf.json)."""
+    m = io.read_json(ws.metrics_file("train_ndf"))
+    return (f"NDF occupancy network (baseline, docs/ndf.md): {m['training_shapes']} training mugs "
+            f"({m['extra_shapes']} extra procedural), {m['steps']} steps in {m['train_wall_s']:.0f} s; "
+            f"occupancy IoU {m['val_iou']:.2f} (accuracy {m['val_accuracy']:.2f}) "
+            f"on {m['val_shapes']} held-out mugs.")
 
 
 def splits_text(prepare: dict, seeds: dict) -> str:
@@ -81,6 +90,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
             ["surface", "objects", "steps", "median grasp position error (cm)", "median orientation error (deg)", "final SDF L1"],
             [[s, m["objects"], m["steps"], m["grasp_pos_err_median_cm"], m["grasp_rot_err_median_deg"], f"{m['final_sdf_loss']:.4f}"]
              for s, m in train.items()]),
+        ndf_training_line(ws),
         "## Table 1: shape alignment (two-way Chamfer x 1e-3)",
         ("Objects: the first `align.shapes_per_category` of each family in data/meshes/index.json order "
          "(train, then val, then test); Table 1 scores shape alignment, not grasp transfer, and chooses nothing."),
@@ -90,6 +100,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
         "Normalised error: position and orientation errors divided by the table's maxima, averaged.",
         tables.table2(precision),
         "Time per object: " + ", ".join(f"{k} candidates {v:.2f} s" for k, v in sorted(precision["time_s"].items(), key=lambda kv: int(kv[0]))) + " (paper: 4.62 s for 8 on a GPU).",
+        tables.ndf_timing(precision),
         f"![precision]({PLOTS[1]})  ![time]({PLOTS[2]})",
         "## Table 3: grasp success % [95% Wilson interval] / post-grasp motion (cm)",
         ("Test split; n = trials = test objects x yaws per row; the interval is over those trials. "

@@ -10,7 +10,6 @@ the identity; a training object's transferred grasp is ``T_O_G = T_O_D inv(H_i) 
 from __future__ import annotations
 
 import logging
-import shutil
 import zlib
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -34,6 +33,7 @@ from surfgrasp.models.config import ModelConfig
 from surfgrasp.models.io import save_model
 from surfgrasp.models.local_surface import LatentCodes, LocalSurfaceModel, new_model
 from surfgrasp.tracking.trace import PALETTE, TRACE_POINTS_PER_SHAPE
+from surfgrasp.training.checkpoint import guard_checkpoints
 from surfgrasp.training.local_trainer import TrainResult, train_local_surface
 from surfgrasp.training.sampling import LocalSurfaceData, stack_padded
 
@@ -211,19 +211,6 @@ def train_surface(surface: str, spec: SurfaceSpec, model_cfg: ModelConfig, seed:
 
 def trace_demo(trace, tset: TrainingSet) -> None:
     trace.frame("world/aligned/demonstration", np.eye(4), length=0.03, static=True, label="D = A")
-
-
-def guard_checkpoints(directory, identity: list) -> None:
-    """Drop checkpoints written for other params or data, so resuming never mixes runs."""
-    from surfgrasp.tracking.mlflow_run import params_hash
-
-    key = params_hash({"identity": repr(identity)})
-    marker = directory / "run_key.txt"
-    if directory.exists() and (not marker.is_file() or marker.read_text() != key):
-        log.info("%s: checkpoints belong to other params or data; starting afresh", directory)
-        shutil.rmtree(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    io.write_text(marker, key)
 
 
 def trace_grasps(trace, ws: Workspace, tset: TrainingSet, grasps: np.ndarray) -> None:

@@ -7,7 +7,9 @@ candidate fitting with the settings chosen on val, artifacts/tune/choices.json),
 yaw of each object: ``ours-ring`` (the ring and ``transfer.fit`` for every row, none of
 the val choices), ``candidates-only`` (the chosen candidates, unfitted; ablations.py) and,
 on ``ablation.rows``, ``ours-<ablation.hyper_mode>`` (ours with the model of stage
-train_ablation, trained with that Hyper-Net mode).
+train_ablation, trained with that Hyper-Net mode). On ``ndf.transfer.rows`` at every yaw,
+``ndf`` / ``ndf-cad``: Neural Descriptor Fields on the scan / on mesh points at the
+true pose (transfer/ndf_runner.py; the model is loaded once per worker).
 Output artifacts/transfer/grasps.json (README: format).
 """
 
@@ -30,6 +32,7 @@ from surfgrasp.artifacts import (
     write_grasps,
 )
 from surfgrasp.config.schema import Config
+from surfgrasp.ndf.config import NdfTransferConfig
 from surfgrasp.geometry.transforms import yaw_of
 from surfgrasp.tracking.trace import TRACE_SPACING_M
 from surfgrasp.transfer.ablations import transfer_candidates_only
@@ -42,6 +45,7 @@ from surfgrasp.transfer.baselines import (
 )
 from surfgrasp.transfer.choices import chosen_config, read_choices, ring_config
 from surfgrasp.transfer.config import TransferConfig
+from surfgrasp.transfer.ndf_runner import NdfRunner
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import transfer_ours
 from surfgrasp.transfer.pool import SnapshotRecorder, map_jobs
@@ -103,15 +107,30 @@ class TransferJob:
     trace: bool  # record the fit's snapshots
     hyper_method: str = ""  # also ours with the train_ablation model under this method name ("": no)
     nocs_rep: NocsRepresentative | None = None  # the NOCS representative of the object's family
+    ndf: bool = False  # also ndf and ndf-cad (a row of ndf.transfer.rows, with a trained NDF)
 
 
 def load_state(root: Path, surfaces: tuple[str, ...], quantile: float, radius: dict, points: int,
-               ablation_surfaces: tuple[str, ...] = ()) -> dict:
+               ablation_surfaces: tuple[str, ...] = (), ndf_cfg: NdfTransferConfig | None = None) -> dict:
     """Per worker: the surface models, each one's surface points inside its chosen sphere,
-    and the train_ablation models."""
-    models = load_models(Workspace(root), set(surfaces), quantile)
-    return {"models": models, "abl_pts": {s: model_surface_points(m, radius[s], points) for s, m in models.items()},
-            "hyper": load_models(Workspace(root), set(ablation_surfaces), quantile, ablation=True)}
+    the train_ablation models and the NDF (``ndf_cfg``: the jobs run it)."""
+    ws = Workspace(root)
+    models = load_models(ws, set(surfaces), quantile)
+    return {"ws": ws, "models": models,
+            "abl_pts": {s: model_surface_points(m, radius[s], points) for s, m in models.items()},
+            "hyper": load_models(ws, set(ablation_surfaces), quantile, ablation=True),
+            "ndf": NdfRunner.load(ws, ndf_cfg) if ndf_cfg is not None else None}
+
+
+def ndf_methods(state: dict, sm: SurfaceModel, job: TransferJob, rec: ScanRecord) -> list[GraspResult]:
+    """``ndf`` on the scan and ``ndf-cad`` on mesh points at the scan's true pose, opened by
+    the same rule as every other method."""
+    ndf: NdfRunner | None = state.get("ndf")
+    if ndf is None or not ndf.available:
+        return []
+    cloud = rec.scan.points.astype(np.float64)
+    results = ndf.transfer(state["ws"], sm, job.name, cloud, rec.scan.T_W_O, job.seed, job.offset_m)
+    return [with_cloud_opening(r, cloud, job.chosen.opening, job.chosen.max_opening_m) for r in results]
 
 
 def run_job(state: dict, job: TransferJob) -> tuple[list[GraspResult], SnapshotRecorder | None]:
@@ -128,6 +147,8 @@ def run_job(state: dict, job: TransferJob) -> tuple[list[GraspResult], SnapshotR
                                  torch.Generator().manual_seed(job.seed), job.offset_m)
         other.method = job.hyper_method
         results.append(other)
+    if job.ndf:
+        results += ndf_methods(state, sm, job, rec)
     return results, recorder
 
 
@@ -137,7 +158,7 @@ def trace_object(trace, entity: str, rec: ScanRecord, results: list[GraspResult]
     trace.pose(entity, offset, static=True)
     trace.points(f"{entity}/cloud", rec.scan.points, radius=0.001, static=True)
     for r in results:
-        if r.method in ("ours", "naive"):
+        if r.method in ("ours", "naive", "ndf"):
             trace.frame(f"{entity}/grasps/{r.method}", r.T_world_grasp, static=True, label=r.method)
 
 
@@ -192,6 +213,8 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
     surf_pts = {s: model_surface_points(m, tc.fit.sphere_radius, tc.trace_surface_points) for s, m in models.items()}
     # candidates-only scores the model surface inside the sphere the chosen fit would use
     radius = {s: choices.surfaces.get(s, {}).get("sphere_radius") or tc.fit.sphere_radius for s in surfaces}
+    # NDF on its rows when stage train_ndf's model is there (else a warning, and no NDF)
+    ndf_rows = set(cfg.ndf.transfer.rows) if NdfRunner.load(ws, cfg.ndf.transfer).available else set()
     jobs, skipped = [], []
     for row, spec in tc.rows.items():
         if spec.surface not in models:
@@ -204,11 +227,12 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
                                         fit_seed(tc.seed, row, e["name"], k), cfg.sim.pregrasp_offset_m,
                                         ablate=k < ABLATION_YAWS, trace=k == 0 and i < TRACED_PER_ROW,
                                         hyper_method=hyper_method if k < ABLATION_YAWS and row in ab.rows else "",
-                                        nocs_rep=reps[(e["family"], spec.surface)]))
+                                        nocs_rep=reps[(e["family"], spec.surface)], ndf=row in ndf_rows))
     log.info("transfer: %d scans on %d processes", len(jobs), tc.processes)
     ablation_surfaces = tuple(sorted({tc.rows[r].surface for r in ab.rows if r in tc.rows}))
     loader = partial(load_state, surfaces=tuple(sorted(models)), quantile=tc.candidates.size_quantile,
-                     radius=radius, points=tc.trace_surface_points, ablation_surfaces=ablation_surfaces)
+                     radius=radius, points=tc.trace_surface_points, ablation_surfaces=ablation_surfaces,
+                     ndf_cfg=cfg.ndf.transfer if any(j.ndf for j in jobs) else None)
     outputs = map_jobs(run_job, jobs, loader, ws.root, tc.processes)
     records, drawn = [], {}
     for job, (results, recorder) in zip(jobs, outputs):

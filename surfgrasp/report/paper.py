@@ -12,6 +12,7 @@ TABLE2 = {
     "naive": ((0.18, 0.1, 100), (0.30, 0.1, 100), (0.52, 0.1, 100), (0.76, 0.1, 0), (1.00, 0.1, 0)),
 }
 TABLE2_OBJECTS = 16
+TABLE2_TIME_S = {"ours": 4.62, "ndf": 62.2}  # 8 candidates / 8 poses, on the paper's GPU
 
 # Table 3: per row, (success %, post-grasp motion cm; None where nothing was held) of ours
 # and of NOCS at each yaw error, and the number of test objects.

@@ -56,7 +56,8 @@ def table2(precision: Mapping[str, Any]) -> str:
             text += f" / {100 * c['success_rate']:.0f} [{100 * c['ci_low']:.0f}, {100 * c['ci_high']:.0f}]"
         return text
 
-    header = ["yaw"] + methods + [f"paper {m}" for m in paper.TABLE2]
+    header = (["yaw"] + methods
+              + [f"paper {m}" + (" (CAD points)" if m == "ndf" else "") for m in paper.TABLE2])
     rows = [[f"{y}°"] + [ours_cell(m, y) for m in methods]
             + [f"{v[i][0]:.2f} ± {v[i][1]:.1f} / {v[i][2]}" for v in paper.TABLE2.values()]
             for i, y in enumerate(yaws)]
@@ -67,7 +68,8 @@ def table2(precision: Mapping[str, Any]) -> str:
                f"[95% Wilson interval], {precision.get('objects', '?')} test mugs per cell; "
                "`ours` starts from "
                "candidates around the expert grasp at 0°, `ours-ring` from the Table 3 ring. The paper's "
-               f"cells: {paper.TABLE2_OBJECTS} mugs, NDF on points sampled from the CAD model.")
+               f"cells: {paper.TABLE2_OBJECTS} mugs, NDF on points sampled from the CAD model "
+               "(our `ndf-cad`; `ndf` runs on the wrist-camera scan).")
     return (caption + "\n\n" + markdown_table(header, rows)
             + "\n\nMedian position / orientation error:\n\n" + medians)
 
@@ -81,6 +83,19 @@ def _cell(m: Mapping[str, Any] | None) -> str:
 
 def _rows(evaluate: Mapping[str, Any]):
     return [(row, pm) for row, pm in evaluate.items() if isinstance(pm, Mapping)]
+
+
+def ndf_timing(precision: Mapping[str, Any]) -> str:
+    """One sentence: NDF's time per transfer (scan, CAD) beside the paper's."""
+    t = precision.get("ndf_time_s")
+    if not t:
+        return "NDF: not run (no trained model in artifacts/models/ndf)."
+    parts = [f"{m} {v['per_transfer_mean']:.2f} s" for m, v in t.items()]
+    any_v = next(iter(t.values()))
+    return (f"NDF time per transfer ({any_v['starts']} starts x {any_v['steps']} steps in one batch): "
+            + ", ".join(parts) + f" (paper: {paper.TABLE2_TIME_S['ndf']} s for 8 poses, ours "
+            f"{paper.TABLE2_TIME_S['ours']} s). `ndf` runs on the wrist-camera scan, `ndf-cad` on points "
+            "sampled from the mesh at the true pose, as the paper ran NDF.")
 
 
 def table3(evaluate: Mapping[str, Any], methods: list[str]) -> str:
