@@ -52,16 +52,20 @@ def main() -> None:
     print(f"surfgrasp SDF only: {ours_rate:,.0f} samples/s")
     print(f"trimesh signed_distance: {theirs_rate:,.0f} samples/s ({len(subset)} samples)")
     print(f"ratio: {ours_rate / theirs_rate:,.0f}x")
-    print(json.dumps({
-        "faces": int(len(mesh.faces)),
-        "samples": int(len(points)),
-        "sampler_total_s": round(full, 4),
-        "ours_samples_per_s": round(ours_rate, 1),
-        "trimesh_samples_per_s": round(theirs_rate, 1),
-        "ratio": round(ours_rate / theirs_rate, 1),
-        "target_ratio": 100,
-        "target_total_s": 1.0,
-    }))
+    print(
+        json.dumps(
+            {
+                "faces": len(mesh.faces),
+                "samples": len(points),
+                "sampler_total_s": round(full, 4),
+                "ours_samples_per_s": round(ours_rate, 1),
+                "trimesh_samples_per_s": round(theirs_rate, 1),
+                "ratio": round(ours_rate / theirs_rate, 1),
+                "target_ratio": 100,
+                "target_total_s": 1.0,
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

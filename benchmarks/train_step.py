@@ -32,7 +32,9 @@ def time_steps(name: str, steps: int, warmup: int, device: str) -> dict:
     data = sample_shapes(random_rigid(shapes, 0.1, 0.03, np.random.default_rng(0)), 4 * samples, seed=0)
     g = torch.Generator().manual_seed(0)
     model = LocalSurfaceModel(make_cfg(), g).to(device)
-    cfg = TrainConfig(total_steps=steps + warmup, batch_shapes=shapes, samples_per_shape=samples, progress_bar=False)
+    cfg = TrainConfig(
+        total_steps=steps + warmup, batch_shapes=shapes, samples_per_shape=samples, progress_bar=False
+    )
     loop = _Loop(model, data, cfg, g, torch.device(device))
     for _ in range(warmup):
         loop.one_step()
@@ -45,8 +47,14 @@ def time_steps(name: str, steps: int, warmup: int, device: str) -> dict:
         torch.cuda.synchronize()
     dt = (time.perf_counter() - t0) / steps
     n_params = sum(p.numel() for p in model.parameters())
-    return {"step_s": dt, "steps_per_s": 1.0 / dt, "samples_per_s": shapes * samples / dt,
-            "shapes": shapes, "samples_per_shape": samples, "params": n_params}
+    return {
+        "step_s": dt,
+        "steps_per_s": 1.0 / dt,
+        "samples_per_s": shapes * samples / dt,
+        "shapes": shapes,
+        "samples_per_shape": samples,
+        "params": n_params,
+    }
 
 
 def main() -> None:
@@ -62,12 +70,16 @@ def main() -> None:
     for name, steps in (("demo", args.demo_steps), ("paper", args.paper_steps)):
         r = time_steps(name, steps, warmup=2, device=args.device)
         out[name] = r
-        print(f"{name:5s}: {r['params'] / 1e6:6.2f} M params, {r['step_s'] * 1e3:8.1f} ms/step, "
-              f"{r['samples_per_s']:9.0f} samples/s ({r['shapes']} x {r['samples_per_shape']})")
+        print(
+            f"{name:5s}: {r['params'] / 1e6:6.2f} M params, {r['step_s'] * 1e3:8.1f} ms/step, "
+            f"{r['samples_per_s']:9.0f} samples/s ({r['shapes']} x {r['samples_per_shape']})"
+        )
     out["paper_over_demo_step_time"] = out["paper"]["step_s"] / out["demo"]["step_s"]
     out["demo_2000_steps_s"] = 2000 * out["demo"]["step_s"]
-    print(f"paper/demo step time: {out['paper_over_demo_step_time']:.1f}x; "
-          f"2000 demo steps: {out['demo_2000_steps_s']:.0f} s")
+    print(
+        f"paper/demo step time: {out['paper_over_demo_step_time']:.1f}x; "
+        f"2000 demo steps: {out['demo_2000_steps_s']:.0f} s"
+    )
     print(json.dumps(out))
 
 

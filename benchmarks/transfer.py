@@ -50,8 +50,10 @@ def bench_ndf(cloud: np.ndarray, starts: int, params: str, repeats: int) -> floa
     T_O_G = np.eye(4)
     T_O_G[:3, 3] = cloud_m.mean(0)
     demo = encode_demo(net, cloud_m, T_O_G, 0.04, "handle", cfg, seed=0)
-    return min(transfer_ndf(net, demo, cloud_m, cfg, torch.Generator().manual_seed(0), 0.05).time_s
-               for _ in range(repeats))
+    return min(
+        transfer_ndf(net, demo, cloud_m, cfg, torch.Generator().manual_seed(0), 0.05).time_s
+        for _ in range(repeats)
+    )
 
 
 def _throughput_model(root) -> LocalSurfaceModel:
@@ -73,8 +75,8 @@ def object_throughput(objects: int, processes: int, threads: int, params: str = 
     import time
     from pathlib import Path
 
-    from surfgrasp.config.compose import load_params
     from surfgrasp.artifacts import find_root
+    from surfgrasp.config.compose import load_params
     from surfgrasp.transfer.pool import map_jobs
 
     root = find_root(Path(__file__).resolve().parent)
@@ -90,12 +92,22 @@ def object_throughput(objects: int, processes: int, threads: int, params: str = 
     t0 = time.perf_counter()
     map_jobs(_throughput_fit, jobs, _throughput_model, root, processes)
     pooled_s = (time.perf_counter() - t0) / objects
-    print(f"{objects} objects x 12 candidates: {serial_s:.2f} s per object in-process "
-          f"({torch.get_num_threads()} threads, fit alone {np.mean(serial):.2f} s), "
-          f"{pooled_s:.2f} s per object on {processes} workers (worker start-up included)")
-    return {"objects": objects, "candidates": 12, "steps": cfg.steps, "prune_after": cfg.prune_after,
-            "prune_keep": cfg.prune_keep, "threads": torch.get_num_threads(), "processes": processes,
-            "s_per_object_in_process": serial_s, "s_per_object_workers": pooled_s}
+    print(
+        f"{objects} objects x 12 candidates: {serial_s:.2f} s per object in-process "
+        f"({torch.get_num_threads()} threads, fit alone {np.mean(serial):.2f} s), "
+        f"{pooled_s:.2f} s per object on {processes} workers (worker start-up included)"
+    )
+    return {
+        "objects": objects,
+        "candidates": 12,
+        "steps": cfg.steps,
+        "prune_after": cfg.prune_after,
+        "prune_keep": cfg.prune_keep,
+        "threads": torch.get_num_threads(),
+        "processes": processes,
+        "s_per_object_in_process": serial_s,
+        "s_per_object_workers": pooled_s,
+    }
 
 
 def main() -> None:
@@ -106,15 +118,22 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=FitConfig.steps)
     ap.add_argument("--n-surface", type=int, default=FitConfig.n_surface)
     ap.add_argument("--n-free", type=int, default=FitConfig.n_free)
-    ap.add_argument("--prune-after", type=int, default=FitConfig.prune_after,
-                    help="successive halving: steps with all candidates (0: no pruning)")
+    ap.add_argument(
+        "--prune-after",
+        type=int,
+        default=FitConfig.prune_after,
+        help="successive halving: steps with all candidates (0: no pruning)",
+    )
     ap.add_argument("--keep", type=int, default=FitConfig.prune_keep, help="candidates kept after pruning")
     ap.add_argument("--repeats", type=int, default=2, help="best of N")
     ap.add_argument("--ndf-starts", type=int, default=8, help="NDF starts timed beside ours (0: skip NDF)")
     ap.add_argument("--objects", type=int, default=0, help="throughput of stage transfer's fitting (0: off)")
     ap.add_argument("--processes", type=int, default=2, help="workers for --objects")
-    ap.add_argument("--params", default="",
-                    help="params.yaml of --objects' transfer.fit and the NDF sizes (default: the project's)")
+    ap.add_argument(
+        "--params",
+        default="",
+        help="params.yaml of --objects' transfer.fit and the NDF sizes (default: the project's)",
+    )
     args = ap.parse_args()
     if args.objects > 0:
         print(json.dumps(object_throughput(args.objects, args.processes, args.threads, args.params)))
@@ -123,32 +142,56 @@ def main() -> None:
         torch.set_num_threads(args.threads)
     model = LocalSurfaceModel(ModelConfig(), torch.Generator().manual_seed(0)).to(args.device)
     cloud = surface_points(2000, np.random.default_rng(0), extent=0.9)
-    cfg = FitConfig(steps=args.steps, n_surface=args.n_surface, n_free=args.n_free,
-                    prune_after=args.prune_after, prune_keep=args.keep)
+    cfg = FitConfig(
+        steps=args.steps,
+        n_surface=args.n_surface,
+        n_free=args.n_free,
+        prune_after=args.prune_after,
+        prune_keep=args.keep,
+    )
     pert = PerturbConfig(se3_std=0.2, scale_min=0.5, scale_max=2.0)
-    fit_candidates(model, cloud, torch.eye(4)[None], FitConfig(steps=3), torch.Generator(), device=args.device)
+    fit_candidates(
+        model, cloud, torch.eye(4)[None], FitConfig(steps=3), torch.Generator(), device=args.device
+    )
     times = {}
     for k in [int(c) for c in args.counts.split(",")]:
         T, s0 = perturb_candidates(torch.eye(4)[None].expand(k, 4, 4), pert, torch.Generator().manual_seed(k))
-        best = min(fit_candidates(model, cloud, T, cfg, torch.Generator().manual_seed(0), s0,
-                                  args.device).wall_time_s for _ in range(args.repeats))
+        best = min(
+            fit_candidates(
+                model, cloud, T, cfg, torch.Generator().manual_seed(0), s0, args.device
+            ).wall_time_s
+            for _ in range(args.repeats)
+        )
         times[k] = best
         print(f"{k:3d} candidates: {best:6.2f} s ({best / k * 1e3:6.1f} ms per candidate)")
-    out = {"device": args.device, "steps": cfg.steps, "points_per_candidate": cfg.n_surface + cfg.n_free,
-           "prune_after": cfg.prune_after, "keep": cfg.prune_keep,
-           "threads": torch.get_num_threads(), "times_s": {str(k): v for k, v in times.items()}}
+    out = {
+        "device": args.device,
+        "steps": cfg.steps,
+        "points_per_candidate": cfg.n_surface + cfg.n_free,
+        "prune_after": cfg.prune_after,
+        "keep": cfg.prune_keep,
+        "threads": torch.get_num_threads(),
+        "times_s": {str(k): v for k, v in times.items()},
+    }
     if 12 in times:
         out["ratio_to_12"] = {str(k): v / times[12] for k, v in times.items()}
     if args.ndf_starts > 0:
         k = args.ndf_starts
         if k not in times:
-            T, s0 = perturb_candidates(torch.eye(4)[None].expand(k, 4, 4), pert,
-                                       torch.Generator().manual_seed(k))
-            times[k] = min(fit_candidates(model, cloud, T, cfg, torch.Generator().manual_seed(0), s0,
-                                          args.device).wall_time_s for _ in range(args.repeats))
+            T, s0 = perturb_candidates(
+                torch.eye(4)[None].expand(k, 4, 4), pert, torch.Generator().manual_seed(k)
+            )
+            times[k] = min(
+                fit_candidates(
+                    model, cloud, T, cfg, torch.Generator().manual_seed(0), s0, args.device
+                ).wall_time_s
+                for _ in range(args.repeats)
+            )
         t_ndf = bench_ndf(cloud, k, args.params, args.repeats)
-        print(f"NDF {k} starts: {t_ndf:6.2f} s; ours {k} candidates: {times[k]:6.2f} s; "
-              f"NDF / ours {t_ndf / times[k]:.1f}")
+        print(
+            f"NDF {k} starts: {t_ndf:6.2f} s; ours {k} candidates: {times[k]:6.2f} s; "
+            f"NDF / ours {t_ndf / times[k]:.1f}"
+        )
         out["ndf"] = {"starts": k, "ndf_s": t_ndf, "ours_s": times[k], "ndf_over_ours": t_ndf / times[k]}
     print(json.dumps(out))
 

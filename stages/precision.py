@@ -1,12 +1,23 @@
-"""DVC stage `precision`: Table 2 (spatial precision and lift success on test mugs) -> metrics/, artifacts/precision/."""
+"""DVC stage `precision`: Table 2 (spatial precision and lift success on test mugs).
+
+Writes metrics/precision.json and artifacts/precision/."""
 
 from surfgrasp.pipeline.precision import run_precision
 from surfgrasp.pipeline.session import stage_session
 
 # What run_precision reads (dvc.yaml lists the same); `sim` drives the scans' lift trials.
-PARAMS = ["transfer.seed", "transfer.candidates", "transfer.fit", "transfer.max_fit_error",
-          "transfer.max_opening_m", "transfer.opening", "transfer.precision", "sim", "evaluate.processes",
-          "ndf.transfer"]
+PARAMS = [
+    "transfer.seed",
+    "transfer.candidates",
+    "transfer.fit",
+    "transfer.max_fit_error",
+    "transfer.max_opening_m",
+    "transfer.opening",
+    "transfer.precision",
+    "sim",
+    "evaluate.processes",
+    "ndf.transfer",
+]
 
 
 def main() -> None:

@@ -8,14 +8,27 @@ from surfgrasp.pipeline.session import stage_session
 
 
 def main() -> None:
-    keys = ["report", "sim.lift_height_m", "sim.hold_s", "sim.success_lift_fraction", "sim.success_contact_dist_m",
-            "data.prepare.seed", "data.prepare.test_seed", "sim.scan_seed", "sim.scan_yaws"]
+    keys = [
+        "report",
+        "sim.lift_height_m",
+        "sim.hold_s",
+        "sim.success_lift_fraction",
+        "sim.success_contact_dist_m",
+        "data.prepare.seed",
+        "data.prepare.test_seed",
+        "sim.scan_seed",
+        "sim.scan_yaws",
+    ]
     with stage_session("report", keys) as s:
         out = s.ws.report_dir
         out.mkdir(parents=True, exist_ok=True)
         p = s.cfg.data.prepare
-        seeds = {"seed": p.seed, "test_seed": p.test_seed, "scan_seed": s.cfg.sim.scan_seed,
-                 "scan_yaws": s.cfg.sim.scan_yaws}
+        seeds = {
+            "seed": p.seed,
+            "test_seed": p.test_seed,
+            "scan_seed": s.cfg.sim.scan_seed,
+            "scan_yaws": s.cfg.sim.scan_yaws,
+        }
         metrics = build_report(s.ws, out, asdict(s.cfg.sim), s.cfg.report.experiment_note, seeds)
         for name in (REPORT_FILE, *PLOTS):
             s.run.log_artifact(out / name, "report")

@@ -5,8 +5,14 @@ from surfgrasp.pipeline.transfer import run_transfer
 
 
 def main() -> None:
-    params = ["transfer", "sim.pregrasp_offset_m", "sim.scan_yaws", "ablation.hyper_mode", "ablation.rows",
-              "ndf.transfer"]
+    params = [
+        "transfer",
+        "sim.pregrasp_offset_m",
+        "sim.scan_yaws",
+        "ablation.hyper_mode",
+        "ablation.rows",
+        "ndf.transfer",
+    ]
     with stage_session("transfer", params) as s:
         s.finish(run_transfer(s.cfg, s.ws, s.trace))
 

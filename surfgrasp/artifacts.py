@@ -101,7 +101,7 @@ class Workspace:
     root: Path
 
     @classmethod
-    def here(cls) -> "Workspace":
+    def here(cls) -> Workspace:
         """The workspace of the current directory (the copy DVC runs the stage in).
 
         The same upward search as :func:`find_root`, but not ``DVC_ROOT``: in a queued
@@ -256,7 +256,6 @@ class Workspace:
         return self.traces_dir / f"{stage}.rrd"
 
 
-
 # -- data/meshes/index.json -----------------------------------------------------------
 def write_index(meshes_dir: Path, entries: list[dict]) -> None:
     """Write ``<meshes_dir>/index.json`` (``meshes_dir``: stage prepare's output folder)."""
@@ -292,11 +291,13 @@ class GraspSpec:
 
     def to_json(self) -> dict:
         """JSON-ready dict; the matrix as row-major nested lists."""
-        return {"T_obj_grasp": [[clean_number(v) for v in row] for row in self.T_obj_grasp],
-                "opening_m": clean_number(self.opening_m)}
+        return {
+            "T_obj_grasp": [[clean_number(v) for v in row] for row in self.T_obj_grasp],
+            "opening_m": clean_number(self.opening_m),
+        }
 
     @classmethod
-    def from_json(cls, data: dict) -> "GraspSpec":
+    def from_json(cls, data: dict) -> GraspSpec:
         T = np.asarray(data["T_obj_grasp"], dtype=np.float64)
         if T.shape != (4, 4):
             raise ValueError(f"T_obj_grasp must be 4x4, got shape {T.shape}")
@@ -375,9 +376,17 @@ def object_seed(base_seed: int, name: str) -> int:
 
 def save_scan(path, rec: ScanRecord) -> None:
     s = rec.scan
-    io.save_npz(path, {"points": s.points.astype(np.float32), "K": s.K, "T_W_Cam": s.T_W_Cam,
-                       "image_size": np.asarray(s.image_size, np.int64), "T_W_O": s.T_W_O,
-                       "yaw": np.float64(rec.yaw)})
+    io.save_npz(
+        path,
+        {
+            "points": s.points.astype(np.float32),
+            "K": s.K,
+            "T_W_Cam": s.T_W_Cam,
+            "image_size": np.asarray(s.image_size, np.int64),
+            "T_W_O": s.T_W_O,
+            "yaw": np.float64(rec.yaw),
+        },
+    )
 
 
 def load_scan(path) -> ScanRecord:

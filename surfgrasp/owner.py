@@ -28,7 +28,7 @@ class Owner:
     start: int  # the process's start time, whole seconds since the epoch
 
     @classmethod
-    def current(cls) -> "Owner":
+    def current(cls) -> Owner:
         """This process (looked up by pid: a forked worker is an owner of its own)."""
         pid = os.getpid()
         if pid not in _CURRENT:
@@ -41,7 +41,7 @@ class Owner:
         return f"pid{self.pid}-{self.start}@{self.host}"
 
     @classmethod
-    def parse(cls, token: str) -> "Owner | None":
+    def parse(cls, token: str) -> Owner | None:
         m = _TOKEN.match(token)
         return cls(m["host"], int(m["pid"]), int(m["start"])) if m else None
 

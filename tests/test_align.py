@@ -67,8 +67,15 @@ def test_pose_errors_vanish_for_the_true_inverse():
 
 
 def test_summary_is_over_repetition_means_without_the_anchor():
-    row = lambda c: {"recon_chamfer": c, "perturbed_chamfer": 10.0, "rot_err_deg": 1.0, "trans_err": 0.0,
-                     "tilt_err_deg": 0.0}
+    def row(c):
+        return {
+            "recon_chamfer": c,
+            "perturbed_chamfer": 10.0,
+            "rot_err_deg": 1.0,
+            "trans_err": 0.0,
+            "tilt_err_deg": 0.0,
+        }
+
     out = summarise_repeats([[row(99.0), row(1.0), row(3.0)], [row(99.0), row(4.0), row(6.0)]])
     assert out["recon_chamfer_mean"] == pytest.approx(3.5) and out["recon_chamfer_std"] == pytest.approx(1.5)
     assert out["perturbed_chamfer_std"] == 0.0 and out["recon_failures"] == 0
@@ -79,11 +86,23 @@ def aligned_synthetic():
     """The analytic handle under 4 known perturbations (anchor unperturbed), trained briefly."""
     T = random_rigid(4, np.deg2rad(20.0), 0.05, np.random.default_rng(2))
     data = sample_shapes(T, 3000, seed=1)
-    model = LocalSurfaceModel(ModelConfig(code_dim=8, hidden=64, hyper=HyperConfig(mode="film", hidden=64)),
-                              torch.Generator().manual_seed(0))
-    cfg = TrainConfig(total_steps=500, batch_shapes=4, samples_per_shape=400, sphere_radius=0.8, lr_net=1e-3,
-                      lr_codes=1e-4, lr_pose=1e-2, fix_scale=True, reselect_every=4, loss=LossWeights(clamp_delta=0.1),
-                      progress_bar=False)
+    model = LocalSurfaceModel(
+        ModelConfig(code_dim=8, hidden=64, hyper=HyperConfig(mode="film", hidden=64)),
+        torch.Generator().manual_seed(0),
+    )
+    cfg = TrainConfig(
+        total_steps=500,
+        batch_shapes=4,
+        samples_per_shape=400,
+        sphere_radius=0.8,
+        lr_net=1e-3,
+        lr_codes=1e-4,
+        lr_pose=1e-2,
+        fix_scale=True,
+        reselect_every=4,
+        loss=LossWeights(clamp_delta=0.1),
+        progress_bar=False,
+    )
     return model, train_local_surface(model, data, cfg, torch.Generator().manual_seed(0)), T
 
 

@@ -121,8 +121,10 @@ def _rel(path: Path) -> str:
 
 def _docstring_only(path: Path) -> bool:
     body = ast.parse(path.read_text(encoding="utf-8")).body
-    return all(isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant)
-               and isinstance(n.value.value, str) for n in body)
+    return all(
+        isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant) and isinstance(n.value.value, str)
+        for n in body
+    )
 
 
 def exempt(path: Path) -> bool:
@@ -142,8 +144,9 @@ def stages() -> list[tuple[str, Path, list[str]]]:
             variants = [(f"{name}@{item}", stage["do"], item) for item in stage["foreach"]]
         for full, body, item in variants:
             cmd = body["cmd"] if item is None else body["cmd"].replace("${item}", str(item))
-            deps = [str(d) if item is None else str(d).replace("${item}", str(item))
-                    for d in body.get("deps", [])]
+            deps = [
+                str(d) if item is None else str(d).replace("${item}", str(item)) for d in body.get("deps", [])
+            ]
             script = next(w for w in cmd.split() if w.startswith("stages/") and w.endswith(".py"))
             out.append((full, ROOT / script, deps))
     return out
@@ -169,7 +172,8 @@ def test_stage_deps_cover_every_module_it_imports(stage, script, deps):
     parent = closure(script)
     missing = [p for p in parent if p != script and not exempt(p) and not _covered(_rel(p), deps)]
     assert not missing, f"stage {stage}: dvc.yaml deps do not cover\n" + "\n".join(
-        f"  {_rel(p)} (imported via {_chain(p, parent)})" for p in missing)
+        f"  {_rel(p)} (imported via {_chain(p, parent)})" for p in missing
+    )
 
 
 def test_closure_follows_function_level_and_relative_imports():
@@ -180,11 +184,16 @@ def test_closure_follows_function_level_and_relative_imports():
     assert "surfgrasp/tracking/mlflow_run.py" in train
     prepare = {_rel(p) for p in closure(ROOT / "stages" / "prepare.py")}
     assert "surfgrasp/objects/collision.py" in prepare  # `from . import collision as col`
-    assert not any(p.startswith("surfgrasp/models/") and p != "surfgrasp/models/config.py"
-                   and p != "surfgrasp/models/__init__.py" for p in prepare), "prepare reaches the model"
+    assert not any(
+        p.startswith("surfgrasp/models/")
+        and p != "surfgrasp/models/config.py"
+        and p != "surfgrasp/models/__init__.py"
+        for p in prepare
+    ), "prepare reaches the model"
     light_sim = ("surfgrasp/sim/config.py", "surfgrasp/sim/__init__.py")
-    assert not any(p.startswith("surfgrasp/sim/") and p not in light_sim for p in prepare), \
+    assert not any(p.startswith("surfgrasp/sim/") and p not in light_sim for p in prepare), (
         "prepare reaches the simulator"
+    )
 
 
 def test_the_deps_check_fails_on_an_uncovered_import():
@@ -200,17 +209,29 @@ def test_exempt_entries_exist_and_light_packages_stay_light():
     for entry in EXEMPT:
         assert (ROOT / entry).exists(), f"EXEMPT names {entry}, which does not exist"
     heavy = ("torch", "pybullet", "open3d", "trimesh")
-    for entry in [e for e in EXEMPT if e.endswith("config.py") or e.endswith("params.py")] + [
-            "surfgrasp/config/schema.py", "surfgrasp/artifacts.py"]:
+    for entry in [e for e in EXEMPT if e.endswith(("config.py", "params.py"))] + [
+        "surfgrasp/config/schema.py",
+        "surfgrasp/artifacts.py",
+    ]:
         tree = ast.parse((ROOT / entry).read_text(encoding="utf-8"))
         for node in ast.walk(tree):
-            mods = ([a.name for a in node.names] if isinstance(node, ast.Import)
-                    else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            mods = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom)
+                else []
+            )
             for m in mods:
                 assert m.split(".")[0] not in heavy, f"{entry} imports {m}: config and artifacts stay light"
     schema_closure = {_rel(p) for p in closure(SRC / "config" / "schema.py")}
-    assert all(exempt(ROOT / p) or p in ("surfgrasp/config/schema.py",) or p.startswith("surfgrasp/io")
-               or p == "surfgrasp/artifacts.py" for p in schema_closure), sorted(schema_closure)
+    assert all(
+        exempt(ROOT / p)
+        or p in ("surfgrasp/config/schema.py",)
+        or p.startswith("surfgrasp/io")
+        or p == "surfgrasp/artifacts.py"
+        for p in schema_closure
+    ), sorted(schema_closure)
 
 
 def _leaves(node, prefix=""):
@@ -246,10 +267,10 @@ def _cycles(graph: dict[Path, set[Path]]) -> list[list[Path]]:
     on: set[Path] = set()
     out: list[list[Path]] = []
     counter = 0
-    for start in graph:
+    for start, successors in graph.items():
         if start in index:
             continue
-        work = [(start, iter(sorted(graph[start])))]
+        work = [(start, iter(sorted(successors)))]
         index[start] = low[start] = counter
         counter += 1
         stack.append(start)

@@ -38,13 +38,14 @@ def test_object_files_and_records_round_trip(tmp_path):
     assert ws.mesh_file("mug_000") == tmp_path / "data/meshes/mug_000/mesh.obj"
     part = art.collision_part_file(ws.object_dir("a"), 3)
     assert part == tmp_path / "data/meshes/a/collision/part_003.obj"
-    entries = [{"name": "a", "family": "mug", "split": "test", "seed": 1, "source": "procedural",
-                "grasps": []}]
+    entries = [
+        {"name": "a", "family": "mug", "split": "test", "seed": 1, "source": "procedural", "grasps": []}
+    ]
     art.write_index(ws.meshes_dir, entries)
     assert art.read_index(ws) == entries
     grasp = art.GraspSpec(np.eye(4), 0.031)
     ws.object_dir("a").mkdir(parents=True, exist_ok=True)
-    ws.meta_file("a").write_text('{"grasps": {"handle": %s}}' % json.dumps(grasp.to_json()))
+    ws.meta_file("a").write_text(f'{{"grasps": {{"handle": {json.dumps(grasp.to_json())}}}}}')
     back = art.read_grasp(ws, "a", "handle")
     assert np.array_equal(back.T_obj_grasp, np.eye(4)) and back.opening_m == 0.031
     with pytest.raises(ValueError, match="no 'rim' grasp"):
@@ -57,9 +58,14 @@ def test_object_files_and_records_round_trip(tmp_path):
 def test_sdf_samples_round_trip(tmp_path):
     ws = art.Workspace(tmp_path)
     rng = np.random.default_rng(0)
-    s = art.SdfSamples(rng.normal(size=(5, 3)).astype(np.float32), rng.normal(size=5).astype(np.float32),
-                       np.zeros((2, 3), np.float32), np.ones((2, 3), np.float32),
-                       np.zeros(3, np.float32), np.float32(0.1))
+    s = art.SdfSamples(
+        rng.normal(size=(5, 3)).astype(np.float32),
+        rng.normal(size=5).astype(np.float32),
+        np.zeros((2, 3), np.float32),
+        np.ones((2, 3), np.float32),
+        np.zeros(3, np.float32),
+        np.float32(0.1),
+    )
     art.save_samples(ws.sdf_file("a"), s)
     back = art.load_samples(ws, "a")
     # (a scalar comes back as a 1-element array: io.save_npz stores at least 1-d arrays)

@@ -36,8 +36,9 @@ def side_grasp_O(a: float, h: float) -> np.ndarray:
     return grasp_frame((a / 2, 0.0, h / 2), (-1, 0, 0), (0, 1, 0))
 
 
-def representative(a: float, b: float, h: float, T_O_G: np.ndarray,
-                   opening: float = 0.04) -> NocsRepresentative:
+def representative(
+    a: float, b: float, h: float, T_O_G: np.ndarray, opening: float = 0.04
+) -> NocsRepresentative:
     lo, size = unit_box(box_points(a, b, h))
     return NocsRepresentative("rep", "cylinder", T_O_G, opening, lo, size)
 
@@ -114,10 +115,12 @@ def test_flat_cloud_is_rejected_with_the_axis():
 
 
 def test_representative_is_the_first_val_object_of_the_family():
-    index = [{"name": "mug_val_001", "family": "mug", "split": "val", "grasps": ["handle", "rim"]},
-             {"name": "mug_val_000", "family": "mug", "split": "val", "grasps": ["handle", "rim"]},
-             {"name": "mug_train_000", "family": "mug", "split": "train", "grasps": ["handle", "rim"]},
-             {"name": "bowl_test_000", "family": "bowl", "split": "test", "grasps": ["rim"]}]
+    index = [
+        {"name": "mug_val_001", "family": "mug", "split": "val", "grasps": ["handle", "rim"]},
+        {"name": "mug_val_000", "family": "mug", "split": "val", "grasps": ["handle", "rim"]},
+        {"name": "mug_train_000", "family": "mug", "split": "train", "grasps": ["handle", "rim"]},
+        {"name": "bowl_test_000", "family": "bowl", "split": "test", "grasps": ["rim"]},
+    ]
     assert representative_name(index, "mug", "handle", "val") == "mug_val_000"
     with pytest.raises(ValueError, match="no 'val' object of family 'bowl'"):
         representative_name(index, "bowl", "rim", "val")

@@ -5,8 +5,14 @@ import pytest
 
 from surfgrasp import io
 from surfgrasp.geometry.transforms import transform_points, yaw_T
-from surfgrasp.transfer.candidates import (approach_direction, candidate_frames, demo_depth, minimal_rotation,
-                                           ring_candidates, top_point)
+from surfgrasp.transfer.candidates import (
+    approach_direction,
+    candidate_frames,
+    demo_depth,
+    minimal_rotation,
+    ring_candidates,
+    top_point,
+)
 from surfgrasp.transfer.choices import Choices, ChoicesError, chosen_config, read_choices, ring_config
 from surfgrasp.transfer.cloud import cloud_features
 from surfgrasp.transfer.config import CandidateConfig, TransferConfig
@@ -20,8 +26,11 @@ BAR_HALF_THICKNESS = 0.005
 def handle_anchor(rng) -> np.ndarray:
     """Points of a vertical bar (the anchor's handle) around the demo origin."""
     n = 2000
-    return np.c_[rng.uniform(0.076 - BAR_HALF_THICKNESS, 0.076 + BAR_HALF_THICKNESS, n),
-                 rng.uniform(-0.006, 0.006, n), rng.uniform(0.02, 0.07, n)]
+    return np.c_[
+        rng.uniform(0.076 - BAR_HALF_THICKNESS, 0.076 + BAR_HALF_THICKNESS, n),
+        rng.uniform(-0.006, 0.006, n),
+        rng.uniform(0.02, 0.07, n),
+    ]
 
 
 def synthetic_bag(rng, yaw: float, centre=(0.1, -0.2)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -89,7 +98,9 @@ def test_side_pattern_slides_candidates_to_the_surface_of_a_long_box():
     af = cloud_features(anchor)
     ring = candidate_frames(demo, np.eye(4), af, anchor, box, CandidateConfig(pattern="ring"))
     side = candidate_frames(demo, np.eye(4), af, anchor, box, CandidateConfig(pattern="side"))
-    np.testing.assert_allclose(ring[0][:2, 3], box[:, :2].mean(0), atol=0.005)  # the anchor centroid is on its axis
+    np.testing.assert_allclose(
+        ring[0][:2, 3], box[:, :2].mean(0), atol=0.005
+    )  # the anchor centroid is on its axis
     for k, (depth_m, T_k) in enumerate([(0.1 - 0.013, side[0]), (0.1 - 0.013, side[6])]):
         assert np.linalg.norm(T_k[:3, 3] - ring[6 * k][:3, 3]) == pytest.approx(depth_m, abs=0.003)
         np.testing.assert_allclose(T_k[:3, :3], ring[6 * k][:3, :3])  # slid, not turned
@@ -113,11 +124,17 @@ def test_ring_is_the_default_and_the_type_location_comes_from_data():
         chosen_config(cfg, choices, "bags-handle", "handle", "spiral")
     f = cloud_features(handle_anchor(np.random.default_rng(4)))
     with pytest.raises(ValueError, match="unknown candidate pattern"):
-        candidate_frames(HANDLE_DEMO, np.eye(4), f, None, np.zeros((20, 3)), CandidateConfig(pattern="spiral"))
-    np.testing.assert_allclose(candidate_frames(HANDLE_DEMO, np.eye(4), f, None, handle_anchor(np.random.default_rng(4)),
-                                                CandidateConfig()),
-                               ring_candidates(HANDLE_DEMO, f, cloud_features(handle_anchor(np.random.default_rng(4))),
-                                               CandidateConfig()))
+        candidate_frames(
+            HANDLE_DEMO, np.eye(4), f, None, np.zeros((20, 3)), CandidateConfig(pattern="spiral")
+        )
+    np.testing.assert_allclose(
+        candidate_frames(
+            HANDLE_DEMO, np.eye(4), f, None, handle_anchor(np.random.default_rng(4)), CandidateConfig()
+        ),
+        ring_candidates(
+            HANDLE_DEMO, f, cloud_features(handle_anchor(np.random.default_rng(4))), CandidateConfig()
+        ),
+    )
 
 
 # The mug-rim demo of conf (artifacts/models/rim/demo.json): straight down onto the wall
@@ -167,13 +184,19 @@ def test_radial_pattern_meets_off_axis_cup_rims_square():
 
 def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
     cfg = TransferConfig(seed=0)
-    choices = Choices(patterns={"headphones-rim": "location"}, surfaces={"rim": {"sphere_radius": 0.25, "prune_keep": 6}},
-                      max_fit_error=0.1, cloud_opening_surfaces=["cylinder", "rim"])
+    choices = Choices(
+        patterns={"headphones-rim": "location"},
+        surfaces={"rim": {"sphere_radius": 0.25, "prune_keep": 6}},
+        max_fit_error=0.1,
+        cloud_opening_surfaces=["cylinder", "rim"],
+    )
     rc = chosen_config(cfg, choices, "headphones-rim", "rim", "radial")
     assert (rc.candidates.pattern, rc.fit.sphere_radius, rc.fit.prune_keep) == ("radial", 0.25, 6)
     assert rc.max_fit_error == 0.1 and rc.opening.surfaces == ["cylinder", "rim"]
     assert (cfg.fit.sphere_radius, cfg.fit.prune_keep) == (0.5, 4) and rc.fit.steps == cfg.fit.steps
-    bowl = chosen_config(cfg, choices, "bowls-rim", "rim", "ring")  # the surface's fit, the row's (ring) pattern
+    bowl = chosen_config(
+        cfg, choices, "bowls-rim", "rim", "ring"
+    )  # the surface's fit, the row's (ring) pattern
     assert bowl.candidates.pattern == "ring" and bowl.fit.sphere_radius == 0.25
     handle = chosen_config(cfg, choices, "mugs-handle", "handle", "ring")
     assert handle.fit == cfg.fit
@@ -183,5 +206,7 @@ def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
     assert read_choices(tmp_path / "choices.json") == choices
     bad = {**choices.to_json(), "patterns": {"bags-handle": "top"}}
     io.write_json(tmp_path / "bad.json", bad)
-    with pytest.raises(ChoicesError, match=r"bad.json: row 'bags-handle' pattern 'top'; allowed: ring, location"):
+    with pytest.raises(
+        ChoicesError, match=r"bad.json: row 'bags-handle' pattern 'top'; allowed: ring, location"
+    ):
         read_choices(tmp_path / "bad.json")

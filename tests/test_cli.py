@@ -23,9 +23,19 @@ def models(tmp_path):
     save_model(d, LocalSurfaceModel(ModelConfig(code_dim=8, hidden=32), torch.Generator().manual_seed(0)))
     T = np.eye(4)
     T[:3, 3] = [0.05, 0.0, 0.04]
-    io.write_json(d / "demo.json", {"surface": "handle", "anchor": "none", "T_obj_demo": T.tolist(),
-                                    "T_A_G": np.eye(4).tolist(), "opening_m": 0.02, "metres_per_unit": MPU,
-                                    "sphere_radius_units": 0.5, "pre_aligned": False})
+    io.write_json(
+        d / "demo.json",
+        {
+            "surface": "handle",
+            "anchor": "none",
+            "T_obj_demo": T.tolist(),
+            "T_A_G": np.eye(4).tolist(),
+            "opening_m": 0.02,
+            "metres_per_unit": MPU,
+            "sphere_radius_units": 0.5,
+            "pre_aligned": False,
+        },
+    )
     return tmp_path / "models"
 
 
@@ -67,7 +77,9 @@ def run(capsys, *args):
 
 def test_success_prints_and_writes_the_grasp_json(capsys, models, cloud_file, tmp_path):
     out_file = tmp_path / "grasp.json"
-    code, out, _ = run(capsys, "--cloud", cloud_file, "--surface", "handle", "--models", models, "--out", out_file)
+    code, out, _ = run(
+        capsys, "--cloud", cloud_file, "--surface", "handle", "--models", models, "--out", out_file
+    )
     data = json.loads(out)
     # The model is untrained: its fit error is above the threshold, so the grasp is rejected (exit 1).
     assert data["fit_error"] > max_fit_error() and data["accepted"] is False and code == 1
@@ -75,7 +87,9 @@ def test_success_prints_and_writes_the_grasp_json(capsys, models, cloud_file, tm
     assert set(data) >= {"T_world_grasp", "T_world_pregrasp", "opening_m", "fit_error", "surface", "time_s"}
     T, P = np.array(data["T_world_grasp"]), np.array(data["T_world_pregrasp"])
     assert T.shape == (4, 4) and np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-6)
-    assert np.allclose(P[:3, 2], T[:3, 2]) and np.linalg.norm(P[:3, 3] - T[:3, 3]) > 0.01  # backed off along z
+    assert (
+        np.allclose(P[:3, 2], T[:3, 2]) and np.linalg.norm(P[:3, 3] - T[:3, 3]) > 0.01
+    )  # backed off along z
 
 
 def test_accepted_grasp_exits_0(capsys, models, cloud_file, lenient_project):
@@ -89,19 +103,27 @@ def _npy(tmp_path, arr, name="c.npy"):
     return path
 
 
-@pytest.mark.parametrize("make, message", [
-    (lambda t: _npy(t, np.zeros((0, 3))), "empty"),
-    (lambda t: _npy(t, np.full((50, 3), np.nan)), "NaN"),
-    (lambda t: _npy(t, np.zeros((50, 2))), r"\(N, 3\)"),
-    (lambda t: _npy(t, np.zeros((300, 3))), "exceed the limit"),
-    (lambda t: t / "missing.ply", "no such file"),
-    (lambda t: (t / "junk.ply").write_text("not a ply file at all") and t / "junk.ply", "not a readable PLY"),
-    (lambda t: (t / "x.npy").write_text("garbage") and t / "x.npy", "not a readable .npy"),
-    (lambda t: (t / "c.xyz").write_text("1 2 3") and t / "c.xyz", "unsupported point-cloud format"),
-])
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda t: _npy(t, np.zeros((0, 3))), "empty"),
+        (lambda t: _npy(t, np.full((50, 3), np.nan)), "NaN"),
+        (lambda t: _npy(t, np.zeros((50, 2))), r"\(N, 3\)"),
+        (lambda t: _npy(t, np.zeros((300, 3))), "exceed the limit"),
+        (lambda t: t / "missing.ply", "no such file"),
+        (
+            lambda t: (t / "junk.ply").write_text("not a ply file at all") and t / "junk.ply",
+            "not a readable PLY",
+        ),
+        (lambda t: (t / "x.npy").write_text("garbage") and t / "x.npy", "not a readable .npy"),
+        (lambda t: (t / "c.xyz").write_text("1 2 3") and t / "c.xyz", "unsupported point-cloud format"),
+    ],
+)
 def test_unusable_clouds_get_a_clear_error(capsys, models, tmp_path, make, message):
     path = make(tmp_path)
-    code, out, err = run(capsys, "--cloud", path, "--surface", "handle", "--models", models, "--max-points", 200)
+    code, out, err = run(
+        capsys, "--cloud", path, "--surface", "handle", "--models", models, "--max-points", 200
+    )
     assert code == 2 and out == ""
     assert pytest.importorskip("re").search(message, err), err
 
@@ -138,8 +160,10 @@ def test_row_settings_and_surface(capsys, cloud_file, models, tmp_path):
     rc, surface = with_row(tcfg, "headphones-rim", "auto")
     assert surface == "rim" and rc.candidates.pattern == "ring" and rc.fit == tcfg.fit
     (tmp_path / "artifacts/tune").mkdir(parents=True)
-    io.write_json(tmp_path / "artifacts/tune/choices.json",
-                  Choices({"headphones-rim": "location"}, {"rim": {"sphere_radius": 0.25, "prune_keep": 6}}).to_json())
+    io.write_json(
+        tmp_path / "artifacts/tune/choices.json",
+        Choices({"headphones-rim": "location"}, {"rim": {"sphere_radius": 0.25, "prune_keep": 6}}).to_json(),
+    )
     (tmp_path / "params.yaml").write_text((root / "params.yaml").read_text())
     rc, _ = with_row(tcfg, "headphones-rim", "auto", tmp_path)
     assert rc.candidates.pattern == "radial" and (rc.fit.sphere_radius, rc.fit.prune_keep) == (0.25, 6)

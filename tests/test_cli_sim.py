@@ -66,21 +66,44 @@ def test_try_runs_scan_transfer_and_lift_and_exits_1_for_a_rejected_grasp(mug, t
     import torch
 
     from surfgrasp import io
-    from surfgrasp.models.io import save_model
     from surfgrasp.models.config import ModelConfig
+    from surfgrasp.models.io import save_model
     from surfgrasp.models.local_surface import LocalSurfaceModel
 
     d = tmp_path / "models" / "handle"
     save_model(d, LocalSurfaceModel(ModelConfig(code_dim=8, hidden=32), torch.Generator().manual_seed(0)))
     T = np.eye(4)
     T[:3, 3] = [0.05, 0.0, 0.04]
-    io.write_json(d / "demo.json", {"surface": "handle", "anchor": "none", "T_obj_demo": T.tolist(),
-                                    "T_A_G": np.eye(4).tolist(), "opening_m": 0.02, "metres_per_unit": 0.07,
-                                    "sphere_radius_units": 0.5, "pre_aligned": False})
+    io.write_json(
+        d / "demo.json",
+        {
+            "surface": "handle",
+            "anchor": "none",
+            "T_obj_demo": T.tolist(),
+            "T_A_G": np.eye(4).tolist(),
+            "opening_m": 0.02,
+            "metres_per_unit": 0.07,
+            "sphere_radius_units": 0.5,
+            "pre_aligned": False,
+        },
+    )
     path, _ = mug
     trace = tmp_path / "try.rrd"
-    code = main(["try", "--mesh", str(path), "--models", str(tmp_path / "models"), "--steps", "3",
-                 "--yaw", "30", "--trace", str(trace)])
+    code = main(
+        [
+            "try",
+            "--mesh",
+            str(path),
+            "--models",
+            str(tmp_path / "models"),
+            "--steps",
+            "3",
+            "--yaw",
+            "30",
+            "--trace",
+            str(trace),
+        ]
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["surface"] == "handle" and out["accepted"] is False and code == 1
     assert set(out) >= {"success", "post_grasp_motion_cm", "failure", "time_s", "T_world_grasp", "opening_m"}

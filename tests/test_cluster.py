@@ -29,10 +29,23 @@ def _free_port() -> int:
 @pytest.fixture
 def mlflow_server(tmp_path):
     port = _free_port()
-    cmd = [sys.executable, "-m", "mlflow", "server", "--host", "127.0.0.1", "--port", str(port),
-           "--workers", "1", "--backend-store-uri", f"sqlite:///{tmp_path}/server.db",
-           "--artifacts-destination", str(tmp_path / "server-artifacts")]
-    log = open(tmp_path / "server.log", "w")
+    cmd = [
+        sys.executable,
+        "-m",
+        "mlflow",
+        "server",
+        "--host",
+        "127.0.0.1",
+        "--port",
+        str(port),
+        "--workers",
+        "1",
+        "--backend-store-uri",
+        f"sqlite:///{tmp_path}/server.db",
+        "--artifacts-destination",
+        str(tmp_path / "server-artifacts"),
+    ]
+    log = open(tmp_path / "server.log", "w")  # noqa: SIM115 - the server outlives this block
     proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     url = f"http://127.0.0.1:{port}"
     try:
@@ -45,7 +58,9 @@ def mlflow_server(tmp_path):
             except OSError:  # not listening yet; the deadline below ends the wait
                 pass
             if proc.poll() is not None or time.time() > deadline:
-                raise RuntimeError("mlflow server did not start:\n" + (tmp_path / "server.log").read_text()[-3000:])
+                raise RuntimeError(
+                    "mlflow server did not start:\n" + (tmp_path / "server.log").read_text()[-3000:]
+                )
             time.sleep(0.5)
         yield url, tmp_path
     finally:
@@ -77,7 +92,9 @@ def test_mlflow_server_receives_a_stage_run(mlflow_server, tmp_path, capsys):
 def _dvc(cwd: Path, *args: str) -> str:
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
     env.pop("DVC_ROOT", None)
-    out = subprocess.run([sys.executable, "-m", "dvc", *args], cwd=cwd, env=env, capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "dvc", *args], cwd=cwd, env=env, capture_output=True, text=True
+    )
     assert out.returncode == 0, " ".join(args) + "\n" + out.stdout + out.stderr
     return out.stdout + out.stderr
 
@@ -88,8 +105,10 @@ def _stage_project(path: Path, remote: Path) -> Path:
     _dvc(path, "remote", "add", "-d", "storage", str(remote))
     (path / "in.txt").write_text("3\n")
     (path / "dvc.yaml").write_text(
-        "stages:\n  square:\n    cmd: python -c \"n=int(open('in.txt').read()); open('out.txt','w').write(str(n*n))\"\n"
-        "    deps: [in.txt]\n    outs: [out.txt]\n")
+        "stages:\n  square:\n    cmd: python -c \"n=int(open('in.txt').read()); "
+        "open('out.txt','w').write(str(n*n))\"\n"
+        "    deps: [in.txt]\n    outs: [out.txt]\n"
+    )
     return path
 
 

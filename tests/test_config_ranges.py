@@ -38,19 +38,30 @@ def test_the_coverage_check_finds_an_undeclared_field():
     assert unranged_fields(_Outer) == ["inner.bare", "inner.values", "rows.<name>.bare", "rows.<name>.values"]
 
 
-@pytest.mark.parametrize("override, message", [
-    ("data.prepare.counts.mug.train=-3", "data.prepare.counts.mug.train = -3: must be >= 0"),
-    ("data.sdf.num_samples=0", "data.sdf.num_samples = 0: must be >= 1"),
-    ("data.sdf.near_fraction=1.5", "data.sdf.near_fraction = 1.5: must be in [0, 1]"),
-    ("train.surfaces.handle.sphere_radius_m=0.0", "train.surfaces.handle.sphere_radius_m = 0.0: must be > 0"),
-    ("transfer.fit.loss.w_sdf=nan", "transfer.fit.loss.w_sdf = nan: must be >= 0"),
-    ("transfer.precision.timing_counts=[8,0]", "transfer.precision.timing_counts[1] = 0: must be >= 1"),
-    ("tune.sphere_radius=[0.25,-0.1]", "tune.sphere_radius[1] = -0.1: must be > 0"),
-    ("transfer.precision.candidates.se3_std=-1", "transfer.precision.candidates.se3_std = -1.0: must be >= 0"),
-    ("data.prepare.families.mug.height_m=[0.12,0.08]",
-     "data.prepare.families.mug.height_m = [0.12, 0.08]: must be [low, high] with low <= high"),
-    ("sim.scan.fov_y_rad=4.0", "sim.scan.fov_y_rad = 4.0: must be in (0, 3.14159)"),
-])
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("data.prepare.counts.mug.train=-3", "data.prepare.counts.mug.train = -3: must be >= 0"),
+        ("data.sdf.num_samples=0", "data.sdf.num_samples = 0: must be >= 1"),
+        ("data.sdf.near_fraction=1.5", "data.sdf.near_fraction = 1.5: must be in [0, 1]"),
+        (
+            "train.surfaces.handle.sphere_radius_m=0.0",
+            "train.surfaces.handle.sphere_radius_m = 0.0: must be > 0",
+        ),
+        ("transfer.fit.loss.w_sdf=nan", "transfer.fit.loss.w_sdf = nan: must be >= 0"),
+        ("transfer.precision.timing_counts=[8,0]", "transfer.precision.timing_counts[1] = 0: must be >= 1"),
+        ("tune.sphere_radius=[0.25,-0.1]", "tune.sphere_radius[1] = -0.1: must be > 0"),
+        (
+            "transfer.precision.candidates.se3_std=-1",
+            "transfer.precision.candidates.se3_std = -1.0: must be >= 0",
+        ),
+        (
+            "data.prepare.families.mug.height_m=[0.12,0.08]",
+            "data.prepare.families.mug.height_m = [0.12, 0.08]: must be [low, high] with low <= high",
+        ),
+        ("sim.scan.fov_y_rad=4.0", "sim.scan.fov_y_rad = 4.0: must be in (0, 3.14159)"),
+    ],
+)
 def test_a_value_out_of_range_is_one_line_naming_key_value_and_range(root, override, message):
     with pytest.raises(ConfigError) as err:
         compose_config([override], root / "conf")
@@ -86,18 +97,24 @@ def test_broken_yaml_is_one_line_naming_the_file_and_line(tmp_path):
     bad.write_text("seed: 0\ndata: [unclosed\n")
     with pytest.raises(ConfigError) as err:
         load_params(bad)
-    assert str(err.value).startswith(f"{bad}: not valid YAML at line 3, column 1 (") and "\n" not in str(err.value)
+    assert str(err.value).startswith(f"{bad}: not valid YAML at line 3, column 1 (") and "\n" not in str(
+        err.value
+    )
 
 
-@pytest.mark.parametrize("override, needle", [
-    ("data.prepare.counts.mug.train=-3", "data.prepare.counts.mug.train = -3: must be >= 0"),
-    ("data.sdf.num_samples=lots", "bad value for 'data.sdf.num_samples'"),
-    ("+data.sdf.num_sampels=3", "unknown config key 'data.sdf.num_sampels'"),
-    ("data.sdf.num_sampels=3", "data.sdf.num_sampels"),
-    ("experiment=nope", "experiment/nope"),
-])
-def test_compose_command_exits_2_with_one_line_and_writes_nothing(root, tmp_path, monkeypatch, capsys,
-                                                                  override, needle):
+@pytest.mark.parametrize(
+    "override, needle",
+    [
+        ("data.prepare.counts.mug.train=-3", "data.prepare.counts.mug.train = -3: must be >= 0"),
+        ("data.sdf.num_samples=lots", "bad value for 'data.sdf.num_samples'"),
+        ("+data.sdf.num_sampels=3", "unknown config key 'data.sdf.num_sampels'"),
+        ("data.sdf.num_sampels=3", "data.sdf.num_sampels"),
+        ("experiment=nope", "experiment/nope"),
+    ],
+)
+def test_compose_command_exits_2_with_one_line_and_writes_nothing(
+    root, tmp_path, monkeypatch, capsys, override, needle
+):
     monkeypatch.chdir(root)
     out = tmp_path / "params.yaml"
     assert main(["--output", str(out), override]) == EXIT_BAD_CONFIG == 2
@@ -128,19 +145,28 @@ def _bad_params(root: Path, kind: str) -> str:
     return OmegaConf.to_yaml(cfg)
 
 
-@pytest.mark.parametrize("kind, needle", [
-    ("range", "data.prepare.counts.mug.train = -3: must be >= 0"),
-    ("unknown", "unknown config key 'data.prepare.counts.mug.trian'"),
-    ("type", "bad value for 'data.prepare.seed'"),
-    ("yaml", "not valid YAML at line"),
-])
+@pytest.mark.parametrize(
+    "kind, needle",
+    [
+        ("range", "data.prepare.counts.mug.train = -3: must be >= 0"),
+        ("unknown", "unknown config key 'data.prepare.counts.mug.trian'"),
+        ("type", "bad value for 'data.prepare.seed'"),
+        ("yaml", "not valid YAML at line"),
+    ],
+)
 def test_a_stage_given_a_bad_params_yaml_exits_2_with_one_line(root, tmp_path, kind, needle):
     ws = _stage_workspace(root, tmp_path / "ws", _bad_params(root, kind))
     before = sorted(p.name for p in ws.iterdir())
     env = {**os.environ, "PYTHONPATH": str(root), "RERUN": "off"}
     env.pop("DVC_ROOT", None)
-    out = subprocess.run([sys.executable, str(root / "stages" / "prepare.py")], cwd=ws, env=env,
-                         capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, str(root / "stages" / "prepare.py")],
+        cwd=ws,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 2, out.stderr
     lines = [line for line in out.stderr.splitlines() if line.strip()]
     assert lines[-1].startswith("stage prepare: error: ") and needle in lines[-1]
@@ -150,8 +176,15 @@ def test_a_stage_given_a_bad_params_yaml_exits_2_with_one_line(root, tmp_path, k
 
 def test_train_stage_with_an_unknown_surface_exits_2(root, tmp_path):
     env = {**os.environ, "PYTHONPATH": str(root)}
-    out = subprocess.run([sys.executable, str(root / "stages" / "train.py"), "spout"], cwd=tmp_path, env=env,
-                         capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, str(root / "stages" / "train.py"), "spout"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 2 and out.stderr.strip().splitlines()[-1] == (
-        "stage train: error: unknown surface 'spout'; expected one of handle, rim, cylinder")
+        "stage train: error: unknown surface 'spout'; expected one of handle, rim, cylinder"
+    )
     assert list(tmp_path.iterdir()) == []

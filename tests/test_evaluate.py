@@ -13,8 +13,16 @@ from surfgrasp.sim.lift import LiftResult
 
 
 def fake_result(success: bool, motion: float) -> LiftResult:
-    return LiftResult(success, motion, 0.0, 0.2 if success else 0.0, 0.01, (success, success),
-                      "" if success else "dropped", 10)
+    return LiftResult(
+        success,
+        motion,
+        0.0,
+        0.2 if success else 0.0,
+        0.01,
+        (success, success),
+        "" if success else "dropped",
+        10,
+    )
 
 
 def test_method_keys_follow_the_metrics_names():
@@ -27,7 +35,13 @@ def test_summary_per_row_and_method_counts_missing_grasps_as_failures():
     attempts = [Attempt("mugs-handle", f"m{i}", "ours", eye, 0.03, eye, 0.0) for i in range(3)]
     attempts.append(Attempt("mugs-handle", "m3", "ours", None, 0.03, eye, 0.0))
     attempts.append(Attempt("mugs-handle", "m0", "nocs_20deg", eye, 0.03, eye, 0.0))
-    results = [fake_result(True, 0.2), fake_result(True, 0.4), fake_result(False, 3.0), None, fake_result(False, 1.0)]
+    results = [
+        fake_result(True, 0.2),
+        fake_result(True, 0.4),
+        fake_result(False, 3.0),
+        None,
+        fake_result(False, 1.0),
+    ]
     metrics = summarise(attempts, results)
     ours = metrics["mugs-handle"]["ours"]
     assert ours["n"] == 4 and ours["success_rate"] == pytest.approx(0.5)

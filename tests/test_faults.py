@@ -20,15 +20,27 @@ from mlflow.tracking import MlflowClient
 
 from surfgrasp import hygiene, io
 from surfgrasp.owner import Owner
-from surfgrasp.tracking.mlflow_run import (GROUP_ENV, MlflowRun, TrackingUriError, default_tracking_uri,
-                                           end_stale_runs, ensure_experiment, owner_tags)
+from surfgrasp.tracking.mlflow_run import (
+    GROUP_ENV,
+    MlflowRun,
+    TrackingUriError,
+    default_tracking_uri,
+    end_stale_runs,
+    ensure_experiment,
+    owner_tags,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 # A prepare stage of seconds: two procedural mugs and no external mesh.
-TINY = ["experiment=smoke", "data.prepare.external=[]",
-        *(f"data.prepare.counts.{f}={{train: 0, test: 0}}" for f in
-          ("bowl", "bottle", "can", "box", "bag", "headphones", "prim_cylinder", "prim_cuboid")),
-        "data.prepare.counts.mug={train: 1, test: 1}"]
+TINY = [
+    "experiment=smoke",
+    "data.prepare.external=[]",
+    *(
+        f"data.prepare.counts.{f}={{train: 0, test: 0}}"
+        for f in ("bowl", "bottle", "can", "box", "bag", "headphones", "prim_cylinder", "prim_cuboid")
+    ),
+    "data.prepare.counts.mug={train: 1, test: 1}",
+]
 # Enough objects that a signal sent once the first is written arrives before the stage ends.
 KILLABLE = [*TINY, "data.prepare.counts.mug={train: 6, test: 4}"]
 
@@ -36,8 +48,13 @@ KILLABLE = [*TINY, "data.prepare.counts.mug={train: 6, test: 4}"]
 def _dead_owner() -> Owner:
     """The owner token of a process that has exited (and been reaped)."""
     code = "from surfgrasp.owner import Owner; print(Owner.current().token)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                         env={**os.environ, "PYTHONPATH": str(ROOT)})
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     owner = Owner.parse(out.stdout.strip())
     assert owner is not None and owner.alive() is False
     return owner
@@ -53,11 +70,11 @@ def test_stale_temporaries_of_dead_owners_go_and_others_stay(tmp_path):
     dead, me = _dead_owner(), Owner.current()
     elsewhere = Owner("some-other-host", dead.pid, dead.start)
     names = {
-        f".meshes.{dead.token}.abcd_123.tmp": True,      # killed run of this output: removed
-        ".meshes.k2j4h5g6.tmp": True,                    # old unowned name: removed
-        f".meshes.{me.token}.efgh4567.tmp": False,       # a live writer (this process)
+        f".meshes.{dead.token}.abcd_123.tmp": True,  # killed run of this output: removed
+        ".meshes.k2j4h5g6.tmp": True,  # old unowned name: removed
+        f".meshes.{me.token}.efgh4567.tmp": False,  # a live writer (this process)
         f".meshes.{elsewhere.token}.ijkl8901.tmp": False,  # another host: liveness unknown
-        f".sdf.{dead.token}.mnop2345.tmp": False,        # another output's (another stage's)
+        f".sdf.{dead.token}.mnop2345.tmp": False,  # another output's (another stage's)
         "meshes": False,
     }
     for name in names:
@@ -79,8 +96,11 @@ def test_atomic_writers_name_their_owner(tmp_path):
 
 def test_stage_outputs_come_from_dvc_yaml():
     outs = {str(p.relative_to(ROOT)) for p in hygiene.stage_outputs(ROOT, "train_handle")}
-    assert outs == {"artifacts/models/handle", "artifacts/traces/train_handle.rrd",
-                    "metrics/train_handle.json"}
+    assert outs == {
+        "artifacts/models/handle",
+        "artifacts/traces/train_handle.rrd",
+        "metrics/train_handle.json",
+    }
     assert hygiene.stage_outputs(ROOT, "train@rim") == hygiene.stage_outputs(ROOT, "train_rim")
     assert ROOT / "artifacts/report/success_vs_nocs_yaw.png" in hygiene.stage_outputs(ROOT, "report")
     assert hygiene.stage_outputs(ROOT, "no_such_stage") == []
@@ -90,8 +110,11 @@ def test_runs_of_dead_owners_end_killed(tmp_path):
     client = MlflowClient(f"sqlite:///{tmp_path}/mlflow.db")
     exp = ensure_experiment(client, "surfgrasp", tmp_path / "artifacts")
     dead = _dead_owner()
-    dead_tags = {"surfgrasp.host": dead.host, "surfgrasp.pid": str(dead.pid),
-                 "surfgrasp.pid_start": str(dead.start)}
+    dead_tags = {
+        "surfgrasp.host": dead.host,
+        "surfgrasp.pid": str(dead.pid),
+        "surfgrasp.pid_start": str(dead.start),
+    }
     stale = client.create_run(exp, tags=dead_tags).info.run_id
     live = client.create_run(exp, tags=owner_tags()).info.run_id
     other = client.create_run(exp, tags={**dead_tags, "surfgrasp.host": "some-other-host"}).info.run_id
@@ -102,10 +125,9 @@ def test_runs_of_dead_owners_end_killed(tmp_path):
 
 
 def test_sigterm_unwinds_as_an_exception():
-    with pytest.raises(hygiene.StageTerminated) as err:
-        with hygiene.terminate_as_exception():
-            os.kill(os.getpid(), signal.SIGTERM)
-            time.sleep(5)  # the handler raises before this ends
+    with pytest.raises(hygiene.StageTerminated) as err, hygiene.terminate_as_exception():
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the handler raises before this ends
     assert err.value.code == 128 + signal.SIGTERM and hygiene.end_status(err.value) == "KILLED"
     assert hygiene.end_status(KeyboardInterrupt()) == "KILLED"
     assert hygiene.end_status(ValueError()) == "FAILED"
@@ -135,8 +157,13 @@ def test_tracking_uri_with_a_password_is_refused(tmp_path, monkeypatch):
 def test_composition_refuses_a_bad_value_and_writes_nothing(tmp_path):
     out = tmp_path / "params.yaml"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.run([sys.executable, "-m", "surfgrasp.config.compose", "--output", str(out),
-                           "data.sdf.num_samples=lots"], cwd=ROOT, env=env, capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "surfgrasp.config.compose", "--output", str(out), "data.sdf.num_samples=lots"],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode != 0
     assert "bad value for 'data.sdf.num_samples'" in proc.stderr
     assert list(tmp_path.iterdir()) == []
@@ -148,8 +175,13 @@ def _env(project: Path, **extra: str) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k not in dropped}
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
     env["PYTHONPATH"] = str(project)  # the copy's code, as in a sweep job's workspace
-    env.update(GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@example.com", GIT_COMMITTER_NAME="t",
-               GIT_COMMITTER_EMAIL="t@example.com", **extra)
+    env.update(
+        GIT_AUTHOR_NAME="t",
+        GIT_AUTHOR_EMAIL="t@example.com",
+        GIT_COMMITTER_NAME="t",
+        GIT_COMMITTER_EMAIL="t@example.com",
+        **extra,
+    )
     return env
 
 
@@ -175,9 +207,15 @@ def _default_sigint() -> None:
 
 
 def _start_prepare(project: Path) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "stages/prepare.py"], cwd=project, env=_env(project),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=_default_sigint)
+    return subprocess.Popen(
+        [sys.executable, "stages/prepare.py"],
+        cwd=project,
+        env=_env(project),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_default_sigint,
+    )
 
 
 def _wait_for_temp(proc: subprocess.Popen, directory: Path, timeout: float = 300.0) -> None:
@@ -186,8 +224,10 @@ def _wait_for_temp(proc: subprocess.Popen, directory: Path, timeout: float = 300
     deadline = time.time() + timeout
     while time.time() < deadline:
         if proc.poll() is not None:
-            raise AssertionError(f"stage ended (rc {proc.returncode}) before it could be killed:\n"
-                                 + proc.stderr.read()[-3000:])
+            raise AssertionError(
+                f"stage ended (rc {proc.returncode}) before it could be killed:\n"
+                + proc.stderr.read()[-3000:]
+            )
         if any(p.is_dir() and any(p.iterdir()) for p in directory.glob(f".meshes.pid{proc.pid}-*.tmp")):
             return
         time.sleep(0.02)
@@ -223,8 +263,11 @@ def test_killed_stage_leaves_nothing_after_the_next_start(tmp_path):
     assert "left by a killed run" not in err  # the signalled runs cleaned up after themselves
     assert (data / "meshes" / "index.json").is_file()
     assert _temps(project) == []
-    stages = sorted((r.info.start_time, r.info.status) for r in _stage_runs(uri)
-                    if r.data.tags.get("surfgrasp.role") == "stage")
+    stages = sorted(
+        (r.info.start_time, r.info.status)
+        for r in _stage_runs(uri)
+        if r.data.tags.get("surfgrasp.role") == "stage"
+    )
     assert [s for _, s in stages] == ["KILLED", "KILLED", "KILLED", "FINISHED"]
     ended = MlflowClient(uri).get_run(killed.info.run_id)
     assert ended.info.status == "KILLED" and "stale-run sweep" in ended.data.tags["surfgrasp.ended_by"]
@@ -238,9 +281,17 @@ def test_three_stages_started_together_on_a_fresh_store(tmp_path):
     store.mkdir()
     uri = f"sqlite:///{store}/mlflow.db"
     projects = [_tiny_project(tmp_path / f"p{i}") for i in range(3)]
-    procs = [subprocess.Popen([sys.executable, "stages/prepare.py"], cwd=p,
-                              env=_env(p, MLFLOW_TRACKING_URI=uri, **{GROUP_ENV: "together"}),
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) for p in projects]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "stages/prepare.py"],
+            cwd=p,
+            env=_env(p, MLFLOW_TRACKING_URI=uri, **{GROUP_ENV: "together"}),
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for p in projects
+    ]
     errors = [proc.communicate(timeout=600)[1] for proc in procs]
     assert [proc.returncode for proc in procs] == [0, 0, 0], "\n".join(e[-2000:] for e in errors)
     runs = _stage_runs(uri)
@@ -252,8 +303,14 @@ def test_three_stages_started_together_on_a_fresh_store(tmp_path):
 
 
 def _sweep(project: Path, *overrides: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "surfgrasp.cli", "sweep", "-m", *TINY, *overrides],
-                          cwd=project, env=_env(project), capture_output=True, text=True, timeout=900)
+    return subprocess.run(
+        [sys.executable, "-m", "surfgrasp.cli", "sweep", "-m", *TINY, *overrides],
+        cwd=project,
+        env=_env(project),
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
 
 
 @pytest.mark.slow
@@ -271,13 +328,17 @@ def test_failed_sweep_leaves_its_parent_failed(tmp_path):
 
 
 def _git(project: Path, *args: str) -> str:
-    return subprocess.run(["git", *args], cwd=project, env=_env(project), capture_output=True, text=True,
-                          check=True).stdout
+    return subprocess.run(
+        ["git", *args], cwd=project, env=_env(project), capture_output=True, text=True, check=True
+    ).stdout
 
 
 def _digest(path: Path) -> dict[str, str]:
-    return {str(p.relative_to(path)): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(path.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(path)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(path.rglob("*"))
+        if p.is_file()
+    }
 
 
 @pytest.fixture(scope="module")
@@ -285,8 +346,13 @@ def prepared(tmp_path_factory):
     """A committed project copy whose prepare stage has run (data/meshes exists)."""
     project = _tiny_project(tmp_path_factory.mktemp("exp") / "project")
     env = _env(project)
-    out = subprocess.run([sys.executable, "-m", "dvc", "repro", "prepare"], cwd=project, env=env,
-                         capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "dvc", "repro", "prepare"],
+        cwd=project,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
     _git(project, "add", "-A")
     _git(project, "commit", "-qm", "prepared")
@@ -294,11 +360,14 @@ def prepared(tmp_path_factory):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("override, message", [
-    ("data.sdf.num_samples=lots", "bad value for 'data.sdf.num_samples'"),
-    ("+data.sdf.num_sampels=3", "data.sdf.num_sampels"),
-    ("data.prepare.counts.mug.train=-3", "data.prepare.counts.mug.train"),
-])
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("data.sdf.num_samples=lots", "bad value for 'data.sdf.num_samples'"),
+        ("+data.sdf.num_sampels=3", "data.sdf.num_sampels"),
+        ("data.prepare.counts.mug.train=-3", "data.prepare.counts.mug.train"),
+    ],
+)
 def test_dvc_exp_run_with_a_bad_override_changes_nothing(prepared, override, message):
     from surfgrasp.config.compose import ConfigError, compose_config
 
@@ -310,14 +379,23 @@ def test_dvc_exp_run_with_a_bad_override_changes_nothing(prepared, override, mes
             pass
         else:  # DVC would run the whole pipeline on it
             pytest.xfail("the schema has no value ranges yet (they come with the config ranges work)")
+
     def state() -> dict:
-        return {"params": (project / "params.yaml").read_bytes(), "lock": (project / "dvc.lock").read_bytes(),
-                "meshes": _digest(project / "data" / "meshes")}
+        return {
+            "params": (project / "params.yaml").read_bytes(),
+            "lock": (project / "dvc.lock").read_bytes(),
+            "meshes": _digest(project / "data" / "meshes"),
+        }
 
     before = state()
-    out = subprocess.run([sys.executable, "-m", "dvc", "exp", "run", "-S", "experiment=smoke",
-                          "-S", override], cwd=project, env=_env(project), capture_output=True, text=True,
-                         timeout=600)
+    out = subprocess.run(
+        [sys.executable, "-m", "dvc", "exp", "run", "-S", "experiment=smoke", "-S", override],
+        cwd=project,
+        env=_env(project),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert out.returncode != 0
     errors = [line for line in (out.stdout + out.stderr).splitlines() if line.startswith("ERROR")]
     assert len(errors) == 1 and message in errors[0], out.stdout[-2000:] + out.stderr[-2000:]

@@ -6,10 +6,9 @@ from surfgrasp import io
 
 def test_atomic_path_leaves_nothing_on_failure(tmp_path):
     target = tmp_path / "out.json"
-    with pytest.raises(RuntimeError):
-        with io.atomic_path(target) as tmp:
-            tmp.write_text("half")
-            raise RuntimeError("interrupted")
+    with pytest.raises(RuntimeError), io.atomic_path(target) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("interrupted")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -17,10 +16,9 @@ def test_atomic_dir_keeps_old_contents_on_failure(tmp_path):
     target = tmp_path / "meshes"
     target.mkdir()
     (target / "old.txt").write_text("old")
-    with pytest.raises(RuntimeError):
-        with io.atomic_dir(target) as tmp:
-            (tmp / "new.txt").write_text("new")
-            raise RuntimeError("interrupted")
+    with pytest.raises(RuntimeError), io.atomic_dir(target) as tmp:
+        (tmp / "new.txt").write_text("new")
+        raise RuntimeError("interrupted")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["meshes"]
     assert [p.name for p in target.iterdir()] == ["old.txt"]
 

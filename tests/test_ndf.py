@@ -232,8 +232,8 @@ def test_runner_gives_ndf_on_the_scan_and_ndf_cad_on_the_posed_mesh(tmp_path):
     import trimesh
 
     from surfgrasp.artifacts import Workspace
-    from surfgrasp.objects.registry import generate_object
     from surfgrasp.ndf.model import NdfMissingError
+    from surfgrasp.objects.registry import generate_object
     from surfgrasp.pipeline.precision import METHODS, Case, Context
     from surfgrasp.transfer.config import TransferConfig
     from surfgrasp.transfer.ndf_runner import NdfRunner, cad_cloud

@@ -72,8 +72,10 @@ def test_val_metrics_splits_yaws_and_ablations(repro):
     test objects x scanned yaws; the ablations run on the same objects' first yaw."""
     project, _ = repro
     index = io.read_json(project / "data/meshes/index.json")["objects"]
-    seeds = {s: {(e["family"], e["seed"]) for e in index if e["split"] == s and e["source"] == "procedural"}
-             for s in ("train", "val", "test")}
+    seeds = {
+        s: {(e["family"], e["seed"]) for e in index if e["split"] == s and e["source"] == "procedural"}
+        for s in ("train", "val", "test")
+    }
     assert seeds["val"] and seeds["test"] and not (seeds["test"] & (seeds["train"] | seeds["val"]))
     tune = io.read_json(project / "metrics/tune.json")
     assert tune["split"] == "val" and set(tune["chosen"]) >= {"patterns", "surfaces", "max_fit_error"}
@@ -86,7 +88,12 @@ def test_val_metrics_splits_yaws_and_ablations(repro):
     mugs = sum(e["family"] == "mug" and e["split"] == "test" for e in index)
     handle = evaluate["mugs-handle"]
     assert handle["ours"]["n"] == mugs * yaws and handle["nocs-0"]["n"] == mugs * yaws
-    for method in ("ours-ring", "candidates-only", "ours-yaw0", "ours-full"):  # conf/ablation: hyper_mode full
+    for method in (
+        "ours-ring",
+        "candidates-only",
+        "ours-yaw0",
+        "ours-full",
+    ):  # conf/ablation: hyper_mode full
         assert handle[method]["n"] == mugs
     assert "ours-full" in evaluate["mugs-rim"] and "ours-full" not in evaluate["bags-handle"]
     full = io.read_json(project / "artifacts/ablation_models/handle/config.json")
@@ -102,7 +109,9 @@ def test_runs_are_logged_under_one_parent(repro):
     client = MlflowClient(f"sqlite:///{project}/mlflow.db")
     experiment = client.get_experiment_by_name("surfgrasp")
     runs = client.search_runs([experiment.experiment_id])
-    stages = {r.data.tags.get("surfgrasp.stage"): r for r in runs if r.data.tags.get("surfgrasp.role") == "stage"}
+    stages = {
+        r.data.tags.get("surfgrasp.stage"): r for r in runs if r.data.tags.get("surfgrasp.role") == "stage"
+    }
     assert {"prepare", "sample", "train_handle", "train_rim", "train_cylinder"} <= set(stages)
     parents = {r.data.tags["mlflow.parentRunId"] for r in stages.values()}
     assert len(parents) == 1
@@ -148,9 +157,15 @@ def test_train_stages_write_models_and_metrics(repro):
         # The metrics are those of the written grasps: the median over the non-anchor objects.
         assert metrics["objects"] == len(rows) >= 2
         others = rows[1:]
-        assert metrics["grasp_pos_err_median_cm"] == pytest.approx(np.median([r["pos_err_cm"] for r in others]))
-        assert metrics["grasp_rot_err_median_deg"] == pytest.approx(np.median([r["rot_err_deg"] for r in others]))
-        assert any(e.endswith("/samples") for e in read_entities(project / f"artifacts/traces/train_{surface}.rrd"))
+        assert metrics["grasp_pos_err_median_cm"] == pytest.approx(
+            np.median([r["pos_err_cm"] for r in others])
+        )
+        assert metrics["grasp_rot_err_median_deg"] == pytest.approx(
+            np.median([r["rot_err_deg"] for r in others])
+        )
+        assert any(
+            e.endswith("/samples") for e in read_entities(project / f"artifacts/traces/train_{surface}.rrd")
+        )
 
 
 def test_same_seed_gives_byte_identical_outputs(repro, tmp_path):
@@ -174,10 +189,15 @@ def test_ndf_baseline_reaches_transfer_evaluate_precision_and_report(repro):
     grasps = io.read_json(project / "artifacts/transfer/grasps.json")["grasps"]
     ndf_rows = {g["row"] for g in grasps if g["method"] in ("ndf", "ndf-cad")}
     assert ndf_rows and ndf_rows <= {"mugs-handle", "mugs-rim"}
-    ours_scans = {(g["row"], g["object"], g["yaw_index"]) for g in grasps
-                  if g["method"] == "ours" and g["row"] in ndf_rows}
+    ours_scans = {
+        (g["row"], g["object"], g["yaw_index"])
+        for g in grasps
+        if g["method"] == "ours" and g["row"] in ndf_rows
+    }
     for method in ("ndf", "ndf-cad"):  # every scanned yaw of every mug-row object
-        assert {(g["row"], g["object"], g["yaw_index"]) for g in grasps if g["method"] == method} == ours_scans
+        assert {
+            (g["row"], g["object"], g["yaw_index"]) for g in grasps if g["method"] == method
+        } == ours_scans
     evaluate = io.read_json(project / "metrics/evaluate.json")
     assert {"ndf", "ndf-cad"} <= set(evaluate["mugs-handle"])
     precision = io.read_json(project / "metrics/precision.json")

@@ -62,8 +62,10 @@ def cells(methods, yaws):
     errs, success = {}, {}
     for k, m in enumerate(methods):
         f = 5.0 if m == "naive" else 1.0
-        errs[m] = {y: [(f * (0.01 + 0.001 * y) * (1 + 0.1 * i), f * np.radians(2.0 + y / 10))
-                       for i in range(4)] for y in yaws}
+        errs[m] = {
+            y: [(f * (0.01 + 0.001 * y) * (1 + 0.1 * i), f * np.radians(2.0 + y / 10)) for i in range(4)]
+            for y in yaws
+        }
         success[m] = {y: [not (m == "naive" and y == 40.0)] * 3 + [True] for y in yaws}
     return errs, success
 

@@ -16,27 +16,86 @@ SEEDS = {"seed": 0, "test_seed": 1000, "scan_seed": 0, "scan_yaws": 3}
 
 def write_metrics(ws: Workspace, cloud_surfaces=("cylinder",)) -> None:
     cloud_surfaces = list(cloud_surfaces)
-    io.write_json(ws.metrics_file("align"), {"mug": {"recon_chamfer_mean": 3.0, "recon_chamfer_std": 0.1,
-                                                     "perturbed_chamfer_mean": 21.5, "perturbed_chamfer_std": 1.0}})
-    per_yaw = {str(y): {"pos_err_median_cm": 0.3, "rot_err_median_deg": 3.0, "normalized_err_mean": 0.1,
-                        "normalized_err_std": 0.05} for y in (0, 10, 20, 30, 40)}
-    io.write_json(ws.metrics_file("precision"), {"ours": per_yaw, "naive": per_yaw, "time_s": {"8": 1.1, "12": 1.2}})
-    io.write_json(ws.metrics_file("evaluate"), {
-        "mugs-handle": {"ours": cell(1.0, 0.2), "naive": cell(0.25, 0.5), "nocs-0": cell(1.0, 0.2),
-                        "nocs-20": cell(0.5, 0.3), "nocs-40": cell(0.0, None), "ours-yaw0": cell(1.0, 0.2, 2),
-                        "ours-ring": cell(0.5, 0.4, 2), "candidates-only": cell(0.0, None, 2)}, "wall_s": 12.0})
-    io.write_json(ws.metrics_file("prepare"), {"objects_per_split": {"train": {"mug": 12}, "val": {"mug": 6},
-                                                                     "test": {"mug": 16}}})
-    io.write_json(ws.metrics_file("tune"), {
-        "objects": {"mugs-handle": 6}, "yaws": 3, "settings_tried": 5,
-        "chosen": {"patterns": {"mugs-handle": "ring"}, "surfaces": {"handle": {"sphere_radius": 0.5, "prune_keep": 4}},
-                   "max_fit_error": 0.05, "cloud_opening_surfaces": cloud_surfaces}})
+    io.write_json(
+        ws.metrics_file("align"),
+        {
+            "mug": {
+                "recon_chamfer_mean": 3.0,
+                "recon_chamfer_std": 0.1,
+                "perturbed_chamfer_mean": 21.5,
+                "perturbed_chamfer_std": 1.0,
+            }
+        },
+    )
+    per_yaw = {
+        str(y): {
+            "pos_err_median_cm": 0.3,
+            "rot_err_median_deg": 3.0,
+            "normalized_err_mean": 0.1,
+            "normalized_err_std": 0.05,
+        }
+        for y in (0, 10, 20, 30, 40)
+    }
+    io.write_json(
+        ws.metrics_file("precision"), {"ours": per_yaw, "naive": per_yaw, "time_s": {"8": 1.1, "12": 1.2}}
+    )
+    io.write_json(
+        ws.metrics_file("evaluate"),
+        {
+            "mugs-handle": {
+                "ours": cell(1.0, 0.2),
+                "naive": cell(0.25, 0.5),
+                "nocs-0": cell(1.0, 0.2),
+                "nocs-20": cell(0.5, 0.3),
+                "nocs-40": cell(0.0, None),
+                "ours-yaw0": cell(1.0, 0.2, 2),
+                "ours-ring": cell(0.5, 0.4, 2),
+                "candidates-only": cell(0.0, None, 2),
+            },
+            "wall_s": 12.0,
+        },
+    )
+    io.write_json(
+        ws.metrics_file("prepare"),
+        {"objects_per_split": {"train": {"mug": 12}, "val": {"mug": 6}, "test": {"mug": 16}}},
+    )
+    io.write_json(
+        ws.metrics_file("tune"),
+        {
+            "objects": {"mugs-handle": 6},
+            "yaws": 3,
+            "settings_tried": 5,
+            "chosen": {
+                "patterns": {"mugs-handle": "ring"},
+                "surfaces": {"handle": {"sphere_radius": 0.5, "prune_keep": 4}},
+                "max_fit_error": 0.05,
+                "cloud_opening_surfaces": cloud_surfaces,
+            },
+        },
+    )
     for s in ("handle", "rim", "cylinder"):
-        io.write_json(ws.metrics_file(f"train_{s}"), {"objects": 12, "steps": 2000, "grasp_pos_err_median_cm": 0.1,
-                                                      "grasp_rot_err_median_deg": 1.0, "final_sdf_loss": 0.003})
-    io.write_json(ws.metrics_file("train_ndf"), {"training_shapes": 24, "extra_shapes": 12, "steps": 800,
-                                                 "train_wall_s": 200.0, "val_iou": 0.61, "val_accuracy": 0.8,
-                                                 "val_shapes": 4})
+        io.write_json(
+            ws.metrics_file(f"train_{s}"),
+            {
+                "objects": 12,
+                "steps": 2000,
+                "grasp_pos_err_median_cm": 0.1,
+                "grasp_rot_err_median_deg": 1.0,
+                "final_sdf_loss": 0.003,
+            },
+        )
+    io.write_json(
+        ws.metrics_file("train_ndf"),
+        {
+            "training_shapes": 24,
+            "extra_shapes": 12,
+            "steps": 800,
+            "train_wall_s": 200.0,
+            "val_iou": 0.61,
+            "val_accuracy": 0.8,
+            "val_shapes": 4,
+        },
+    )
 
 
 def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
@@ -75,8 +134,10 @@ def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
 def test_ndf_timing_line_quotes_both_methods_and_the_paper():
     from surfgrasp.report.tables import ndf_timing
 
-    t = {m: {"per_transfer_mean": v, "per_transfer_max": v, "transfers": 2, "starts": 8, "steps": 50}
-         for m, v in (("ndf", 3.25), ("ndf-cad", 2.5))}
+    t = {
+        m: {"per_transfer_mean": v, "per_transfer_max": v, "transfers": 2, "starts": 8, "steps": 50}
+        for m, v in (("ndf", 3.25), ("ndf-cad", 2.5))
+    }
     line = ndf_timing({"ndf_time_s": t})
     assert "8 starts x 50 steps" in line and "ndf 3.25 s" in line and "ndf-cad 2.50 s" in line
     assert "62.2 s for 8 poses" in line

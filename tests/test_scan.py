@@ -16,8 +16,13 @@ def test_scan_file_round_trip(tmp_path):
     rng = np.random.default_rng(0)
     T = np.eye(4)
     T[:3, 3] = [0.1, 0.2, 0.0]
-    scan = Scan(rng.normal(size=(50, 3)).astype(np.float32), np.repeat(np.eye(3)[None], 2, 0),
-                np.repeat(np.eye(4)[None], 2, 0), (160, 120), T)
+    scan = Scan(
+        rng.normal(size=(50, 3)).astype(np.float32),
+        np.repeat(np.eye(3)[None], 2, 0),
+        np.repeat(np.eye(4)[None], 2, 0),
+        (160, 120),
+        T,
+    )
     save_scan(tmp_path / "a.npz", ScanRecord(scan, 1.25))
     back = load_scan(tmp_path / "a.npz")
     np.testing.assert_array_equal(back.scan.points, scan.points)

@@ -39,8 +39,13 @@ def test_refuses_open_meshes():
 
 
 SPEC = SampleSpec(
-    num_samples=20000, near_fraction=0.94, variance=0.0025, variance_scale=1.0,
-    uniform_padding=0.1, num_surface_points=3000, sign_rays=3,
+    num_samples=20000,
+    near_fraction=0.94,
+    variance=0.0025,
+    variance_scale=1.0,
+    uniform_padding=0.1,
+    num_surface_points=3000,
+    sign_rays=3,
 )
 
 

@@ -40,7 +40,9 @@ def test_job_params_equal_params_yaml_composition(overrides):
     assert text == to_yaml(compose_config(overrides, ROOT / "conf"))
     assert "sweep" not in OmegaConf.create(text)
     assert settings.targets == [] and settings.keep_workspace is True
-    assert cfg.transfer.fit.steps == (7 if overrides else compose_config([], ROOT / "conf").transfer.fit.steps)
+    assert cfg.transfer.fit.steps == (
+        7 if overrides else compose_config([], ROOT / "conf").transfer.fit.steps
+    )
 
 
 def test_bad_sweep_settings_name_the_key():
@@ -54,10 +56,18 @@ def test_bad_sweep_settings_name_the_key():
 
 def test_override_params_and_stage_events():
     assert override_params(["a.b=1", "+c=x=y", "~d", "++e=[1,2]"]) == {
-        "a.b": "1", "c": "x=y", "d": "<deleted>", "e": "[1,2]"}
-    lines = ["Running stage 'prepare':", "> python stages/prepare.py",
-             "Stage 'train@rim' is cached - skipping run, checking out outputs",
-             "Stage 'scan' didn't change, skipping", "Running stage 'transfer':"]
+        "a.b": "1",
+        "c": "x=y",
+        "d": "<deleted>",
+        "e": "[1,2]",
+    }
+    lines = [
+        "Running stage 'prepare':",
+        "> python stages/prepare.py",
+        "Stage 'train@rim' is cached - skipping run, checking out outputs",
+        "Stage 'scan' didn't change, skipping",
+        "Running stage 'transfer':",
+    ]
     assert stage_events(lines) == (["prepare", "transfer"], ["train@rim", "scan"])
 
 
@@ -84,10 +94,15 @@ def test_cache_dir_resolution(tmp_path):
 
 def test_collect_metrics_prefixes_the_stage(tmp_path):
     (tmp_path / "metrics").mkdir()
-    (tmp_path / "metrics" / "evaluate.json").write_text('{"mugs-rim": {"ours": {"success_rate": 0.5, "n": 4}}}')
+    (tmp_path / "metrics" / "evaluate.json").write_text(
+        '{"mugs-rim": {"ours": {"success_rate": 0.5, "n": 4}}}'
+    )
     (tmp_path / "metrics" / "transfer.json").write_text('{"wall_s": 2.0, "note": "text is skipped"}')
-    assert collect_metrics(tmp_path) == {"evaluate.mugs-rim.ours.success_rate": 0.5,
-                                         "evaluate.mugs-rim.ours.n": 4.0, "transfer.wall_s": 2.0}
+    assert collect_metrics(tmp_path) == {
+        "evaluate.mugs-rim.ours.success_rate": 0.5,
+        "evaluate.mugs-rim.ours.n": 4.0,
+        "transfer.wall_s": 2.0,
+    }
 
 
 def test_stage_run_nests_under_an_explicit_parent_it_does_not_end(tmp_path, monkeypatch):
@@ -103,11 +118,15 @@ def test_stage_run_nests_under_an_explicit_parent_it_does_not_end(tmp_path, monk
 
 
 def _fake_sweep(client: MlflowClient, exp: str, sweep_id: str, values: list[tuple[str, str, float]]) -> str:
-    parent = client.create_run(exp, run_name=f"sweep {sweep_id}",
-                               tags={"surfgrasp.role": "sweep", "surfgrasp.sweep": sweep_id}).info.run_id
+    parent = client.create_run(
+        exp, run_name=f"sweep {sweep_id}", tags={"surfgrasp.role": "sweep", "surfgrasp.sweep": sweep_id}
+    ).info.run_id
     for num, (steps, count, success) in enumerate(values):
-        run = client.create_run(exp, run_name=f"job {num}: transfer.fit.steps={steps}",
-                                tags={"surfgrasp.role": "job", "mlflow.parentRunId": parent}).info.run_id
+        run = client.create_run(
+            exp,
+            run_name=f"job {num}: transfer.fit.steps={steps}",
+            tags={"surfgrasp.role": "job", "mlflow.parentRunId": parent},
+        ).info.run_id
         client.log_param(run, "transfer.fit.steps", steps)
         client.log_param(run, "transfer.candidates.count", count)
         client.log_param(run, "experiment", "smoke")
@@ -123,7 +142,9 @@ def test_compare_a_sweep(tmp_path):
     client = MlflowClient(uri)
     exp = client.create_experiment("surfgrasp", artifact_location=(tmp_path / "art").as_uri())
     _fake_sweep(client, exp, "old", [("1", "2", 0.0)])
-    parent = _fake_sweep(client, exp, "s1", [("5", "2", 0.5), ("10", "2", 0.75), ("5", "4", 1.0), ("10", "4", 1.0)])
+    parent = _fake_sweep(
+        client, exp, "s1", [("5", "2", 0.5), ("10", "2", 0.75), ("5", "4", 1.0), ("10", "4", 1.0)]
+    )
 
     result = compare(client, "surfgrasp", sweep="s1")
     assert [r.name.split(":")[0] for r in result.rows] == ["job 0", "job 1", "job 2", "job 3"]
@@ -156,7 +177,12 @@ def test_compare_cli_writes_files_and_reports_errors(tmp_path, capsys):
     exp = client.create_experiment("surfgrasp", artifact_location=(tmp_path / "art").as_uri())
     _fake_sweep(client, exp, "s1", [("5", "2", 0.5), ("10", "2", 0.75)])
     md, out_csv = tmp_path / "cmp.md", tmp_path / "cmp.csv"
-    assert cli_main(["compare", "--tracking-uri", uri, "--sweep", "s1", "--markdown", str(md), "--csv", str(out_csv)]) == 0
+    assert (
+        cli_main(
+            ["compare", "--tracking-uri", uri, "--sweep", "s1", "--markdown", str(md), "--csv", str(out_csv)]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     assert "transfer.fit.steps" in printed and "0.75" in printed
     assert md.read_text().startswith("|") and out_csv.read_text().startswith("run_id,name,status")
@@ -167,7 +193,10 @@ def test_compare_cli_writes_files_and_reports_errors(tmp_path, capsys):
 def test_differing_params_counts_missing_keys():
     from surfgrasp.sweep.compare import RunRow
 
-    rows = [RunRow("a", "", "FINISHED", {"x": "1", "y": "2"}, {}), RunRow("b", "", "FINISHED", {"x": "1"}, {})]
+    rows = [
+        RunRow("a", "", "FINISHED", {"x": "1", "y": "2"}, {}),
+        RunRow("b", "", "FINISHED", {"x": "1"}, {}),
+    ]
     assert differing_params(rows) == ["y"]
 
 
@@ -178,8 +207,11 @@ def test_cluster_configs_compose(monkeypatch):
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
-            cfg = compose(config_name="sweep", overrides=["hydra/launcher=slurm", "tracking=server"],
-                          return_hydra_config=True)
+            cfg = compose(
+                config_name="sweep",
+                overrides=["hydra/launcher=slurm", "tracking=server"],
+                return_hydra_config=True,
+            )
     finally:
         GlobalHydra.instance().clear()
     launcher = cfg.hydra.launcher

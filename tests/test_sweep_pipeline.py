@@ -26,14 +26,23 @@ SMOKE_2X2 = ["experiment=smoke", "transfer.fit.steps=5,10", "transfer.candidates
 def _env(project: Path) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k not in ("MLFLOW_TRACKING_URI", "DVC_ROOT", "RERUN")}
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
-    env.update(GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@example.com", GIT_COMMITTER_NAME="t",
-               GIT_COMMITTER_EMAIL="t@example.com")
+    env.update(
+        GIT_AUTHOR_NAME="t",
+        GIT_AUTHOR_EMAIL="t@example.com",
+        GIT_COMMITTER_NAME="t",
+        GIT_COMMITTER_EMAIL="t@example.com",
+    )
     return env
 
 
 def sweep(project: Path, *overrides: str) -> str:
-    out = subprocess.run([sys.executable, "-m", "surfgrasp.cli", "sweep", "-m", *overrides], cwd=project,
-                         env=_env(project), capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "surfgrasp.cli", "sweep", "-m", *overrides],
+        cwd=project,
+        env=_env(project),
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-5000:]
     return out.stdout + out.stderr
 
@@ -41,7 +50,9 @@ def sweep(project: Path, *overrides: str) -> str:
 def runs(project: Path, role: str, **tags: str) -> list:
     client = MlflowClient(f"sqlite:///{project}/mlflow.db")
     exp = client.get_experiment_by_name("surfgrasp")
-    filt = " and ".join([f"tags.`surfgrasp.role` = '{role}'", *(f"tags.`{k}` = '{v}'" for k, v in tags.items())])
+    filt = " and ".join(
+        [f"tags.`surfgrasp.role` = '{role}'", *(f"tags.`{k}` = '{v}'" for k, v in tags.items())]
+    )
     return client.search_runs([exp.experiment_id], filter_string=filt, max_results=10_000)
 
 
@@ -53,7 +64,10 @@ def sweep_jobs(project: Path, name: str) -> tuple[object, list]:
 
 def job_files(project: Path, parent) -> list[dict]:
     sweep_dir = project / "artifacts" / "sweeps" / parent.data.tags["surfgrasp.sweep"]
-    return [io.read_json(p) for p in sorted(sweep_dir.glob("job_*/job.json"), key=lambda p: int(p.parent.name[4:]))]
+    return [
+        io.read_json(p)
+        for p in sorted(sweep_dir.glob("job_*/job.json"), key=lambda p: int(p.parent.name[4:]))
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -106,23 +120,41 @@ def test_identical_sweep_recomputes_nothing(project):
 def test_parallel_jobs_write_both_runs(project):
     """Two joblib workers run the transfer stage at the same time on one sqlite store and cache."""
     project, _ = project
-    sweep(project, "experiment=smoke", "transfer.fit.steps=3", "transfer.candidates.count=2,4",
-          "sweep.targets=[transfer]", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "sweep.name=parallel")
+    sweep(
+        project,
+        "experiment=smoke",
+        "transfer.fit.steps=3",
+        "transfer.candidates.count=2,4",
+        "sweep.targets=[transfer]",
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+        "sweep.name=parallel",
+    )
     parent, jobs = sweep_jobs(project, "parallel")
     assert parent.info.status == "FINISHED"
     assert sorted(j.data.params["transfer.candidates.count"] for j in jobs) == ["2", "4"]
     assert all(j.info.status == "FINISHED" and "transfer.grasps" in j.data.metrics for j in jobs)
-    transfer_runs = [r for r in runs(project, "stage", **{"surfgrasp.stage": "transfer"})
-                     if r.data.tags["mlflow.parentRunId"] in {j.info.run_id for j in jobs}]
+    transfer_runs = [
+        r
+        for r in runs(project, "stage", **{"surfgrasp.stage": "transfer"})
+        if r.data.tags["mlflow.parentRunId"] in {j.info.run_id for j in jobs}
+    ]
     assert len(transfer_runs) == 2 and all(r.info.status == "FINISHED" for r in transfer_runs)
 
 
 def test_submitit_local_executor_runs_jobs(project):
     """The cluster launcher (docs/cluster.md) with submitit's local executor instead of SLURM."""
     project, _ = project
-    sweep(project, "experiment=smoke", "transfer.fit.steps=5,10", "transfer.candidates.count=2",
-          "sweep.targets=[scan]", "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=20",
-          "sweep.name=submitit")
+    sweep(
+        project,
+        "experiment=smoke",
+        "transfer.fit.steps=5,10",
+        "transfer.candidates.count=2",
+        "sweep.targets=[scan]",
+        "hydra/launcher=submitit_local",
+        "hydra.launcher.timeout_min=20",
+        "sweep.name=submitit",
+    )
     parent, jobs = sweep_jobs(project, "submitit")
     assert len(jobs) == 2 and all(j.info.status == "FINISHED" for j in jobs)
     assert (project / "artifacts" / "sweeps" / parent.data.tags["surfgrasp.sweep"] / ".submitit").is_dir()
@@ -133,14 +165,25 @@ def test_dvc_queue_writes_to_the_same_store(project):
     env = _env(project)
 
     def dvc(*args: str) -> str:
-        out = subprocess.run([sys.executable, "-m", "dvc", *args], cwd=project, env=env, capture_output=True, text=True)
+        out = subprocess.run(
+            [sys.executable, "-m", "dvc", *args], cwd=project, env=env, capture_output=True, text=True
+        )
         assert out.returncode == 0, " ".join(args) + "\n" + out.stdout[-3000:] + out.stderr[-3000:]
         return out.stdout
 
     subprocess.run(["git", "add", "-A"], cwd=project, env=env, check=True)
     subprocess.run(["git", "commit", "-qm", "base"], cwd=project, env=env, check=True)
-    dvc("exp", "run", "--queue", "-S", "experiment=smoke", "-S", "transfer.candidates.count=2",
-        "-S", "transfer.fit.steps=6,10")
+    dvc(
+        "exp",
+        "run",
+        "--queue",
+        "-S",
+        "experiment=smoke",
+        "-S",
+        "transfer.candidates.count=2",
+        "-S",
+        "transfer.fit.steps=6,10",
+    )
     dvc("queue", "start", "-j", "1")
     deadline = time.time() + 900
     while time.time() < deadline:
@@ -152,8 +195,11 @@ def test_dvc_queue_writes_to_the_same_store(project):
     names = [line.split()[1] for line in status.splitlines() if "Success" in line]  # Task Name Created Status
     assert len(names) == 2
     stage_runs = runs(project, "stage", **{"surfgrasp.stage": "transfer"})
-    steps = {r.data.tags["dvc.exp_name"]: r.data.params["transfer.fit.steps"]
-             for r in stage_runs if r.data.tags.get("dvc.exp_name") in names}
+    steps = {
+        r.data.tags["dvc.exp_name"]: r.data.params["transfer.fit.steps"]
+        for r in stage_runs
+        if r.data.tags.get("dvc.exp_name") in names
+    }
     # The new combination ran its stages, logged to the project's database under its name;
     # the other one normally comes from the sweeps' run cache (unless the code changed since).
     assert "6" in steps.values() and set(steps.values()) <= {"6", "10"}

@@ -16,7 +16,9 @@ def test_default_uri_is_absolute_sqlite_and_env_wins(tmp_path, monkeypatch):
 
 def test_flatten_uses_dotted_keys():
     assert flatten({"data": {"sdf": {"seed": 0, "scales": [1, 2]}}, "x": "y"}) == {
-        "data.sdf.seed": "0", "data.sdf.scales": "[1, 2]", "x": "y",
+        "data.sdf.seed": "0",
+        "data.sdf.scales": "[1, 2]",
+        "x": "y",
     }
 
 
@@ -65,7 +67,6 @@ def test_trace_off_still_writes_a_file_and_failure_writes_none(tmp_path, monkeyp
     with Trace(tmp_path / "off.rrd", "surfgrasp/test") as trace:
         trace.points("world/objects/x/samples", np.zeros((3, 3)))
     assert "/world/objects/x/samples" not in read_entities(tmp_path / "off.rrd")
-    with pytest.raises(RuntimeError):
-        with Trace(tmp_path / "failed.rrd", "surfgrasp/test"):
-            raise RuntimeError("stage failed")
+    with pytest.raises(RuntimeError), Trace(tmp_path / "failed.rrd", "surfgrasp/test"):
+        raise RuntimeError("stage failed")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["off.rrd"]

@@ -37,8 +37,9 @@ def shape_points(n=3000, seed=0) -> np.ndarray:
 
 
 def fake_model(points_O: np.ndarray, net=None) -> SurfaceModel:
-    return SurfaceModel("handle", net, "anchor", demo_pose(), np.eye(4), 0.02, MPU,
-                        cloud_features(points_O), points_O)
+    return SurfaceModel(
+        "handle", net, "anchor", demo_pose(), np.eye(4), 0.02, MPU, cloud_features(points_O), points_O
+    )
 
 
 def test_ring_has_the_configured_count_spacing_and_height():
@@ -72,7 +73,9 @@ def test_naive_reuses_the_demo_in_a_yaw_zero_frame():
     T_W_O = yaw_T(np.radians(90.0))
     res = transfer_naive(fake_model(pts), place(T_W_O, pts), 0.08)
     assert rotation_error(res.T_world_grasp, demo_pose()) < 1e-9  # no orientation knowledge
-    np.testing.assert_allclose(res.T_world_pregrasp[:3, 3], res.T_world_grasp[:3, 3] - 0.08 * res.T_world_grasp[:3, 2])
+    np.testing.assert_allclose(
+        res.T_world_pregrasp[:3, 3], res.T_world_grasp[:3, 3] - 0.08 * res.T_world_grasp[:3, 2]
+    )
 
 
 def test_turned_puts_the_object_at_the_requested_yaw():
@@ -95,10 +98,21 @@ def handle_model():
     from surfgrasp.training.synthetic import random_rigid, sample_shapes
 
     Ts = random_rigid(4, np.radians(8.0), 0.04, np.random.default_rng(0))
-    model = LocalSurfaceModel(ModelConfig(code_dim=8, hidden=64, hyper=HyperConfig(mode="film", hidden=64)),
-                              torch.Generator().manual_seed(0))
-    cfg = TrainConfig(total_steps=600, batch_shapes=4, samples_per_shape=400, lr_net=1e-3, lr_codes=1e-3,
-                      lr_pose=4e-3, fix_scale=True, reselect_every=4, progress_bar=False)
+    model = LocalSurfaceModel(
+        ModelConfig(code_dim=8, hidden=64, hyper=HyperConfig(mode="film", hidden=64)),
+        torch.Generator().manual_seed(0),
+    )
+    cfg = TrainConfig(
+        total_steps=600,
+        batch_shapes=4,
+        samples_per_shape=400,
+        lr_net=1e-3,
+        lr_codes=1e-3,
+        lr_pose=4e-3,
+        fix_scale=True,
+        reselect_every=4,
+        progress_bar=False,
+    )
     train_local_surface(model, sample_shapes(Ts, 3000, seed=1), cfg, torch.Generator().manual_seed(0))
     return model.eval()
 
@@ -115,14 +129,17 @@ def test_synthetic_cloud_is_fitted_back_to_its_rigid_transform(handle_model, pru
     sm = fake_model(pts_O, handle_model)
     T_W_O = yaw_T(np.radians(68.0))
     T_W_O[:3, 3] = [0.12, -0.05, 0.02]
-    cfg = TransferConfig(seed=0, fit=FitConfig(fix_scale=True, prune_after=prune_after, prune_keep=4),
-                         candidates=CandidateConfig(scale_by_size=False))
+    cfg = TransferConfig(
+        seed=0,
+        fit=FitConfig(fix_scale=True, prune_after=prune_after, prune_keep=4),
+        candidates=CandidateConfig(scale_by_size=False),
+    )
     res, fit = transfer_ours(sm, place(T_W_O, pts_O), cfg, torch.Generator().manual_seed(0), 0.08)
     T_true = T_W_O @ demo_pose()
     assert np.degrees(rotation_error(res.T_world_grasp, T_true)) < 5.0
     assert translation_error(res.T_world_grasp, T_true) < 0.02 * MPU / 0.07 * 0.5 + 0.002
     assert res.extra["candidate"] == 2  # the candidate at 60 deg
-    assert (fit.alive.sum() == (4 if prune_after else 12))
+    assert fit.alive.sum() == (4 if prune_after else 12)
 
 
 def test_opening_clears_the_material_between_the_fingers_only():
@@ -131,7 +148,9 @@ def test_opening_clears_the_material_between_the_fingers_only():
 
     rng = np.random.default_rng(0)
     # A 6 cm wide wall in the closing plane, and a far wall 10 cm away that must not count.
-    near = np.c_[rng.uniform(-0.005, 0.005, 500), rng.uniform(-0.03, 0.03, 500), rng.uniform(-0.02, 0.005, 500)]
+    near = np.c_[
+        rng.uniform(-0.005, 0.005, 500), rng.uniform(-0.03, 0.03, 500), rng.uniform(-0.02, 0.005, 500)
+    ]
     far = near + [0.0, 0.10, 0.0]
     cfg = OpeningConfig()
     width = cloud_opening(np.vstack([near, far]), np.eye(4), cfg, 0.08)
@@ -146,14 +165,18 @@ def test_only_the_configured_surfaces_open_by_the_cloud():
     from surfgrasp.transfer.result import GraspResult
 
     rng = np.random.default_rng(1)
-    body = np.c_[rng.uniform(-0.005, 0.005, 500), rng.uniform(-0.03, 0.03, 500), rng.uniform(-0.02, 0.005, 500)]
+    body = np.c_[
+        rng.uniform(-0.005, 0.005, 500), rng.uniform(-0.03, 0.03, 500), rng.uniform(-0.02, 0.005, 500)
+    ]
     cfg = OpeningConfig()
     assert cfg.surfaces == ["cylinder"]
     for method in ("ours", "naive", "nocs_20deg"):  # the rule does not depend on the method
         for surface, opened in (("cylinder", True), ("handle", False), ("rim", False)):
             r = GraspResult(method, surface, np.eye(4), np.eye(4), 0.024, float("nan"), True, 0.0)
             out = with_cloud_opening(r, body, cfg, 0.08)
-            assert out.opening_m == (pytest.approx(2 * np.abs(body[:, 1]).max() + 2 * cfg.clearance_m) if opened else 0.024)
+            assert out.opening_m == (
+                pytest.approx(2 * np.abs(body[:, 1]).max() + 2 * cfg.clearance_m) if opened else 0.024
+            )
     every = OpeningConfig(surfaces=["handle", "rim", "cylinder"])
     r = GraspResult("ours", "handle", np.eye(4), np.eye(4), 0.024, 0.01, True, 0.0)
     assert with_cloud_opening(r, body, every, 0.08).opening_m > 0.07

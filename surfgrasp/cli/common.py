@@ -267,8 +267,9 @@ def check_limits(project: Project, source: Path) -> None:
         )
 
 
-def with_row(tcfg: TransferConfig, row: str | None, surface: str,
-             root: Path | None = None) -> tuple[TransferConfig, str]:
+def with_row(
+    tcfg: TransferConfig, row: str | None, surface: str, root: Path | None = None
+) -> tuple[TransferConfig, str]:
     """(transfer config, surface argument) for ``--row``: the row's candidate pattern and
     its surface's fitting settings as chosen on val (the ring and ``transfer.fit`` where the
     project has no artifacts/tune/choices.json), and its surface where that is ``auto``."""
@@ -288,7 +289,9 @@ def with_row(tcfg: TransferConfig, row: str | None, surface: str,
             choices = read_choices(ws.choices_file)
         locations = vars(load_params_file(ws.params_file).data.prepare.grasp_locations)
         location = locations.get(spec.families[0], "ring")
-    return chosen_config(tcfg, choices, row, spec.surface, location), spec.surface if surface == "auto" else surface
+    return chosen_config(
+        tcfg, choices, row, spec.surface, location
+    ), spec.surface if surface == "auto" else surface
 
 
 def surfaces_for(arg: str) -> list[str]:

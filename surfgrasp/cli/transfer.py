@@ -47,16 +47,30 @@ def add_transfer(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "--mesh", type=Path, help="mesh (metres unless --scale): placed upright on the table and scanned"
     )
     src.add_argument(
-        "--scene", type=Path, help="raw tabletop cloud (PLY, PCD or NPY; world frame, z roughly up): "
-        "the table plane is removed and one object is taken (the largest, or the one --near)"
+        "--scene",
+        type=Path,
+        help="raw tabletop cloud (PLY, PCD or NPY; world frame, z roughly up): "
+        "the table plane is removed and one object is taken (the largest, or the one --near)",
     )
     src.add_argument("--depth", type=Path, help="depth PNG of a tabletop scene (needs --intrinsics)")
-    p.add_argument("--intrinsics", type=Path, default=None,
-                   help="JSON with fx, fy, cx, cy [, depth_scale units per metre, default 1000] (--depth)")
-    p.add_argument("--T-world-camera", dest="T_world_camera", type=Path, default=None,
-                   help="JSON {\"T_world_camera\": 4x4 row-major} (--depth; default: the camera frame)")
-    p.add_argument("--near", default=None,
-                   help="x,y,z in metres: take the scene's object nearest this point (--scene, --depth)")
+    p.add_argument(
+        "--intrinsics",
+        type=Path,
+        default=None,
+        help="JSON with fx, fy, cx, cy [, depth_scale units per metre, default 1000] (--depth)",
+    )
+    p.add_argument(
+        "--T-world-camera",
+        dest="T_world_camera",
+        type=Path,
+        default=None,
+        help='JSON {"T_world_camera": 4x4 row-major} (--depth; default: the camera frame)',
+    )
+    p.add_argument(
+        "--near",
+        default=None,
+        help="x,y,z in metres: take the scene's object nearest this point (--scene, --depth)",
+    )
     p.add_argument("--scale", type=scale_arg, default=None, help="metres per mesh unit (--mesh only)")
     p.add_argument(
         "--surface",
@@ -112,9 +126,15 @@ def scene_object(args: argparse.Namespace, cfg, max_points: int):
     from surfgrasp.transfer.cloud import CloudError, check_cloud
 
     try:
-        seg = scene_object_from_files(scene=args.scene, depth=args.depth, intrinsics=args.intrinsics,
-                                      T_world_camera=args.T_world_camera, near=args.near, cfg=cfg,
-                                      max_points=max_points)
+        seg = scene_object_from_files(
+            scene=args.scene,
+            depth=args.depth,
+            intrinsics=args.intrinsics,
+            T_world_camera=args.T_world_camera,
+            near=args.near,
+            cfg=cfg,
+            max_points=max_points,
+        )
         check_cloud(seg.points_P, max_points, f"{args.scene or args.depth}: the chosen object")
     except (SceneError, CloudError) as err:
         raise CliError(one_line(str(err))) from err
@@ -153,8 +173,11 @@ def run_transfer_cmd(args: argparse.Namespace) -> int:
         tcfg = replace(tcfg, fit=replace(tcfg.fit, steps=args.steps))
     best = transfer_best(models, cloud, tcfg, seed, project.sim.pregrasp_offset_m, device=args.device)
     if scene is not None:  # the object was fitted in the table frame P: back into the world
-        best = replace(best, T_world_grasp=scene.to_world(best.T_world_grasp),
-                       T_world_pregrasp=scene.to_world(best.T_world_pregrasp))
+        best = replace(
+            best,
+            T_world_grasp=scene.to_world(best.T_world_grasp),
+            T_world_pregrasp=scene.to_world(best.T_world_pregrasp),
+        )
         cloud = scene.points_W
     out = {
         "T_world_grasp": np.round(best.T_world_grasp, 8).tolist(),

@@ -25,8 +25,13 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
-from omegaconf.errors import (ConfigKeyError, InterpolationResolutionError, MissingMandatoryValue,
-                              OmegaConfBaseException, ValidationError)
+from omegaconf.errors import (
+    ConfigKeyError,
+    InterpolationResolutionError,
+    MissingMandatoryValue,
+    OmegaConfBaseException,
+    ValidationError,
+)
 
 from surfgrasp import io
 from surfgrasp.artifacts import find_root
@@ -123,8 +128,10 @@ def compose_config(overrides: Sequence[str] = (), conf_dir: Path | None = None) 
     except HydraException as err:  # a malformed override, an unknown key, group or option
         cause = err.__cause__
         if isinstance(cause, ConfigKeyError):
-            raise ConfigError(f"{conf_dir}: no config key '{cause.full_key}' to override "
-                              "(prefix the override with '+' to add a key the schema has)") from err
+            raise ConfigError(
+                f"{conf_dir}: no config key '{cause.full_key}' to override "
+                "(prefix the override with '+' to add a key the schema has)"
+            ) from err
         raise ConfigError(f"{conf_dir}: {_first_line(str(err)) or type(err).__name__}") from err
     except OmegaConfBaseException as err:
         raise ConfigError(f"{conf_dir}: {_first_line(str(err))}") from err

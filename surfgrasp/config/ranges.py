@@ -42,12 +42,25 @@ class Range:
 
     def holds(self, value: float) -> bool:
         v = float(value)
-        return (math.isfinite(v) and (self.ge is None or v >= self.ge) and (self.gt is None or v > self.gt)
-                and (self.le is None or v <= self.le) and (self.lt is None or v < self.lt))
+        return (
+            math.isfinite(v)
+            and (self.ge is None or v >= self.ge)
+            and (self.gt is None or v > self.gt)
+            and (self.le is None or v <= self.le)
+            and (self.lt is None or v < self.lt)
+        )
 
 
-def ranged(default: Any = MISSING, *, ge: float | None = None, gt: float | None = None,
-           le: float | None = None, lt: float | None = None, factory: Any = None, pair: bool = False) -> Any:
+def ranged(
+    default: Any = MISSING,
+    *,
+    ge: float | None = None,
+    gt: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+    factory: Any = None,
+    pair: bool = False,
+) -> Any:
     """A dataclass field with an allowed range; ``factory`` for list defaults."""
     meta = {"range": Range(ge, gt, le, lt), "pair": pair}
     if factory is not None:
@@ -130,7 +143,8 @@ def unranged_fields(schema: type, prefix: str = "") -> list[str]:
             out.extend(unranged_fields(inner[1], f"{key}.<name>."))
         elif origin is list and inner and dataclasses.is_dataclass(inner[0]):
             out.extend(unranged_fields(inner[0], f"{key}[i]."))
-        elif (base in (int, float) or (origin is list and inner and inner[0] in (int, float))) \
-                and "range" not in f.metadata:
+        elif (
+            base in (int, float) or (origin is list and inner and inner[0] in (int, float))
+        ) and "range" not in f.metadata:
             out.append(key)
     return out

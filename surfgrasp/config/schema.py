@@ -8,7 +8,6 @@ Fields without a default are ``MISSING`` and must come from conf/.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
 
 from omegaconf import MISSING
 
@@ -54,9 +53,9 @@ class ExternalSource:
     path: str = MISSING  # relative to the project root, or "pybullet_data:<relative path>"
     family: str = MISSING  # the family the objects stand in for (selects Table 3 rows)
     split: str = "test"  # "train", "val" or "test"
-    name: Optional[str] = None  # object name; a folder source appends the file stem
-    scale: Optional[float] = positive(None)  # metres per mesh unit; exclusive with target_height_m
-    target_height_m: Optional[float] = positive(None)  # rescale so the upright height is this
+    name: str | None = None  # object name; a folder source appends the file stem
+    scale: float | None = positive(None)  # metres per mesh unit; exclusive with target_height_m
+    target_height_m: float | None = positive(None)  # rescale so the upright height is this
     y_up: bool = False  # ShapeNet meshes are y-up and need a rotation to z-up
     yaw_deg: float = finite(0.0)  # turn about z so a handle points to +x (the canonical frame)
 
@@ -92,7 +91,9 @@ class PrepareConfig:
     grasp_locations: GraspLocations = field(default_factory=GraspLocations)
     families: FamilyParams = MISSING
     external: list[ExternalSource] = field(default_factory=list)
-    mesh_import: ImportConfig = field(default_factory=ImportConfig)  # repair and collision parts of external meshes
+    mesh_import: ImportConfig = field(
+        default_factory=ImportConfig
+    )  # repair and collision parts of external meshes
     trace_objects: int = nonneg()  # objects drawn into the trace per family
 
 
@@ -135,7 +136,7 @@ class SurfaceSpec:
     anchor: str = MISSING  # object whose demonstrated grasp defines the frames D and A
     # Demonstrated grasp T_obj_grasp on the anchor (4x4, metres); null = the anchor's
     # expert grasp of this surface from its generator metadata.
-    T_obj_grasp: Optional[list[list[float]]] = None
+    T_obj_grasp: list[list[float]] | None = None
     # Each training object in its own expert grasp frame (the cylinder model's
     # "grasps pre-aligned"); otherwise every object is placed by the anchor's grasp.
     pre_aligned: bool = MISSING
@@ -195,7 +196,9 @@ class SimSection(SimConfig):
 
     scan: ScanConfig = field(default_factory=ScanConfig)
     scan_seed: int = nonneg()  # stage `scan`: the val/test objects' yaws and depth noise
-    scan_yaws: int = at_least(1)  # stage `scan`: seeded random yaws per val/test object (Table 3 n = objects x this)
+    scan_yaws: int = at_least(
+        1
+    )  # stage `scan`: seeded random yaws per val/test object (Table 3 n = objects x this)
 
 
 @dataclass

@@ -21,19 +21,24 @@ from surfgrasp.eval.reconstruct import marching_cubes_mesh, model_sdf_fn
 CHAMFER_REPORT_FACTOR = 1e3
 
 
-def reconstruct_shape(model, code, sphere_radius: float, half_extent: float, resolution: int) -> trimesh.Trimesh:
+def reconstruct_shape(
+    model, code, sphere_radius: float, half_extent: float, resolution: int
+) -> trimesh.Trimesh:
     """Mesh of one code's SDF in A on a grid over [-half_extent, half_extent]^3 (unit-sphere units)."""
     return marching_cubes_mesh(model_sdf_fn(model, code, sphere_radius), half_extent, resolution)
 
 
-def shape_scores(recon_A: trimesh.Trimesh, mesh_N: trimesh.Trimesh, T_D_N: np.ndarray, n_points: int,
-                 seed: int) -> dict[str, float]:
+def shape_scores(
+    recon_A: trimesh.Trimesh, mesh_N: trimesh.Trimesh, T_D_N: np.ndarray, n_points: int, seed: int
+) -> dict[str, float]:
     """Reconstructed and perturbed Chamfer (x 1e-3) of one shape; NaN for an empty reconstruction."""
     perturbed = mesh_N.copy()
     perturbed.apply_transform(T_D_N)
     recon = chamfer_meshes(recon_A, mesh_N, n_points, seed) if len(recon_A.faces) else float("nan")
-    return {"recon_chamfer": recon * CHAMFER_REPORT_FACTOR,
-            "perturbed_chamfer": chamfer_meshes(perturbed, mesh_N, n_points, seed) * CHAMFER_REPORT_FACTOR}
+    return {
+        "recon_chamfer": recon * CHAMFER_REPORT_FACTOR,
+        "perturbed_chamfer": chamfer_meshes(perturbed, mesh_N, n_points, seed) * CHAMFER_REPORT_FACTOR,
+    }
 
 
 def chamfer_seed(base: int, name: str, repeat: int) -> int:
@@ -48,8 +53,13 @@ def summarise_repeats(per_repeat: list[list[dict]]) -> dict[str, float | None]:
     keys of :func:`shape_scores` and the pose errors ``rot_err_deg``, ``trans_err``,
     ``tilt_err_deg``. The std is the population std (ddof 0) over repetitions.
     """
-    keys = {"recon_chamfer": "recon_chamfer", "perturbed_chamfer": "perturbed_chamfer",
-            "rot_err_deg": "pose_rot_err", "trans_err": "pose_trans_err", "tilt_err_deg": "pose_tilt_err"}
+    keys = {
+        "recon_chamfer": "recon_chamfer",
+        "perturbed_chamfer": "perturbed_chamfer",
+        "rot_err_deg": "pose_rot_err",
+        "trans_err": "pose_trans_err",
+        "tilt_err_deg": "pose_tilt_err",
+    }
     out: dict[str, float] = {}
     for key, name in keys.items():
         means = np.array([np.nanmean([r[key] for r in rows[1:]]) for rows in per_repeat])

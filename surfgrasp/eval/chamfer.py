@@ -12,8 +12,10 @@ import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
 
-CHAMFER_DEFINITION = ("mean_a min_b |a-b|^2 + mean_b min_a |a-b|^2 on points drawn by area on each mesh, "
-                      "unit-sphere units^2, reported x 1e3 (DeepSDF)")
+CHAMFER_DEFINITION = (
+    "mean_a min_b |a-b|^2 + mean_b min_a |a-b|^2 on points drawn by area on each mesh, "
+    "unit-sphere units^2, reported x 1e3 (DeepSDF)"
+)
 
 
 def chamfer_points(a: np.ndarray, b: np.ndarray) -> float:

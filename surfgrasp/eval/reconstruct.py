@@ -56,7 +56,7 @@ def model_sdf_fn(model: LocalSurfaceModel, code: torch.Tensor, sphere_radius: fl
         out = []
         with torch.no_grad():
             for start in range(0, len(points), _CHUNK):
-                x = torch.as_tensor(points[start:start + _CHUNK], dtype=torch.float32)[None]
+                x = torch.as_tensor(points[start : start + _CHUNK], dtype=torch.float32)[None]
                 out.append(model.query(params, x)[0].numpy())
         sdf = np.concatenate(out)
         return np.maximum(sdf, np.linalg.norm(points, axis=1) - sphere_radius)

@@ -21,10 +21,16 @@ def table1_markdown(metrics: dict[str, dict], shapes: int, repeats: int) -> str:
         "",
         "Two-way Chamfer distance x 1e-3 (sum of the mean squared nearest-neighbour distances both",
         "ways, unit-sphere units, on surface points of each mesh), mean ± std over repetitions of",
-        f"each repetition's mean over the non-anchor shapes; {shapes} shapes per category, {repeats} repetitions.",
+        (
+            f"each repetition's mean over the non-anchor shapes; {shapes} shapes per category, "
+            f"{repeats} repetitions."
+        ),
         "Our categories are procedural stand-ins (surfgrasp/objects), not the paper's ShapeNet classes.",
         "",
-        "| source | category | reconstructed | perturbed | ratio | rotation err [deg] | tilt err [deg] | centre err |",
+        (
+            "| source | category | reconstructed | perturbed | ratio | rotation err [deg] | tilt err "
+            "[deg] | centre err |"
+        ),
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, m in metrics.items():

@@ -31,7 +31,9 @@ from surfgrasp.models.sdf_net import LayerParams, SDFParams
 _LAST_LAYER_SCALE = 1e-2
 
 
-def _mlp(code_dim: int, hidden: int, hidden_layers: int, out_dim: int, gen: torch.Generator | None) -> nn.Sequential:
+def _mlp(
+    code_dim: int, hidden: int, hidden_layers: int, out_dim: int, gen: torch.Generator | None
+) -> nn.Sequential:
     layers: list[nn.Module] = []
     d = code_dim
     for _ in range(hidden_layers):
@@ -64,8 +66,13 @@ def _default_init(weight_in_out: Tensor, bias: Tensor, gen: torch.Generator | No
 class HyperNet(nn.Module):
     """Maps codes (B, code_dim) to SDF-Net parameters for layers ``dims`` [(in, out), ...]."""
 
-    def __init__(self, code_dim: int, dims: list[tuple[int, int]], cfg: HyperConfig,
-                 generator: torch.Generator | None = None):
+    def __init__(
+        self,
+        code_dim: int,
+        dims: list[tuple[int, int]],
+        cfg: HyperConfig,
+        generator: torch.Generator | None = None,
+    ):
         super().__init__()
         if cfg.mode not in HYPER_MODES:
             raise ValueError(f"hyper mode {cfg.mode!r} not in {HYPER_MODES}")

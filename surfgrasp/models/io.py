@@ -33,7 +33,9 @@ def _one_line(err: BaseException) -> str:
     return ": ".join(lines[:2]) if lines else type(err).__name__
 
 
-def atomic_save_tensors(tensors: dict[str, torch.Tensor], path: Path, meta: dict[str, str] | None = None) -> None:
+def atomic_save_tensors(
+    tensors: dict[str, torch.Tensor], path: Path, meta: dict[str, str] | None = None
+) -> None:
     """Write a safetensors file via a temp file + os.replace (readers never see half a file)."""
     tmp = path.with_name(path.name + ".tmp")
     save_file({k: v.detach().contiguous().cpu() for k, v in tensors.items()}, str(tmp), metadata=meta)
@@ -64,8 +66,13 @@ def save_model(directory: str | Path, model: LocalSurfaceModel, codes: LatentCod
     if codes is not None:
         r = codes.refine
         atomic_save_tensors(codes.state_dict(), out / CODES_FILE)
-        meta = {"n": codes.n, "code_dim": codes.shape_codes.shape[1], "fix_pose": r.fix_pose,
-                "fix_scale": r.fix_scale, "anchor": r.anchor}
+        meta = {
+            "n": codes.n,
+            "code_dim": codes.shape_codes.shape[1],
+            "fix_pose": r.fix_pose,
+            "fix_scale": r.fix_scale,
+            "anchor": r.anchor,
+        }
         atomic_save_json(meta, out / CODES_META_FILE)
 
 
@@ -104,7 +111,12 @@ def load_codes(directory: str | Path, device: str | torch.device = "cpu") -> Lat
     if not (d / CODES_FILE).exists():
         return None
     meta = json.loads((d / CODES_META_FILE).read_text())
-    codes = LatentCodes(meta["n"], meta["code_dim"], fix_pose=meta["fix_pose"],
-                        fix_scale=meta["fix_scale"], anchor=meta["anchor"])
+    codes = LatentCodes(
+        meta["n"],
+        meta["code_dim"],
+        fix_pose=meta["fix_pose"],
+        fix_scale=meta["fix_scale"],
+        anchor=meta["anchor"],
+    )
     codes.load_state_dict(load_file(str(d / CODES_FILE)))
     return codes.to(device)

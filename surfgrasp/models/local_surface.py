@@ -20,7 +20,12 @@ from surfgrasp.models.hypernet import HyperNet
 from surfgrasp.models.sdf_net import SDFParams, layer_dims, sdf_forward
 
 __all__ = [
-    "LocalSurfaceModel", "RefinementCodes", "LatentCodes", "refinement_matrix", "sdf_unit_factor", "new_model",
+    "LatentCodes",
+    "LocalSurfaceModel",
+    "RefinementCodes",
+    "new_model",
+    "refinement_matrix",
+    "sdf_unit_factor",
 ]
 
 
@@ -107,9 +112,16 @@ class RefinementCodes(nn.Module):
 class LatentCodes(nn.Module):
     """All per-shape latents of an auto-decoder: shape codes (n, code_dim) + refinement."""
 
-    def __init__(self, n: int, code_dim: int, code_std: float = 0.01, fix_pose: bool = False,
-                 fix_scale: bool = False, anchor: int | None = None,
-                 generator: torch.Generator | None = None):
+    def __init__(
+        self,
+        n: int,
+        code_dim: int,
+        code_std: float = 0.01,
+        fix_pose: bool = False,
+        fix_scale: bool = False,
+        anchor: int | None = None,
+        generator: torch.Generator | None = None,
+    ):
         super().__init__()
         z = torch.randn(n, code_dim, generator=generator) * code_std  # release: N(0, 0.01^2)
         self.shape_codes = nn.Parameter(z)

@@ -9,6 +9,7 @@ a linear output. The parameters of each layer come from the Hyper-Net as a
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import torch
@@ -45,7 +46,7 @@ def layer_dims(in_dim: int, hidden: int, n_layers: int) -> list[tuple[int, int]]
     if n_layers < 2:
         raise ValueError("the SDF-Net needs at least 2 linear layers")
     widths = [in_dim] + [hidden] * (n_layers - 1) + [1]
-    return list(zip(widths[:-1], widths[1:]))
+    return list(itertools.pairwise(widths))
 
 
 def apply_layer(x: Tensor, p: LayerParams) -> Tensor:

@@ -25,7 +25,9 @@ def make_bag(rng, p: BagParams, gp: GraspParams, cp: CollisionParams) -> FamilyB
     """A watertight bag in O with a 'handle' grasp at the strap's apex."""
     h, wt, d = sample(rng, p.height_m), sample(rng, p.top_width_m), sample(rng, p.depth_m)
     wb = wt * sample(rng, p.bottom_width_ratio)
-    corners = [(sx * w / 2, sy * d / 2, z) for w, z in ((wb, 0.0), (wt, h)) for sx in (-1, 1) for sy in (-1, 1)]
+    corners = [
+        (sx * w / 2, sy * d / 2, z) for w, z in ((wb, 0.0), (wt, h)) for sx in (-1, 1) for sy in (-1, 1)
+    ]
     body = col.hull(np.array(corners))
 
     a = 0.5 * wt * sample(rng, p.handle_span_frac)
@@ -40,7 +42,16 @@ def make_bag(rng, p: BagParams, gp: GraspParams, cp: CollisionParams) -> FamilyB
 
     apex = (0.0, 0.0, h + rise)
     grasps = {"handle": make_grasp(apex, (0, 0, -1), (0, 1, 0), 2 * hy, gp.handle_clearance_m, gp)}
-    size = {"height_m": h, "total_height_m": h + rise + hn, "top_width_m": wt, "bottom_width_m": wb,
-            "depth_m": d, "handle_span_m": 2 * a, "handle_rise_m": rise,
-            "handle_thickness_m": 2 * hn, "handle_width_m": 2 * hy, "hole_height_m": rise - hn}
+    size = {
+        "height_m": h,
+        "total_height_m": h + rise + hn,
+        "top_width_m": wt,
+        "bottom_width_m": wb,
+        "depth_m": d,
+        "handle_span_m": 2 * a,
+        "handle_rise_m": rise,
+        "handle_thickness_m": 2 * hn,
+        "handle_width_m": 2 * hy,
+        "hole_height_m": rise - hn,
+    }
     return FamilyBuild(mesh, [body] + col.tube_segments(rings, cp), grasps, size)

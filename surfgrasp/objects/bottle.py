@@ -18,7 +18,7 @@ SECTION_EXPONENT = {"round": 2.0, "elliptic": 2.0, "rounded_square": 4.0}
 def section_radius(phi: np.ndarray, ax: float, ay: float, exponent: float) -> np.ndarray:
     """Polar radius (m) of a superellipse with half axes ax (x), ay (y)."""
     c, s = np.abs(np.cos(phi)) / ax, np.abs(np.sin(phi)) / ay
-    return (c ** exponent + s ** exponent) ** (-1.0 / exponent)
+    return (c**exponent + s**exponent) ** (-1.0 / exponent)
 
 
 def bottle_profile(h: float, z_sh: float, z_nk: float, r_neck: float):
@@ -53,7 +53,13 @@ def make_bottle(rng, p: BottleParams, gp: GraspParams, cp: CollisionParams) -> F
     groups = [slice(0, 13), slice(12, 17), slice(16, 21), slice(20, 26), slice(25, None)]
     parts = [col.hull(rings[g].reshape(-1, 3)) for g in groups]
     grasps = {"cylinder": side_grasp(2 * ax, 2 * ay, z_sh, gp)}
-    size = {"height_m": h, "width_x_m": 2 * ax, "width_y_m": 2 * ay, "shoulder_z_m": z_sh,
-            "neck_z_m": z_nk, "neck_radius_m": r_neck,
-            "section_exponent": SECTION_EXPONENT[kind]}
+    size = {
+        "height_m": h,
+        "width_x_m": 2 * ax,
+        "width_y_m": 2 * ay,
+        "shoulder_z_m": z_sh,
+        "neck_z_m": z_nk,
+        "neck_radius_m": r_neck,
+        "section_exponent": SECTION_EXPONENT[kind],
+    }
     return FamilyBuild(mesh, parts, grasps, size)

@@ -27,8 +27,9 @@ def grasp_frame(origin, approach, closing) -> np.ndarray:
     return T
 
 
-def make_grasp(origin, approach, closing, material_m: float, clearance_m: float,
-               gp: GraspParams) -> GraspSpec:
+def make_grasp(
+    origin, approach, closing, material_m: float, clearance_m: float, gp: GraspParams
+) -> GraspSpec:
     """Grasp whose opening is the material width plus a clearance on each side."""
     opening = material_m + 2.0 * clearance_m
     if opening > gp.max_opening_m + 1e-12:
@@ -47,8 +48,9 @@ def side_grasp(width_x_m: float, width_y_m: float, height_m: float, gp: GraspPar
     return make_grasp(origin, (1, 0, 0), (0, 1, 0), width_y_m, gp.cylinder_clearance_m, gp)
 
 
-def rim_grasp(rim_x_m: float, rim_z_m: float, wall_m: float, gp: GraspParams,
-              centre_xy=(0.0, 0.0), slope: float = 0.0) -> GraspSpec:
+def rim_grasp(
+    rim_x_m: float, rim_z_m: float, wall_m: float, gp: GraspParams, centre_xy=(0.0, 0.0), slope: float = 0.0
+) -> GraspSpec:
     """Rim grasp from above (approach -z of O), closing radially along x at a wall point.
 
     ``slope`` is dr/dz of the wall at the grasp height: the approach then runs down along

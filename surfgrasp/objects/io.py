@@ -15,15 +15,24 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from surfgrasp.artifacts import COLLISION_DIR, MESH_FILE, META_FILE, GraspSpec, clean_number, collision_part_file
+from surfgrasp.artifacts import (
+    COLLISION_DIR,
+    MESH_FILE,
+    META_FILE,
+    GraspSpec,
+    clean_number,
+    collision_part_file,
+)
 
 from .spec import ObjectModel
 
 FORMAT_VERSION = 1
-CANONICAL_FRAME = ("O: origin at the footprint centre on the resting plane, lowest point at z=0, "
-                   "+z up, metres; mugs have the handle toward +x, bags the handle arc in the xz plane. "
-                   "Grasps: T_obj_grasp maps gripper frame G (+z approach, +y closing, origin between "
-                   "the pads) into O; 4x4 row-major.")
+CANONICAL_FRAME = (
+    "O: origin at the footprint centre on the resting plane, lowest point at z=0, "
+    "+z up, metres; mugs have the handle toward +x, bags the handle arc in the xz plane. "
+    "Grasps: T_obj_grasp maps gripper frame G (+z approach, +y closing, origin between "
+    "the pads) into O; 4x4 row-major."
+)
 
 
 def obj_text(mesh: trimesh.Trimesh) -> str:
@@ -45,8 +54,11 @@ def parse_obj(path: Path) -> trimesh.Trimesh:
                 verts.append([float(t) for t in tok[1:4]])
             elif tok and tok[0] == "f":
                 faces.append([int(t.split("/")[0]) - 1 for t in tok[1:4]])
-        mesh = trimesh.Trimesh(np.array(verts, dtype=np.float64).reshape(-1, 3),
-                               np.array(faces, dtype=np.int64).reshape(-1, 3), process=False)
+        mesh = trimesh.Trimesh(
+            np.array(verts, dtype=np.float64).reshape(-1, 3),
+            np.array(faces, dtype=np.int64).reshape(-1, 3),
+            process=False,
+        )
     except (ValueError, IndexError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: corrupt OBJ ({exc})") from exc
     if len(mesh.faces) == 0 or (len(faces) and np.max(faces) >= len(verts)):
@@ -56,11 +68,17 @@ def parse_obj(path: Path) -> trimesh.Trimesh:
 
 def meta_dict(obj: ObjectModel) -> dict:
     """The meta.json content of an object."""
-    meta = {"format_version": FORMAT_VERSION, "name": obj.name, "family": obj.family,
-            "seed": int(obj.seed), "canonical_frame": CANONICAL_FRAME,
-            "size": {k: clean_number(v) for k, v in obj.size.items()},
-            "grasps": {k: g.to_json() for k, g in obj.grasps.items()},
-            "repairs": list(obj.repairs), "num_collision_parts": len(obj.collision_parts)}
+    meta = {
+        "format_version": FORMAT_VERSION,
+        "name": obj.name,
+        "family": obj.family,
+        "seed": int(obj.seed),
+        "canonical_frame": CANONICAL_FRAME,
+        "size": {k: clean_number(v) for k, v in obj.size.items()},
+        "grasps": {k: g.to_json() for k, g in obj.grasps.items()},
+        "repairs": list(obj.repairs),
+        "num_collision_parts": len(obj.collision_parts),
+    }
     if obj.import_report:  # external meshes only; seconds vary run to run, so they stay out
         meta["import"] = {k: v for k, v in obj.import_report.items() if k != "times_s"}
     return meta
@@ -112,7 +130,14 @@ def read_object(directory: Path) -> ObjectModel:
         raise ValueError(f"{meta_path}: corrupt meta.json ({exc!r})") from exc
     mesh = parse_obj(directory / MESH_FILE)
     parts = [parse_obj(collision_part_file(directory, i)) for i in range(n_parts)]
-    return ObjectModel(name=header[0], family=header[1], seed=header[2], mesh=mesh,
-                       collision_parts=parts, grasps=grasps,
-                       size={k: float(v) for k, v in meta["size"].items()}, repairs=list(meta["repairs"]),
-                       import_report=dict(meta.get("import", {})))
+    return ObjectModel(
+        name=header[0],
+        family=header[1],
+        seed=header[2],
+        mesh=mesh,
+        collision_parts=parts,
+        grasps=grasps,
+        size={k: float(v) for k, v in meta["size"].items()},
+        repairs=list(meta["repairs"]),
+        import_report=dict(meta.get("import", {})),
+    )

@@ -27,8 +27,7 @@ def ring_solid(rings: np.ndarray, pole_start: np.ndarray, pole_end: np.ndarray) 
     end = m * k + 1
     fan_end = np.column_stack([np.full(k, end), idx[-1], nxt[-1]])
     a, b, c, d = idx[:-1], nxt[:-1], idx[1:], nxt[1:]
-    quads = np.vstack([np.stack([a, b, d], -1).reshape(-1, 3),
-                       np.stack([a, d, c], -1).reshape(-1, 3)])
+    quads = np.vstack([np.stack([a, b, d], -1).reshape(-1, 3), np.stack([a, d, c], -1).reshape(-1, 3)])
     mesh = trimesh.Trimesh(verts, np.vstack([fan_start, quads, fan_end]), process=False)
     if mesh.volume < 0:
         mesh.invert()
@@ -55,8 +54,14 @@ def resample_polyline(points: np.ndarray, n: int) -> np.ndarray:
     return np.column_stack([np.interp(t, s, points[:, i]) for i in range(points.shape[1])])
 
 
-def tube_rings(path: np.ndarray, plane_normal: np.ndarray, half_in_plane: float,
-               half_out_of_plane: float, points: int = 16, exponent: float = 2.5) -> np.ndarray:
+def tube_rings(
+    path: np.ndarray,
+    plane_normal: np.ndarray,
+    half_in_plane: float,
+    half_out_of_plane: float,
+    points: int = 16,
+    exponent: float = 2.5,
+) -> np.ndarray:
     """Cross-section rings (P, K, 3) along a planar path (P, 3).
 
     The section is a superellipse with half axes ``half_in_plane`` (in the path plane,
@@ -88,8 +93,9 @@ def difference(base: trimesh.Trimesh, cutters: list[trimesh.Trimesh]) -> trimesh
     return trimesh.boolean.difference([base, *cutters], engine="manifold")
 
 
-def hollow_shell(outer: trimesh.Trimesh, cavity: trimesh.Trimesh,
-                 extras: list[trimesh.Trimesh] = ()) -> trimesh.Trimesh:
+def hollow_shell(
+    outer: trimesh.Trimesh, cavity: trimesh.Trimesh, extras: list[trimesh.Trimesh] = ()
+) -> trimesh.Trimesh:
     """(outer + extras) - cavity: attachments that poke into the cavity are cut away."""
     solid = union([outer, *extras]) if extras else outer
     return difference(solid, [cavity])

@@ -41,9 +41,15 @@ class Body:
 
 def sample_body(rng, p: MugParams) -> Body:
     """Draw a body from the mug ranges."""
-    return Body(sample(rng, p.height_m), sample(rng, p.radius_m), choose(rng, p.profiles),
-                sample(rng, p.taper_m), sample(rng, p.bulge_m),
-                sample(rng, p.wall_thickness_m), sample(rng, p.bottom_thickness_m))
+    return Body(
+        sample(rng, p.height_m),
+        sample(rng, p.radius_m),
+        choose(rng, p.profiles),
+        sample(rng, p.taper_m),
+        sample(rng, p.bulge_m),
+        sample(rng, p.wall_thickness_m),
+        sample(rng, p.bottom_thickness_m),
+    )
 
 
 def body_solids(b: Body, sections: int):
@@ -78,8 +84,9 @@ def make_mug(rng, p: MugParams, gp: GraspParams, cp: CollisionParams) -> FamilyB
     hn, hy = 0.5 * sample(rng, p.handle_thickness_m), 0.5 * sample(rng, p.handle_width_m)
     gap = sample(rng, p.handle_gap_m)
     zc = sample(rng, p.handle_center_frac) * b.height
-    hb = min(0.5 * sample(rng, p.handle_span_m), b.height - TABLE_MARGIN_M - hn - zc,
-             zc - TABLE_MARGIN_M - hn)
+    hb = min(
+        0.5 * sample(rng, p.handle_span_m), b.height - TABLE_MARGIN_M - hn - zc, zc - TABLE_MARGIN_M - hn
+    )
     z_top, z_bot = zc + hb, zc - hb
     x0 = float(max(b.r(z_top), b.r(z_bot)))
     x_bar = float(b.r(zc)) + gap + hn  # bar centre: the hole is exactly `gap` wide at zc
@@ -100,19 +107,34 @@ def make_mug(rng, p: MugParams, gp: GraspParams, cp: CollisionParams) -> FamilyB
         # behind G) into any mug wider than 7.5 cm, and the inner finger's corners catch
         # the handle's curved arcs; this grasp touches only the bar.
         "handle": make_grasp((x_bar, 0.0, zc), (-1, 0, 0), (0, 1, 0), 2 * hy, gp.handle_clearance_m, gp),
-        "rim": rim_grasp(-(float(b.r(rim_z)) - 0.5 * b.wall), rim_z, b.wall, gp,
-                         slope=float(b.r(rim_z + 1e-4) - b.r(rim_z - 1e-4)) / 2e-4),
+        "rim": rim_grasp(
+            -(float(b.r(rim_z)) - 0.5 * b.wall),
+            rim_z,
+            b.wall,
+            gp,
+            slope=float(b.r(rim_z + 1e-4) - b.r(rim_z - 1e-4)) / 2e-4,
+        ),
     }
-    size = {"height_m": b.height, "radius_m": b.radius, "wall_thickness_m": b.wall,
-            "bottom_thickness_m": b.bottom, "handle_gap_m": gap, "handle_thickness_m": 2 * hn,
-            "handle_width_m": 2 * hy, "handle_span_m": 2 * hb, "handle_center_z_m": zc,
-            "handle_bar_x_m": x_bar}
+    size = {
+        "height_m": b.height,
+        "radius_m": b.radius,
+        "wall_thickness_m": b.wall,
+        "bottom_thickness_m": b.bottom,
+        "handle_gap_m": gap,
+        "handle_thickness_m": 2 * hn,
+        "handle_width_m": 2 * hy,
+        "handle_span_m": 2 * hb,
+        "handle_center_z_m": zc,
+        "handle_bar_x_m": x_bar,
+    }
     return FamilyBuild(mesh, parts, grasps, size)
 
 
 def cup_parts(b: Body, cp: CollisionParams, centre_xy=(0.0, 0.0)) -> list:
     """Convex parts of a cup body: wall wedges plus a bottom disc; the cavity stays empty."""
-    if getattr(b, "profile", "") == "straight":  # slabs of a straight wall are one wedge: 4x fewer parts, faster sim
+    if (
+        getattr(b, "profile", "") == "straight"
+    ):  # slabs of a straight wall are one wedge: 4x fewer parts, faster sim
         cp = replace(cp, wall_slabs=1)
     z = np.linspace(b.bottom, b.height, 4 * cp.wall_slabs + 1)
     wall = col.wall_wedges(z, b.r(z), b.r(z) - b.wall, cp, centre_xy)

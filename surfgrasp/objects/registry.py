@@ -28,8 +28,9 @@ _MAKERS = {
 FAMILIES: tuple[str, ...] = tuple(_MAKERS)
 
 
-def generate_object(family: str, seed: int, params: FamilyParams | None = None,
-                    name: str | None = None) -> ObjectModel:
+def generate_object(
+    family: str, seed: int, params: FamilyParams | None = None, name: str | None = None
+) -> ObjectModel:
     """Deterministic object of a family for a seed, in the canonical frame O (metres).
 
     The only randomness is ``numpy.random.default_rng(seed)``; the same seed and params
@@ -47,6 +48,16 @@ def generate_object(family: str, seed: int, params: FamilyParams | None = None,
         raise RuntimeError(f"{family} seed {seed}: generated mesh is invalid: {'; '.join(problems)}")
     size = {k: float(v) for k, v in build.size.items()}
     lo, hi = mesh.bounds
-    size.update(extent_x_m=float(hi[0] - lo[0]), extent_y_m=float(hi[1] - lo[1]), extent_z_m=float(hi[2] - lo[2]))
-    return ObjectModel(name=name or f"{family}_{seed:04d}", family=family, seed=int(seed), mesh=mesh,
-                       collision_parts=build.collision_parts, grasps=build.grasps, size=size, repairs=[])
+    size.update(
+        extent_x_m=float(hi[0] - lo[0]), extent_y_m=float(hi[1] - lo[1]), extent_z_m=float(hi[2] - lo[2])
+    )
+    return ObjectModel(
+        name=name or f"{family}_{seed:04d}",
+        family=family,
+        seed=int(seed),
+        mesh=mesh,
+        collision_parts=build.collision_parts,
+        grasps=build.grasps,
+        size=size,
+        repairs=[],
+    )

@@ -8,7 +8,15 @@ import trimesh
 from . import collision as col
 from .grasps import side_grasp
 from .meshing import revolve
-from .params import BoxParams, CanParams, CollisionParams, GraspParams, PrimCuboidParams, PrimCylinderParams, sample
+from .params import (
+    BoxParams,
+    CanParams,
+    CollisionParams,
+    GraspParams,
+    PrimCuboidParams,
+    PrimCylinderParams,
+    sample,
+)
 from .spec import FamilyBuild
 
 CAN_BEVEL_M = 0.003  # rounded base edge
@@ -20,8 +28,17 @@ def make_can(rng, p: CanParams, gp: GraspParams, cp: CollisionParams) -> FamilyB
     """Solid can in O: bevelled base, slight neck, raised rim around a recessed lid."""
     h, r, rim = sample(rng, p.height_m), sample(rng, p.radius_m), sample(rng, p.rim_height_m)
     rn = r - CAN_NECK_M
-    prof = np.array([[r - CAN_BEVEL_M, 0.0], [r, CAN_BEVEL_M], [r, h - 0.006], [rn, h - 0.003],
-                     [rn, h], [rn - CAN_RIM_WIDTH_M, h], [rn - CAN_RIM_WIDTH_M, h - rim]])
+    prof = np.array(
+        [
+            [r - CAN_BEVEL_M, 0.0],
+            [r, CAN_BEVEL_M],
+            [r, h - 0.006],
+            [rn, h - 0.003],
+            [rn, h],
+            [rn - CAN_RIM_WIDTH_M, h],
+            [rn - CAN_RIM_WIDTH_M, h - rim],
+        ]
+    )
     mesh = revolve(prof, 0.0, h - rim, p.angular_sections)
     grasps = {"cylinder": side_grasp(2 * r, 2 * r, h, gp)}
     size = {"height_m": h, "radius_m": r, "width_x_m": 2 * r, "width_y_m": 2 * r, "rim_height_m": rim}
@@ -29,7 +46,9 @@ def make_can(rng, p: CanParams, gp: GraspParams, cp: CollisionParams) -> FamilyB
 
 
 def _cuboid(sx: float, sy: float, h: float, gp: GraspParams) -> FamilyBuild:
-    mesh = trimesh.creation.box(extents=(sx, sy, h), transform=trimesh.transformations.translation_matrix((0, 0, h / 2)))
+    mesh = trimesh.creation.box(
+        extents=(sx, sy, h), transform=trimesh.transformations.translation_matrix((0, 0, h / 2))
+    )
     grasps = {"cylinder": side_grasp(sx, sy, h, gp)}
     size = {"height_m": h, "width_x_m": sx, "width_y_m": sy}
     return FamilyBuild(mesh, [mesh.copy()], grasps, size)

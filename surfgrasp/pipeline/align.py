@@ -72,11 +72,17 @@ def category_names(ws: Workspace, family: str, count: int) -> list[str]:
     """
     names = [e["name"] for e in read_index(ws) if e["family"] == family]
     if len(names) < 2:
-        raise ValueError(f"align: family {family!r} has {len(names)} objects in {ws.index_file}, "
-                         f"needs at least 2 (raise data.prepare.counts.{family})")
+        raise ValueError(
+            f"align: family {family!r} has {len(names)} objects in {ws.index_file}, "
+            f"needs at least 2 (raise data.prepare.counts.{family})"
+        )
     if len(names) < count:
-        log.warning("align: family %r has %d objects, fewer than shapes_per_category = %d; using all",
-                    family, len(names), count)
+        log.warning(
+            "align: family %r has %d objects, fewer than shapes_per_category = %d; using all",
+            family,
+            len(names),
+            count,
+        )
     return names[:count]
 
 
@@ -97,8 +103,9 @@ def norm_radius(samples) -> float:
     return float(np.asarray(samples.norm_scale).reshape(-1)[0])
 
 
-def perturbed_samples(ws: Workspace, name: str, T_D_N: np.ndarray, cap: int,
-                      rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def perturbed_samples(
+    ws: Workspace, name: str, T_D_N: np.ndarray, cap: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(points (n, 3) in D, sdf (n,), on_surface (n,)) of one object, unit-sphere units.
 
     A rigid motion keeps signed distances, so only the normalisation rescales them.
@@ -111,7 +118,11 @@ def perturbed_samples(ws: Workspace, name: str, T_D_N: np.ndarray, cap: int,
     keep = np.arange(len(sdf))
     if len(keep) > cap:
         keep = np.sort(rng.choice(keep, size=cap, replace=False))
-    return transform_points(T_D_N, points[keep]).astype(np.float32), sdf[keep].astype(np.float32), on_surface[keep]
+    return (
+        transform_points(T_D_N, points[keep]).astype(np.float32),
+        sdf[keep].astype(np.float32),
+        on_surface[keep],
+    )
 
 
 def canonical_mesh(ws: Workspace, name: str) -> trimesh.Trimesh:
@@ -138,8 +149,10 @@ def check_sphere(cfg: AlignConfig) -> None:
     """The sphere must hold every perturbed, normalised object: here it is not a local cut."""
     need = 1.0 + cfg.max_translation
     if cfg.loop.sphere_radius < need:
-        raise ValueError(f"align.loop.sphere_radius = {cfg.loop.sphere_radius} would cut objects: a perturbed "
-                         f"unit-sphere object reaches {need} (1 + align.max_translation)")
+        raise ValueError(
+            f"align.loop.sphere_radius = {cfg.loop.sphere_radius} would cut objects: a perturbed "
+            f"unit-sphere object reaches {need} (1 + align.max_translation)"
+        )
 
 
 def loop_config(cfg: AlignConfig) -> TrainConfig:
@@ -148,12 +161,20 @@ def loop_config(cfg: AlignConfig) -> TrainConfig:
     return replace(cfg.loop, anchor=0, snapshot_every=every)
 
 
-def train_alignment(aset: AlignSet, cfg: AlignConfig, model_cfg: ModelConfig, repeat: int, monitor,
-                    device: str = "cpu") -> tuple[torch.nn.Module, TrainResult]:
+def train_alignment(
+    aset: AlignSet, cfg: AlignConfig, model_cfg: ModelConfig, repeat: int, monitor, device: str = "cpu"
+) -> tuple[torch.nn.Module, TrainResult]:
     """Train one model on one category's perturbed shapes; returns (model on CPU, result)."""
     model, gen = new_model(model_cfg, int(run_rng(cfg.seed, aset.category, repeat).integers(2**31)))
-    result = train_local_surface(model, aset.data, loop_config(cfg), gen, device=device,
-                                 on_step=monitor.on_step, on_snapshot=monitor.on_snapshot)
+    result = train_local_surface(
+        model,
+        aset.data,
+        loop_config(cfg),
+        gen,
+        device=device,
+        on_step=monitor.on_step,
+        on_snapshot=monitor.on_snapshot,
+    )
     return model.cpu(), result
 
 
@@ -173,12 +194,21 @@ class AlignMonitor:
         with torch.no_grad():
             H = codes.refine.H().cpu().double().numpy()
         errors = pose_errors(H, self.aset.T_D_N)[1:]
-        self.run.log_metrics({f"{self.prefix}/align/rot_err_mean_deg": float(errors[:, 0].mean()),
-                              f"{self.prefix}/align/trans_err_mean": float(errors[:, 1].mean())}, step=step)
+        self.run.log_metrics(
+            {
+                f"{self.prefix}/align/rot_err_mean_deg": float(errors[:, 0].mean()),
+                f"{self.prefix}/align/trans_err_mean": float(errors[:, 1].mean()),
+            },
+            step=step,
+        )
         self.trace.step(step)
         for i, name in enumerate(self.aset.names):
-            self.trace.points(f"{self.entity}/aligned/{name}", transform_points(H[i], surface_cloud(self.aset, i)),
-                              shape_colors(i, TRACE_POINTS_PER_SHAPE), radius=0.006)
+            self.trace.points(
+                f"{self.entity}/aligned/{name}",
+                transform_points(H[i], surface_cloud(self.aset, i)),
+                shape_colors(i, TRACE_POINTS_PER_SHAPE),
+                radius=0.006,
+            )
 
 
 def surface_cloud(aset: AlignSet, i: int) -> np.ndarray:
@@ -204,25 +234,39 @@ def pose_errors(H_A_D: np.ndarray, T_D_N: np.ndarray) -> np.ndarray:
     E = H_A_D @ T_D_N
     cos = np.clip((np.trace(E[:, :3, :3], axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0)
     tilt = np.clip(E[:, 2, 2], -1.0, 1.0)
-    return np.stack([np.degrees(np.arccos(cos)), np.linalg.norm(E[:, :3, 3], axis=1),
-                     np.degrees(np.arccos(tilt))], 1)
+    return np.stack(
+        [np.degrees(np.arccos(cos)), np.linalg.norm(E[:, :3, 3], axis=1), np.degrees(np.arccos(tilt))], 1
+    )
 
 
-def evaluate_set(model, result: TrainResult, aset: AlignSet, cfg: AlignConfig,
-                 repeat: int) -> tuple[list[dict], list[trimesh.Trimesh]]:
+def evaluate_set(
+    model, result: TrainResult, aset: AlignSet, cfg: AlignConfig, repeat: int
+) -> tuple[list[dict], list[trimesh.Trimesh]]:
     """Per-shape rows (Chamfer x 1e-3, pose errors, perturbation size) and reconstructions in A."""
     H = result.H.double().numpy()
     errors = pose_errors(H, aset.T_D_N)
     initial = pose_errors(np.tile(np.eye(4), (len(aset.names), 1, 1)), aset.T_D_N)
     rows, meshes = [], []
     for i, name in enumerate(aset.names):
-        mesh = reconstruct_shape(model, result.shape_codes[i], cfg.recon_radius, cfg.grid_half_extent,
-                                 cfg.grid_resolution)
-        scores = shape_scores(mesh, aset.meshes_N[i], aset.T_D_N[i], cfg.chamfer_points,
-                              chamfer_seed(cfg.seed, name, repeat))
-        rows.append({"name": name, **scores, "rot_err_deg": errors[i, 0], "trans_err": errors[i, 1],
-                     "tilt_err_deg": errors[i, 2], "perturb_angle_deg": initial[i, 0],
-                     "perturb_trans": initial[i, 1], "H_A_D": H[i].tolist(), "T_D_N": aset.T_D_N[i].tolist()})
+        mesh = reconstruct_shape(
+            model, result.shape_codes[i], cfg.recon_radius, cfg.grid_half_extent, cfg.grid_resolution
+        )
+        scores = shape_scores(
+            mesh, aset.meshes_N[i], aset.T_D_N[i], cfg.chamfer_points, chamfer_seed(cfg.seed, name, repeat)
+        )
+        rows.append(
+            {
+                "name": name,
+                **scores,
+                "rot_err_deg": errors[i, 0],
+                "trans_err": errors[i, 1],
+                "tilt_err_deg": errors[i, 2],
+                "perturb_angle_deg": initial[i, 0],
+                "perturb_trans": initial[i, 1],
+                "H_A_D": H[i].tolist(),
+                "T_D_N": aset.T_D_N[i].tolist(),
+            }
+        )
         meshes.append(mesh)
     return [{k: float(v) if isinstance(v, np.floating) else v for k, v in r.items()} for r in rows], meshes
 
@@ -231,15 +275,24 @@ def trace_inputs(trace, aset: AlignSet, key: str) -> None:
     """The perturbed input shapes (surface samples in D), static, one colour per shape."""
     for i, name in enumerate(aset.names):
         cloud = surface_cloud(aset, i)
-        trace.points(f"world/align/{key}/perturbed/{name}", cloud, shape_colors(i, len(cloud)), radius=0.006,
-                     static=True)
+        trace.points(
+            f"world/align/{key}/perturbed/{name}",
+            cloud,
+            shape_colors(i, len(cloud)),
+            radius=0.006,
+            static=True,
+        )
 
 
 def trace_reconstructions(trace, aset: AlignSet, key: str, meshes: list[trimesh.Trimesh]) -> None:
     for i, (name, mesh) in enumerate(zip(aset.names, meshes)):
         if len(mesh.faces):
-            trace.mesh(f"world/align/{key}/reconstructed/{name}", mesh.vertices, mesh.faces,
-                       color=tuple(int(c) for c in PALETTE[i % len(PALETTE)]))
+            trace.mesh(
+                f"world/align/{key}/reconstructed/{name}",
+                mesh.vertices,
+                mesh.faces,
+                color=tuple(int(c) for c in PALETTE[i % len(PALETTE)]),
+            )
 
 
 def place_in_trace(trace, category_index: int, repeat: int, key: str) -> None:
@@ -249,25 +302,40 @@ def place_in_trace(trace, category_index: int, repeat: int, key: str) -> None:
     trace.pose(f"world/align/{key}", T, static=True)
 
 
-def align_category(category: str, repeat: int, cfg: AlignConfig, model_cfg: ModelConfig, ws: Workspace,
-                   run, trace, device: str = "cpu") -> tuple[list[dict], list[trimesh.Trimesh], float]:
+def align_category(
+    category: str,
+    repeat: int,
+    cfg: AlignConfig,
+    model_cfg: ModelConfig,
+    ws: Workspace,
+    run,
+    trace,
+    device: str = "cpu",
+) -> tuple[list[dict], list[trimesh.Trimesh], float]:
     """One repetition of one category: build, train, evaluate, trace. Returns (rows, meshes, train s)."""
     key = f"{category}/seed{repeat}"
     aset = build_align_set(ws, category, cfg, repeat)
     log.info("align %s: %d shapes, %d samples each (padded)", key, len(aset.names), aset.data.sdf.shape[1])
     place_in_trace(trace, cfg.categories.index(category), repeat, key)
     trace_inputs(trace, aset, key)
-    model, result = train_alignment(aset, cfg, model_cfg, repeat, AlignMonitor(aset, key, run, trace, cfg.log_every),
-                                    device)
+    model, result = train_alignment(
+        aset, cfg, model_cfg, repeat, AlignMonitor(aset, key, run, trace, cfg.log_every), device
+    )
     rows, meshes = evaluate_set(model, result, aset, cfg, repeat)
     trace_reconstructions(trace, aset, key, meshes)
-    run.log_metrics({f"{key}/recon_chamfer_mean": float(np.nanmean([r["recon_chamfer"] for r in rows[1:]])),
-                     f"{key}/perturbed_chamfer_mean": float(np.mean([r["perturbed_chamfer"] for r in rows[1:]])),
-                     f"{key}/final_sdf_l1": result.metrics.get("sdf_l1", float("nan"))})
+    run.log_metrics(
+        {
+            f"{key}/recon_chamfer_mean": float(np.nanmean([r["recon_chamfer"] for r in rows[1:]])),
+            f"{key}/perturbed_chamfer_mean": float(np.mean([r["perturbed_chamfer"] for r in rows[1:]])),
+            f"{key}/final_sdf_l1": result.metrics.get("sdf_l1", float("nan")),
+        }
+    )
     return rows, meshes, result.wall_time_s
 
 
-def run_align(cfg: AlignConfig, model_cfg: ModelConfig, ws: Workspace, run, trace, device: str = "cpu") -> dict:
+def run_align(
+    cfg: AlignConfig, model_cfg: ModelConfig, ws: Workspace, run, trace, device: str = "cpu"
+) -> dict:
     """The whole experiment; writes artifacts/align/ and returns metrics/align.json's content."""
     check_sphere(cfg)
     metrics, results = {}, {}
@@ -276,15 +344,21 @@ def run_align(cfg: AlignConfig, model_cfg: ModelConfig, ws: Workspace, run, trac
             started = time.perf_counter()
             per_repeat, train_s = [], 0.0
             for repeat in range(cfg.repeats):
-                rows, meshes, seconds = align_category(category, repeat, cfg, model_cfg, ws, run, trace, device)
+                rows, meshes, seconds = align_category(
+                    category, repeat, cfg, model_cfg, ws, run, trace, device
+                )
                 per_repeat.append(rows)
                 train_s += seconds
                 if repeat == 0:
                     save_meshes(out / ALIGN_MESHES_DIR / category, rows, meshes, cfg.saved_meshes)
             results[category] = per_repeat
-            metrics[category] = {**summarise_repeats(per_repeat), "shapes": len(per_repeat[0]),
-                                 "repeats": cfg.repeats, "train_wall_s": train_s,
-                                 "wall_s": time.perf_counter() - started}
+            metrics[category] = {
+                **summarise_repeats(per_repeat),
+                "shapes": len(per_repeat[0]),
+                "repeats": cfg.repeats,
+                "train_wall_s": train_s,
+                "wall_s": time.perf_counter() - started,
+            }
         io.write_json(out / ALIGN_RESULTS_FILE, {"chamfer": CHAMFER_DEFINITION, "categories": results})
         io.write_text(out / ALIGN_TABLE_FILE, table1_markdown(metrics, cfg.shapes_per_category, cfg.repeats))
     return {**metrics, "chamfer_definition": CHAMFER_DEFINITION}

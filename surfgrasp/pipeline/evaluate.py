@@ -26,9 +26,16 @@ log = logging.getLogger(__name__)
 def load_attempts(ws: Workspace) -> list[Attempt]:
     """artifacts/transfer/grasps.json as attempts; rejected fits carry no grasp."""
     return [
-        Attempt(g["row"], g["object"], g["method"],
-                np.asarray(g["T_world_grasp"], float) if g["accepted"] else None, float(g["opening_m"]),
-                np.asarray(g["T_world_object"], float), float(g["yaw_rad"]), int(g.get("yaw_index", 0)))
+        Attempt(
+            g["row"],
+            g["object"],
+            g["method"],
+            np.asarray(g["T_world_grasp"], float) if g["accepted"] else None,
+            float(g["opening_m"]),
+            np.asarray(g["T_world_object"], float),
+            float(g["yaw_rad"]),
+            int(g.get("yaw_index", 0)),
+        )
         for g in read_grasps(ws)
     ]
 
@@ -36,7 +43,7 @@ def load_attempts(ws: Workspace) -> list[Attempt]:
 def method_key(method: str) -> str:
     """Metrics keys of the issue: ``nocs-20`` for the NOCS baseline with 20 deg yaw error."""
     if method.startswith("nocs_") and method.endswith("deg"):
-        return f"nocs-{int(round(float(method[5:-3])))}"
+        return f"nocs-{round(float(method[5:-3]))}"
     return method
 
 
@@ -63,14 +70,24 @@ def trial_rows(attempts: list[Attempt], results: list[LiftResult | None]) -> lis
     """Per-trial outcomes for artifacts/evaluate/trials.json."""
     rows = []
     for a, r in zip(attempts, results):
-        rows.append({"row": a.row, "object": a.obj, "yaw_index": a.yaw_index, "method": method_key(a.method),
-                     "success": bool(r and r.success), "failure": r.failure if r else "no_grasp",
-                     "post_grasp_motion_cm": r.post_grasp_motion_cm if r else None,
-                     "lifted_height_m": r.lifted_height_m if r else None})
+        rows.append(
+            {
+                "row": a.row,
+                "object": a.obj,
+                "yaw_index": a.yaw_index,
+                "method": method_key(a.method),
+                "success": bool(r and r.success),
+                "failure": r.failure if r else "no_grasp",
+                "post_grasp_motion_cm": r.post_grasp_motion_cm if r else None,
+                "lifted_height_m": r.lifted_height_m if r else None,
+            }
+        )
     return rows
 
 
-def trace_trials(trace, attempts: list[Attempt], results: list[LiftResult | None], ws: Workspace, points: int) -> None:
+def trace_trials(
+    trace, attempts: list[Attempt], results: list[LiftResult | None], ws: Workspace, points: int
+) -> None:
     """Each trial's object (surface points) and hand over simulated time."""
     samples: dict[str, np.ndarray] = {}
     for a, r in zip(attempts, results):

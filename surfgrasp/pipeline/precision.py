@@ -102,8 +102,9 @@ class Context:
 MethodFn = Callable[[Case], GraspResult]
 
 
-def expert_candidates(sm: SurfaceModel, T_W_E0: np.ndarray, pc: PerturbConfig,
-                      generator: torch.Generator) -> tuple[np.ndarray, torch.Tensor]:
+def expert_candidates(
+    sm: SurfaceModel, T_W_E0: np.ndarray, pc: PerturbConfig, generator: torch.Generator
+) -> tuple[np.ndarray, torch.Tensor]:
     """(T_W_C (K, 4, 4) in model units, initial scale codes (K, 3)): se(3) perturbations of
     the frame whose unfitted grasp is the expert's, T_W_C0 = T_W_E0 inv(T_A_G)."""
     base = metres_to_units(T_W_E0 @ invert_T(sm.T_A_G), sm.metres_per_unit)
@@ -121,6 +122,7 @@ def _ours(ctx: Context) -> MethodFn:
         T, scale0 = expert_candidates(ctx.sm, case.T_W_E0, pc, draw)
         gen = torch.Generator().manual_seed(case.seed)
         return fit_grasp(ctx.sm, case.cloud_W, T, ctx.cfg, gen, ctx.offset_m, scale0=scale0, t0=t0)[0]
+
     return run
 
 
@@ -128,6 +130,7 @@ def _ours_ring(ctx: Context) -> MethodFn:
     def run(case: Case) -> GraspResult:
         gen = torch.Generator().manual_seed(case.seed)
         return transfer_ours(ctx.sm, case.cloud_W, ctx.cfg, gen, ctx.offset_m)[0]
+
     return run
 
 
@@ -142,8 +145,10 @@ def _ndf_runner(ctx: Context) -> NdfRunner:
     if runner is None:
         runner = NdfRunner.load(ctx.ws, ctx.config.ndf.transfer)
         if not runner.available:
-            raise NdfMissingError(f"transfer.precision.methods: NDF needs a trained model in "
-                                  f"{ctx.ws.ndf_model_dir} (stage train_ndf)")
+            raise NdfMissingError(
+                f"transfer.precision.methods: NDF needs a trained model in "
+                f"{ctx.ws.ndf_model_dir} (stage train_ndf)"
+            )
         ctx.cache["ndf"] = runner
     return runner
 
@@ -154,16 +159,23 @@ def _ndf(method: str) -> Callable[[Context], MethodFn]:
 
         def run(case: Case) -> GraspResult:
             # both NDF methods from the same case seed, as in stage transfer
-            r = runner.transfer_one(ctx.ws, ctx.sm, case.name, case.cloud_W, case.T_W_O, case.seed,
-                                    ctx.offset_m, method)
+            r = runner.transfer_one(
+                ctx.ws, ctx.sm, case.name, case.cloud_W, case.T_W_O, case.seed, ctx.offset_m, method
+            )
             return with_cloud_opening(r, case.cloud_W, ctx.cfg.opening, ctx.cfg.max_opening_m)
+
         return run
+
     return factory
 
 
 # Table 2's methods: name -> factory (called once per worker process, e.g. to load a model).
-METHODS: dict[str, Callable[[Context], MethodFn]] = {"ours": _ours, "ours-ring": _ours_ring, "naive": _naive,
-                                                     **{m: _ndf(m) for m in NDF_METHODS}}
+METHODS: dict[str, Callable[[Context], MethodFn]] = {
+    "ours": _ours,
+    "ours-ring": _ours_ring,
+    "naive": _naive,
+    **{m: _ndf(m) for m in NDF_METHODS},
+}
 
 
 def load_methods(config: Config, root: Path) -> dict[str, MethodFn]:
@@ -179,8 +191,11 @@ def run_case(fns: dict[str, MethodFn], case: Case) -> dict[str, GraspResult]:
 
 
 def precision_objects(ws: Workspace, families: list[str], surface: str) -> list[str]:
-    return [e["name"] for e in read_index(ws)
-            if e["split"] == "test" and e["family"] in families and surface in e["grasps"]]
+    return [
+        e["name"]
+        for e in read_index(ws)
+        if e["split"] == "test" and e["family"] in families and surface in e["grasps"]
+    ]
 
 
 def object_cases(ws: Workspace, name: str, cfg: TransferConfig) -> list[Case]:
@@ -192,13 +207,23 @@ def object_cases(ws: Workspace, name: str, cfg: TransferConfig) -> list[Case]:
     out = []
     for yaw in cfg.precision.yaws_deg:
         cloud, T_W_O = turned(pts, rec.scan.T_W_O, np.radians(yaw))
-        out.append(Case(name, float(yaw), cloud, T_W_O, T_W_O @ T_O_E, T_W_O0 @ T_O_E,
-                        object_seed(cfg.seed, f"precision/{name}/{yaw:g}")))
+        out.append(
+            Case(
+                name,
+                float(yaw),
+                cloud,
+                T_W_O,
+                T_W_O @ T_O_E,
+                T_W_O0 @ T_O_E,
+                object_seed(cfg.seed, f"precision/{name}/{yaw:g}"),
+            )
+        )
     return out
 
 
-def time_candidates(sm: SurfaceModel, ws: Workspace, names: list[str], cfg: TransferConfig,
-                    offset_m: float) -> dict:
+def time_candidates(
+    sm: SurfaceModel, ws: Workspace, names: list[str], cfg: TransferConfig, offset_m: float
+) -> dict:
     """Mean wall time per object [s] of ours with each configured ring candidate count (yaw 0),
     on the first ``timing_objects`` objects."""
     p = cfg.precision
@@ -233,10 +258,13 @@ def summarise(errs: dict, success: dict, methods: list[str], yaws: list[float], 
     for (m, y), v in cells.items():
         s = raw[(m, y)] / top
         lift = success_summary(list(success[m][y]), [0.0] * len(success[m][y]))
-        out[m][f"{y:g}"] = {"pos_err_median_cm": float(np.median(v[:, 0])),
-                            "rot_err_median_deg": float(np.median(v[:, 1])),
-                            "normalized_err_mean": float(s.mean()), "normalized_err_std": float(s.std()),
-                            **{k: lift[k] for k in ("success_rate", "ci_low", "ci_high", "n")}}
+        out[m][f"{y:g}"] = {
+            "pos_err_median_cm": float(np.median(v[:, 0])),
+            "rot_err_median_deg": float(np.median(v[:, 1])),
+            "normalized_err_mean": float(s.mean()),
+            "normalized_err_std": float(s.std()),
+            **{k: lift[k] for k in ("success_rate", "ci_low", "ci_high", "n")},
+        }
     out["methods"] = list(methods)
     out["normalisation"] = {"pos_cm": float(P), "rot_deg": float(R), "sum_max": top}
     return out
@@ -248,22 +276,38 @@ def markdown_table(summary: dict, yaws: list[float]) -> str:
     lines = [head, "|" + " --- |" * (len(yaws) + 1)]
     for m in summary["methods"]:
         cells = [summary[m][f"{y:g}"] for y in yaws]
-        lines.append(f"| {m} (normalised) | " + " | ".join(
-            f"{c['normalized_err_mean']:.2f} ± {c['normalized_err_std']:.2f}" for c in cells) + " |")
-        lines.append(f"| {m} (median cm / deg) | " + " | ".join(
-            f"{c['pos_err_median_cm']:.2f} / {c['rot_err_median_deg']:.1f}" for c in cells) + " |")
-        lines.append(f"| {m} (lift success %) | " + " | ".join(
-            f"{100 * c['success_rate']:.0f} [{100 * c['ci_low']:.0f}, {100 * c['ci_high']:.0f}] (n={c['n']})"
-            for c in cells) + " |")
+        lines.append(
+            f"| {m} (normalised) | "
+            + " | ".join(f"{c['normalized_err_mean']:.2f} ± {c['normalized_err_std']:.2f}" for c in cells)
+            + " |"
+        )
+        lines.append(
+            f"| {m} (median cm / deg) | "
+            + " | ".join(f"{c['pos_err_median_cm']:.2f} / {c['rot_err_median_deg']:.1f}" for c in cells)
+            + " |"
+        )
+        lines.append(
+            f"| {m} (lift success %) | "
+            + " | ".join(
+                f"{100 * c['success_rate']:.0f} [{100 * c['ci_low']:.0f}, {100 * c['ci_high']:.0f}]"
+                f" (n={c['n']})"
+                for c in cells
+            )
+            + " |"
+        )
     for m, per_yaw in TABLE2.items():
         paper = [per_yaw[TABLE2_YAWS.index(int(y))] if int(y) in TABLE2_YAWS else None for y in yaws]
-        lines.append(f"| paper {m} (normalised / success %) | " + " | ".join(
-            "-" if v is None else f"{v[0]:.2f} ± {v[1]:.1f} / {v[2]}" for v in paper) + " |")
+        lines.append(
+            f"| paper {m} (normalised / success %) | "
+            + " | ".join("-" if v is None else f"{v[0]:.2f} ± {v[1]:.1f} / {v[2]}" for v in paper)
+            + " |"
+        )
     return "\n".join(lines) + "\n"
 
 
-def lift_outcomes(ws: Workspace, cfg: Config, cases: list[Case],
-                  grasps: dict[str, list[GraspResult]]) -> dict[str, list[bool]]:
+def lift_outcomes(
+    ws: Workspace, cfg: Config, cases: list[Case], grasps: dict[str, list[GraspResult]]
+) -> dict[str, list[bool]]:
     """{method: [success per case]}: every grasp lift-tested, as stage `evaluate` does, on its
     mug placed upright at the case's yaw (the grasp in the mug's frame); no grasp (a rejected
     fit) is a failure without simulating."""
@@ -272,11 +316,24 @@ def lift_outcomes(ws: Workspace, cfg: Config, cases: list[Case],
     for m, results in grasps.items():
         for c, r in zip(cases, results):
             keys.append(m)
-            specs.append(TrialSpec(objects[c.name], r.opening_m, T_O_G=invert_T(c.T_W_O) @ r.T_world_grasp,
-                                   yaw_rad=yaw_of(c.T_W_O), sim_cfg=cfg.sim) if r.accepted else None)
+            specs.append(
+                TrialSpec(
+                    objects[c.name],
+                    r.opening_m,
+                    T_O_G=invert_T(c.T_W_O) @ r.T_world_grasp,
+                    yaw_rad=yaw_of(c.T_W_O),
+                    sim_cfg=cfg.sim,
+                )
+                if r.accepted
+                else None
+            )
     todo = [s for s in specs if s is not None]
-    log.info("precision: %d lift trials (%d without a grasp) on %d processes",
-             len(todo), len(specs) - len(todo), cfg.evaluate.processes)
+    log.info(
+        "precision: %d lift trials (%d without a grasp) on %d processes",
+        len(todo),
+        len(specs) - len(todo),
+        cfg.evaluate.processes,
+    )
     done = iter(run_trials(todo, processes=cfg.evaluate.processes))
     out: dict[str, list[bool]] = {m: [] for m in grasps}
     for m, s in zip(keys, specs):
@@ -296,8 +353,13 @@ def run_precision(cfg: Config, ws: Workspace, trace) -> dict:
     cases = [c for n in names for c in object_cases(ws, n, tc)]
     # Cases are independent and seeded one by one: single-threaded workers give the same
     # grasps in the same order as one process (surfgrasp/transfer/pool.py).
-    log.info("precision: %d mugs x %d yaws, methods %s, on %d processes", len(names), len(p.yaws_deg),
-             p.methods, cfg.evaluate.processes)
+    log.info(
+        "precision: %d mugs x %d yaws, methods %s, on %d processes",
+        len(names),
+        len(p.yaws_deg),
+        p.methods,
+        cfg.evaluate.processes,
+    )
     outputs = map_jobs(run_case, cases, partial(load_methods, cfg), ws.root, cfg.evaluate.processes)
     grasps = {m: [o[m] for o in outputs] for m in p.methods}
     lifted = lift_outcomes(ws, cfg, cases, grasps)
@@ -316,10 +378,17 @@ def run_precision(cfg: Config, ws: Workspace, trace) -> dict:
         torch.set_num_threads(threads)
     summary["method_time_s"] = {m: float(np.mean([r.time_s for r in grasps[m]])) for m in p.methods}
     nc = cfg.ndf.transfer
-    summary["ndf_time_s"] = {m: {"per_transfer_mean": float(np.mean([r.time_s for r in grasps[m]])),
-                                 "per_transfer_max": float(np.max([r.time_s for r in grasps[m]])),
-                                 "transfers": len(grasps[m]), "starts": nc.starts, "steps": nc.steps}
-                             for m in p.methods if m in NDF_METHODS}
+    summary["ndf_time_s"] = {
+        m: {
+            "per_transfer_mean": float(np.mean([r.time_s for r in grasps[m]])),
+            "per_transfer_max": float(np.max([r.time_s for r in grasps[m]])),
+            "transfers": len(grasps[m]),
+            "starts": nc.starts,
+            "steps": nc.steps,
+        }
+        for m in p.methods
+        if m in NDF_METHODS
+    }
     summary["objects"] = len(names)
     table = markdown_table(summary, p.yaws_deg)
     io.write_text(ws.precision_table, table)

@@ -70,8 +70,10 @@ def check_disjoint(entries: list[ObjectEntry]) -> None:
     for e in entries:
         other = seen.setdefault((e.family, e.seed), e.name)
         if other != e.name:
-            raise ValueError(f"prepare: objects {other} and {e.name} share seed {e.seed}; "
-                             "change data.prepare.seed or data.prepare.test_seed")
+            raise ValueError(
+                f"prepare: objects {other} and {e.name} share seed {e.seed}; "
+                "change data.prepare.seed or data.prepare.test_seed"
+            )
 
 
 def resolve_source(path: str, root: Path) -> Path:
@@ -107,12 +109,15 @@ def _external_name(source: ExternalSource, file: Path, many: bool) -> str:
     return f"{base}_{stem}" if many and source.name else base
 
 
-def load_externals(sources: list[ExternalSource], root: Path,
-                   mesh_import: ImportConfig | None = None) -> list[tuple[ObjectEntry, ObjectModel]]:
+def load_externals(
+    sources: list[ExternalSource], root: Path, mesh_import: ImportConfig | None = None
+) -> list[tuple[ObjectEntry, ObjectModel]]:
     loaded = []
     for source in sources:
         if source.split not in SPLITS:
-            raise ValueError(f"external source {source.path!r}: split must be one of {SPLITS}, got {source.split!r}")
+            raise ValueError(
+                f"external source {source.path!r}: split must be one of {SPLITS}, got {source.split!r}"
+            )
         files = external_files(source, root)
         for file in files:
             name = _external_name(source, file, many=len(files) > 1)
@@ -170,8 +175,13 @@ def prepare_objects(cfg: PrepareConfig, ws: Workspace, trace: Trace, progress: b
             written.append((entry, obj))
         locations = asdict(cfg.grasp_locations)
         for entry, obj in written:
-            index.append({**asdict(entry), "grasps": sorted(obj.grasps),
-                          "grasp_location": locations.get(entry.family, "ring")})
+            index.append(
+                {
+                    **asdict(entry),
+                    "grasps": sorted(obj.grasps),
+                    "grasp_location": locations.get(entry.family, "ring"),
+                }
+            )
             faces.append(len(obj.mesh.faces))
         write_index(out, index)
     trace_objects(trace, written, cfg.trace_objects)
@@ -185,10 +195,18 @@ def prepare_objects(cfg: PrepareConfig, ws: Workspace, trace: Trace, progress: b
         "external_objects": len(externals),
         "repairs": repairs,
         # seconds, repairs and collision parts of each external mesh's import
-        "imports": {e.name: {"seconds": o.import_report["times_s"]["total"], "repairs": o.repairs,
-                             "times_s": o.import_report["times_s"], "faces_in": o.import_report["faces_in"],
-                             "faces_out": o.import_report["faces_out"], "bodies_in": o.import_report["bodies_in"],
-                             "collision_parts": o.import_report["collision"]["parts"]} for e, o in externals},
+        "imports": {
+            e.name: {
+                "seconds": o.import_report["times_s"]["total"],
+                "repairs": o.repairs,
+                "times_s": o.import_report["times_s"],
+                "faces_in": o.import_report["faces_in"],
+                "faces_out": o.import_report["faces_out"],
+                "bodies_in": o.import_report["bodies_in"],
+                "collision_parts": o.import_report["collision"]["parts"],
+            }
+            for e, o in externals
+        },
         "faces_mean": float(np.mean(faces)) if faces else 0.0,
     }
 

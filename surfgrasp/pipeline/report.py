@@ -26,40 +26,60 @@ def _methods(evaluate: dict) -> list[str]:
 def ndf_training_line(ws: Workspace) -> str:
     """The NDF baseline's occupancy network in one sentence (metrics/train_ndf.json)."""
     m = io.read_json(ws.metrics_file("train_ndf"))
-    return (f"NDF occupancy network (baseline, docs/ndf.md): {m['training_shapes']} training mugs "
-            f"({m['extra_shapes']} extra procedural), {m['steps']} steps in {m['train_wall_s']:.0f} s; "
-            f"occupancy IoU {m['val_iou']:.2f} (accuracy {m['val_accuracy']:.2f}) "
-            f"on {m['val_shapes']} held-out mugs.")
+    return (
+        f"NDF occupancy network (baseline, docs/ndf.md): {m['training_shapes']} training mugs "
+        f"({m['extra_shapes']} extra procedural), {m['steps']} steps in {m['train_wall_s']:.0f} s; "
+        f"occupancy IoU {m['val_iou']:.2f} (accuracy {m['val_accuracy']:.2f}) "
+        f"on {m['val_shapes']} held-out mugs."
+    )
 
 
 def splits_text(prepare: dict, seeds: dict) -> str:
     """Objects per split and family, and the seeds each split comes from."""
     per = prepare.get("objects_per_split", {})
-    parts = [f"{split}: " + ", ".join(f"{f} {n}" for f, n in sorted(per[split].items()))
-             for split in ("train", "val", "test") if split in per]
-    return ("Objects per split (data/meshes/index.json): " + "; ".join(parts) + ". "
-            f"Train and val objects come from seed {seeds['seed']}, test objects from their own stream, seed "
-            f"{seeds['test_seed']} (no two objects share a seed: stage prepare checks it). Val and test objects are "
-            f"scanned and lifted at {seeds['scan_yaws']} seeded random yaws each (scan seed {seeds['scan_seed']}).")
+    parts = [
+        f"{split}: " + ", ".join(f"{f} {n}" for f, n in sorted(per[split].items()))
+        for split in ("train", "val", "test")
+        if split in per
+    ]
+    return (
+        "Objects per split (data/meshes/index.json): " + "; ".join(parts) + ". "
+        f"Train and val objects come from seed {seeds['seed']}, test objects from their own stream, seed "
+        f"{seeds['test_seed']} (no two objects share a seed: stage prepare checks it). Val and "
+        "test objects are "
+        f"scanned and lifted at {seeds['scan_yaws']} seeded random yaws each (scan seed "
+        f"{seeds['scan_seed']})."
+    )
 
 
 def tune_text(tune: dict) -> str:
     """Which choices were made on val, and the values chosen."""
     c = tune["chosen"]
     pats = ", ".join(f"{r} {p}" for r, p in sorted(c["patterns"].items()))
-    fits = ", ".join(f"{s}: sphere_radius {v['sphere_radius']:g}, prune_keep {v['prune_keep']}"
-                     for s, v in sorted(c["surfaces"].items()))
+    fits = ", ".join(
+        f"{s}: sphere_radius {v['sphere_radius']:g}, prune_keep {v['prune_keep']}"
+        for s, v in sorted(c["surfaces"].items())
+    )
     per_row = ", ".join(f"{r} {k}" for r, k in sorted(tune["objects"].items()))
-    return (f"Tuned on val (stage `tune`; val objects per row: {per_row}; {tune['yaws']} yaw(s) each; "
-            f"{tune['settings_tried']} row settings "
-            f"tried; metrics/tune.json holds every setting's val success): each row's candidate pattern "
-            f"(`location` = the object type's declared grasp location) - {pats}; per surface - {fits}; "
-            f"opening read off the cloud on: {', '.join(c['cloud_opening_surfaces'] or []) or 'no surface'}; "
-            f"max_fit_error {c['max_fit_error']:g}. No setting was chosen on test objects.")
+    return (
+        f"Tuned on val (stage `tune`; val objects per row: {per_row}; {tune['yaws']} yaw(s) each; "
+        f"{tune['settings_tried']} row settings "
+        f"tried; metrics/tune.json holds every setting's val success): each row's candidate pattern "
+        f"(`location` = the object type's declared grasp location) - {pats}; per surface - {fits}; "
+        f"opening read off the cloud on: {', '.join(c['cloud_opening_surfaces'] or []) or 'no surface'}; "
+        f"max_fit_error {c['max_fit_error']:g}. No setting was chosen on test objects."
+    )
 
 
 def nocs_yaws(evaluate: dict) -> list[int]:
-    return sorted({int(m.split("-")[1]) for per_method in evaluate.values() for m in per_method if m.startswith("nocs-")})
+    return sorted(
+        {
+            int(m.split("-")[1])
+            for per_method in evaluate.values()
+            for m in per_method
+            if m.startswith("nocs-")
+        }
+    )
 
 
 def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note: str, seeds: dict) -> dict:
@@ -78,50 +98,102 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
     plots.precision_vs_yaw(precision, out / PLOTS[1])
     plots.time_vs_candidates(precision["time_s"], out / PLOTS[2])
     commit = git_commit(ws.root) or "unknown (not a git checkout)"
-    text = "\n\n".join([
-        "# surfgrasp report",
-        f"Commit `{commit}`, {experiment_note}; Python {platform.python_version()} on {platform.machine()}. "
-        "The resolved configuration is `params.yaml` of that commit.",
-        "## Data splits and the validation pass",
-        splits_text(prepare, seeds),
-        tune_text(tune),
-        "## Training (local-surface models)",
-        tables.markdown_table(
-            ["surface", "objects", "steps", "median grasp position error (cm)", "median orientation error (deg)", "final SDF L1"],
-            [[s, m["objects"], m["steps"], m["grasp_pos_err_median_cm"], m["grasp_rot_err_median_deg"], f"{m['final_sdf_loss']:.4f}"]
-             for s, m in train.items()]),
-        ndf_training_line(ws),
-        "## Table 1: shape alignment (two-way Chamfer x 1e-3)",
-        ("Objects: the first `align.shapes_per_category` of each family in data/meshes/index.json order "
-         "(train, then val, then test); Table 1 scores shape alignment, not grasp transfer, and chooses nothing."),
-        tables.table1(align),
-        "## Table 2: spatial precision on mug handles",
-        "Test split: the test mugs (seed stream data.prepare.test_seed), each one's first scanned yaw.",
-        "Normalised error: position and orientation errors divided by the table's maxima, averaged.",
-        tables.table2(precision),
-        "Time per object: " + ", ".join(f"{k} candidates {v:.2f} s" for k, v in sorted(precision["time_s"].items(), key=lambda kv: int(kv[0]))) + " (paper: 4.62 s for 8 on a GPU).",
-        tables.ndf_timing(precision),
-        f"![precision]({PLOTS[1]})  ![time]({PLOTS[2]})",
-        "## Table 3: grasp success % [95% Wilson interval] / post-grasp motion (cm)",
-        ("Test split; n = trials = test objects x yaws per row; the interval is over those trials. "
-         "Settings: those chosen on val (above)."),
-        "Success: after closing, lifting by {lift_height_m} m and holding {hold_s} s, the object rose by at least "
-        "{success_lift_fraction:.0%} of the lift and both fingers are within {success_contact_dist_m} m of it. "
-        "Post-grasp motion: the object's displacement between before the approach and after closing, "
-        "averaged over the successful trials. Gripper opening: each method's own (the anchor's, scaled by the "
-        "method's size estimate), except for {surfaces} grasps, which every method opens as wide as the cloud's "
-        "material between the fingers needs.".format(surfaces=", ".join(cloud_opening_surfaces) or "no",
-                                                      **sim_thresholds),
-        tables.table3(evaluate, methods),
-        "The paper's Table 3 (success % / motion cm; 0 deg to 80 deg yaw error for NOCS):",
-        tables.table3_paper(),
-        paper.TABLE3_NOCS_NOTE,
-        "Below the paper:\n" + ("\n".join(tables.below_paper(evaluate)) or "- none (every row and method at or above the paper's success)"),
-        "## Ablations (test split, each object's first yaw)",
-        tables.ablation_table(evaluate),
-        f"![success]({PLOTS[0]})",
-    ]) + "\n"
+    text = (
+        "\n\n".join(
+            [
+                "# surfgrasp report",
+                (
+                    f"Commit `{commit}`, {experiment_note}; Python {platform.python_version()} on "
+                    f"{platform.machine()}. "
+                    "The resolved configuration is `params.yaml` of that commit."
+                ),
+                "## Data splits and the validation pass",
+                splits_text(prepare, seeds),
+                tune_text(tune),
+                "## Training (local-surface models)",
+                tables.markdown_table(
+                    [
+                        "surface",
+                        "objects",
+                        "steps",
+                        "median grasp position error (cm)",
+                        "median orientation error (deg)",
+                        "final SDF L1",
+                    ],
+                    [
+                        [
+                            s,
+                            m["objects"],
+                            m["steps"],
+                            m["grasp_pos_err_median_cm"],
+                            m["grasp_rot_err_median_deg"],
+                            f"{m['final_sdf_loss']:.4f}",
+                        ]
+                        for s, m in train.items()
+                    ],
+                ),
+                ndf_training_line(ws),
+                "## Table 1: shape alignment (two-way Chamfer x 1e-3)",
+                (
+                    "Objects: the first `align.shapes_per_category` of each family in "
+                    "data/meshes/index.json order "
+                    "(train, then val, then test); Table 1 scores shape alignment, not grasp "
+                    "transfer, and chooses nothing."
+                ),
+                tables.table1(align),
+                "## Table 2: spatial precision on mug handles",
+                (
+                    "Test split: the test mugs (seed stream data.prepare.test_seed), each one's first "
+                    "scanned yaw."
+                ),
+                "Normalised error: position and orientation errors divided by the table's maxima, averaged.",
+                tables.table2(precision),
+                "Time per object: "
+                + ", ".join(
+                    f"{k} candidates {v:.2f} s"
+                    for k, v in sorted(precision["time_s"].items(), key=lambda kv: int(kv[0]))
+                )
+                + " (paper: 4.62 s for 8 on a GPU).",
+                tables.ndf_timing(precision),
+                f"![precision]({PLOTS[1]})  ![time]({PLOTS[2]})",
+                "## Table 3: grasp success % [95% Wilson interval] / post-grasp motion (cm)",
+                (
+                    "Test split; n = trials = test objects x yaws per row; the interval is over "
+                    "those trials. "
+                    "Settings: those chosen on val (above)."
+                ),
+                "Success: after closing, lifting by {lift_height_m} m and holding {hold_s} s, the "
+                "object rose by at least "
+                "{success_lift_fraction:.0%} of the lift and both fingers are within "
+                "{success_contact_dist_m} m of it. "
+                "Post-grasp motion: the object's displacement between before the approach and after closing, "
+                "averaged over the successful trials. Gripper opening: each method's own (the "
+                "anchor's, scaled by the "
+                "method's size estimate), except for {surfaces} grasps, which every method opens "
+                "as wide as the cloud's "
+                "material between the fingers needs.".format(
+                    surfaces=", ".join(cloud_opening_surfaces) or "no", **sim_thresholds
+                ),
+                tables.table3(evaluate, methods),
+                "The paper's Table 3 (success % / motion cm; 0 deg to 80 deg yaw error for NOCS):",
+                tables.table3_paper(),
+                paper.TABLE3_NOCS_NOTE,
+                "Below the paper:\n"
+                + (
+                    "\n".join(tables.below_paper(evaluate))
+                    or "- none (every row and method at or above the paper's success)"
+                ),
+                "## Ablations (test split, each object's first yaw)",
+                tables.ablation_table(evaluate),
+                f"![success]({PLOTS[0]})",
+            ]
+        )
+        + "\n"
+    )
     io.write_text(out / REPORT_FILE, text)
     ours = [m["ours"]["success_rate"] for m in evaluate.values() if "ours" in m]
-    return {"rows": len(evaluate), "ours_success_min": min(ours) if ours else 0.0,
-            "ours_success_mean": sum(ours) / len(ours) if ours else 0.0}
+    return {
+        "rows": len(evaluate),
+        "ours_success_min": min(ours) if ours else 0.0,
+        "ours_success_mean": sum(ours) / len(ours) if ours else 0.0,
+    }

@@ -42,8 +42,9 @@ def yaw_seed(base_seed: int, name: str, yaw_index: int) -> int:
     return object_seed(base_seed, name if yaw_index == 0 else f"{name}/yaw{yaw_index}")
 
 
-def scan_one(ws: Workspace, name: str, sim_cfg: SimConfig, scan_cfg: ScanConfig, seed: int,
-             yaw_index: int = 0) -> ScanRecord:
+def scan_one(
+    ws: Workspace, name: str, sim_cfg: SimConfig, scan_cfg: ScanConfig, seed: int, yaw_index: int = 0
+) -> ScanRecord:
     """Scan one object at a yaw drawn from its seed and yaw index (uniform in [0, 2 pi))."""
     s = yaw_seed(seed, name, yaw_index)
     yaw = float(np.random.default_rng(s).uniform(0.0, 2 * np.pi))
@@ -67,8 +68,15 @@ def trace_scan(trace, ws: Workspace, name: str, rec: ScanRecord, i: int) -> None
     trace.points(f"{root}/cloud", rec.scan.points, radius=0.0012, static=True)
 
 
-def scan_objects(sim_cfg: SimConfig, scan_cfg: ScanConfig, seed: int, ws: Workspace, trace,
-                 yaws: int = 1, progress: bool = True) -> dict:
+def scan_objects(
+    sim_cfg: SimConfig,
+    scan_cfg: ScanConfig,
+    seed: int,
+    ws: Workspace,
+    trace,
+    yaws: int = 1,
+    progress: bool = True,
+) -> dict:
     """Scan every val and test object at ``yaws`` yaws into artifacts/scans (rewritten
     completely; the first yaw of each object goes into the trace)."""
     if yaws < 1:
@@ -88,5 +96,11 @@ def scan_objects(sim_cfg: SimConfig, scan_cfg: ScanConfig, seed: int, ws: Worksp
         if counts[f"{name}/{k}"] == 0:
             log.warning("scan: %s at yaw %d gave an empty cloud", name, k)
     n = np.array(list(counts.values()) or [0])
-    return {"objects": len(names), "yaws_per_object": yaws, "scans": len(jobs), "points_mean": float(n.mean()),
-            "points_min": int(n.min()), "points_per_scan": counts}
+    return {
+        "objects": len(names),
+        "yaws_per_object": yaws,
+        "scans": len(jobs),
+        "points_mean": float(n.mean()),
+        "points_min": int(n.min()),
+        "points_per_scan": counts,
+    }

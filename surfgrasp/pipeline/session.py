@@ -20,11 +20,10 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from surfgrasp import io
+from surfgrasp import hygiene, io
 from surfgrasp.artifacts import Workspace, find_root
 from surfgrasp.config.compose import EXIT_BAD_CONFIG, ConfigError, load_params
 from surfgrasp.config.schema import Config
-from surfgrasp import hygiene
 from surfgrasp.tracking.mlflow_run import MlflowRun, NullRun, default_tracking_uri, numeric_leaves
 from surfgrasp.tracking.trace import Trace
 
@@ -76,7 +75,9 @@ def open_run(cfg: Config, stage: str) -> MlflowRun | NullRun:
 
 
 @contextlib.contextmanager
-def stage_session(stage: str, param_keys: Sequence[str], trace_name: str | None = None) -> Iterator[StageSession]:
+def stage_session(
+    stage: str, param_keys: Sequence[str], trace_name: str | None = None
+) -> Iterator[StageSession]:
     """Run one stage: params from params.yaml, an MLflow run, a trace; failures marked."""
     setup_logging()
     ws = Workspace.here()

@@ -39,6 +39,7 @@ from surfgrasp.training.sampling import LocalSurfaceData, stack_padded
 
 log = logging.getLogger(__name__)
 
+
 @dataclass
 class TrainingSet:
     """Training objects of one surface, the anchor first, with their frames and samples."""
@@ -61,8 +62,9 @@ def training_names(ws: Workspace, spec: SurfaceSpec) -> list[str]:
     return [spec.anchor] + [n for n in names if n != spec.anchor]
 
 
-def local_samples(ws: Workspace, name: str, T_D_O: np.ndarray, keep_m: float, cap: int,
-                  rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def local_samples(
+    ws: Workspace, name: str, T_D_O: np.ndarray, keep_m: float, cap: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(points (n, 3) in D, sdf (n,), on_surface (n,)) of one object within ``keep_m`` of D."""
     s = load_samples(ws, name)
     points = np.concatenate([s.points, s.surface_points]).astype(np.float64)
@@ -80,17 +82,23 @@ def local_samples(ws: Workspace, name: str, T_D_O: np.ndarray, keep_m: float, ca
 def build_training_set(ws: Workspace, surface: str, spec: SurfaceSpec, seed: int) -> TrainingSet:
     names = training_names(ws, spec)
     experts = [read_grasp(ws, n, surface) for n in names]
-    demo = np.asarray(spec.T_obj_grasp, dtype=np.float64) if spec.T_obj_grasp is not None else experts[0].T_obj_grasp
+    demo = (
+        np.asarray(spec.T_obj_grasp, dtype=np.float64)
+        if spec.T_obj_grasp is not None
+        else experts[0].T_obj_grasp
+    )
     if demo.shape != (4, 4):
         raise ValueError(f"train.surfaces.{surface}.T_obj_grasp must be 4x4, got shape {demo.shape}")
     T_O_D = np.stack([g.T_obj_grasp if spec.pre_aligned else demo for g in experts])
     rng = np.random.default_rng([seed, zlib.crc32(surface.encode())])
     keep_m = spec.keep_radius_factor * spec.sphere_radius_m
     parts = [
-        local_samples(ws, n, invert_T(T), keep_m, spec.max_samples_per_shape, rng) for n, T in zip(names, T_O_D)
+        local_samples(ws, n, invert_T(T), keep_m, spec.max_samples_per_shape, rng)
+        for n, T in zip(names, T_O_D)
     ]
-    return TrainingSet(names, T_O_D, np.stack([g.T_obj_grasp for g in experts]), experts[0].opening_m,
-                       stack_padded(parts))
+    return TrainingSet(
+        names, T_O_D, np.stack([g.T_obj_grasp for g in experts]), experts[0].opening_m, stack_padded(parts)
+    )
 
 
 def transferred_grasps(H_units: np.ndarray, T_O_D: np.ndarray, metres_per_unit: float) -> np.ndarray:
@@ -113,26 +121,45 @@ def grasp_error_stats(T_est: np.ndarray, T_true: np.ndarray, skip_first: bool = 
     }
 
 
-def save_surface_model(out, surface: str, spec: SurfaceSpec, tset: TrainingSet, model: LocalSurfaceModel,
-                       codes: LatentCodes, result: TrainResult, metres_per_unit: float) -> np.ndarray:
+def save_surface_model(
+    out,
+    surface: str,
+    spec: SurfaceSpec,
+    tset: TrainingSet,
+    model: LocalSurfaceModel,
+    codes: LatentCodes,
+    result: TrainResult,
+    metres_per_unit: float,
+) -> np.ndarray:
     """Write weights, codes, the demonstration and the transferred training grasps into ``out``."""
     save_model(out, model, codes)
     grasps = transferred_grasps(result.H.numpy(), tset.T_O_D, metres_per_unit)
-    write_demo(out, {
-        "surface": surface,
-        "anchor": tset.names[0],
-        "T_obj_demo": tset.T_O_D[0].tolist(),  # T_O_D of the anchor: the demonstrated grasp
-        "T_A_G": np.eye(4).tolist(),
-        "opening_m": tset.opening_m,
-        "metres_per_unit": metres_per_unit,
-        "sphere_radius_units": spec.loop.sphere_radius,
-        "pre_aligned": spec.pre_aligned,
-    })
+    write_demo(
+        out,
+        {
+            "surface": surface,
+            "anchor": tset.names[0],
+            "T_obj_demo": tset.T_O_D[0].tolist(),  # T_O_D of the anchor: the demonstrated grasp
+            "T_A_G": np.eye(4).tolist(),
+            "opening_m": tset.opening_m,
+            "metres_per_unit": metres_per_unit,
+            "sphere_radius_units": spec.loop.sphere_radius,
+            "pre_aligned": spec.pre_aligned,
+        },
+    )
     rows = []
     for i, name in enumerate(tset.names):
         pos, rot = grasp_errors(grasps[i], tset.expert[i])
-        rows.append({"name": name, "T_obj_grasp": grasps[i].tolist(), "T_obj_expert": tset.expert[i].tolist(),
-                     "H_A_D_units": result.H[i].tolist(), "pos_err_cm": pos * 100, "rot_err_deg": float(np.degrees(rot))})
+        rows.append(
+            {
+                "name": name,
+                "T_obj_grasp": grasps[i].tolist(),
+                "T_obj_expert": tset.expert[i].tolist(),
+                "H_A_D_units": result.H[i].tolist(),
+                "pos_err_cm": pos * 100,
+                "rot_err_deg": float(np.degrees(rot)),
+            }
+        )
     write_training_grasps(out, rows)
     return grasps
 
@@ -140,7 +167,9 @@ def save_surface_model(out, surface: str, spec: SurfaceSpec, tset: TrainingSet, 
 class TrainingMonitor:
     """Training hooks: loss curves to MLflow, aligned surfaces and grasps to the trace."""
 
-    def __init__(self, tset: TrainingSet, run, trace, log_every: int, metres_per_unit: float, radius_units: float):
+    def __init__(
+        self, tset: TrainingSet, run, trace, log_every: int, metres_per_unit: float, radius_units: float
+    ):
         self.tset, self.run, self.trace = tset, run, trace
         self.log_every, self.mpu, self.radius = log_every, metres_per_unit, radius_units
         self.history: list[dict[str, float]] = []
@@ -171,9 +200,20 @@ class TrainingMonitor:
             self.trace.points(f"world/aligned/{name}/samples", pts_A[inside] * self.mpu, color, radius=0.0006)
 
 
-def train_surface(surface: str, spec: SurfaceSpec, model_cfg: ModelConfig, seed: int, ws: Workspace,
-                  run, trace, snapshots: int, log_every: int, device: str = "cpu",
-                  out_dir: Path | None = None, checkpoint_dir: Path | None = None) -> dict:
+def train_surface(
+    surface: str,
+    spec: SurfaceSpec,
+    model_cfg: ModelConfig,
+    seed: int,
+    ws: Workspace,
+    run,
+    trace,
+    snapshots: int,
+    log_every: int,
+    device: str = "cpu",
+    out_dir: Path | None = None,
+    checkpoint_dir: Path | None = None,
+) -> dict:
     """Train one surface model end to end; returns the metrics of metrics/train_<surface>.json.
     ``out_dir``, ``checkpoint_dir``: default ``ws.model_dir(surface)``, ``ws.checkpoint_dir(surface)``."""
     out_dir = out_dir or ws.model_dir(surface)
@@ -190,12 +230,22 @@ def train_surface(surface: str, spec: SurfaceSpec, model_cfg: ModelConfig, seed:
     monitor = TrainingMonitor(tset, run, trace, log_every, metres_per_unit, loop.sphere_radius)
     trace_demo(trace, tset)
     result = train_local_surface(
-        model, data, loop, gen, device=device, checkpoint_dir=checkpoint_dir, resume=True,
-        on_step=monitor.on_step, on_snapshot=monitor.on_snapshot, state={"alignment_history": monitor.history},
+        model,
+        data,
+        loop,
+        gen,
+        device=device,
+        checkpoint_dir=checkpoint_dir,
+        resume=True,
+        on_step=monitor.on_step,
+        on_snapshot=monitor.on_snapshot,
+        state={"alignment_history": monitor.history},
     )
     model.cpu()
     with io.atomic_dir(out_dir) as out:
-        grasps = save_surface_model(out, surface, spec, tset, model, result.codes.cpu(), result, metres_per_unit)
+        grasps = save_surface_model(
+            out, surface, spec, tset, model, result.codes.cpu(), result, metres_per_unit
+        )
     stats = grasp_error_stats(grasps, tset.expert)
     trace_grasps(trace, ws, tset, grasps)
     return {

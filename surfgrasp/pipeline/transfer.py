@@ -32,8 +32,8 @@ from surfgrasp.artifacts import (
     write_grasps,
 )
 from surfgrasp.config.schema import Config
-from surfgrasp.ndf.config import NdfTransferConfig
 from surfgrasp.geometry.transforms import yaw_of
+from surfgrasp.ndf.config import NdfTransferConfig
 from surfgrasp.tracking.trace import TRACE_SPACING_M
 from surfgrasp.transfer.ablations import transfer_candidates_only
 from surfgrasp.transfer.baselines import (
@@ -62,8 +62,9 @@ ABLATION_YAWS = 1  # ablations run on each object's first yaw only (the issue: o
 TRACED_PER_ROW = 4  # objects per row whose fits go into the trace (all 200 would make it ~100 MB)
 
 
-def nocs_representatives(ws: Workspace, index: list[dict],
-                         cfg: TransferConfig) -> dict[tuple[str, str], NocsRepresentative]:
+def nocs_representatives(
+    ws: Workspace, index: list[dict], cfg: TransferConfig
+) -> dict[tuple[str, str], NocsRepresentative]:
     """{(family, surface): NOCS representative} for every family of every row."""
     out = {}
     for spec in cfg.rows.values():
@@ -71,12 +72,20 @@ def nocs_representatives(ws: Workspace, index: list[dict],
             if (family, spec.surface) not in out:
                 name = representative_name(index, family, spec.surface, cfg.nocs.representative_split)
                 out[(family, spec.surface)] = load_representative(
-                    ws, name, spec.surface, cfg.nocs.representative_points, object_seed(cfg.seed, name))
+                    ws, name, spec.surface, cfg.nocs.representative_points, object_seed(cfg.seed, name)
+                )
     return out
 
 
-def transfer_all_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig, seed: int,
-                         offset_m: float, nocs_rep: NocsRepresentative, tracer=None) -> list[GraspResult]:
+def transfer_all_methods(
+    sm: SurfaceModel,
+    rec: ScanRecord,
+    cfg: TransferConfig,
+    seed: int,
+    offset_m: float,
+    nocs_rep: NocsRepresentative,
+    tracer=None,
+) -> list[GraspResult]:
     """Ours, naive and NOCS (from the object type's representative) at every configured yaw
     error on one scan."""
     cloud = rec.scan.points.astype(np.float64)
@@ -110,16 +119,26 @@ class TransferJob:
     ndf: bool = False  # also ndf and ndf-cad (a row of ndf.transfer.rows, with a trained NDF)
 
 
-def load_state(root: Path, surfaces: tuple[str, ...], quantile: float, radius: dict, points: int,
-               ablation_surfaces: tuple[str, ...] = (), ndf_cfg: NdfTransferConfig | None = None) -> dict:
+def load_state(
+    root: Path,
+    surfaces: tuple[str, ...],
+    quantile: float,
+    radius: dict,
+    points: int,
+    ablation_surfaces: tuple[str, ...] = (),
+    ndf_cfg: NdfTransferConfig | None = None,
+) -> dict:
     """Per worker: the surface models, each one's surface points inside its chosen sphere,
     the train_ablation models and the NDF (``ndf_cfg``: the jobs run it)."""
     ws = Workspace(root)
     models = load_models(ws, set(surfaces), quantile)
-    return {"ws": ws, "models": models,
-            "abl_pts": {s: model_surface_points(m, radius[s], points) for s, m in models.items()},
-            "hyper": load_models(ws, set(ablation_surfaces), quantile, ablation=True),
-            "ndf": NdfRunner.load(ws, ndf_cfg) if ndf_cfg is not None else None}
+    return {
+        "ws": ws,
+        "models": models,
+        "abl_pts": {s: model_surface_points(m, radius[s], points) for s, m in models.items()},
+        "hyper": load_models(ws, set(ablation_surfaces), quantile, ablation=True),
+        "ndf": NdfRunner.load(ws, ndf_cfg) if ndf_cfg is not None else None,
+    }
 
 
 def ndf_methods(state: dict, sm: SurfaceModel, job: TransferJob, rec: ScanRecord) -> list[GraspResult]:
@@ -140,11 +159,17 @@ def run_job(state: dict, job: TransferJob) -> tuple[list[GraspResult], SnapshotR
     recorder = SnapshotRecorder() if job.trace else None
     results = transfer_all_methods(sm, rec, job.chosen, job.seed, job.offset_m, job.nocs_rep, recorder)
     if job.ablate:
-        results += ablation_methods(sm, rec, job.base, job.chosen, job.seed, job.offset_m, state["abl_pts"][job.surface],
-                                    results[0])
+        results += ablation_methods(
+            sm, rec, job.base, job.chosen, job.seed, job.offset_m, state["abl_pts"][job.surface], results[0]
+        )
     if job.hyper_method and job.surface in state["hyper"]:
-        other, _ = transfer_ours(state["hyper"][job.surface], rec.scan.points.astype(np.float64), job.chosen,
-                                 torch.Generator().manual_seed(job.seed), job.offset_m)
+        other, _ = transfer_ours(
+            state["hyper"][job.surface],
+            rec.scan.points.astype(np.float64),
+            job.chosen,
+            torch.Generator().manual_seed(job.seed),
+            job.offset_m,
+        )
         other.method = job.hyper_method
         results.append(other)
     if job.ndf:
@@ -162,8 +187,16 @@ def trace_object(trace, entity: str, rec: ScanRecord, results: list[GraspResult]
             trace.frame(f"{entity}/grasps/{r.method}", r.T_world_grasp, static=True, label=r.method)
 
 
-def ablation_methods(sm: SurfaceModel, rec: ScanRecord, cfg: TransferConfig, chosen: TransferConfig, seed: int,
-                     offset_m: float, surface_A_units: np.ndarray, ours: GraspResult) -> list[GraspResult]:
+def ablation_methods(
+    sm: SurfaceModel,
+    rec: ScanRecord,
+    cfg: TransferConfig,
+    chosen: TransferConfig,
+    seed: int,
+    offset_m: float,
+    surface_A_units: np.ndarray,
+    ours: GraspResult,
+) -> list[GraspResult]:
     """``ours-ring`` (ring, ``transfer.fit``) and ``candidates-only`` (the chosen candidates,
     unfitted). Where val chose nothing else for the row, ours-ring is ``ours`` itself (the
     same config and seed give the same fit), so it is not fitted twice."""
@@ -183,11 +216,19 @@ def load_yaw(job: TransferJob) -> tuple[float, np.ndarray]:
     return rec.yaw, rec.scan.T_W_O
 
 
-def grasp_record(row: str, name: str, yaw_index: int, pose: tuple[float, np.ndarray], seed: int,
-                 r: GraspResult) -> dict:
+def grasp_record(
+    row: str, name: str, yaw_index: int, pose: tuple[float, np.ndarray], seed: int, r: GraspResult
+) -> dict:
     yaw, T_W_O = pose
-    return {"row": row, "object": name, "yaw_index": yaw_index, "object_seed": seed, "yaw_rad": yaw,
-            "T_world_object": T_W_O.tolist(), **r.to_json()}
+    return {
+        "row": row,
+        "object": name,
+        "yaw_index": yaw_index,
+        "object_seed": seed,
+        "yaw_rad": yaw,
+        "T_world_object": T_W_O.tolist(),
+        **r.to_json(),
+    }
 
 
 def timing_stats(records: list[dict]) -> dict:
@@ -195,9 +236,18 @@ def timing_stats(records: list[dict]) -> dict:
     out: dict = {}
     for g in records:
         out.setdefault(g["row"], {}).setdefault(g["method"], []).append((g["time_s"], g["accepted"]))
-    return {row: {m: {"time_s_mean": float(np.mean([t for t, _ in v])), "time_s_max": float(np.max([t for t, _ in v])),
-                      "accepted_rate": float(np.mean([a for _, a in v])), "objects": len(v)}
-                  for m, v in methods.items()} for row, methods in out.items()}
+    return {
+        row: {
+            m: {
+                "time_s_mean": float(np.mean([t for t, _ in v])),
+                "time_s_max": float(np.max([t for t, _ in v])),
+                "accepted_rate": float(np.mean([a for _, a in v])),
+                "objects": len(v),
+            }
+            for m, v in methods.items()
+        }
+        for row, methods in out.items()
+    }
 
 
 def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
@@ -210,7 +260,9 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
     choices = read_choices(ws.choices_file)
     surfaces = {r.surface for r in tc.rows.values()}
     models = load_models(ws, surfaces, tc.candidates.size_quantile)
-    surf_pts = {s: model_surface_points(m, tc.fit.sphere_radius, tc.trace_surface_points) for s, m in models.items()}
+    surf_pts = {
+        s: model_surface_points(m, tc.fit.sphere_radius, tc.trace_surface_points) for s, m in models.items()
+    }
     # candidates-only scores the model surface inside the sphere the chosen fit would use
     radius = {s: choices.surfaces.get(s, {}).get("sphere_radius") or tc.fit.sphere_radius for s in surfaces}
     # NDF on its rows when stage train_ndf's model is there (else a warning, and no NDF)
@@ -223,16 +275,35 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
         for i, e in enumerate(row_objects(index, spec)):
             chosen = chosen_config(tc, choices, row, spec.surface, e["grasp_location"])
             for k in range(cfg.sim.scan_yaws):
-                jobs.append(TransferJob(row, e["name"], k, spec.surface, str(ws.scan_file(e["name"], k)), chosen, tc,
-                                        fit_seed(tc.seed, row, e["name"], k), cfg.sim.pregrasp_offset_m,
-                                        ablate=k < ABLATION_YAWS, trace=k == 0 and i < TRACED_PER_ROW,
-                                        hyper_method=hyper_method if k < ABLATION_YAWS and row in ab.rows else "",
-                                        nocs_rep=reps[(e["family"], spec.surface)], ndf=row in ndf_rows))
+                jobs.append(
+                    TransferJob(
+                        row,
+                        e["name"],
+                        k,
+                        spec.surface,
+                        str(ws.scan_file(e["name"], k)),
+                        chosen,
+                        tc,
+                        fit_seed(tc.seed, row, e["name"], k),
+                        cfg.sim.pregrasp_offset_m,
+                        ablate=k < ABLATION_YAWS,
+                        trace=k == 0 and i < TRACED_PER_ROW,
+                        hyper_method=hyper_method if k < ABLATION_YAWS and row in ab.rows else "",
+                        nocs_rep=reps[(e["family"], spec.surface)],
+                        ndf=row in ndf_rows,
+                    )
+                )
     log.info("transfer: %d scans on %d processes", len(jobs), tc.processes)
     ablation_surfaces = tuple(sorted({tc.rows[r].surface for r in ab.rows if r in tc.rows}))
-    loader = partial(load_state, surfaces=tuple(sorted(models)), quantile=tc.candidates.size_quantile,
-                     radius=radius, points=tc.trace_surface_points, ablation_surfaces=ablation_surfaces,
-                     ndf_cfg=cfg.ndf.transfer if any(j.ndf for j in jobs) else None)
+    loader = partial(
+        load_state,
+        surfaces=tuple(sorted(models)),
+        quantile=tc.candidates.size_quantile,
+        radius=radius,
+        points=tc.trace_surface_points,
+        ablation_surfaces=ablation_surfaces,
+        ndf_cfg=cfg.ndf.transfer if any(j.ndf for j in jobs) else None,
+    )
     outputs = map_jobs(run_job, jobs, loader, ws.root, tc.processes)
     records, drawn = [], {}
     for job, (results, recorder) in zip(jobs, outputs):
@@ -246,5 +317,10 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
         pose = load_yaw(job)
         records += [grasp_record(job.row, job.name, job.yaw_index, pose, job.seed, r) for r in results]
     write_grasps(ws, records, choices.to_json())
-    return {"rows": timing_stats(records), "skipped_rows": skipped, "grasps": len(records),
-            "scans": len(jobs), "processes": tc.processes}
+    return {
+        "rows": timing_stats(records),
+        "skipped_rows": skipped,
+        "grasps": len(records),
+        "scans": len(jobs),
+        "processes": tc.processes,
+    }

@@ -9,9 +9,9 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from surfgrasp import io  # noqa: E402
+from surfgrasp import io
 
 
 def _save(fig, path: Path) -> None:
@@ -25,7 +25,9 @@ def success_vs_nocs_yaw(evaluate: Mapping[str, Any], nocs_yaws: list[int], path:
     fig, ax = plt.subplots(figsize=(6, 4))
     for i, (row, per_method) in enumerate(evaluate.items()):
         color = f"C{i % 10}"
-        rates = [100 * per_method[f"nocs-{y}"]["success_rate"] for y in nocs_yaws if f"nocs-{y}" in per_method]
+        rates = [
+            100 * per_method[f"nocs-{y}"]["success_rate"] for y in nocs_yaws if f"nocs-{y}" in per_method
+        ]
         ax.plot(nocs_yaws[: len(rates)], rates, "o-", color=color, label=row)
         if "ours" in per_method:
             ax.axhline(100 * per_method["ours"]["success_rate"], color=color, ls="--", lw=0.8)

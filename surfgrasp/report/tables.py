@@ -28,11 +28,18 @@ def table1(align: Mapping[str, Any]) -> str:
     for category, m in sorted(align.items()):
         if not isinstance(m, Mapping) or "recon_chamfer_mean" not in m:
             continue
-        rows.append([category, f"{m['recon_chamfer_mean']:.2f} ± {m['recon_chamfer_std']:.2f}",
-                     f"{m['perturbed_chamfer_mean']:.2f} ± {m['perturbed_chamfer_std']:.2f}"])
+        rows.append(
+            [
+                category,
+                f"{m['recon_chamfer_mean']:.2f} ± {m['recon_chamfer_std']:.2f}",
+                f"{m['perturbed_chamfer_mean']:.2f} ± {m['perturbed_chamfer_std']:.2f}",
+            ]
+        )
     ours = markdown_table(["category (ours, procedural)", "reconstructed", "perturbed"], rows)
-    theirs = markdown_table(["category (paper, ShapeNet)", "reconstructed", "perturbed"],
-                            [[k, v[0], v[1]] for k, v in paper.TABLE1.items()])
+    theirs = markdown_table(
+        ["category (paper, ShapeNet)", "reconstructed", "perturbed"],
+        [[k, v[0], v[1]] for k, v in paper.TABLE1.items()],
+    )
     return ours + "\n\n" + theirs
 
 
@@ -56,29 +63,52 @@ def table2(precision: Mapping[str, Any]) -> str:
             text += f" / {100 * c['success_rate']:.0f} [{100 * c['ci_low']:.0f}, {100 * c['ci_high']:.0f}]"
         return text
 
-    header = (["yaw"] + methods
-              + [f"paper {m}" + (" (CAD points)" if m == "ndf" else "") for m in paper.TABLE2])
-    rows = [[f"{y}°"] + [ours_cell(m, y) for m in methods]
-            + [f"{v[i][0]:.2f} ± {v[i][1]:.1f} / {v[i][2]}" for v in paper.TABLE2.values()]
-            for i, y in enumerate(yaws)]
-    medians = markdown_table(["yaw"] + [f"{m} (cm / deg)" for m in methods], [
-        [f"{y}°"] + [f"{c['pos_err_median_cm']:.2f} / {c['rot_err_median_deg']:.1f}"
-                     if (c := precision.get(m, {}).get(y)) else "-" for m in methods] for y in yaws])
-    caption = (f"Cells: normalised error mean ± std (the table's worst cell is 1) / lift success % "
-               f"[95% Wilson interval], {precision.get('objects', '?')} test mugs per cell; "
-               "`ours` starts from "
-               "candidates around the expert grasp at 0°, `ours-ring` from the Table 3 ring. The paper's "
-               f"cells: {paper.TABLE2_OBJECTS} mugs, NDF on points sampled from the CAD model "
-               "(our `ndf-cad`; `ndf` runs on the wrist-camera scan).")
-    return (caption + "\n\n" + markdown_table(header, rows)
-            + "\n\nMedian position / orientation error:\n\n" + medians)
+    header = (
+        ["yaw"] + methods + [f"paper {m}" + (" (CAD points)" if m == "ndf" else "") for m in paper.TABLE2]
+    )
+    rows = [
+        [f"{y}°"]
+        + [ours_cell(m, y) for m in methods]
+        + [f"{v[i][0]:.2f} ± {v[i][1]:.1f} / {v[i][2]}" for v in paper.TABLE2.values()]
+        for i, y in enumerate(yaws)
+    ]
+    medians = markdown_table(
+        ["yaw"] + [f"{m} (cm / deg)" for m in methods],
+        [
+            [f"{y}°"]
+            + [
+                f"{c['pos_err_median_cm']:.2f} / {c['rot_err_median_deg']:.1f}"
+                if (c := precision.get(m, {}).get(y))
+                else "-"
+                for m in methods
+            ]
+            for y in yaws
+        ],
+    )
+    caption = (
+        f"Cells: normalised error mean ± std (the table's worst cell is 1) / lift success % "
+        f"[95% Wilson interval], {precision.get('objects', '?')} test mugs per cell; "
+        "`ours` starts from "
+        "candidates around the expert grasp at 0°, `ours-ring` from the Table 3 ring. The paper's "
+        f"cells: {paper.TABLE2_OBJECTS} mugs, NDF on points sampled from the CAD model "
+        "(our `ndf-cad`; `ndf` runs on the wrist-camera scan)."
+    )
+    return (
+        caption
+        + "\n\n"
+        + markdown_table(header, rows)
+        + "\n\nMedian position / orientation error:\n\n"
+        + medians
+    )
 
 
 def _cell(m: Mapping[str, Any] | None) -> str:
     if m is None:
         return "-"
-    return (f"{100 * m['success_rate']:.0f} [{100 * m['ci_low']:.0f}, {100 * m['ci_high']:.0f}] / "
-            f"{_fmt(m['post_grasp_motion_cm'])}")
+    return (
+        f"{100 * m['success_rate']:.0f} [{100 * m['ci_low']:.0f}, {100 * m['ci_high']:.0f}] / "
+        f"{_fmt(m['post_grasp_motion_cm'])}"
+    )
 
 
 def _rows(evaluate: Mapping[str, Any]):
@@ -92,10 +122,13 @@ def ndf_timing(precision: Mapping[str, Any]) -> str:
         return "NDF: not run (no trained model in artifacts/models/ndf)."
     parts = [f"{m} {v['per_transfer_mean']:.2f} s" for m, v in t.items()]
     any_v = next(iter(t.values()))
-    return (f"NDF time per transfer ({any_v['starts']} starts x {any_v['steps']} steps in one batch): "
-            + ", ".join(parts) + f" (paper: {paper.TABLE2_TIME_S['ndf']} s for 8 poses, ours "
-            f"{paper.TABLE2_TIME_S['ours']} s). `ndf` runs on the wrist-camera scan, `ndf-cad` on points "
-            "sampled from the mesh at the true pose, as the paper ran NDF.")
+    return (
+        f"NDF time per transfer ({any_v['starts']} starts x {any_v['steps']} steps in one batch): "
+        + ", ".join(parts)
+        + f" (paper: {paper.TABLE2_TIME_S['ndf']} s for 8 poses, ours "
+        f"{paper.TABLE2_TIME_S['ours']} s). `ndf` runs on the wrist-camera scan, `ndf-cad` on points "
+        "sampled from the mesh at the true pose, as the paper ran NDF."
+    )
 
 
 def table3(evaluate: Mapping[str, Any], methods: list[str]) -> str:
@@ -116,8 +149,13 @@ def _paper_cell(v) -> str:
 def table3_paper() -> str:
     """The paper's full Table 3: ours and NOCS at every yaw error, success % / motion cm."""
     header = ["row (paper)", "objects", "ours"] + [f"NOCS-{y}" for y in paper.TABLE3_NOCS_YAWS]
-    return markdown_table(header, [[row, v["n"], _paper_cell(v["ours"])] + [_paper_cell(c) for c in v["nocs"]]
-                                   for row, v in paper.TABLE3.items()])
+    return markdown_table(
+        header,
+        [
+            [row, v["n"], _paper_cell(v["ours"])] + [_paper_cell(c) for c in v["nocs"]]
+            for row, v in paper.TABLE3.items()
+        ],
+    )
 
 
 def below_paper(evaluate: Mapping[str, Any]) -> list[str]:
@@ -128,14 +166,18 @@ def below_paper(evaluate: Mapping[str, Any]) -> list[str]:
         ref = paper.TABLE3.get(row)
         if ref is None:
             continue
-        pairs = [("ours", ref["ours"])] + [(f"nocs-{y}", c) for y, c in zip(paper.TABLE3_NOCS_YAWS, ref["nocs"])]
+        pairs = [("ours", ref["ours"])] + [
+            (f"nocs-{y}", c) for y, c in zip(paper.TABLE3_NOCS_YAWS, ref["nocs"])
+        ]
         for method, (pct, _) in pairs:
             m = per_method.get(method)
             if m is None or 100 * m["success_rate"] >= pct:
                 continue
             outside = 100 * m["ci_high"] < pct
-            lines.append(f"- {row} {method}: {100 * m['success_rate']:.0f}% (n={m['n']}) below the paper's {pct}%"
-                         + (" (outside our 95% interval)" if outside else " (within our 95% interval)"))
+            lines.append(
+                f"- {row} {method}: {100 * m['success_rate']:.0f}% (n={m['n']}) below the paper's {pct}%"
+                + (" (outside our 95% interval)" if outside else " (within our 95% interval)")
+            )
     return lines
 
 

@@ -72,7 +72,7 @@ def sample_sdf(mesh: trimesh.Trimesh, spec: SampleSpec, rng: np.random.Generator
     """Draw DeepSDF-style samples: near-surface at two scales, the rest uniform."""
     sdf_fn = MeshSdf(mesh, spec.sign_rays)
     center, radius = unit_sphere_normalisation(mesh)
-    n_near = int(round(spec.num_samples * spec.near_fraction))
+    n_near = round(spec.num_samples * spec.near_fraction)
     n_uniform = spec.num_samples - n_near
     anchors, _ = trimesh.sample.sample_surface(mesh, n_near, seed=int(rng.integers(2**31)))
     std_wide = np.sqrt(spec.variance * spec.variance_scale) * radius

@@ -39,9 +39,17 @@ def view_poses(scan_cfg: ScanConfig, table_height_m: float) -> np.ndarray:
     poses = []
     for k in range(c.num_views):
         az = c.azimuth_offset_rad + 2 * np.pi * k / c.num_views
-        offset = c.ring_radius_m * np.array([np.cos(az) * np.cos(c.elevation_rad),
-                                             np.sin(az) * np.cos(c.elevation_rad),
-                                             np.sin(c.elevation_rad)]) / np.cos(c.elevation_rad)
+        offset = (
+            c.ring_radius_m
+            * np.array(
+                [
+                    np.cos(az) * np.cos(c.elevation_rad),
+                    np.sin(az) * np.cos(c.elevation_rad),
+                    np.sin(c.elevation_rad),
+                ]
+            )
+            / np.cos(c.elevation_rad)
+        )
         poses.append(look_at(target + offset, target, np.array([0.0, 0.0, 1.0])))
     if c.top_view:
         eye = target + np.array([0.0, 0.0, c.top_height_m])
@@ -63,10 +71,17 @@ def gl_view_matrix(T_W_Cam: np.ndarray) -> list[float]:
 
 def render(cid: int, T_W_Cam: np.ndarray, c: ScanConfig) -> tuple[np.ndarray, np.ndarray]:
     """(metric depth along +z of Cam (H, W) metres, segmentation body ids (H, W))."""
-    proj = p.computeProjectionMatrixFOV(np.degrees(c.fov_y_rad), c.width_px / c.height_px,
-                                        c.near_m, c.far_m, physicsClientId=cid)
-    _, _, _, buf, seg = p.getCameraImage(c.width_px, c.height_px, gl_view_matrix(T_W_Cam),
-                                         proj, renderer=p.ER_TINY_RENDERER, physicsClientId=cid)
+    proj = p.computeProjectionMatrixFOV(
+        np.degrees(c.fov_y_rad), c.width_px / c.height_px, c.near_m, c.far_m, physicsClientId=cid
+    )
+    _, _, _, buf, seg = p.getCameraImage(
+        c.width_px,
+        c.height_px,
+        gl_view_matrix(T_W_Cam),
+        proj,
+        renderer=p.ER_TINY_RENDERER,
+        physicsClientId=cid,
+    )
     buf = np.reshape(np.asarray(buf, dtype=np.float64), (c.height_px, c.width_px))
     # OpenGL stores non-linear depth in [0, 1]; invert the perspective depth mapping.
     depth = c.far_m * c.near_m / (c.far_m - (c.far_m - c.near_m) * buf)
@@ -98,8 +113,7 @@ def clean_cloud(points: np.ndarray, c: ScanConfig) -> np.ndarray:
     return np.asarray(pcd.points, dtype=np.float32)
 
 
-def scan_body(scene: Scene, body: int, c: ScanConfig,
-              rng: np.random.Generator | None = None) -> Scan:
+def scan_body(scene: Scene, body: int, c: ScanConfig, rng: np.random.Generator | None = None) -> Scan:
     """Scan one body of a scene from the fixed viewpoints; rng is needed only for noise."""
     noisy = c.noise_std_m > 0 or c.noise_std_min_m > 0
     if noisy and rng is None:
@@ -114,12 +128,16 @@ def scan_body(scene: Scene, body: int, c: ScanConfig,
         pts = backproject(depth, seg == body, K)
         clouds.append(transform_points(T_W_Cam, pts))
     points = clean_cloud(np.concatenate(clouds), c)
-    return Scan(points, np.repeat(K[None], len(poses), 0), poses,
-                (c.width_px, c.height_px), scene.pose(body))
+    return Scan(points, np.repeat(K[None], len(poses), 0), poses, (c.width_px, c.height_px), scene.pose(body))
 
 
-def scan_object(obj, yaw_rad: float = 0.0, sim_cfg: SimConfig | None = None,
-                scan_cfg: ScanConfig | None = None, seed: int = 0) -> Scan:
+def scan_object(
+    obj,
+    yaw_rad: float = 0.0,
+    sim_cfg: SimConfig | None = None,
+    scan_cfg: ScanConfig | None = None,
+    seed: int = 0,
+) -> Scan:
     """Place an object upright at yaw_rad (as run_lift_trial does, same settled pose for
     the same inputs) and scan it. seed drives placement jitter and depth noise."""
     sim_cfg, scan_cfg = sim_cfg or SimConfig(), scan_cfg or ScanConfig()
@@ -129,8 +147,9 @@ def scan_object(obj, yaw_rad: float = 0.0, sim_cfg: SimConfig | None = None,
         return scan_body(scene, body, scan_cfg, rng)
 
 
-def scan_scene(scene: Scene, c: ScanConfig, rng: np.random.Generator | None = None
-               ) -> tuple[np.ndarray, np.ndarray]:
+def scan_scene(
+    scene: Scene, c: ScanConfig, rng: np.random.Generator | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """A raw scene cloud from the fixed viewpoints: every pixel that hit something (table
     and all objects), no segmentation used. Returns (points (N, 3) float32 in W, body id
     per point (N,)); the ids are ground truth for evaluation, not an input of the method."""

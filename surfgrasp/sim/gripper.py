@@ -52,8 +52,8 @@ def hand_urdf() -> str:
     return (
         '<robot name="panda_hand"><link name="hand"><inertial><mass value="0.81"/>'
         '<inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial>'
-        f'<visual>{geom}</visual><collision>{geom}</collision></link>'
-        f'{_finger_xml("finger_pos_y", 1.0)}{_finger_xml("finger_neg_y", -1.0)}</robot>'
+        f"<visual>{geom}</visual><collision>{geom}</collision></link>"
+        f"{_finger_xml('finger_pos_y', 1.0)}{_finger_xml('finger_neg_y', -1.0)}</robot>"
     )
 
 
@@ -68,13 +68,26 @@ class Hand:
         pos, orn = to_pb(T_W_G @ inv(T_H_G))
         self.body = p.loadURDF(str(path), pos, orn, physicsClientId=self.cid)
         self.constraint = p.createConstraint(
-            self.body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos,
-            childFrameOrientation=orn, physicsClientId=self.cid)
+            self.body,
+            -1,
+            -1,
+            -1,
+            p.JOINT_FIXED,
+            [0, 0, 0],
+            [0, 0, 0],
+            pos,
+            childFrameOrientation=orn,
+            physicsClientId=self.cid,
+        )
         for j in FINGER_JOINTS:
             p.resetJointState(self.body, j, opening_m / 2, physicsClientId=self.cid)
-            p.changeDynamics(self.body, j, lateralFriction=cfg.finger_lateral_friction,
-                             spinningFriction=cfg.finger_spinning_friction,
-                             physicsClientId=self.cid)
+            p.changeDynamics(
+                self.body,
+                j,
+                lateralFriction=cfg.finger_lateral_friction,
+                spinningFriction=cfg.finger_spinning_friction,
+                physicsClientId=self.cid,
+            )
         self._couple_fingers()
         self.T_W_G = np.array(T_W_G, dtype=float)
         self.hold_fingers(opening_m)
@@ -83,11 +96,20 @@ class Hand:
         """Gear the fingers together like the real hand's mechanism (panda.urdf's mimic
         joint). Two independent force-saturated fingers leave a pinched object neutrally
         stable, and it drifts sideways by millimetres per second."""
-        gear = p.createConstraint(self.body, FINGER_JOINTS[0], self.body, FINGER_JOINTS[1],
-                                  p.JOINT_GEAR, [0, 1, 0], [0, 0, 0], [0, 0, 0],
-                                  physicsClientId=self.cid)
-        p.changeConstraint(gear, gearRatio=-1, erp=GEAR_ERP, maxForce=GEAR_MAX_FORCE_N,
-                           physicsClientId=self.cid)
+        gear = p.createConstraint(
+            self.body,
+            FINGER_JOINTS[0],
+            self.body,
+            FINGER_JOINTS[1],
+            p.JOINT_GEAR,
+            [0, 1, 0],
+            [0, 0, 0],
+            [0, 0, 0],
+            physicsClientId=self.cid,
+        )
+        p.changeConstraint(
+            gear, gearRatio=-1, erp=GEAR_ERP, maxForce=GEAR_MAX_FORCE_N, physicsClientId=self.cid
+        )
 
     def move_linear(self, T_W_G_goal: np.ndarray, speed_mps: float, until=None) -> int:
         """Move the target along a straight line to T_W_G_goal (orientation kept) at
@@ -100,8 +122,7 @@ class Hand:
         force = self.scene.cfg.hand_max_force_n
         for i in range(1, n + 1):
             pos = start_H[:3, 3] + (goal_H[:3, 3] - start_H[:3, 3]) * (i / n)
-            p.changeConstraint(self.constraint, pos.tolist(), orn, maxForce=force,
-                               physicsClientId=self.cid)
+            p.changeConstraint(self.constraint, pos.tolist(), orn, maxForce=force, physicsClientId=self.cid)
             self.scene.step()
             if until is not None and until(i):
                 self.T_W_G = T_W_G_goal.copy()
@@ -114,16 +135,26 @@ class Hand:
         """Position-control both fingers to a gap of opening_m (metres)."""
         q = min(opening_m, MAX_OPENING_M) / 2
         p.setJointMotorControlArray(
-            self.body, FINGER_JOINTS, p.POSITION_CONTROL, targetPositions=[q, q],
-            forces=[self.scene.cfg.gripper_force_n] * 2, physicsClientId=self.cid)
+            self.body,
+            FINGER_JOINTS,
+            p.POSITION_CONTROL,
+            targetPositions=[q, q],
+            forces=[self.scene.cfg.gripper_force_n] * 2,
+            physicsClientId=self.cid,
+        )
 
     def close(self) -> None:
         """Drive both fingers inward at finger_speed_mps with gripper_force_n each; once
         stalled on an object they keep squeezing with that force."""
         v = -self.scene.cfg.finger_speed_mps
         p.setJointMotorControlArray(
-            self.body, FINGER_JOINTS, p.VELOCITY_CONTROL, targetVelocities=[v, v],
-            forces=[self.scene.cfg.gripper_force_n] * 2, physicsClientId=self.cid)
+            self.body,
+            FINGER_JOINTS,
+            p.VELOCITY_CONTROL,
+            targetVelocities=[v, v],
+            forces=[self.scene.cfg.gripper_force_n] * 2,
+            physicsClientId=self.cid,
+        )
 
     def finger_state(self) -> tuple[float, float]:
         """(gap between the pads in metres, max finger speed in m/s)."""
@@ -133,12 +164,11 @@ class Hand:
     def set_object_collisions(self, body: int, enabled: bool) -> None:
         """Switch collisions between every hand link and an object body on or off."""
         for link in (-1, *FINGER_JOINTS):
-            p.setCollisionFilterPair(self.body, body, link, -1, int(enabled),
-                                     physicsClientId=self.cid)
+            p.setCollisionFilterPair(self.body, body, link, -1, int(enabled), physicsClientId=self.cid)
 
     def fingers_near(self, body: int, dist_m: float) -> tuple[bool, bool]:
         """Whether each finger (+y, -y) is within dist_m of the object."""
         return tuple(
-            len(p.getClosestPoints(self.body, body, dist_m, linkIndexA=j,
-                                   physicsClientId=self.cid)) > 0
-            for j in FINGER_JOINTS)
+            len(p.getClosestPoints(self.body, body, dist_m, linkIndexA=j, physicsClientId=self.cid)) > 0
+            for j in FINGER_JOINTS
+        )

@@ -52,8 +52,7 @@ def _phase_close(scene: Scene, hand: Hand) -> int:
         # Stalled: the gap changed by < 5 % of the free closing travel over the window
         # (fingers on an object), or the fingers are fully closed (on air).
         travel = 2 * cfg.finger_speed_mps * cfg.time_step_s * window
-        if gaps[-1] < cfg.closed_gap_m or (
-                i >= window and abs(gaps[-1 - window] - gaps[-1]) < 0.05 * travel):
+        if gaps[-1] < cfg.closed_gap_m or (i >= window and abs(gaps[-1 - window] - gaps[-1]) < 0.05 * travel):
             return i + 1
     return n
 
@@ -62,7 +61,10 @@ def _lift_until_lost(scene: Scene, hand: Hand, body: int) -> int:
     """Lift by lift_height_m then hold hold_s; stops early once the object has left both
     fingers (its fate is decided). Returns the steps taken."""
     cfg = scene.cfg
-    lost = lambda i: i % 10 == 0 and not any(hand.fingers_near(body, 0.02))
+
+    def lost(i: int) -> bool:
+        return i % 10 == 0 and not any(hand.fingers_near(body, 0.02))
+
     T_top = trans(0, 0, cfg.lift_height_m) @ hand.T_W_G
     steps = hand.move_linear(T_top, cfg.approach_speed_mps, until=lost)
     if lost(0):
@@ -79,8 +81,7 @@ def _judge(scene: Scene, hand: Hand, body: int, T_settled: np.ndarray) -> tuple[
     dz = scene.pose(body)[2, 3] - T_settled[2, 3]
     near = hand.fingers_near(body, cfg.success_contact_dist_m)
     if dz < cfg.success_lift_fraction * cfg.lift_height_m:
-        return False, "dropped" if dz < 0.5 * cfg.lift_height_m * cfg.success_lift_fraction \
-            else "not_lifted"
+        return False, "dropped" if dz < 0.5 * cfg.lift_height_m * cfg.success_lift_fraction else "not_lifted"
     if not all(near):
         return False, "lost_contact"
     return True, ""
@@ -93,12 +94,21 @@ def _motion(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:
     return float(dt), float(np.degrees(dR))
 
 
-def _grasp(scene: Scene, body: int, T_W_G: np.ndarray, opening_m: float,
-           record_every: int = 0, trajectory: list | None = None) -> tuple[Hand, int]:
+def _grasp(
+    scene: Scene,
+    body: int,
+    T_W_G: np.ndarray,
+    opening_m: float,
+    record_every: int = 0,
+    trajectory: list | None = None,
+) -> tuple[Hand, int]:
     """Pre-grasp, approach along +z of G, close. Returns the hand and the steps taken."""
     cfg = scene.cfg
-    hand = Hand(scene, T_W_G @ trans(0, 0, -cfg.pregrasp_offset_m),
-                min(opening_m + cfg.finger_open_margin_m, MAX_OPENING_M))
+    hand = Hand(
+        scene,
+        T_W_G @ trans(0, 0, -cfg.pregrasp_offset_m),
+        min(opening_m + cfg.finger_open_margin_m, MAX_OPENING_M),
+    )
     if record_every > 0 and trajectory is not None:
         scene.on_step = _recorder(scene, body, hand, record_every, trajectory)
     if not cfg.approach_collisions:
@@ -108,10 +118,16 @@ def _grasp(scene: Scene, body: int, T_W_G: np.ndarray, opening_m: float,
     return hand, steps + _phase_close(scene, hand)
 
 
-def run_lift_trial(obj, opening_m: float, T_O_G: np.ndarray | None = None,
-                   T_W_G: np.ndarray | None = None, yaw_rad: float = 0.0,
-                   sim_cfg: SimConfig | None = None, seed: int = 0,
-                   record_every: int = 0) -> LiftResult:
+def run_lift_trial(
+    obj,
+    opening_m: float,
+    T_O_G: np.ndarray | None = None,
+    T_W_G: np.ndarray | None = None,
+    yaw_rad: float = 0.0,
+    sim_cfg: SimConfig | None = None,
+    seed: int = 0,
+    record_every: int = 0,
+) -> LiftResult:
     """Lift-test one grasp of an object (SimObject, objects.ObjectModel or (mesh, parts)).
 
     The grasp is T_O_G (object frame, applied to the settled pose) or T_W_G (world frame);
@@ -130,8 +146,9 @@ def run_lift_trial(obj, opening_m: float, T_O_G: np.ndarray | None = None,
         return lift_body(scene, body, T_W_G, opening_m, record_every)
 
 
-def lift_body(scene: Scene, body: int, T_W_G: np.ndarray, opening_m: float,
-              record_every: int = 0) -> LiftResult:
+def lift_body(
+    scene: Scene, body: int, T_W_G: np.ndarray, opening_m: float, record_every: int = 0
+) -> LiftResult:
     """Grasp, lift and judge one settled body of a scene (other bodies may stand around it)."""
     cfg = scene.cfg
     T_settled = scene.pose(body)
@@ -147,18 +164,26 @@ def lift_body(scene: Scene, body: int, T_W_G: np.ndarray, opening_m: float,
         steps += _lift_until_lost(scene, hand, body)
         success, failure = _judge(scene, hand, body, T_settled)
     return LiftResult(
-        success=success, post_grasp_motion_cm=motion_cm, post_grasp_rotation_deg=motion_deg,
+        success=success,
+        post_grasp_motion_cm=motion_cm,
+        post_grasp_rotation_deg=motion_deg,
         lifted_height_m=float(scene.pose(body)[2, 3] - T_settled[2, 3]),
         finger_gap_m=float(hand.finger_state()[0]),
-        fingers_near=hand.fingers_near(body, cfg.success_contact_dist_m), failure=failure,
+        fingers_near=hand.fingers_near(body, cfg.success_contact_dist_m),
+        failure=failure,
         sim_steps=int(steps + int(cfg.squeeze_s / cfg.time_step_s)),
-        T_W_O_settled=T_settled.tolist(), T_W_G=T_W_G.tolist(), trajectory=trajectory)
+        T_W_O_settled=T_settled.tolist(),
+        T_W_G=T_W_G.tolist(),
+        trajectory=trajectory,
+    )
 
 
 def _recorder(scene: Scene, body: int, hand: Hand, every: int, out: list):
     """A Scene.on_step hook appending [time_s, T_W_O, T_W_hand] every ``every`` steps."""
+
     def record(step: int) -> None:
         if step % every == 0:
             t = step * scene.cfg.time_step_s
             out.append([t, scene.pose(body).tolist(), scene.pose(hand.body).tolist()])
+
     return record

@@ -32,13 +32,19 @@ class TrialSpec:
 
 def run_trial(spec: TrialSpec) -> LiftResult:
     """Run one TrialSpec (module-level so worker processes can unpickle it)."""
-    return run_lift_trial(spec.obj, spec.opening_m, T_O_G=spec.T_O_G, T_W_G=spec.T_W_G,
-                          yaw_rad=spec.yaw_rad, sim_cfg=spec.sim_cfg, seed=spec.seed,
-                          record_every=spec.record_every)
+    return run_lift_trial(
+        spec.obj,
+        spec.opening_m,
+        T_O_G=spec.T_O_G,
+        T_W_G=spec.T_W_G,
+        yaw_rad=spec.yaw_rad,
+        sim_cfg=spec.sim_cfg,
+        seed=spec.seed,
+        record_every=spec.record_every,
+    )
 
 
-def run_trials(trials: list[TrialSpec], processes: int = 1,
-               start_method: str = "spawn") -> list[LiftResult]:
+def run_trials(trials: list[TrialSpec], processes: int = 1, start_method: str = "spawn") -> list[LiftResult]:
     """Run lift trials serially (processes <= 1) or in a process pool; the results are in
     input order and identical either way (each trial is self-contained and deterministic).
     spawn is the default because forking a process that holds open3d/torch threads is

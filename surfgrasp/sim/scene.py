@@ -6,11 +6,12 @@ PyBullet's xyzw quaternions are converted in poses.py.
 """
 
 import os
-import warnings
 import tempfile
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Self
 
 import numpy as np
 import pybullet as p
@@ -88,8 +89,8 @@ def _inertial_xml(com: np.ndarray, inertia: np.ndarray, mass_kg: float) -> str:
 def write_obj(mesh: trimesh.Trimesh, path: Path) -> None:
     """Minimal OBJ (vertices and triangles only); ~10x faster than trimesh's exporter,
     which dominated the load time of objects with ~100 convex parts."""
-    v = "".join("v %.9g %.9g %.9g\n" % tuple(r) for r in mesh.vertices.tolist())
-    f = "".join("f %d %d %d\n" % tuple(r) for r in (mesh.faces + 1).tolist())
+    v = "".join("v {:.9g} {:.9g} {:.9g}\n".format(*tuple(r)) for r in mesh.vertices.tolist())
+    f = "".join(f"f {a} {b} {c}\n" for a, b, c in (mesh.faces + 1).tolist())
     Path(path).write_text(v + f)
 
 
@@ -105,10 +106,15 @@ def write_object_urdf(obj: SimObject, mass_kg: float, folder: Path) -> Path:
     # One element per line: Bullet's URDF reader splits lines longer than its ~8 kB line
     # buffer, so a one-line URDF with >~120 collision parts fails to parse
     # (XML_ERROR_PARSING_ATTRIBUTE), e.g. headphones with 142 parts.
-    urdf = "\n".join([
-        f'<robot name="{obj.name}"><link name="base">{_inertial_xml(com, inertia, mass_kg)}',
-        '<visual><geometry><mesh filename="visual.obj"/></geometry></visual>',
-        *cols, '</link></robot>', ''])
+    urdf = "\n".join(
+        [
+            f'<robot name="{obj.name}"><link name="base">{_inertial_xml(com, inertia, mass_kg)}',
+            '<visual><geometry><mesh filename="visual.obj"/></geometry></visual>',
+            *cols,
+            "</link></robot>",
+            "",
+        ]
+    )
     path = folder / "object.urdf"
     path.write_text(urdf)
     return path
@@ -126,14 +132,18 @@ class Scene:
     on_step: Callable[[int], None] | None = None
     """Called with the step count after every step (trajectory recording)."""
 
-    def __enter__(self) -> "Scene":
+    def __enter__(self) -> Self:
         self.cid = p.connect(p.DIRECT)
         self.tmpdir = tempfile.TemporaryDirectory(prefix="surfgrasp_sim_")
         c = self.cfg
         p.resetSimulation(physicsClientId=self.cid)
         p.setPhysicsEngineParameter(
-            fixedTimeStep=c.time_step_s, numSolverIterations=c.solver_iterations,
-            numSubSteps=0, deterministicOverlappingPairs=1, physicsClientId=self.cid)
+            fixedTimeStep=c.time_step_s,
+            numSolverIterations=c.solver_iterations,
+            numSubSteps=0,
+            deterministicOverlappingPairs=1,
+            physicsClientId=self.cid,
+        )
         p.setGravity(0, 0, -c.gravity_mps2, physicsClientId=self.cid)
         self.table_id = self._make_table()
         return self
@@ -152,10 +162,8 @@ class Scene:
         half = [c.table_half_extent_m, c.table_half_extent_m, c.table_thickness_m / 2]
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=self.cid)
         vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, physicsClientId=self.cid)
-        body = p.createMultiBody(0, col, vis, [0, 0, c.table_height_m - half[2]],
-                                 physicsClientId=self.cid)
-        p.changeDynamics(body, -1, lateralFriction=c.table_lateral_friction,
-                         physicsClientId=self.cid)
+        body = p.createMultiBody(0, col, vis, [0, 0, c.table_height_m - half[2]], physicsClientId=self.cid)
+        p.changeDynamics(body, -1, lateralFriction=c.table_lateral_friction, physicsClientId=self.cid)
         return body
 
     def step(self, n: int = 1) -> None:
@@ -173,14 +181,18 @@ class Scene:
         folder = self.folder / f"obj_{len(os.listdir(self.folder))}"
         folder.mkdir()
         urdf = write_object_urdf(obj, self.cfg.object_mass_kg, folder)
-        body = p.loadURDF(str(urdf), flags=p.URDF_USE_INERTIA_FROM_FILE,
-                          physicsClientId=self.cid)
+        body = p.loadURDF(str(urdf), flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=self.cid)
         c = self.cfg
         p.changeDynamics(
-            body, -1, lateralFriction=c.object_lateral_friction,
+            body,
+            -1,
+            lateralFriction=c.object_lateral_friction,
             spinningFriction=c.object_spinning_friction,
-            rollingFriction=c.object_rolling_friction, linearDamping=c.object_linear_damping,
-            angularDamping=c.object_angular_damping, physicsClientId=self.cid)
+            rollingFriction=c.object_rolling_friction,
+            linearDamping=c.object_linear_damping,
+            angularDamping=c.object_angular_damping,
+            physicsClientId=self.cid,
+        )
         self.set_pose(body, T_W_O)
         return body
 
@@ -220,7 +232,10 @@ class Scene:
             self.step()
             v, w = p.getBaseVelocity(body, physicsClientId=self.cid)
             # A few steps first: right after the drop the object is still at rest.
-            if i > 10 and np.linalg.norm(v) < c.settle_lin_vel_mps and \
-                    np.linalg.norm(w) < c.settle_ang_vel_rps:
+            if (
+                i > 10
+                and np.linalg.norm(v) < c.settle_lin_vel_mps
+                and np.linalg.norm(w) < c.settle_ang_vel_rps
+            ):
                 return i + 1
         return c.settle_max_steps

@@ -27,8 +27,14 @@ from omegaconf import DictConfig
 from surfgrasp import io
 from surfgrasp.sweep.config import sweep_settings
 from surfgrasp.sweep.job import JOB_FILE, SWEEP_FILE, read_sweep_file
-from surfgrasp.tracking.mlflow_run import (default_tracking_uri, end_stale_runs, ensure_experiment,
-                                           git_commit, open_client, owner_tags)
+from surfgrasp.tracking.mlflow_run import (
+    default_tracking_uri,
+    end_stale_runs,
+    ensure_experiment,
+    git_commit,
+    open_client,
+    owner_tags,
+)
 
 log = logging.getLogger(__name__)
 
@@ -47,7 +53,7 @@ def _end_open_parent() -> None:
     try:
         if client.get_run(_open_parent["run_id"]).info.status == "RUNNING":
             client.set_terminated(_open_parent["run_id"], exit_status)
-    except Exception as err:  # the exit must go on; the stale-run sweep is the fallback
+    except Exception as err:  # noqa: BLE001 - the exit must go on; the stale-run sweep is the fallback
         log.warning("could not end sweep run %s: %s", _open_parent["run_id"], err)
     _open_parent.clear()
 
@@ -68,16 +74,25 @@ class SweepCallback(Callback):
         settings = sweep_settings(config.get("sweep"), "conf/sweep.yaml")
         sweep_id = sweep_dir.name
         overrides = list(config.hydra.overrides.task)
-        record: dict[str, Any] = {"sweep_id": sweep_id, "sweep_dir": str(sweep_dir), "overrides": overrides,
-                                  "started": time.strftime("%Y-%m-%dT%H:%M:%S"), "parent_run_id": None,
-                                  "tracking_uri": None}
+        record: dict[str, Any] = {
+            "sweep_id": sweep_id,
+            "sweep_dir": str(sweep_dir),
+            "overrides": overrides,
+            "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
+            "parent_run_id": None,
+            "tracking_uri": None,
+        }
         if config.tracking.mlflow:
             uri = default_tracking_uri(root, config.tracking.tracking_uri)
             client = open_client(uri)
             experiment_id = ensure_experiment(client, config.tracking.experiment, root / "mlartifacts")
             end_stale_runs(client, experiment_id)
-            tags = {"surfgrasp.role": "sweep", "surfgrasp.sweep": sweep_id,
-                    "surfgrasp.overrides": " ".join(overrides), **owner_tags()}
+            tags = {
+                "surfgrasp.role": "sweep",
+                "surfgrasp.sweep": sweep_id,
+                "surfgrasp.overrides": " ".join(overrides),
+                **owner_tags(),
+            }
             commit = git_commit(root)
             if commit:
                 tags["mlflow.source.git.commit"] = commit
@@ -105,9 +120,13 @@ class SweepCallback(Callback):
         record = read_sweep_file(sweep_dir) or {}
         jobs = [io.read_json(p) for p in sorted(sweep_dir.glob(f"*/{JOB_FILE}"))]
         failed = [j["num"] for j in jobs if j["status"] != "FINISHED"]
-        summary = {**record, "jobs": len(jobs), "failed_jobs": failed,
-                   "stages_run": sum(len(j["stages_run"]) for j in jobs),
-                   "stages_cached": sum(len(j["stages_cached"]) for j in jobs)}
+        summary = {
+            **record,
+            "jobs": len(jobs),
+            "failed_jobs": failed,
+            "stages_run": sum(len(j["stages_run"]) for j in jobs),
+            "stages_cached": sum(len(j["stages_cached"]) for j in jobs),
+        }
         io.write_json(sweep_dir / SWEEP_FILE, summary)
         if record.get("parent_run_id"):
             from mlflow.tracking import MlflowClient
@@ -118,6 +137,11 @@ class SweepCallback(Callback):
             client.log_metric(record["parent_run_id"], "sweep.stages_cached", summary["stages_cached"])
             client.set_terminated(record["parent_run_id"], "FAILED" if failed else "FINISHED")
             _open_parent.clear()
-        log.info("sweep %s: %d job(s), %d stage run(s), %d from cache; compare: surfgrasp compare --sweep %s",
-                 record.get("sweep_id"), len(jobs), summary["stages_run"], summary["stages_cached"],
-                 record.get("sweep_id"))
+        log.info(
+            "sweep %s: %d job(s), %d stage run(s), %d from cache; compare: surfgrasp compare --sweep %s",
+            record.get("sweep_id"),
+            len(jobs),
+            summary["stages_run"],
+            summary["stages_cached"],
+            record.get("sweep_id"),
+        )

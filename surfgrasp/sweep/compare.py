@@ -44,8 +44,13 @@ class RunRow:
 
 
 def _row(run: Any) -> RunRow:
-    return RunRow(run.info.run_id, run.info.run_name or "", run.info.status,
-                  dict(run.data.params), dict(run.data.metrics))
+    return RunRow(
+        run.info.run_id,
+        run.info.run_name or "",
+        run.info.status,
+        dict(run.data.params),
+        dict(run.data.metrics),
+    )
 
 
 def find_sweep(client: Any, experiment_ids: list[str], sweep: str | None) -> Any:
@@ -62,10 +67,13 @@ def find_sweep(client: Any, experiment_ids: list[str], sweep: str | None) -> Any
         filt = f"tags.`surfgrasp.role` = 'sweep' and tags.`surfgrasp.sweep` = '{sweep}'"
     else:
         filt = "tags.`surfgrasp.role` = 'sweep'"
-    found = client.search_runs(experiment_ids, filter_string=filt, order_by=["attributes.start_time DESC"],
-                               max_results=1)
+    found = client.search_runs(
+        experiment_ids, filter_string=filt, order_by=["attributes.start_time DESC"], max_results=1
+    )
     if not found:
-        raise CompareError(f"no sweep {sweep!r} in the tracking store" if sweep else "no sweep in the tracking store")
+        raise CompareError(
+            f"no sweep {sweep!r} in the tracking store" if sweep else "no sweep in the tracking store"
+        )
     return found[0]
 
 
@@ -75,10 +83,14 @@ def sweep_runs(client: Any, experiment_ids: list[str], parent: Any) -> list[RunR
         filter_string=f"tags.`mlflow.parentRunId` = '{parent.info.run_id}' and tags.`surfgrasp.role` = 'job'",
         max_results=10_000,
     )
-    rows = sorted((_row(r) for r in runs), key=lambda r: int(r.name.split(":")[0].split()[-1])
-                  if r.name.startswith("job ") else 0)
+    rows = sorted(
+        (_row(r) for r in runs),
+        key=lambda r: int(r.name.split(":")[0].split()[-1]) if r.name.startswith("job ") else 0,
+    )
     if not rows:
-        raise CompareError(f"sweep {parent.data.tags.get('surfgrasp.sweep')} ({parent.info.run_id}) has no job runs")
+        raise CompareError(
+            f"sweep {parent.data.tags.get('surfgrasp.sweep')} ({parent.info.run_id}) has no job runs"
+        )
     return rows
 
 
@@ -90,7 +102,9 @@ def named_runs(client: Any, run_ids: Sequence[str]) -> list[RunRow]:
         try:
             rows.append(_row(client.get_run(run_id)))
         except MlflowException as err:
-            raise CompareError(f"run {run_id}: not found in the tracking store ({err.__class__.__name__})") from err
+            raise CompareError(
+                f"run {run_id}: not found in the tracking store ({err.__class__.__name__})"
+            ) from err
     return rows
 
 
@@ -153,13 +167,25 @@ class Comparison:
         writer = csv.writer(buf, lineterminator="\n")
         writer.writerow(["run_id", "name", "status", *self.params, *self.metrics])
         for r in self.rows:
-            writer.writerow([r.run_id, r.name, r.status, *(r.params.get(k, "") for k in self.params),
-                             *(repr(r.metrics[k]) if k in r.metrics else "" for k in self.metrics)])
+            writer.writerow(
+                [
+                    r.run_id,
+                    r.name,
+                    r.status,
+                    *(r.params.get(k, "") for k in self.params),
+                    *(repr(r.metrics[k]) if k in r.metrics else "" for k in self.metrics),
+                ]
+            )
         return buf.getvalue()
 
 
-def compare(client: Any, experiment: str, run_ids: Sequence[str] = (), sweep: str | None = None,
-            patterns: Sequence[str] = DEFAULT_METRICS) -> Comparison:
+def compare(
+    client: Any,
+    experiment: str,
+    run_ids: Sequence[str] = (),
+    sweep: str | None = None,
+    patterns: Sequence[str] = DEFAULT_METRICS,
+) -> Comparison:
     """Compare the given runs, or the jobs of a sweep (the latest when neither is given)."""
     if run_ids and sweep:
         raise CompareError("give either --sweep or run ids, not both")

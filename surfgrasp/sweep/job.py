@@ -32,8 +32,16 @@ from surfgrasp.config.schema import Config
 from surfgrasp.hygiene import end_status
 from surfgrasp.sweep.config import SweepSettings, sweep_settings
 from surfgrasp.sweep.workspace import dvc_cache_dir, make_job_project
-from surfgrasp.tracking.mlflow_run import (GROUP_ENV, PARENT_ENV, default_tracking_uri, ensure_experiment,
-                                           git_commit, numeric_leaves, open_client, owner_tags)
+from surfgrasp.tracking.mlflow_run import (
+    GROUP_ENV,
+    PARENT_ENV,
+    default_tracking_uri,
+    ensure_experiment,
+    git_commit,
+    numeric_leaves,
+    open_client,
+    owner_tags,
+)
 
 log = logging.getLogger(__name__)
 
@@ -62,9 +70,15 @@ class JobOutcome:
 
     def to_json(self) -> dict[str, Any]:
         return {
-            "num": self.num, "overrides": self.overrides, "project": str(self.project),
-            "run_id": self.run_id, "stages_run": self.ran, "stages_cached": self.cached,
-            "wall_s": round(self.wall_s, 3), "status": self.status, "metrics": self.metrics,
+            "num": self.num,
+            "overrides": self.overrides,
+            "project": str(self.project),
+            "run_id": self.run_id,
+            "stages_run": self.ran,
+            "stages_cached": self.cached,
+            "wall_s": round(self.wall_s, 3),
+            "status": self.status,
+            "metrics": self.metrics,
         }
 
 
@@ -112,8 +126,9 @@ def read_sweep_file(sweep_dir: Path) -> dict[str, Any] | None:
 class _JobRun:
     """The job's MLflow run (or nothing when tracking is off)."""
 
-    def __init__(self, cfg: Config, root: Path, sweep: Mapping[str, Any] | None, num: int,
-                 overrides: list[str]):
+    def __init__(
+        self, cfg: Config, root: Path, sweep: Mapping[str, Any] | None, num: int, overrides: list[str]
+    ):
         self.client = None
         self.run_id: str | None = None
         if not cfg.tracking.mlflow:
@@ -123,8 +138,12 @@ class _JobRun:
         self.uri = (sweep or {}).get("tracking_uri") or default_tracking_uri(root, cfg.tracking.tracking_uri)
         self.client = open_client(self.uri)
         experiment_id = ensure_experiment(self.client, cfg.tracking.experiment, root / "mlartifacts")
-        tags = {"surfgrasp.role": "job", "surfgrasp.job": str(num),
-                "surfgrasp.overrides": " ".join(overrides), **owner_tags()}
+        tags = {
+            "surfgrasp.role": "job",
+            "surfgrasp.job": str(num),
+            "surfgrasp.overrides": " ".join(overrides),
+            **owner_tags(),
+        }
         if os.environ.get("DVC_EXP_NAME"):
             tags["dvc.exp_name"] = os.environ["DVC_EXP_NAME"]
         if sweep:
@@ -149,8 +168,12 @@ class _JobRun:
         from mlflow.entities import Metric
 
         now = int(time.time() * 1000)
-        metrics = {**outcome.metrics, "sweep.stages_run": len(outcome.ran),
-                   "sweep.stages_cached": len(outcome.cached), "sweep.wall_s": outcome.wall_s}
+        metrics = {
+            **outcome.metrics,
+            "sweep.stages_run": len(outcome.ran),
+            "sweep.stages_cached": len(outcome.cached),
+            "sweep.wall_s": outcome.wall_s,
+        }
         items = [Metric(k, float(v), now, 0) for k, v in sorted(metrics.items())]
         for start in range(0, len(items), 1000):
             self.client.log_batch(self.run_id, metrics=items[start : start + 1000])
@@ -172,15 +195,23 @@ def _dvc_env(run: _JobRun, project: Path, group: str) -> dict[str, str]:
     return env
 
 
-def run_dvc_repro(project: Path, targets: Sequence[str], env: Mapping[str, str], log_file: Path,
-                  prefix: str) -> tuple[int, list[str]]:
+def run_dvc_repro(
+    project: Path, targets: Sequence[str], env: Mapping[str, str], log_file: Path, prefix: str
+) -> tuple[int, list[str]]:
     """`dvc repro` in ``project``: output streamed to the logger and ``log_file``."""
     cmd = [sys.executable, "-m", "dvc", "repro", *targets]
     lines: list[str] = []
     with open(log_file, "w", encoding="utf-8") as sink:
         sink.write("$ " + " ".join(cmd) + "\n")
-        proc = subprocess.Popen(cmd, cwd=project, env=dict(env), stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True, bufsize=1)
+        proc = subprocess.Popen(
+            cmd,
+            cwd=project,
+            env=dict(env),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            bufsize=1,
+        )
         assert proc.stdout is not None
         for line in proc.stdout:
             sink.write(line)
@@ -193,14 +224,16 @@ def run_dvc_repro(project: Path, targets: Sequence[str], env: Mapping[str, str],
     return rc, lines
 
 
-def run_job(cfg: DictConfig, root: Path, job_dir: Path, num: int, overrides: list[str],
-            sweep_dir: Path | None) -> JobOutcome:
+def run_job(
+    cfg: DictConfig, root: Path, job_dir: Path, num: int, overrides: list[str], sweep_dir: Path | None
+) -> JobOutcome:
     """Run the pipeline for one composed config in ``job_dir``/project; log it; return the outcome."""
     started = time.perf_counter()
     pipeline_cfg, params_yaml, settings = split_config(cfg, f"sweep job {num} ({' '.join(overrides)})")
     sweep = read_sweep_file(sweep_dir) if sweep_dir else None
-    project = make_job_project(root, job_dir / "project", params_yaml,
-                               dvc_cache_dir(root, settings.cache_dir), settings.cache_type)
+    project = make_job_project(
+        root, job_dir / "project", params_yaml, dvc_cache_dir(root, settings.cache_dir), settings.cache_type
+    )
     run = _JobRun(pipeline_cfg, root, sweep, num, overrides)
     prefix = f"[job {num}]"
     log.info("%s %s -> %s", prefix, " ".join(overrides) or "(defaults)", project)
@@ -208,12 +241,15 @@ def run_job(cfg: DictConfig, root: Path, job_dir: Path, num: int, overrides: lis
     outcome = JobOutcome(num, list(overrides), project, run.run_id)
     try:
         run.log_text(params_yaml, "config/params.yaml")
-        rc, lines = run_dvc_repro(project, settings.targets, _dvc_env(run, project, group),
-                                  job_dir / "dvc_repro.log", prefix)
+        rc, lines = run_dvc_repro(
+            project, settings.targets, _dvc_env(run, project, group), job_dir / "dvc_repro.log", prefix
+        )
         outcome.ran, outcome.cached = stage_events(lines)
         if rc != 0:
             tail = "\n".join(lines[-15:])
-            raise SweepJobError(f"{prefix} `dvc repro` failed (exit {rc}); log {job_dir / 'dvc_repro.log'}:\n{tail}")
+            raise SweepJobError(
+                f"{prefix} `dvc repro` failed (exit {rc}); log {job_dir / 'dvc_repro.log'}:\n{tail}"
+            )
         outcome.metrics = collect_metrics(project)
         if (project / "dvc.lock").is_file():
             shutil.copy2(project / "dvc.lock", job_dir / "dvc.lock")
@@ -224,8 +260,14 @@ def run_job(cfg: DictConfig, root: Path, job_dir: Path, num: int, overrides: lis
         outcome.wall_s = time.perf_counter() - started
         run.end(outcome)
         io.write_json(job_dir / JOB_FILE, outcome.to_json())
-    log.info("%s done in %.1f s: %d stage(s) run (%s), %d from cache", prefix, outcome.wall_s,
-             len(outcome.ran), ", ".join(outcome.ran) or "none", len(outcome.cached))
+    log.info(
+        "%s done in %.1f s: %d stage(s) run (%s), %d from cache",
+        prefix,
+        outcome.wall_s,
+        len(outcome.ran),
+        ", ".join(outcome.ran) or "none",
+        len(outcome.cached),
+    )
     if not settings.keep_workspace:
         shutil.rmtree(project)
     return outcome

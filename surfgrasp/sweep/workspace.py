@@ -33,7 +33,9 @@ def copy_sources(root: Path, dest: Path) -> None:
             shutil.copy2(src, dest / name)
     for name in PROJECT_DIRS:
         if not (root / name).is_dir():
-            raise FileNotFoundError(f"{root / name}: missing project folder (is {root} a surfgrasp checkout?)")
+            raise FileNotFoundError(
+                f"{root / name}: missing project folder (is {root} a surfgrasp checkout?)"
+            )
         shutil.copytree(root / name, dest / name, ignore=_IGNORE, dirs_exist_ok=True)
 
 
@@ -42,7 +44,9 @@ def dvc_cache_dir(root: Path, configured: str) -> Path:
     if configured:
         path = Path(configured).expanduser()
         return (path if path.is_absolute() else root / path).resolve()
-    local = ConfigObj(str(root / ".dvc" / "config.local")) if (root / ".dvc" / "config.local").is_file() else {}
+    local = (
+        ConfigObj(str(root / ".dvc" / "config.local")) if (root / ".dvc" / "config.local").is_file() else {}
+    )
     shared = ConfigObj(str(root / ".dvc" / "config")) if (root / ".dvc" / "config").is_file() else {}
     for conf, base in ((local, root / ".dvc"), (shared, root / ".dvc")):
         cache_dir = conf.get("cache", {}).get("dir")
@@ -52,7 +56,9 @@ def dvc_cache_dir(root: Path, configured: str) -> Path:
     return (root / ".dvc" / "cache").resolve()
 
 
-def make_job_project(root: Path, dest: Path, params_yaml: str, cache_dir: Path, cache_type: list[str]) -> Path:
+def make_job_project(
+    root: Path, dest: Path, params_yaml: str, cache_dir: Path, cache_type: list[str]
+) -> Path:
     """Create the job's DVC project at ``dest``; return it.
 
     Its `.dvc/config` is the project's (remotes included) with no Git (`core.no_scm`), the

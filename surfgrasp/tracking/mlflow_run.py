@@ -13,11 +13,11 @@ process was killed without ending it is ended as KILLED at the next stage start
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import logging
 import os
-import contextlib
 import subprocess
 import tempfile
 import time
@@ -83,8 +83,11 @@ def open_client(uri: str) -> Any:
 
 def owner_tags() -> dict[str, str]:
     owner = Owner.current()
-    return {"surfgrasp.host": owner.host, "surfgrasp.pid": str(owner.pid),
-            "surfgrasp.pid_start": str(owner.start)}
+    return {
+        "surfgrasp.host": owner.host,
+        "surfgrasp.pid": str(owner.pid),
+        "surfgrasp.pid_start": str(owner.start),
+    }
 
 
 def run_owner(tags: Mapping[str, str]) -> Owner | None:
@@ -100,8 +103,11 @@ def end_stale_runs(client: Any, experiment_id: str) -> list[str]:
 
     host = Owner.current().host
     try:
-        found = client.search_runs([experiment_id], max_results=1000, filter_string=(
-            f"attributes.status = 'RUNNING' and tags.`surfgrasp.host` = '{host}'"))
+        found = client.search_runs(
+            [experiment_id],
+            max_results=1000,
+            filter_string=(f"attributes.status = 'RUNNING' and tags.`surfgrasp.host` = '{host}'"),
+        )
     except MlflowException as err:  # clean-up must never stop a stage
         log.warning("could not look for stale MLflow runs: %s", err)
         return []
@@ -109,12 +115,17 @@ def end_stale_runs(client: Any, experiment_id: str) -> list[str]:
     for run in found:
         owner = run_owner(run.data.tags)
         if owner is not None and owner.alive() is False:
-            client.set_tag(run.info.run_id, "surfgrasp.ended_by",
-                           f"stale-run sweep of {Owner.current().token}")
+            client.set_tag(
+                run.info.run_id, "surfgrasp.ended_by", f"stale-run sweep of {Owner.current().token}"
+            )
             client.set_terminated(run.info.run_id, "KILLED")
             ended.append(run.info.run_id)
-            log.warning("MLflow run %s (%s) was left RUNNING by dead process %s: ended as KILLED",
-                        run.info.run_id, run.info.run_name, owner.token)
+            log.warning(
+                "MLflow run %s (%s) was left RUNNING by dead process %s: ended as KILLED",
+                run.info.run_id,
+                run.info.run_name,
+                owner.token,
+            )
     return ended
 
 
@@ -161,14 +172,19 @@ def leaves(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, str]:
     """MLflow params: dotted keys; lists and scalars become their JSON text."""
-    return {name: (value if isinstance(value, str) else json.dumps(value))[:_PARAM_VALUE_MAX]
-            for name, value in leaves(tree, prefix).items()}
+    return {
+        name: (value if isinstance(value, str) else json.dumps(value))[:_PARAM_VALUE_MAX]
+        for name, value in leaves(tree, prefix).items()
+    }
 
 
 def numeric_leaves(tree: Mapping[str, Any], prefix: str = "") -> dict[str, float]:
     """MLflow metrics: dotted keys, numbers only."""
-    return {name: float(value) for name, value in leaves(tree, prefix).items()
-            if isinstance(value, (int, float)) and not isinstance(value, bool)}
+    return {
+        name: float(value)
+        for name, value in leaves(tree, prefix).items()
+        if isinstance(value, (int, float)) and not isinstance(value, bool)
+    }
 
 
 def params_hash(params: Mapping[str, Any]) -> str:
@@ -215,8 +231,11 @@ def _group_owner_tags(group: str) -> dict[str, str]:
     which outlives its stages; a group named by SURFGRASP_RUN_GROUP has no known owner."""
     parts = group.split("-")
     if len(parts) == 3 and parts[0] == "dvc" and parts[1].isdigit() and parts[2].isdigit():
-        return {"surfgrasp.host": Owner.current().host, "surfgrasp.pid": parts[1],
-                "surfgrasp.pid_start": parts[2]}
+        return {
+            "surfgrasp.host": Owner.current().host,
+            "surfgrasp.pid": parts[1],
+            "surfgrasp.pid_start": parts[2],
+        }
     return {}
 
 
@@ -265,8 +284,12 @@ class MlflowRun:
             if found:  # running again while one of its stages runs (a kill leaves it so)
                 self.client.update_run(found[0].info.run_id, status="RUNNING")
                 return found[0].info.run_id
-            tags = {"surfgrasp.group": group, "surfgrasp.role": "pipeline", **self._common_tags(),
-                    **_group_owner_tags(group)}
+            tags = {
+                "surfgrasp.group": group,
+                "surfgrasp.role": "pipeline",
+                **self._common_tags(),
+                **_group_owner_tags(group),
+            }
             name = "pipeline " + time.strftime("%Y-%m-%d %H:%M:%S")
             return self.client.create_run(self.experiment_id, tags=tags, run_name=name).info.run_id
 

@@ -15,6 +15,7 @@ import tempfile
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Self
 
 import numpy as np
 
@@ -22,8 +23,21 @@ from surfgrasp.io import temp_prefix
 
 AXIS_COLORS = np.array([[230, 40, 40], [40, 200, 40], [40, 90, 230]], dtype=np.uint8)
 # Distinct colours for the aligned shapes in the trace (tab10).
-PALETTE = np.array([[31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], [148, 103, 189],
-                    [140, 86, 75], [227, 119, 194], [127, 127, 127], [188, 189, 34], [23, 190, 207]], np.uint8)
+PALETTE = np.array(
+    [
+        [31, 119, 180],
+        [255, 127, 14],
+        [44, 160, 44],
+        [214, 39, 40],
+        [148, 103, 189],
+        [140, 86, 75],
+        [227, 119, 194],
+        [127, 127, 127],
+        [188, 189, 34],
+        [23, 190, 207],
+    ],
+    np.uint8,
+)
 TRACE_POINTS_PER_SHAPE = 1500  # surface samples drawn per aligned shape
 TRACE_SPACING_M = 0.3  # objects are laid out side by side (or on a grid) this far apart [m]
 
@@ -73,7 +87,7 @@ class Trace:
         else:
             self._tmp.unlink(missing_ok=True)
 
-    def __enter__(self) -> "Trace":
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
@@ -94,11 +108,11 @@ class Trace:
         if not self.enabled:
             return
         T = np.asarray(T_parent_child, dtype=np.float64)
-        self.rec.log(
-            entity, self._rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]), static=static
-        )
+        self.rec.log(entity, self._rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]), static=static)
 
-    def mesh(self, entity: str, vertices: np.ndarray, faces: np.ndarray, color=(180, 180, 190), static: bool = True) -> None:
+    def mesh(
+        self, entity: str, vertices: np.ndarray, faces: np.ndarray, color=(180, 180, 190), static: bool = True
+    ) -> None:
         if not self.enabled:
             return
         self.rec.log(
@@ -111,7 +125,14 @@ class Trace:
             static=static,
         )
 
-    def points(self, entity: str, points: np.ndarray, colors: np.ndarray | None = None, radius: float = 0.001, static: bool = False) -> None:
+    def points(
+        self,
+        entity: str,
+        points: np.ndarray,
+        colors: np.ndarray | None = None,
+        radius: float = 0.001,
+        static: bool = False,
+    ) -> None:
         if not self.enabled:
             return
         self.rec.log(
@@ -120,7 +141,9 @@ class Trace:
             static=static,
         )
 
-    def frame(self, entity: str, T: np.ndarray, length: float = 0.03, static: bool = False, label: str | None = None) -> None:
+    def frame(
+        self, entity: str, T: np.ndarray, length: float = 0.03, static: bool = False, label: str | None = None
+    ) -> None:
         """Draw a 4x4 pose as three axis arrows (x red, y green, z blue) in the parent frame."""
         if not self.enabled:
             return

@@ -53,17 +53,23 @@ def _unflatten_optimizer(name: str, tensors: dict, meta: dict) -> dict:
     prefix = f"{name}.state."
     for key, v in tensors.items():
         if key.startswith(prefix):
-            idx, k = key[len(prefix):].split(".", 1)
+            idx, k = key[len(prefix) :].split(".", 1)
             state.setdefault(int(idx), {})[k] = v
     for idx, st in meta.get(f"{name}.state_scalars", {}).items():
         state.setdefault(int(idx), {}).update(st)
     return {"state": state, "param_groups": meta[f"{name}.param_groups"]}
 
 
-def save_checkpoint(directory: str | Path, step: int, modules: dict[str, torch.nn.Module],
-                    optimizers: dict[str, torch.optim.Optimizer], generators: dict[str, torch.Generator],
-                    extra_tensors: dict[str, torch.Tensor] | None = None, scalars: dict | None = None,
-                    keep: int = 2) -> Path:
+def save_checkpoint(
+    directory: str | Path,
+    step: int,
+    modules: dict[str, torch.nn.Module],
+    optimizers: dict[str, torch.optim.Optimizer],
+    generators: dict[str, torch.Generator],
+    extra_tensors: dict[str, torch.Tensor] | None = None,
+    scalars: dict | None = None,
+    keep: int = 2,
+) -> Path:
     """Write a checkpoint for ``step`` and keep only the ``keep`` newest ones."""
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
@@ -96,12 +102,16 @@ def load_latest(directory: str | Path) -> Checkpoint | None:
     return Checkpoint(step=int(meta["step"]), tensors=load_file(str(d / f"{stem}.safetensors")), meta=meta)
 
 
-def restore(ck: Checkpoint, modules: dict[str, torch.nn.Module], optimizers: dict[str, torch.optim.Optimizer],
-            generators: dict[str, torch.Generator]) -> None:
+def restore(
+    ck: Checkpoint,
+    modules: dict[str, torch.nn.Module],
+    optimizers: dict[str, torch.optim.Optimizer],
+    generators: dict[str, torch.Generator],
+) -> None:
     """Load modules, optimizers and generator states from ``ck`` in place."""
     for name, m in modules.items():
         p = f"{name}."
-        m.load_state_dict({k[len(p):]: v for k, v in ck.tensors.items() if k.startswith(p)})
+        m.load_state_dict({k[len(p) :]: v for k, v in ck.tensors.items() if k.startswith(p)})
     for name, opt in optimizers.items():
         opt.load_state_dict(_unflatten_optimizer(name, ck.tensors, ck.meta))
     for name, g in generators.items():

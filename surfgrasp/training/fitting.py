@@ -44,7 +44,9 @@ class FitResult:
     alive: Tensor | None = None  # (K,) bool: optimised to the end (not pruned)
 
 
-def perturb_candidates(T_C0_B: Tensor, cfg: PerturbConfig, generator: torch.Generator) -> tuple[Tensor, Tensor]:
+def perturb_candidates(
+    T_C0_B: Tensor, cfg: PerturbConfig, generator: torch.Generator
+) -> tuple[Tensor, Tensor]:
     """Base frames (K0, 4, 4) -> candidate frames T_C0_C (K, 4, 4) and initial scales (K, 3).
 
     Candidate = base @ se3_exp(noise); with ``add_flip`` each is repeated @ Rx(pi).
@@ -82,8 +84,9 @@ def _free_pool(cloud: np.ndarray, cfg: FitConfig, generator: torch.Generator) ->
     return torch.tensor(pts, dtype=torch.float32), torch.tensor(dist, dtype=torch.float32)
 
 
-def _free_ball(T_C0_C: Tensor, cloud: np.ndarray, cfg: FitConfig,
-               generator: torch.Generator) -> tuple[Tensor, Tensor]:
+def _free_ball(
+    T_C0_C: Tensor, cloud: np.ndarray, cfg: FitConfig, generator: torch.Generator
+) -> tuple[Tensor, Tensor]:
     """Points (K, B, 3) uniform in a ball around each candidate's origin, in its own frame C,
     and their unsigned distance (K, B) to the cloud (M, 3) given in C0."""
     B, K = cfg.n_free_ball, T_C0_C.shape[0]
@@ -93,9 +96,13 @@ def _free_ball(T_C0_C: Tensor, cloud: np.ndarray, cfg: FitConfig,
     ball_C0 = transform_points(T_C0_C, ball_C.expand(K, -1, 3))
     # Targets are clamped at loss.clamp_delta anyway; the bound keeps the search short for
     # points deep inside a hollow scan (a bag's body), which otherwise dominate the cost.
-    dist = cKDTree(cloud).query(ball_C0.reshape(-1, 3).cpu().double().numpy(), distance_upper_bound=cfg.loss.clamp_delta)[0]
+    dist = cKDTree(cloud).query(
+        ball_C0.reshape(-1, 3).cpu().double().numpy(), distance_upper_bound=cfg.loss.clamp_delta
+    )[0]
     dist = np.minimum(dist, cfg.loss.clamp_delta)
-    return ball_C.expand(K, -1, 3), torch.tensor(dist, dtype=torch.float32, device=T_C0_C.device).reshape(K, B)
+    return ball_C.expand(K, -1, 3), torch.tensor(dist, dtype=torch.float32, device=T_C0_C.device).reshape(
+        K, B
+    )
 
 
 def _pick_inside(pts_C: Tensor, H: Tensor, priority: Tensor, n: int, radius: float) -> Tensor:
@@ -124,8 +131,9 @@ class _Candidates(torch.nn.Module):
         return refinement_matrix(self.beta, self.scale)
 
 
-def _per_candidate_l1(model: LocalSurfaceModel, c: _Candidates, pts: Tensor, target: Tensor,
-                      cfg: FitConfig) -> tuple[Tensor, Tensor]:
+def _per_candidate_l1(
+    model: LocalSurfaceModel, c: _Candidates, pts: Tensor, target: Tensor, cfg: FitConfig
+) -> tuple[Tensor, Tensor]:
     """Masked mean L1 (K,) of |pred| vs the unsigned target inside the sphere, and counts (K,)."""
     XA = transform_points(c.H(), pts)
     pred = model(c.z, XA, None).abs()
@@ -162,12 +170,19 @@ refinement (pruned ones frozen where they stopped), detached, on the CPU."""
 class _Batch:
     """The candidates still being optimised: their codes, optimiser and frame-local samples."""
 
-    def __init__(self, c: _Candidates, opt: torch.optim.Optimizer, idx: Tensor, surf_C: Tensor,
-                 free_C: Tensor, free_d: Tensor):
+    def __init__(
+        self,
+        c: _Candidates,
+        opt: torch.optim.Optimizer,
+        idx: Tensor,
+        surf_C: Tensor,
+        free_C: Tensor,
+        free_d: Tensor,
+    ):
         self.c, self.opt, self.idx = c, opt, idx
         self.surf_C, self.free_C, self.free_d = surf_C, free_C, free_d
 
-    def subset(self, keep: Tensor, cfg: FitConfig) -> "_Batch":
+    def subset(self, keep: Tensor, cfg: FitConfig) -> _Batch:
         """The batch restricted to rows ``keep``, Adam's moments carried over."""
         old = self.c
         c = _Candidates(len(keep), old.z.shape[1], old.scale.detach()[keep], cfg.fix_scale).to(old.z.device)
@@ -193,10 +208,17 @@ def _pick_samples(b: _Batch, prio_s: Tensor, prio_f: Tensor, cfg: FitConfig) -> 
     return pts, torch.cat((torch.zeros_like(i_s, dtype=torch.float32), b.free_d[k, i_f]), 1)
 
 
-def fit_candidates(model: LocalSurfaceModel, cloud: np.ndarray | Tensor, T_C0_C: Tensor, cfg: FitConfig,
-                   generator: torch.Generator, scale0: Tensor | None = None,
-                   device: str | torch.device = "cpu", on_snapshot: SnapshotFn | None = None,
-                   snapshot_every: int = 0) -> FitResult:
+def fit_candidates(
+    model: LocalSurfaceModel,
+    cloud: np.ndarray | Tensor,
+    T_C0_C: Tensor,
+    cfg: FitConfig,
+    generator: torch.Generator,
+    scale0: Tensor | None = None,
+    device: str | torch.device = "cpu",
+    on_snapshot: SnapshotFn | None = None,
+    snapshot_every: int = 0,
+) -> FitResult:
     """Fit the frozen model to ``cloud`` (M, 3), given in frame C0 in model units, from
     candidate frames ``T_C0_C`` (K, 4, 4); ``scale0`` (K, 3) initial scale codes (ones).
 
@@ -211,7 +233,9 @@ def fit_candidates(model: LocalSurfaceModel, cloud: np.ndarray | Tensor, T_C0_C:
     T = torch.as_tensor(T_C0_C, dtype=torch.float32).to(device)
     K = T.shape[0]
     T_C_C0 = torch.linalg.inv(T)
-    surf_C = transform_points(T_C_C0, torch.tensor(cloud_np, dtype=torch.float32, device=device).expand(K, -1, 3))
+    surf_C = transform_points(
+        T_C_C0, torch.tensor(cloud_np, dtype=torch.float32, device=device).expand(K, -1, 3)
+    )
     free_C = transform_points(T_C_C0, free.to(device).expand(K, -1, 3))
     free_d = free_d.to(device).expand(K, -1)
     if cfg.n_free_ball > 0:
@@ -256,7 +280,11 @@ class _Final:
 
     def __init__(self, c: _Candidates):
         K = c.z.shape[0]
-        self.z, self.beta, self.scale = c.z.detach().clone(), c.beta.detach().clone(), c.scale.detach().clone()
+        self.z, self.beta, self.scale = (
+            c.z.detach().clone(),
+            c.beta.detach().clone(),
+            c.scale.detach().clone(),
+        )
         self.err = torch.full((K,), float("inf"), device=c.z.device)
         self.n_in = torch.zeros(K, device=c.z.device)
         self.alive = torch.ones(K, dtype=torch.bool, device=c.z.device)
@@ -286,7 +314,16 @@ class _Final:
 def _fit_result(f: _Final, T_C0_C: Tensor, cfg: FitConfig, wall: float) -> FitResult:
     err = torch.where(f.n_in >= cfg.min_inside, f.err, torch.full_like(f.err, float("inf")))
     H = f.H()
-    return FitResult(errors=err.cpu(), n_inside=f.n_in.cpu(), H_A_C=H.cpu(),
-                     T_C0_A=(T_C0_C @ torch.linalg.inv(H)).cpu(), T_C0_C=T_C0_C.cpu(),
-                     shape_codes=f.z.cpu(), beta=f.beta.cpu(), scale=f.scale.cpu(),
-                     best=int(torch.argmin(err)), wall_time_s=wall, alive=f.alive.cpu())
+    return FitResult(
+        errors=err.cpu(),
+        n_inside=f.n_in.cpu(),
+        H_A_C=H.cpu(),
+        T_C0_A=(T_C0_C @ torch.linalg.inv(H)).cpu(),
+        T_C0_C=T_C0_C.cpu(),
+        shape_codes=f.z.cpu(),
+        beta=f.beta.cpu(),
+        scale=f.scale.cpu(),
+        best=int(torch.argmin(err)),
+        wall_time_s=wall,
+        alive=f.alive.cpu(),
+    )

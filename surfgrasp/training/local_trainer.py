@@ -54,14 +54,23 @@ SnapshotHook = Callable[[int, LocalSurfaceModel, LatentCodes], None]
 def make_optimizer(model: LocalSurfaceModel, codes: LatentCodes, cfg: TrainConfig) -> torch.optim.Adam:
     """One Adam with three lr groups: networks, shape codes, pose + scale codes."""
     refine = [p for p in (codes.refine.beta, codes.refine.scale) if p.requires_grad]
-    groups = [{"params": list(model.parameters()), "lr": cfg.lr_net},
-              {"params": [codes.shape_codes], "lr": cfg.lr_codes},
-              {"params": refine, "lr": cfg.lr_pose}]
+    groups = [
+        {"params": list(model.parameters()), "lr": cfg.lr_net},
+        {"params": [codes.shape_codes], "lr": cfg.lr_codes},
+        {"params": refine, "lr": cfg.lr_pose},
+    ]
     return torch.optim.Adam([g for g in groups if g["params"]])
 
 
-def loss_terms(model: LocalSurfaceModel, codes: LatentCodes, pts: Tensor, sdf: Tensor, idx: Tensor,
-               progress: float, cfg: TrainConfig) -> dict[str, Tensor]:
+def loss_terms(
+    model: LocalSurfaceModel,
+    codes: LatentCodes,
+    pts: Tensor,
+    sdf: Tensor,
+    idx: Tensor,
+    progress: float,
+    cfg: TrainConfig,
+) -> dict[str, Tensor]:
     """Loss of shapes ``idx`` (B,) on samples pts (B, n, 3) in D with targets sdf (B, n)."""
     beta, scale = codes.refine.effective(idx)
     H = codes.refine.H(idx)
@@ -81,16 +90,24 @@ def loss_terms(model: LocalSurfaceModel, codes: LatentCodes, pts: Tensor, sdf: T
 class _Loop:
     """Mutable state of one run (kept small so that a checkpoint captures all of it)."""
 
-    def __init__(self, model: LocalSurfaceModel, data: LocalSurfaceData, cfg: TrainConfig,
-                 generator: torch.Generator, device: torch.device, state: dict[str, list] | None = None):
+    def __init__(
+        self,
+        model: LocalSurfaceModel,
+        data: LocalSurfaceData,
+        cfg: TrainConfig,
+        generator: torch.Generator,
+        device: torch.device,
+        state: dict[str, list] | None = None,
+    ):
         self.model, self.cfg, self.gen, self.device = model, cfg, generator, device
         self.state = state if state is not None else {}
         self.last_metrics: dict[str, float] = {}
         self.data_cpu = data
         self.data = data.to(device)
         anchor = cfg.anchor if cfg.anchor >= 0 else None
-        self.codes = LatentCodes(data.n_shapes, model.cfg.code_dim, cfg.code_std, cfg.fix_pose,
-                                 cfg.fix_scale, anchor, generator).to(device)
+        self.codes = LatentCodes(
+            data.n_shapes, model.cfg.code_dim, cfg.code_std, cfg.fix_pose, cfg.fix_scale, anchor, generator
+        ).to(device)
         self.opt = make_optimizer(model, self.codes, cfg)
         self.masks = category_masks(data)
         self.counts = split_counts(cfg.samples_per_shape, cfg.frac_surface, cfg.frac_positive)
@@ -103,11 +120,16 @@ class _Loop:
         return {"model": self.model, "codes": self.codes}
 
     def save(self, directory: Path) -> None:
-        ckpt.save_checkpoint(directory, self.step, self.modules(), {"opt": self.opt}, {"sampler": self.gen},
-                             {"inside": self.inside.to(torch.uint8)},
-                             {"train_config": asdict(self.cfg), "last_metrics": self.last_metrics,
-                              "caller_state": self.state},
-                             self.cfg.keep_checkpoints)
+        ckpt.save_checkpoint(
+            directory,
+            self.step,
+            self.modules(),
+            {"opt": self.opt},
+            {"sampler": self.gen},
+            {"inside": self.inside.to(torch.uint8)},
+            {"train_config": asdict(self.cfg), "last_metrics": self.last_metrics, "caller_state": self.state},
+            self.cfg.keep_checkpoints,
+        )
 
     def try_resume(self, directory: Path) -> bool:
         c = ckpt.load_latest(directory)
@@ -148,11 +170,18 @@ class _Loop:
         return metrics
 
 
-def train_local_surface(model: LocalSurfaceModel, data: LocalSurfaceData, cfg: TrainConfig,
-                        generator: torch.Generator, device: str | torch.device = "cpu",
-                        checkpoint_dir: str | Path | None = None, resume: bool = False,
-                        on_step: StepHook | None = None, on_snapshot: SnapshotHook | None = None,
-                        state: dict[str, list] | None = None) -> TrainResult:
+def train_local_surface(
+    model: LocalSurfaceModel,
+    data: LocalSurfaceData,
+    cfg: TrainConfig,
+    generator: torch.Generator,
+    device: str | torch.device = "cpu",
+    checkpoint_dir: str | Path | None = None,
+    resume: bool = False,
+    on_step: StepHook | None = None,
+    on_snapshot: SnapshotHook | None = None,
+    state: dict[str, list] | None = None,
+) -> TrainResult:
     """Train ``model`` (in place) and the per-shape codes on ``data`` (frame D, model units).
 
     ``generator`` (CPU) seeds the code init and every random draw; with ``resume`` the run
@@ -194,6 +223,13 @@ def _result(loop: _Loop, metrics: dict[str, float], wall: float) -> TrainResult:
     with torch.no_grad():
         beta, scale = loop.codes.refine.effective()
         H = loop.codes.refine.H()
-    return TrainResult(steps=loop.step, metrics=metrics, shape_codes=loop.codes.shape_codes.detach().clone(),
-                       beta=beta.detach().clone(), scale=scale.detach().clone(), H=H.detach().clone(),
-                       wall_time_s=wall, codes=loop.codes)
+    return TrainResult(
+        steps=loop.step,
+        metrics=metrics,
+        shape_codes=loop.codes.shape_codes.detach().clone(),
+        beta=beta.detach().clone(),
+        scale=scale.detach().clone(),
+        H=H.detach().clone(),
+        wall_time_s=wall,
+        codes=loop.codes,
+    )

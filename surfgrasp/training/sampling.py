@@ -40,17 +40,19 @@ class LocalSurfaceData:
     def n_shapes(self) -> int:
         return self.sdf.shape[0]
 
-    def scaled(self, factor: float) -> "LocalSurfaceData":
+    def scaled(self, factor: float) -> LocalSurfaceData:
         """Same samples with lengths multiplied by ``factor`` (e.g. metres -> model units)."""
         return LocalSurfaceData(self.points * factor, self.sdf * factor, self.on_surface, self.valid)
 
-    def to(self, device: str | torch.device) -> "LocalSurfaceData":
-        return LocalSurfaceData(self.points.to(device), self.sdf.to(device), self.on_surface.to(device),
-                                self.valid.to(device))
+    def to(self, device: str | torch.device) -> LocalSurfaceData:
+        return LocalSurfaceData(
+            self.points.to(device), self.sdf.to(device), self.on_surface.to(device), self.valid.to(device)
+        )
 
 
 def stack_padded(parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> LocalSurfaceData:
-    """Per-shape (points (n, 3), sdf (n,), on_surface (n,)) padded to the longest; ``valid`` marks real samples."""
+    """Per-shape (points (n, 3), sdf (n,), on_surface (n,)) padded to the longest;
+    ``valid`` marks real samples."""
     n = max(len(p[1]) for p in parts)
     S = len(parts)
     points = np.zeros((S, n, 3), np.float32)
@@ -82,8 +84,14 @@ def split_counts(n: int, frac_surface: float, frac_positive: float) -> tuple[int
     return ns, npos, n - ns - npos
 
 
-def draw_indices(inside: Tensor, masks: tuple[Tensor, ...], counts: tuple[int, ...], idx: Tensor,
-                 valid: Tensor, generator: torch.Generator) -> Tensor:
+def draw_indices(
+    inside: Tensor,
+    masks: tuple[Tensor, ...],
+    counts: tuple[int, ...],
+    idx: Tensor,
+    valid: Tensor,
+    generator: torch.Generator,
+) -> Tensor:
     """Sample indices (B, n) for shapes ``idx``: ``counts[k]`` draws from ``masks[k] & inside``.
 
     Draws are with replacement. A shape with no sample of a category inside the sphere

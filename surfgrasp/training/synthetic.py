@@ -46,8 +46,9 @@ def surface_points(n: int, rng: np.random.Generator, extent: float = 0.8) -> np.
     return np.concatenate(out)[:n]
 
 
-def sample_canonical(n: int, rng: np.random.Generator, noise: tuple[float, float] = (0.02, 0.08),
-                     extent: float = 0.8) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def sample_canonical(
+    n: int, rng: np.random.Generator, noise: tuple[float, float] = (0.02, 0.08), extent: float = 0.8
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """n samples: half on the surface, 40 % perturbed near it, 10 % uniform.
 
     Returns points (n, 3), sdf (n,), on_surface (n,) bool.
@@ -71,8 +72,11 @@ def sample_shapes(T_D_canon: np.ndarray, n: int, seed: int = 0) -> LocalSurfaceD
         P.append(transform_points(T, p))
         D.append(d)
         O.append(o)
-    return LocalSurfaceData(torch.tensor(np.stack(P), dtype=torch.float32),
-                            torch.tensor(np.stack(D), dtype=torch.float32), torch.tensor(np.stack(O)))
+    return LocalSurfaceData(
+        torch.tensor(np.stack(P), dtype=torch.float32),
+        torch.tensor(np.stack(D), dtype=torch.float32),
+        torch.tensor(np.stack(O)),
+    )
 
 
 def random_rigid(n: int, angle: float, trans: float, rng: np.random.Generator) -> np.ndarray:

@@ -37,8 +37,16 @@ def naive_frame(cloud_W: np.ndarray) -> np.ndarray:
 def transfer_naive(sm: SurfaceModel, cloud_W: np.ndarray, pregrasp_offset_m: float) -> GraspResult:
     t0 = time.perf_counter()
     T_W_G = naive_frame(cloud_W) @ sm.T_O_D @ sm.T_A_G
-    return GraspResult("naive", sm.surface, T_W_G, pregrasp(T_W_G, pregrasp_offset_m), sm.opening_m,
-                       float("nan"), True, time.perf_counter() - t0)
+    return GraspResult(
+        "naive",
+        sm.surface,
+        T_W_G,
+        pregrasp(T_W_G, pregrasp_offset_m),
+        sm.opening_m,
+        float("nan"),
+        True,
+        time.perf_counter() - t0,
+    )
 
 
 def unit_box(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -48,8 +56,10 @@ def unit_box(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     lo, hi = pts.min(0), pts.max(0)
     size = hi - lo
     if not np.all(size > 0):
-        raise ValueError(f"NOCS: the cloud is flat along axis {int(np.argmin(size))} "
-                         f"(box sides {np.round(size, 6).tolist()} m); every side must be positive")
+        raise ValueError(
+            f"NOCS: the cloud is flat along axis {int(np.argmin(size))} "
+            f"(box sides {np.round(size, 6).tolist()} m); every side must be positive"
+        )
     return lo, size
 
 
@@ -90,11 +100,16 @@ class NocsRepresentative:
 def representative_name(index: list[dict], family: str, surface: str, split: str) -> str:
     """The representative of a family: the first object (by name) of ``split`` that has an
     expert ``surface`` grasp."""
-    names = sorted(e["name"] for e in index
-                   if e["family"] == family and e["split"] == split and surface in e.get("grasps", ()))
+    names = sorted(
+        e["name"]
+        for e in index
+        if e["family"] == family and e["split"] == split and surface in e.get("grasps", ())
+    )
     if not names:
-        raise ValueError(f"NOCS: no '{split}' object of family '{family}' with a '{surface}' grasp in the "
-                         f"object index (transfer.nocs.representative_split names the split to take it from)")
+        raise ValueError(
+            f"NOCS: no '{split}' object of family '{family}' with a '{surface}' grasp in the "
+            f"object index (transfer.nocs.representative_split names the split to take it from)"
+        )
     return names[0]
 
 
@@ -108,8 +123,9 @@ def load_representative(ws: Workspace, name: str, surface: str, points: int, see
     mesh = trimesh.load(ws.mesh_file(name), force="mesh", process=False)
     pts = np.asarray(trimesh.sample.sample_surface(mesh, points, seed=seed)[0])
     lo, size = unit_box(pts)
-    return NocsRepresentative(name, surface, np.asarray(grasp.T_obj_grasp, float), float(grasp.opening_m),
-                              lo, size)
+    return NocsRepresentative(
+        name, surface, np.asarray(grasp.T_obj_grasp, float), float(grasp.opening_m), lo, size
+    )
 
 
 def nocs_grasp(rep: NocsRepresentative, cloud_W: np.ndarray, yaw_rad: float) -> tuple[np.ndarray, float]:
@@ -130,11 +146,24 @@ def nocs_grasp(rep: NocsRepresentative, cloud_W: np.ndarray, yaw_rad: float) -> 
     return T_W_Ohat @ T_Ohat_G, opening
 
 
-def transfer_nocs(rep: NocsRepresentative, cloud_W: np.ndarray, yaw_true_rad: float, yaw_error_deg: float,
-                  pregrasp_offset_m: float) -> GraspResult:
+def transfer_nocs(
+    rep: NocsRepresentative,
+    cloud_W: np.ndarray,
+    yaw_true_rad: float,
+    yaw_error_deg: float,
+    pregrasp_offset_m: float,
+) -> GraspResult:
     """NOCS transfer given the canonical yaw with an error [deg]."""
     t0 = time.perf_counter()
     T_W_G, opening = nocs_grasp(rep, cloud_W, yaw_true_rad + np.radians(yaw_error_deg))
-    return GraspResult(f"nocs_{yaw_error_deg:g}deg", rep.surface, T_W_G, pregrasp(T_W_G, pregrasp_offset_m),
-                       opening, float("nan"), True, time.perf_counter() - t0,
-                       {"yaw_error_deg": float(yaw_error_deg), "representative": rep.name})
+    return GraspResult(
+        f"nocs_{yaw_error_deg:g}deg",
+        rep.surface,
+        T_W_G,
+        pregrasp(T_W_G, pregrasp_offset_m),
+        opening,
+        float("nan"),
+        True,
+        time.perf_counter() - t0,
+        {"yaw_error_deg": float(yaw_error_deg), "representative": rep.name},
+    )

@@ -42,7 +42,9 @@ def demo_offset(T_O_D: np.ndarray, anchor: CloudFeatures | None) -> tuple[np.nda
     return t[:2] - anchor.centroid_xy, float(t[2] - anchor.bottom_z)
 
 
-def size_ratios(cloud: CloudFeatures, anchor: CloudFeatures | None, cfg: CandidateConfig) -> tuple[float, float]:
+def size_ratios(
+    cloud: CloudFeatures, anchor: CloudFeatures | None, cfg: CandidateConfig
+) -> tuple[float, float]:
     """(radial, height) size of the cloud relative to the anchor's (1, 1 when unknown)."""
     if anchor is None or not cfg.scale_by_size:
         return 1.0, 1.0
@@ -54,8 +56,9 @@ def yaw_angles(cfg: CandidateConfig) -> np.ndarray:
     return np.radians(cfg.yaw_offset_deg + cfg.yaw_step_deg * np.arange(cfg.count))
 
 
-def ring_candidates(T_O_D: np.ndarray, anchor: CloudFeatures | None, cloud: CloudFeatures,
-                    cfg: CandidateConfig) -> np.ndarray:
+def ring_candidates(
+    T_O_D: np.ndarray, anchor: CloudFeatures | None, cloud: CloudFeatures, cfg: CandidateConfig
+) -> np.ndarray:
     """Candidate frames T_W_C (K, 4, 4) in metres: the demo frame carried around the cloud."""
     offset, height = demo_offset(T_O_D, anchor)
     r_ratio, h_ratio = size_ratios(cloud, anchor, cfg)
@@ -85,7 +88,9 @@ def approach_direction(T_O_D: np.ndarray, T_A_G: np.ndarray) -> np.ndarray:
     return z / np.linalg.norm(z)
 
 
-def line_coordinates(points: np.ndarray, origin: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def line_coordinates(
+    points: np.ndarray, origin: np.ndarray, direction: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Points (N, 3) relative to the line through ``origin`` along unit ``direction``:
     (position along it (N,), offset from it (N, 3), normal to ``direction``)."""
     d = points - origin
@@ -93,14 +98,17 @@ def line_coordinates(points: np.ndarray, origin: np.ndarray, direction: np.ndarr
     return along, d - along[:, None] * direction
 
 
-def demo_depth(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor_points: np.ndarray | None, radius_m: float) -> float:
+def demo_depth(
+    T_O_D: np.ndarray, T_A_G: np.ndarray, anchor_points: np.ndarray | None, radius_m: float
+) -> float:
     """How far [m] the demo origin lies behind the first material on its approach: the
     farthest anchor surface point before the origin within ``radius_m`` of the approach
     line (0 when the anchor is unknown or nothing lies there)."""
     if anchor_points is None:
         return 0.0
-    along, offset = line_coordinates(np.asarray(anchor_points, float), np.asarray(T_O_D, float)[:3, 3],
-                                     approach_direction(T_O_D, T_A_G))
+    along, offset = line_coordinates(
+        np.asarray(anchor_points, float), np.asarray(T_O_D, float)[:3, 3], approach_direction(T_O_D, T_A_G)
+    )
     before = (along < 0) & (np.linalg.norm(offset, axis=1) <= radius_m)
     return float(-along[before].min()) if before.any() else 0.0
 
@@ -113,11 +121,19 @@ def top_point(cloud_W: np.ndarray, band_m: float) -> np.ndarray:
     return np.append(cloud_W[z >= top - band_m, :2].mean(0), top)
 
 
-def top_candidates(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor_points: np.ndarray | None,
-                   cloud_W: np.ndarray, cfg: CandidateConfig) -> np.ndarray:
+def top_candidates(
+    T_O_D: np.ndarray,
+    T_A_G: np.ndarray,
+    anchor_points: np.ndarray | None,
+    cloud_W: np.ndarray,
+    cfg: CandidateConfig,
+) -> np.ndarray:
     """Candidate frames T_W_C (K, 4, 4) in metres: the demo frame approaching straight down
     at the cloud's highest point, turned about the vertical by the candidate yaws."""
-    R_down = minimal_rotation(approach_direction(T_O_D, T_A_G), np.array([0.0, 0.0, -1.0])) @ np.asarray(T_O_D, float)[:3, :3]
+    R_down = (
+        minimal_rotation(approach_direction(T_O_D, T_A_G), np.array([0.0, 0.0, -1.0]))
+        @ np.asarray(T_O_D, float)[:3, :3]
+    )
     origin = top_point(cloud_W, cfg.surface_band_m)
     origin[2] -= demo_depth(T_O_D, T_A_G, anchor_points, cfg.surface_band_m)
     T_C = np.eye(4)
@@ -127,8 +143,9 @@ def top_candidates(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor_points: np.ndarr
     return np.stack([base @ yaw_T(a) @ T_C for a in yaw_angles(cfg)])
 
 
-def material_on_line(cloud_W: np.ndarray, origin: np.ndarray, direction: np.ndarray,
-                     radius_m: float) -> tuple[float, float] | None:
+def material_on_line(
+    cloud_W: np.ndarray, origin: np.ndarray, direction: np.ndarray, radius_m: float
+) -> tuple[float, float] | None:
     """(first, last) positions [m] along ``direction`` from ``origin`` of the cloud points
     within ``radius_m`` of that line; None when no point lies there."""
     along, offset = line_coordinates(cloud_W, origin, direction)
@@ -136,8 +153,14 @@ def material_on_line(cloud_W: np.ndarray, origin: np.ndarray, direction: np.ndar
     return (float(along[near].min()), float(along[near].max())) if near.any() else None
 
 
-def side_candidates(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor: CloudFeatures | None,
-                    anchor_points: np.ndarray | None, cloud_W: np.ndarray, cfg: CandidateConfig) -> np.ndarray:
+def side_candidates(
+    T_O_D: np.ndarray,
+    T_A_G: np.ndarray,
+    anchor: CloudFeatures | None,
+    anchor_points: np.ndarray | None,
+    cloud_W: np.ndarray,
+    cfg: CandidateConfig,
+) -> np.ndarray:
     """Candidate frames T_W_C (K, 4, 4) [m]: the ring, each slid along its approach to the
     demo's depth behind the first material met (unchanged where its line meets none)."""
     T = ring_candidates(T_O_D, anchor, cloud_features(cloud_W, cfg.size_quantile), cfg)
@@ -164,8 +187,9 @@ def horizontal_normal(points_xy: np.ndarray, toward: np.ndarray) -> np.ndarray |
     return n if n @ toward >= 0 else -n
 
 
-def radial_candidates(T_O_D: np.ndarray, anchor: CloudFeatures | None, cloud_W: np.ndarray,
-                      cfg: CandidateConfig) -> np.ndarray:
+def radial_candidates(
+    T_O_D: np.ndarray, anchor: CloudFeatures | None, cloud_W: np.ndarray, cfg: CandidateConfig
+) -> np.ndarray:
     """Candidate frames T_W_C (K, 4, 4) [m]: the ring, each slid along its horizontal line
     from the cloud's axis to the nearest material at its height, centred on that material
     along its horizontal normal and turned about the vertical so that its radial direction
@@ -198,8 +222,14 @@ def radial_candidates(T_O_D: np.ndarray, anchor: CloudFeatures | None, cloud_W: 
 PATTERNS = ("ring", "radial", "side", "top")
 
 
-def candidate_frames(T_O_D: np.ndarray, T_A_G: np.ndarray, anchor: CloudFeatures | None,
-                     anchor_points: np.ndarray | None, cloud_W: np.ndarray, cfg: CandidateConfig) -> np.ndarray:
+def candidate_frames(
+    T_O_D: np.ndarray,
+    T_A_G: np.ndarray,
+    anchor: CloudFeatures | None,
+    anchor_points: np.ndarray | None,
+    cloud_W: np.ndarray,
+    cfg: CandidateConfig,
+) -> np.ndarray:
     """Candidate frames T_W_C (K, 4, 4) [m] of the configured pattern on a cloud (N, 3) in W."""
     if cfg.pattern == "ring":
         return ring_candidates(T_O_D, anchor, cloud_features(cloud_W, cfg.size_quantile), cfg)

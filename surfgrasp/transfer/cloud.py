@@ -32,7 +32,9 @@ def cloud_features(points: np.ndarray, quantile: float = 0.95) -> CloudFeatures:
     c = points[:, :2].mean(0)
     z = points[:, 2]
     r = np.linalg.norm(points[:, :2] - c, axis=1)
-    return CloudFeatures(c.astype(np.float64), float(z.min()), float(z.max() - z.min()), float(np.quantile(r, quantile)))
+    return CloudFeatures(
+        c.astype(np.float64), float(z.min()), float(z.max() - z.min()), float(np.quantile(r, quantile))
+    )
 
 
 def check_cloud(points: np.ndarray, max_points: int, source: str = "cloud") -> np.ndarray:
@@ -85,8 +87,10 @@ def read_cloud(path: Path, max_points: int | None = None) -> np.ndarray:
 
 def _check_count(source: str | Path, count: int | None, max_points: int | None) -> None:
     if max_points is not None and count is not None and count > max_points:
-        raise CloudError(f"{source}: {count:,} points exceed the limit of {max_points:,} "
-                         "(downsample the cloud, e.g. a 3 mm voxel grid, or raise --max-points)")
+        raise CloudError(
+            f"{source}: {count:,} points exceed the limit of {max_points:,} "
+            "(downsample the cloud, e.g. a 3 mm voxel grid, or raise --max-points)"
+        )
 
 
 def _header_count(path: Path, suffix: str) -> int | None:
@@ -100,7 +104,7 @@ def _header_count(path: Path, suffix: str) -> int | None:
             words = line.strip().lower()
             if words.startswith(key):
                 try:
-                    return int(words[len(key):].split()[0])
+                    return int(words[len(key) :].split()[0])
                 except (ValueError, IndexError):
                     return None
             if words.startswith((b"end_header", b"data")):

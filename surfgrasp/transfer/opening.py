@@ -23,22 +23,29 @@ from surfgrasp.transfer.config import OpeningConfig
 from surfgrasp.transfer.result import GraspResult
 
 
-def cloud_opening(cloud_W: np.ndarray, T_W_G: np.ndarray, cfg: OpeningConfig, max_opening_m: float) -> float | None:
+def cloud_opening(
+    cloud_W: np.ndarray, T_W_G: np.ndarray, cfg: OpeningConfig, max_opening_m: float
+) -> float | None:
     """Opening [m] (at most ``max_opening_m``) that clears the cloud's material between the
     fingers; None when the slab between the fingers holds no point (closing on air)."""
     T_G_W = invert_T(T_W_G)
     p = transform_points(T_G_W, cloud_W)
     half_span = max_opening_m / 2
-    slab = ((np.abs(p[:, 0]) <= cfg.finger_half_width_m) & (p[:, 2] >= -cfg.finger_reach_m)
-            & (p[:, 2] <= cfg.pad_half_length_m) & (np.abs(p[:, 1]) <= half_span))
+    slab = (
+        (np.abs(p[:, 0]) <= cfg.finger_half_width_m)
+        & (p[:, 2] >= -cfg.finger_reach_m)
+        & (p[:, 2] <= cfg.pad_half_length_m)
+        & (np.abs(p[:, 1]) <= half_span)
+    )
     if not slab.any():
         return None
     width = 2.0 * float(np.abs(p[slab, 1]).max()) + 2.0 * cfg.clearance_m
     return float(np.clip(width, cfg.min_opening_m, max_opening_m))
 
 
-def with_cloud_opening(result: GraspResult, cloud_W: np.ndarray, cfg: OpeningConfig,
-                       max_opening_m: float) -> GraspResult:
+def with_cloud_opening(
+    result: GraspResult, cloud_W: np.ndarray, cfg: OpeningConfig, max_opening_m: float
+) -> GraspResult:
     """The result with its opening read off the cloud where its surface is one of
     ``cfg.surfaces`` (unchanged otherwise, or when the slab holds no point)."""
     if result.surface not in cfg.surfaces:

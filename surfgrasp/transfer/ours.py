@@ -32,41 +32,82 @@ def grasp_from_fit(sm: SurfaceModel, fit: FitResult, j: int) -> np.ndarray:
     return rigid_part(T_W_A) @ sm.T_A_G
 
 
-def transfer_ours(sm: SurfaceModel, cloud_W: np.ndarray, cfg: TransferConfig, generator: torch.Generator,
-                  pregrasp_offset_m: float, device: str = "cpu",
-                  tracer: Callable[[np.ndarray], SnapshotFn] | None = None,
-                  snapshot_every: int = 0) -> tuple[GraspResult, FitResult]:
+def transfer_ours(
+    sm: SurfaceModel,
+    cloud_W: np.ndarray,
+    cfg: TransferConfig,
+    generator: torch.Generator,
+    pregrasp_offset_m: float,
+    device: str = "cpu",
+    tracer: Callable[[np.ndarray], SnapshotFn] | None = None,
+    snapshot_every: int = 0,
+) -> tuple[GraspResult, FitResult]:
     """Grasp on a cloud (N, 3) in W [m]; all candidates are fitted in one batch.
 
     ``tracer(T_W_C (K, 4, 4))`` may return a snapshot callback, called every
     ``snapshot_every`` fitting steps (trace drawing; not timed separately).
     """
     t0 = time.perf_counter()
-    T_W_C = candidate_frames(sm.T_O_D, sm.T_A_G, sm.anchor_features, sm.anchor_points, cloud_W,
-                             cfg.candidates)
+    T_W_C = candidate_frames(
+        sm.T_O_D, sm.T_A_G, sm.anchor_features, sm.anchor_points, cloud_W, cfg.candidates
+    )
     on_snapshot = tracer(T_W_C) if tracer is not None else None
-    return fit_grasp(sm, cloud_W, metres_to_units(T_W_C, sm.metres_per_unit), cfg, generator,
-                     pregrasp_offset_m, device=device, on_snapshot=on_snapshot,
-                     snapshot_every=snapshot_every, t0=t0)
+    return fit_grasp(
+        sm,
+        cloud_W,
+        metres_to_units(T_W_C, sm.metres_per_unit),
+        cfg,
+        generator,
+        pregrasp_offset_m,
+        device=device,
+        on_snapshot=on_snapshot,
+        snapshot_every=snapshot_every,
+        t0=t0,
+    )
 
 
-def fit_grasp(sm: SurfaceModel, cloud_W: np.ndarray, T_W_C_units: np.ndarray, cfg: TransferConfig,
-              generator: torch.Generator, pregrasp_offset_m: float, scale0: torch.Tensor | None = None,
-              device: str = "cpu", on_snapshot: SnapshotFn | None = None, snapshot_every: int = 0,
-              t0: float | None = None) -> tuple[GraspResult, FitResult]:
+def fit_grasp(
+    sm: SurfaceModel,
+    cloud_W: np.ndarray,
+    T_W_C_units: np.ndarray,
+    cfg: TransferConfig,
+    generator: torch.Generator,
+    pregrasp_offset_m: float,
+    scale0: torch.Tensor | None = None,
+    device: str = "cpu",
+    on_snapshot: SnapshotFn | None = None,
+    snapshot_every: int = 0,
+    t0: float | None = None,
+) -> tuple[GraspResult, FitResult]:
     """Ours from given candidate frames T_W_C (K, 4, 4) in model units (initial scale codes
     ``scale0`` (K, 3), ones by default); ``t0``: when the timed work began (now)."""
     t0 = time.perf_counter() if t0 is None else t0
     mpu = sm.metres_per_unit
     T_units = torch.tensor(np.asarray(T_W_C_units), dtype=torch.float32)
-    fit = fit_candidates(sm.net, cloud_W / mpu, T_units, cfg.fit, generator, scale0=scale0, device=device,
-                         on_snapshot=on_snapshot, snapshot_every=snapshot_every)
+    fit = fit_candidates(
+        sm.net,
+        cloud_W / mpu,
+        T_units,
+        cfg.fit,
+        generator,
+        scale0=scale0,
+        device=device,
+        on_snapshot=on_snapshot,
+        snapshot_every=snapshot_every,
+    )
     j = fit.best
     T_W_G = grasp_from_fit(sm, fit, j)
     err = float(fit.errors[j])
     s = fitted_scale(fit, j)
-    res = GraspResult("ours", sm.surface, T_W_G, pregrasp(T_W_G, pregrasp_offset_m),
-                      min(sm.opening_m * s, cfg.max_opening_m), err, bool(err <= cfg.max_fit_error),
-                      time.perf_counter() - t0,
-                      {"candidate": j, "candidates": len(T_units), "scale": s, "fit_time_s": fit.wall_time_s})
+    res = GraspResult(
+        "ours",
+        sm.surface,
+        T_W_G,
+        pregrasp(T_W_G, pregrasp_offset_m),
+        min(sm.opening_m * s, cfg.max_opening_m),
+        err,
+        bool(err <= cfg.max_fit_error),
+        time.perf_counter() - t0,
+        {"candidate": j, "candidates": len(T_units), "scale": s, "fit_time_s": fit.wall_time_s},
+    )
     return with_cloud_opening(res, cloud_W, cfg.opening, cfg.max_opening_m), fit

@@ -29,9 +29,14 @@ class GraspResult:
     extra: dict = field(default_factory=dict)
 
     def to_json(self) -> dict:
-        return {"method": self.method, "surface": self.surface,
-                "T_world_grasp": np.round(self.T_world_grasp, 8).tolist(),
-                "T_world_pregrasp": np.round(self.T_world_pregrasp, 8).tolist(),
-                "opening_m": float(self.opening_m),
-                "fit_error": None if not np.isfinite(self.fit_error) else float(self.fit_error),
-                "accepted": bool(self.accepted), "time_s": float(self.time_s), **self.extra}
+        return {
+            "method": self.method,
+            "surface": self.surface,
+            "T_world_grasp": np.round(self.T_world_grasp, 8).tolist(),
+            "T_world_pregrasp": np.round(self.T_world_pregrasp, 8).tolist(),
+            "opening_m": float(self.opening_m),
+            "fit_error": None if not np.isfinite(self.fit_error) else float(self.fit_error),
+            "accepted": bool(self.accepted),
+            "time_s": float(self.time_s),
+            **self.extra,
+        }

@@ -43,7 +43,9 @@ def checked_demo(directory: Path) -> dict:
     try:
         demo = read_demo(directory)
     except (ValueError, UnicodeDecodeError) as err:  # io.read_json names the file already
-        raise ModelFileError(str(err) if str(path) in str(err) else f"{path}: not valid JSON ({err})") from err
+        raise ModelFileError(
+            str(err) if str(path) in str(err) else f"{path}: not valid JSON ({err})"
+        ) from err
     if not isinstance(demo, dict):
         raise ModelFileError(f"{path}: expected a JSON object, got {type(demo).__name__}")
     missing = [k for k in DEMO_FIELDS if k not in demo]
@@ -68,8 +70,13 @@ def checked_demo(directory: Path) -> dict:
     return demo
 
 
-def load_surface_model(ws: Workspace | None, surface: str, device: str = "cpu", quantile: float = 0.95,
-                       models_dir: Path | None = None) -> SurfaceModel:
+def load_surface_model(
+    ws: Workspace | None,
+    surface: str,
+    device: str = "cpu",
+    quantile: float = 0.95,
+    models_dir: Path | None = None,
+) -> SurfaceModel:
     """Load the trained model of ``surface`` from ``models_dir`` (default: the workspace's
     artifacts/models) with its anchor's surface points and size, read from the anchor's
     mesh in the workspace (used to scale and place candidates;
@@ -82,8 +89,10 @@ def load_surface_model(ws: Workspace | None, surface: str, device: str = "cpu", 
     directory = Path(models_dir) / surface
     for name in (MODEL_FILE, MODEL_CONFIG_FILE, DEMO_FILE):
         if not (directory / name).is_file():
-            raise ModelMissingError(f"{directory}: no trained surface model ({name} missing); "
-                                    "train it with `python stages/train.py <surface>`")
+            raise ModelMissingError(
+                f"{directory}: no trained surface model ({name} missing); "
+                "train it with `python stages/train.py <surface>`"
+            )
     demo = checked_demo(directory)
     feats, pts = None, None
     anchor_mesh = ws.mesh_file(demo["anchor"]) if ws is not None else None
@@ -93,6 +102,14 @@ def load_surface_model(ws: Workspace | None, surface: str, device: str = "cpu", 
         mesh = trimesh.load(anchor_mesh, force="mesh", process=False)
         pts = np.asarray(trimesh.sample.sample_surface(mesh, ANCHOR_SURFACE_SAMPLES, seed=0)[0])
         feats = cloud_features(pts, quantile)
-    return SurfaceModel(demo["surface"], load_model(directory, device).eval(), demo["anchor"],
-                        np.asarray(demo["T_obj_demo"], float), np.asarray(demo["T_A_G"], float),
-                        float(demo["opening_m"]), float(demo["metres_per_unit"]), feats, pts)
+    return SurfaceModel(
+        demo["surface"],
+        load_model(directory, device).eval(),
+        demo["anchor"],
+        np.asarray(demo["T_obj_demo"], float),
+        np.asarray(demo["T_A_G"], float),
+        float(demo["opening_m"]),
+        float(demo["metres_per_unit"]),
+        feats,
+        pts,
+    )

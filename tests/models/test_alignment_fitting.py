@@ -25,10 +25,21 @@ TRANS = 0.04  # model units (sphere radius 0.5)
 def trained():
     Ts = random_rigid(4, ANGLE, TRANS, np.random.default_rng(0))
     data = sample_shapes(Ts, 3000, seed=1)
-    model = LocalSurfaceModel(ModelConfig(code_dim=8, hidden=64, hyper=HyperConfig(mode="film", hidden=64)),
-                              torch.Generator().manual_seed(0))
-    cfg = TrainConfig(total_steps=600, batch_shapes=4, samples_per_shape=400, lr_net=1e-3, lr_codes=1e-3,
-                      lr_pose=4e-3, fix_scale=True, reselect_every=4, progress_bar=False)
+    model = LocalSurfaceModel(
+        ModelConfig(code_dim=8, hidden=64, hyper=HyperConfig(mode="film", hidden=64)),
+        torch.Generator().manual_seed(0),
+    )
+    cfg = TrainConfig(
+        total_steps=600,
+        batch_shapes=4,
+        samples_per_shape=400,
+        lr_net=1e-3,
+        lr_codes=1e-3,
+        lr_pose=4e-3,
+        fix_scale=True,
+        reselect_every=4,
+        progress_bar=False,
+    )
     res = train_local_surface(model, data, cfg, torch.Generator().manual_seed(0))
     return model, res, Ts
 
@@ -71,7 +82,9 @@ def test_batched_equals_separate_and_best_is_right(trained):
     cfg = FitConfig(steps=40, fix_scale=True)
     batched = fit_candidates(model, cloud, cands, cfg, torch.Generator().manual_seed(0), s0)
     for k in range(3):
-        one = fit_candidates(model, cloud, cands[k:k + 1], cfg, torch.Generator().manual_seed(0), s0[k:k + 1])
+        one = fit_candidates(
+            model, cloud, cands[k : k + 1], cfg, torch.Generator().manual_seed(0), s0[k : k + 1]
+        )
         # Same maths per candidate; only float rounding of the batched matmuls differs,
         # which Adam's normalised steps amplify a little.
         a, b = one.H_A_C[0].double().numpy(), batched.H_A_C[k].double().numpy()
@@ -100,7 +113,9 @@ def test_free_ball_points_lie_around_each_candidate_with_clamped_distances():
     cloud = np.random.default_rng(0).uniform(-0.3, 0.3, (500, 3))
     T = torch.eye(4).repeat(2, 1, 1)
     T[1, :3, 3] = torch.tensor([3.0, 0.0, 0.0])  # far from the cloud: every distance clamped
-    cfg = FitConfig(n_free_ball=200, free_ball_factor=1.5, sphere_radius=0.5, loss=LossWeights(clamp_delta=0.5))
+    cfg = FitConfig(
+        n_free_ball=200, free_ball_factor=1.5, sphere_radius=0.5, loss=LossWeights(clamp_delta=0.5)
+    )
     ball_C, d = _free_ball(T, cloud, cfg, torch.Generator().manual_seed(0))
     assert ball_C.shape == (2, 200, 3) and d.shape == (2, 200)
     assert torch.all(ball_C.norm(dim=-1) <= 0.75 + 1e-6)  # in each candidate's own frame

@@ -81,8 +81,15 @@ def test_config_is_plain_dataclass():
     assert d["hyper"]["mode"] in HYPER_MODES and d["encoding"]["n_freqs"] == 5
 
 
-@pytest.mark.parametrize("half", [{"u": torch.zeros(1, 3, 2)}, {"v": torch.zeros(1, 2, 4)},
-                                  {"scale": torch.zeros(1, 4)}, {"shift": torch.zeros(1, 4)}])
+@pytest.mark.parametrize(
+    "half",
+    [
+        {"u": torch.zeros(1, 3, 2)},
+        {"v": torch.zeros(1, 2, 4)},
+        {"scale": torch.zeros(1, 4)},
+        {"shift": torch.zeros(1, 4)},
+    ],
+)
 def test_layer_params_reject_half_a_modulation(half):
     with pytest.raises(ValueError, match="come in pairs"):
         LayerParams(weight=torch.zeros(3, 4), bias=torch.zeros(4), **half)

@@ -5,9 +5,9 @@ import pytest
 import torch
 from scipy.spatial.transform import Rotation
 
-from surfgrasp.geometry.se3 import se3_exp, se3_log, so3_exp, so3_log, transform_points
 from surfgrasp.geometry import transforms as tf
-from surfgrasp.geometry.transforms import invert_T, make_T, pose_error, rot_z, rotation_error, yaw_T, yaw_of
+from surfgrasp.geometry.se3 import se3_exp, se3_log, so3_exp, so3_log, transform_points
+from surfgrasp.geometry.transforms import invert_T, make_T, pose_error, rot_z, rotation_error, yaw_of, yaw_T
 
 
 def _twists(n: int, max_angle: float, dtype=torch.float64, seed: int = 0) -> torch.Tensor:
@@ -52,8 +52,10 @@ def test_left_jacobian_translation_small_angle_limit():
 @pytest.mark.parametrize("scale", [0.0, 1e-6, 1e-3, 0.2])
 @pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
 def test_values_and_gradients_finite_near_identity(scale, dtype):
-    xi = (torch.tensor([[0.3, -0.5, 0.8, 0.1, 0.2, 0.3]], dtype=dtype) * torch.tensor([scale] * 3 + [1.0] * 3,
-          dtype=dtype)).requires_grad_(True)
+    xi = (
+        torch.tensor([[0.3, -0.5, 0.8, 0.1, 0.2, 0.3]], dtype=dtype)
+        * torch.tensor([scale] * 3 + [1.0] * 3, dtype=dtype)
+    ).requires_grad_(True)
     T = se3_exp(xi)
     (g,) = torch.autograd.grad(T.sum() + (T * T).sum(), xi)
     assert torch.isfinite(T).all() and torch.isfinite(g).all()
@@ -108,4 +110,3 @@ def test_yaw_of_reads_back_yaw_T():
     for yaw in (-2.5, 0.0, 0.7, 3.0):
         T = make_T(np.eye(3), [0.2, 0.1, 0.0]) @ yaw_T(yaw)
         assert yaw_of(T) == pytest.approx(yaw)
-

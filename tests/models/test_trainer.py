@@ -24,7 +24,13 @@ def data():
 
 
 def tiny_cfg(**kw):
-    base = dict(total_steps=20, batch_shapes=2, samples_per_shape=64, progress_bar=False, lr_net=1e-3)
+    base = {
+        "total_steps": 20,
+        "batch_shapes": 2,
+        "samples_per_shape": 64,
+        "progress_bar": False,
+        "lr_net": 1e-3,
+    }
     return TrainConfig(**{**base, **kw})
 
 
@@ -51,7 +57,9 @@ def test_draw_mix_and_inside_only(data):
     inside = data.points.norm(dim=-1) <= 0.5
     counts = split_counts(100, 0.5, 0.25)
     assert counts == (50, 25, 25)
-    sel = draw_indices(inside, masks, counts, torch.tensor([0, 2]), data.valid, torch.Generator().manual_seed(0))
+    sel = draw_indices(
+        inside, masks, counts, torch.tensor([0, 2]), data.valid, torch.Generator().manual_seed(0)
+    )
     assert sel.shape == (2, 100)
     for row, s in zip(sel, (0, 2)):
         assert inside[s, row].all()
@@ -63,8 +71,13 @@ def test_draw_mix_and_inside_only(data):
 @pytest.mark.parametrize("fix_pose,fix_scale", [(False, False), (True, False), (False, True)])
 def test_smoke_every_mode(data, mode, fix_pose, fix_scale):
     seen = []
-    res = train_local_surface(tiny_model(mode), data, tiny_cfg(total_steps=3, fix_pose=fix_pose, fix_scale=fix_scale),
-                              torch.Generator().manual_seed(0), on_step=lambda s, m: seen.append((s, m)))
+    res = train_local_surface(
+        tiny_model(mode),
+        data,
+        tiny_cfg(total_steps=3, fix_pose=fix_pose, fix_scale=fix_scale),
+        torch.Generator().manual_seed(0),
+        on_step=lambda s, m: seen.append((s, m)),
+    )
     assert [s for s, _ in seen] == [1, 2, 3] and np.isfinite(res.metrics["loss"])
     assert res.H.shape == (3, 4, 4) and torch.equal(res.H[0], torch.eye(4))
     if fix_pose:
@@ -106,15 +119,22 @@ def test_resume_is_bit_identical(data, tmp_path, how):
 
     if how == "exception":
         with pytest.raises(_Interrupt):
-            train_local_surface(tiny_model(), data, cfg, torch.Generator().manual_seed(7), checkpoint_dir=d,
-                                on_step=boom)
+            train_local_surface(
+                tiny_model(), data, cfg, torch.Generator().manual_seed(7), checkpoint_dir=d, on_step=boom
+            )
     else:
         part = tiny_cfg(total_steps=20, checkpoint_every=5, reselect_every=3, lr_pose=1e-2, max_steps=12)
-        assert train_local_surface(tiny_model(), data, part, torch.Generator().manual_seed(7),
-                                   checkpoint_dir=d).steps == 12
+        assert (
+            train_local_surface(
+                tiny_model(), data, part, torch.Generator().manual_seed(7), checkpoint_dir=d
+            ).steps
+            == 12
+        )
     # A fresh process would rebuild everything from scratch, with another model seed even.
     model = tiny_model(seed=99)
-    res = train_local_surface(model, data, cfg, torch.Generator().manual_seed(123), checkpoint_dir=d, resume=True)
+    res = train_local_surface(
+        model, data, cfg, torch.Generator().manual_seed(123), checkpoint_dir=d, resume=True
+    )
     assert res.steps == 20
     for a, b in zip(_state(ref_model, ref), _state(model, res)):
         assert torch.equal(a, b)
@@ -124,8 +144,13 @@ def test_resume_is_bit_identical(data, tmp_path, how):
 
 def test_snapshot_hook(data):
     snaps = []
-    train_local_surface(tiny_model(), data, tiny_cfg(total_steps=6, snapshot_every=3), torch.Generator().manual_seed(0),
-                        on_snapshot=lambda s, m, c: snaps.append((s, c.n)))
+    train_local_surface(
+        tiny_model(),
+        data,
+        tiny_cfg(total_steps=6, snapshot_every=3),
+        torch.Generator().manual_seed(0),
+        on_snapshot=lambda s, m, c: snaps.append((s, c.n)),
+    )
     assert snaps == [(3, 3), (6, 3)]
 
 
@@ -136,10 +161,19 @@ def test_resuming_a_finished_or_interrupted_run_reports_the_same(data, tmp_path)
     cfg = tiny_cfg(total_steps=12, checkpoint_every=4, snapshot_every=3)
 
     def run(d, c, history, resume=False, model_seed=0):
-        hook = lambda s, m, codes: history.append({"step": s, "h00": float(codes.refine.H()[1, 0, 0].detach())})  # noqa: E731
-        return train_local_surface(tiny_model(seed=model_seed), data, c, torch.Generator().manual_seed(3),
-                                   checkpoint_dir=d, resume=resume, on_snapshot=hook,
-                                   state={"history": history})
+        def hook(s, m, codes):
+            history.append({"step": s, "h00": float(codes.refine.H()[1, 0, 0].detach())})
+
+        return train_local_surface(
+            tiny_model(seed=model_seed),
+            data,
+            c,
+            torch.Generator().manual_seed(3),
+            checkpoint_dir=d,
+            resume=resume,
+            on_snapshot=hook,
+            state={"history": history},
+        )
 
     ref_history: list = []
     ref = run(tmp_path / "a", cfg, ref_history)
@@ -149,7 +183,12 @@ def test_resuming_a_finished_or_interrupted_run_reports_the_same(data, tmp_path)
     assert done.steps == 12 and done.metrics == ref.metrics and np.isfinite(done.metrics["loss"])
     assert again == ref_history
     part_history: list = []
-    run(tmp_path / "b", tiny_cfg(total_steps=12, checkpoint_every=4, snapshot_every=3, max_steps=7), part_history)
-    resumed: list = []  # continues from step 7 (saved on stopping): snapshots 3 and 6 come from the checkpoint
+    run(
+        tmp_path / "b",
+        tiny_cfg(total_steps=12, checkpoint_every=4, snapshot_every=3, max_steps=7),
+        part_history,
+    )
+    # continues from step 7 (saved on stopping): snapshots 3 and 6 come from the checkpoint
+    resumed: list = []
     res = run(tmp_path / "b", cfg, resumed, resume=True, model_seed=5)
     assert res.metrics == ref.metrics and resumed == ref_history

@@ -32,7 +32,9 @@ def test_pybullet_mug_imports_repaired_with_open_handle(pybullet_mug):
     lo, hi = o.mesh.bounds
     assert abs(lo[2]) < 1e-9 and abs(lo[0] + hi[1]) < 0.01 and hi[0] > 0.07  # body axis at origin, handle +x
     hole = np.array([[x, 0.0, z] for x in (0.052, 0.057, 0.062) for z in (0.045, 0.055)])
-    cavity = np.array([[0.0, 0.0, z] for z in (0.02, 0.05, 0.09)] + [[0.025, 0.0, 0.06], [-0.025, 0.01, 0.06]])
+    cavity = np.array(
+        [[0.0, 0.0, z] for z in (0.02, 0.05, 0.09)] + [[0.025, 0.0, 0.06], [-0.025, 0.01, 0.06]]
+    )
     for pts in (hole, cavity):
         assert not o.mesh.contains(pts).any()
         assert not points_in_parts(o.collision_parts, pts).any()
@@ -64,11 +66,14 @@ def test_missing_file_names_it(tmp_path):
         load_external(tmp_path / "nothere.obj")
 
 
-@pytest.mark.parametrize("content,name", [
-    ("this is not an obj file\n\x00\x01garbage 1 2 3\nf a b c\n", "garbage.obj"),
-    ("# only a comment\nv 0 0 0\nv 1 0 0\n", "empty.obj"),
-    ("v 0 0 0\nv 0.1 0 0\nv 0.1 0.1 0\nv 0 0.1 0\nf 1 2 3\nf 1 3 4\n", "flat.obj"),
-])
+@pytest.mark.parametrize(
+    "content,name",
+    [
+        ("this is not an obj file\n\x00\x01garbage 1 2 3\nf a b c\n", "garbage.obj"),
+        ("# only a comment\nv 0 0 0\nv 1 0 0\n", "empty.obj"),
+        ("v 0 0 0\nv 0.1 0 0\nv 0.1 0.1 0\nv 0 0.1 0\nf 1 2 3\nf 1 3 4\n", "flat.obj"),
+    ],
+)
 def test_bad_files_raise_value_error_naming_the_file(tmp_path, content, name):
     path = tmp_path / name
     path.write_text(content)
@@ -145,8 +150,12 @@ def test_non_manifold_mesh_needs_reported_remesh(tmp_path):
     _bowtie(path)
     with pytest.raises(ValueError, match="bowtie.obj.*separate solids"):
         load_external(path, cfg=ImportConfig(repair=RepairConfig(allow_remesh=False)))
-    o = load_external(path, cfg=ImportConfig(repair=RepairConfig(voxels_per_extent=48),
-                                             collision=DecompositionConfig(vhacd_resolution=20_000)))
+    o = load_external(
+        path,
+        cfg=ImportConfig(
+            repair=RepairConfig(voxels_per_extent=48), collision=DecompositionConfig(vhacd_resolution=20_000)
+        ),
+    )
     assert any(r.startswith("voxel_remesh") for r in o.repairs)
     assert o.mesh.is_watertight and o.mesh.volume > 0
 

@@ -100,8 +100,13 @@ def test_mug_handle_grasp_and_hole(seed):
     assert np.hypot(origin[0], origin[1]) > inner_x + s["handle_gap_m"] - 1e-9  # ... not in the body
     assert s["handle_gap_m"] >= 0.022  # Panda finger 1 cm thick + 1.2 cm clearance
     assert s["handle_span_m"] - s["handle_thickness_m"] >= 0.025  # finger 2 cm wide
-    hole = np.array([[inner_x + f * s["handle_gap_m"], y, s["handle_center_z_m"]]
-                     for f in (0.2, 0.5, 0.8) for y in (-0.004, 0.0, 0.004)])
+    hole = np.array(
+        [
+            [inner_x + f * s["handle_gap_m"], y, s["handle_center_z_m"]]
+            for f in (0.2, 0.5, 0.8)
+            for y in (-0.004, 0.0, 0.004)
+        ]
+    )
     assert not o.mesh.contains(hole).any()
     assert not points_in_parts(o.collision_parts, hole).any()
     a, b = finger_points(g)
@@ -116,7 +121,9 @@ def test_bag_handle_hole_is_free(seed):
     assert np.allclose(g.T_obj_grasp[:3, 2], [0, 0, -1]) and np.allclose(g.T_obj_grasp[:3, 1], [0, 1, 0])
     assert np.isclose(g.T_obj_grasp[2, 3], s["height_m"] + s["handle_rise_m"])
     assert s["hole_height_m"] >= 0.04
-    hole = np.array([[x, 0.0, s["height_m"] + f * s["hole_height_m"]] for x in (-0.01, 0.0, 0.01) for f in (0.3, 0.6)])
+    hole = np.array(
+        [[x, 0.0, s["height_m"] + f * s["hole_height_m"]] for x in (-0.01, 0.0, 0.01) for f in (0.3, 0.6)]
+    )
     assert not o.mesh.contains(hole).any()
     assert not points_in_parts(o.collision_parts, hole).any()
 
@@ -124,14 +131,25 @@ def test_bag_handle_hole_is_free(seed):
 def cavity_points(o):
     s = o.size
     if o.family == "headphones":
-        r, z0, z1, c = s["cup_radius_m"] - s["cup_wall_m"], s["cup_bottom_m"], s["cup_height_m"], (0.5 * s["cup_distance_m"], 0.0)
+        r, z0, z1, c = (
+            s["cup_radius_m"] - s["cup_wall_m"],
+            s["cup_bottom_m"],
+            s["cup_height_m"],
+            (0.5 * s["cup_distance_m"], 0.0),
+        )
     elif o.family == "bowl":
         r, z0, z1, c = 0.5 * s["foot_radius_m"], s["bottom_thickness_m"], s["height_m"], (0.0, 0.0)
     else:
         r, z0, z1, c = s["radius_m"] - 0.01, s["bottom_thickness_m"], s["height_m"], (0.0, 0.0)
     zs = np.linspace(z0 + 0.003, z1 - 0.003, 5)
-    return np.array([[c[0] + f * r * np.cos(a), c[1] + f * r * np.sin(a), z]
-                     for z in zs for f in (0.0, 0.8) for a in np.linspace(0, 2 * np.pi, 6, endpoint=False)])
+    return np.array(
+        [
+            [c[0] + f * r * np.cos(a), c[1] + f * r * np.sin(a), z]
+            for z in zs
+            for f in (0.0, 0.8)
+            for a in np.linspace(0, 2 * np.pi, 6, endpoint=False)
+        ]
+    )
 
 
 @pytest.mark.parametrize("family,seed", [(f, s) for f in ("mug", "bowl", "headphones") for s in SEEDS])
@@ -153,7 +171,9 @@ def test_cavity_free_and_rim_grasp_in_wall(family, seed):
         assert origin[0] < 0  # opposite the handle
 
 
-@pytest.mark.parametrize("family,seed", [(f, s) for f in ("bottle", "can", "box", "prim_cylinder", "prim_cuboid") for s in SEEDS])
+@pytest.mark.parametrize(
+    "family,seed", [(f, s) for f in ("bottle", "can", "box", "prim_cylinder", "prim_cuboid") for s in SEEDS]
+)
 def test_cylinder_grasp(family, seed):
     o = obj(family, seed)
     g = o.grasps["cylinder"]
@@ -178,7 +198,9 @@ def test_write_read_round_trip(family, tmp_path):
     write_object(o, tmp_path / "o")
     r = read_object(tmp_path / "o")
     assert (r.name, r.family, r.seed, r.repairs) == (o.name, o.family, o.seed, o.repairs)
-    assert np.allclose(r.mesh.vertices, o.mesh.vertices, atol=1e-8) and np.array_equal(r.mesh.faces, o.mesh.faces)
+    assert np.allclose(r.mesh.vertices, o.mesh.vertices, atol=1e-8) and np.array_equal(
+        r.mesh.faces, o.mesh.faces
+    )
     assert len(r.collision_parts) == len(o.collision_parts)
     for k, g in o.grasps.items():
         assert np.allclose(r.grasps[k].T_obj_grasp, g.T_obj_grasp, atol=1e-9)

@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from surfgrasp.sim.camera import (T_CAM_GL, backproject, gl_view_matrix, intrinsics, scan_object,
-                                  view_poses)
+from surfgrasp.sim.camera import T_CAM_GL, backproject, gl_view_matrix, intrinsics, scan_object, view_poses
 from surfgrasp.sim.config import ScanConfig, SimConfig
 from surfgrasp.sim.poses import inv
 from surfgrasp.sim.primitives import box_object
@@ -50,8 +49,7 @@ def test_backproject_inverts_pinhole_projection():
 def test_box_scan_lies_on_the_box_faces(noise):
     box = box_object((0.06, 0.08, 0.10))
     sim_cfg = SimConfig(table_height_m=0.3)
-    scan = scan_object(box, yaw_rad=0.4, sim_cfg=sim_cfg,
-                       scan_cfg=ScanConfig(noise_std_m=noise), seed=3)
+    scan = scan_object(box, yaw_rad=0.4, sim_cfg=sim_cfg, scan_cfg=ScanConfig(noise_std_m=noise), seed=3)
     assert scan.points.dtype == np.float32 and scan.points.shape[1] == 3
     assert len(scan.points) > 500
     T = scan.T_W_O

@@ -29,8 +29,11 @@ def _trials(family, surface, seeds, yaw_step):
     for seed in seeds:
         o = objects.generate_object(family, seed)
         g = o.grasps[surface]
-        trials.append(TrialSpec(o, g.opening_m, T_O_G=g.T_obj_grasp, yaw_rad=yaw_step * seed,
-                                seed=seed, sim_cfg=SimConfig()))
+        trials.append(
+            TrialSpec(
+                o, g.opening_m, T_O_G=g.T_obj_grasp, yaw_rad=yaw_step * seed, seed=seed, sim_cfg=SimConfig()
+            )
+        )
     return trials
 
 

@@ -54,8 +54,10 @@ def test_same_grasp_same_outcome_bit_for_bit():
 
 
 def test_parallel_equals_serial():
-    trials = [TrialSpec(BOX, OPENING, T_O_G=T, yaw_rad=y)
-              for T, y in [(SIDE, 0.0), (BESIDE, 0.5), (SIDE, 1.0), (ABOVE, 0.0)]]
+    trials = [
+        TrialSpec(BOX, OPENING, T_O_G=T, yaw_rad=y)
+        for T, y in [(SIDE, 0.0), (BESIDE, 0.5), (SIDE, 1.0), (ABOVE, 0.0)]
+    ]
     serial = run_trials(trials, processes=1)
     parallel = run_trials(trials, processes=2)
     assert serial == parallel
@@ -81,8 +83,9 @@ def _generated_mug_grasps():
 
 
 @pytest.mark.parametrize("grasp", ["handle", "rim"])
-@pytest.mark.parametrize("source", [_simple_mug_grasps, _generated_mug_grasps],
-                         ids=["simple_mug", "generated_mug"])
+@pytest.mark.parametrize(
+    "source", [_simple_mug_grasps, _generated_mug_grasps], ids=["simple_mug", "generated_mug"]
+)
 def test_mug_grasps_lift_the_mug(source, grasp):
     mug, grasps = source()
     T_O_G, opening = grasps[next(k for k in grasps if grasp in k)]
