@@ -110,8 +110,9 @@ def test_identical_sweep_recomputes_nothing(project):
     sweep(project, *SMOKE_2X2, "sweep.name=again")
     parent, jobs = sweep_jobs(project, "again")
     assert len(jobs) == 4 and len(runs(project, "stage")) == before
-    assert all(f["stages_run"] == [] and len(f["stages_cached"]) == 11 for f in job_files(project, parent))
-    _, first = sweep_jobs(project, "first")
+    first_parent, first = sweep_jobs(project, "first")
+    every_stage = set(job_files(project, first_parent)[0]["stages_run"])  # the first job ran them all
+    assert all(f["stages_run"] == [] and set(f["stages_cached"]) == every_stage for f in job_files(project, parent))
     key = "evaluate.mugs-rim.ours.success_rate"
     assert [j.data.metrics[key] for j in jobs] == [j.data.metrics[key] for j in first]
     assert jobs[0].data.metrics["sweep.stages_run"] == 0
