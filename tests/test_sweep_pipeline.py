@@ -112,7 +112,8 @@ def test_identical_sweep_recomputes_nothing(project):
     assert len(jobs) == 4 and len(runs(project, "stage")) == before
     first_parent, first = sweep_jobs(project, "first")
     every_stage = set(job_files(project, first_parent)[0]["stages_run"])  # the first job ran them all
-    assert all(f["stages_run"] == [] and set(f["stages_cached"]) == every_stage for f in job_files(project, parent))
+    again = job_files(project, parent)
+    assert all(f["stages_run"] == [] and set(f["stages_cached"]) == every_stage for f in again)
     key = "evaluate.mugs-rim.ours.success_rate"
     assert [j.data.metrics[key] for j in jobs] == [j.data.metrics[key] for j in first]
     assert jobs[0].data.metrics["sweep.stages_run"] == 0
