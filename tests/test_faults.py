@@ -369,16 +369,7 @@ def prepared(tmp_path_factory):
     ],
 )
 def test_dvc_exp_run_with_a_bad_override_changes_nothing(prepared, override, message):
-    from surfgrasp.config.compose import ConfigError, compose_config
-
     project = prepared
-    if override.endswith("=-3"):
-        try:
-            compose_config(["experiment=smoke", override], project / "conf")
-        except ConfigError:
-            pass
-        else:  # DVC would run the whole pipeline on it
-            pytest.xfail("the schema has no value ranges yet (they come with the config ranges work)")
 
     def state() -> dict:
         return {
