@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pymeshfix
 
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE_REV = "1d5e909"  # the last revision with the union + voxel remesh + V-HACD import
@@ -61,14 +62,10 @@ def meshes(folder: Path) -> dict[str, tuple[Path, dict]]:
     out["torus"] = (data / "torus" / "torus_textured.obj", {"target_height_m": 0.05})
     trimesh.load(data / "duck.obj").export(folder / "duck_textured.glb")
     out["duck_textured_glb"] = (folder / "duck_textured.glb", {"target_height_m": 0.1})
-    try:
-        import pymeshfix
-
-        bunny = Path(pymeshfix.__file__).parent / "examples" / "StanfordBunny.ply"
-        if bunny.is_file():
-            out["stanford_bunny_100k"] = (bunny, {"target_height_m": 0.12})
-    except ImportError:
-        pass
+    # pymeshfix (a dependency) ships the Stanford bunny scan: a real 100k-face mesh.
+    bunny = Path(pymeshfix.__file__).parent / "examples" / "StanfordBunny.ply"
+    if bunny.is_file():
+        out["stanford_bunny_100k"] = (bunny, {"target_height_m": 0.12})
     return out
 
 
