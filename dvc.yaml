@@ -222,6 +222,7 @@ stages:
       - surfgrasp/io.py
       - artifacts/scans
       - artifacts/models
+      - artifacts/tune  # choices.json: mugs-handle's settings chosen on val
       - data/meshes
       - surfgrasp/transfer
       - surfgrasp/training/fitting.py
@@ -242,6 +243,7 @@ stages:
       - transfer.max_opening_m
       - transfer.opening
       - transfer.precision
+      - transfer.rows
       - sim
       - evaluate.processes
       - ndf.transfer

@@ -276,6 +276,9 @@ data:
     num_surface_points: 20000
     sign_rays: 3
     trace_objects: 4
+    splits:
+    - train
+    - val
 model:
   code_dim: 64
   hidden: 128
@@ -458,6 +461,7 @@ sim:
     voxel_size_m: 0.003
   scan_seed: 0
   scan_yaws: 3
+  scan_processes: 2
 transfer:
   seed: 0
   candidates:
@@ -490,7 +494,7 @@ transfer:
     fix_scale: false
     min_inside: 32
     prune_after: 10
-    prune_keep: 4
+    prune_keep: 2
   max_fit_error: 0.05
   max_opening_m: 0.08
   max_points: 200000
@@ -547,6 +551,7 @@ transfer:
     - 80.0
     representative_split: val
     representative_points: 20000
+    scan_yaws: 1
   precision:
     surface: handle
     families:
@@ -621,7 +626,7 @@ align:
   - bag
   - bottle
   shapes_per_category: 6
-  repeats: 2
+  repeats: 1
   max_angle_deg: 45.0
   max_translation: 0.2
   max_samples_per_shape: 10000
@@ -643,8 +648,8 @@ tune:
   - 0.25
   - 0.5
   prune_keep:
+  - 2
   - 4
-  - 6
   max_fit_error:
   - 0.05
   - 0.1
@@ -694,6 +699,7 @@ ndf:
     rows:
     - mugs-handle
     - mugs-rim
+    scan_yaws: 1
     query_points: 200
     query_half_extent_m:
     - 0.02
@@ -709,7 +715,8 @@ ndf:
     init_translation_std_m: 0.02
     demo_points: 2000
     cad_points: 2000
-    max_cloud_points: 2000
+    encode_points: 256
+    encode_repeats: 8
 tracking:
   mlflow: true
   tracking_uri: ''

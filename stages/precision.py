@@ -14,6 +14,7 @@ PARAMS = [
     "transfer.max_opening_m",
     "transfer.opening",
     "transfer.precision",
+    "transfer.rows",
     "sim",
     "evaluate.processes",
     "ndf.transfer",

@@ -97,6 +97,44 @@ def test_translation_is_removed_by_centring():
     torch.testing.assert_close(db, da, atol=1e-5, rtol=1e-4)
 
 
+def test_subsampled_encoding_is_equivariant():
+    """encode_cloud(points, repeats): the mean latent of subsamples is still equivariant
+    (cloud and queries turned together: same descriptors) and translation-free, centred on
+    the whole cloud's mean; a cloud no larger than ``points`` is encoded whole."""
+    torch.manual_seed(0)
+    net = NdfNet(TINY)
+    cloud = asymmetric_cloud(2000, 4).double().numpy() * 0.05
+    q = np.random.default_rng(1).normal(size=(40, 3)) * 0.05
+    R = rotation(5).double().numpy()
+    shift = np.array([0.2, 0.1, -0.4])
+    a = encode_cloud(net, cloud, 200, 8, np.random.default_rng(0))
+    b = encode_cloud(net, cloud @ R.T + shift, 200, 8, np.random.default_rng(0))
+    da = cloud_descriptors(net, a, a.to_units(q)[None])
+    db = cloud_descriptors(net, b, b.to_units(q @ R.T + shift)[None])
+    torch.testing.assert_close(db, da, atol=1e-4, rtol=1e-3)
+    np.testing.assert_allclose(a.centre_m, cloud.mean(0))
+    small = cloud[:150]
+    torch.testing.assert_close(encode_cloud(net, small, 200, 8).z, encode_cloud(net, small).z)
+
+
+def test_given_starts_are_where_the_optimisation_begins():
+    """With starts given as grasp poses and 0 steps, the grasp returned is the start with
+    the lowest loss, exactly (the inverse of the query-pose parametrisation)."""
+    torch.manual_seed(0)
+    net = NdfNet(replace(TINY, units_per_m=10.0)).eval()
+    cloud_O = asymmetric_cloud(600, 6).double().numpy() * 0.04
+    T_O_G = make_T(rot_z(0.3), [0.05, 0.0, 0.04])
+    cfg = NdfTransferConfig(seed=0, query_points=50, steps=0, demo_points=800, encode_points=0)
+    demo = encode_demo(net, cloud_O, T_O_G, 0.04, "handle", cfg, seed=0)
+    T_W_O = make_T(rot_z(np.radians(35.0)), [0.3, 0.1, 0.0])
+    cloud_W = cloud_O @ T_W_O[:3, :3].T + T_W_O[:3, 3]
+    starts = np.stack([T_W_O @ T_O_G @ make_T(rot_z(a), [0.01 * a, 0.0, 0.0]) for a in (0.0, 0.4, -0.7)])
+    res = transfer_ndf(net, demo, cloud_W, cfg, torch.Generator().manual_seed(0), 0.05, starts_T_W_G=starts)
+    j = res.extra["start"]
+    assert res.extra["starts"] == 3 and j == 0  # the carried demo pose matches its own descriptors best
+    np.testing.assert_allclose(res.T_world_grasp, starts[j], atol=1e-5)
+
+
 def box_shape(rng: np.random.Generator, name: str) -> OccupancyShape:
     """A random box: surface points on its faces, queries half inside (exact labels)."""
     half = rng.uniform(0.02, 0.05, size=3)
@@ -156,9 +194,7 @@ def test_transfer_recovers_the_demo_grasp_on_a_turned_and_moved_copy():
     mug = generate_object("mug", 7)
     cloud_O = np.asarray(trimesh.sample.sample_surface(mug.mesh, 800, seed=0)[0])
     T_O_G = mug.grasps["handle"].T_obj_grasp
-    cfg = NdfTransferConfig(
-        seed=0, query_points=200, starts=10, steps=150, demo_points=800, max_cloud_points=800
-    )
+    cfg = NdfTransferConfig(seed=0, query_points=200, starts=10, steps=150, demo_points=800, encode_points=0)
     demo = encode_demo(net, cloud_O, T_O_G, 0.04, "handle", cfg, seed=0)
     T_W_O = make_T(rot_z(np.radians(50.0)), [0.4, -0.2, 0.01])
     cloud_W = cloud_O @ T_W_O[:3, :3].T + T_W_O[:3, 3]
@@ -234,7 +270,7 @@ def test_runner_gives_ndf_on_the_scan_and_ndf_cad_on_the_posed_mesh(tmp_path):
     from surfgrasp.artifacts import Workspace
     from surfgrasp.ndf.model import NdfMissingError
     from surfgrasp.objects.registry import generate_object
-    from surfgrasp.pipeline.precision import METHODS, Case, Context
+    from surfgrasp.pipeline.precision import METHODS, Case, Context, candidate_grasps, case_candidates
     from surfgrasp.transfer.config import TransferConfig
     from surfgrasp.transfer.ndf_runner import NdfRunner, cad_cloud
     from surfgrasp.transfer.surface_model import SurfaceModel
@@ -251,7 +287,14 @@ def test_runner_gives_ndf_on_the_scan_and_ndf_cad_on_the_posed_mesh(tmp_path):
     T_O_G = mug.grasps["handle"].T_obj_grasp
     sm = SurfaceModel("handle", None, "mug_train_000", T_O_G, np.eye(4), 0.035, 0.07, None, anchor)
     cfg = NdfTransferConfig(
-        seed=0, query_points=30, starts=2, steps=2, demo_points=300, cad_points=300, max_cloud_points=300
+        seed=0,
+        query_points=30,
+        starts=2,
+        steps=2,
+        demo_points=300,
+        cad_points=300,
+        encode_points=100,
+        encode_repeats=2,
     )
     runner = NdfRunner(NdfNet(TINY).eval(), cfg)
     assert runner.runs_row("mugs-handle") and not runner.runs_row("bowls-rim")
@@ -271,11 +314,17 @@ def test_runner_gives_ndf_on_the_scan_and_ndf_cad_on_the_posed_mesh(tmp_path):
     config = SimpleNamespace(ndf=SimpleNamespace(transfer=cfg))
     with pytest.raises(NdfMissingError, match="stage train_ndf"):
         METHODS["ndf"](Context(sm, TransferConfig(), 0.05, ws, config))
-    ctx = Context(sm, TransferConfig(), 0.05, ws, config)
+    ctx = Context(sm, TransferConfig(seed=0), 0.05, ws, config)
     ctx.cache["ndf"] = NdfRunner(runner.net, cfg)
     fns = {m: METHODS[m](ctx) for m in ("ndf", "ndf-cad")}
-    case = Case("mug_test_000", 0.0, scan, T_W_O, T_W_O, T_W_O, seed=5)
+    T_W_E0 = T_W_O @ T_O_G
+    case = Case("mug_test_000", 0.0, scan, T_W_O, T_W_E0, T_W_E0, seed=5)
     got = {m: fn(case) for m, fn in fns.items()}
     assert [r.method for r in got.values()] == ["ndf", "ndf-cad"]
-    for r, ref in zip(got.values(), out):
+    # Table 2's protocol: NDF starts from ours' candidates around the expert grasp at yaw 0
+    starts = candidate_grasps(sm, case_candidates(ctx, case)[0])
+    assert len(starts) == ctx.cfg.precision.candidates.n_per_base
+    for m, r in got.items():
+        assert r.extra["starts"] == len(starts)
+        ref = NdfRunner(runner.net, cfg).transfer_one(ws, sm, "mug_test_000", scan, T_W_O, 5, 0.05, m, starts)
         np.testing.assert_allclose(r.T_world_grasp, ref.T_world_grasp)

@@ -61,10 +61,16 @@ def test_stages_write_their_outputs(repro):
     for entry in index:
         meta = io.read_json(project / "data/meshes" / entry["name"] / "meta.json")
         assert meta["family"] == entry["family"]
-        arrays = io.load_npz(project / "data/sdf" / f"{entry['name']}.npz")
+        sdf = project / "data/sdf" / f"{entry['name']}.npz"
+        if entry["split"] == "test":  # data.sdf.splits: train and val only
+            assert not sdf.exists(), sdf
+            continue
+        arrays = io.load_npz(sdf)
         assert arrays["points"].dtype.name == "float32" and arrays["points"].shape[1] == 3
     metrics = io.read_json(project / "metrics/sample.json")
-    assert metrics["objects"] == len(index) and metrics["samples_per_s"] > 0
+    sampled = [e for e in index if e["split"] in ("train", "val")]
+    assert metrics["objects"] == len(sampled) < len(index) and metrics["samples_per_s"] > 0
+    assert metrics["splits"] == ["train", "val"]
 
 
 def test_val_metrics_splits_yaws_and_ablations(repro):

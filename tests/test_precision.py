@@ -103,3 +103,35 @@ def test_tables_show_every_method_and_the_papers_full_table2():
 def test_methods_are_registered_by_name():
     assert {"ours", "ours-ring", "naive"} <= set(METHODS)
     assert TransferConfig(seed=0).precision.methods == ["ours", "ours-ring", "naive"]
+
+
+def test_table2_uses_the_val_choices_of_the_mug_handle_row(tmp_path):
+    """precision_config applies stage tune's choices for mugs-handle (its surface's fit
+    settings, threshold, opening rule) and nothing chosen for other surfaces."""
+    from types import SimpleNamespace
+
+    from surfgrasp import io
+    from surfgrasp.artifacts import Workspace
+    from surfgrasp.pipeline.precision import precision_config
+    from surfgrasp.transfer.choices import FORMAT
+    from surfgrasp.transfer.config import RowSpec
+
+    ws = Workspace(tmp_path)
+    io.write_json(
+        ws.choices_file,
+        {
+            "format": FORMAT,
+            "patterns": {"mugs-handle": "ring"},
+            "surfaces": {"handle": {"sphere_radius": 0.25, "prune_keep": 4}, "rim": {"prune_keep": 6}},
+            "max_fit_error": 0.1,
+            "cloud_opening_surfaces": ["cylinder", "handle"],
+        },
+    )
+    tc = TransferConfig(seed=0, rows={"mugs-handle": RowSpec(["mug"], "handle")})
+    chosen = precision_config(SimpleNamespace(transfer=tc), ws)
+    assert (chosen.fit.sphere_radius, chosen.fit.prune_keep) == (0.25, 4)
+    assert chosen.max_fit_error == 0.1 and chosen.opening.surfaces == ["cylinder", "handle"]
+    assert chosen.candidates.pattern == "ring"
+    # no Table 3 row of the mugs' handles: transfer as configured, no choices read
+    none = TransferConfig(seed=0, rows={"bowls-rim": RowSpec(["bowl"], "rim")})
+    assert precision_config(SimpleNamespace(transfer=none), ws) == none

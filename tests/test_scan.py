@@ -28,3 +28,36 @@ def test_scan_file_round_trip(tmp_path):
     np.testing.assert_array_equal(back.scan.points, scan.points)
     np.testing.assert_array_equal(back.scan.T_W_O, T)
     assert back.scan.image_size == (160, 120) and back.yaw == 1.25 and back.scan.K.shape == (2, 3, 3)
+
+
+def test_parallel_scans_match_serial_ones(tmp_path):
+    """scan_objects on 2 worker processes writes the same clouds, poses and yaws as in one
+    process (each scan is seeded on its own), and scans only val and test objects."""
+    from surfgrasp import io
+    from surfgrasp.artifacts import Workspace
+    from surfgrasp.objects.io import write_object
+    from surfgrasp.objects.registry import generate_object
+    from surfgrasp.pipeline.scan import scan_objects
+    from surfgrasp.sim.config import ScanConfig, SimConfig
+    from surfgrasp.tracking.trace import Trace
+
+    results = {}
+    for processes in (1, 2):
+        ws = Workspace(tmp_path / f"p{processes}")
+        entries = []
+        for family, split, seed in [("mug", "test", 0), ("box", "val", 1), ("can", "train", 2)]:
+            obj = generate_object(family, seed, name=f"{family}_{split}_{seed}")
+            write_object(obj, ws.object_dir(obj.name))
+            entries.append({"name": obj.name, "family": family, "split": split, "seed": seed})
+        io.write_json(ws.index_file, {"objects": entries})
+        cam = ScanConfig(num_views=2, width_px=64, height_px=48)
+        trace = Trace(tmp_path / f"p{processes}.rrd", "scan_test", enabled=False)
+        m = scan_objects(SimConfig(), cam, 0, ws, trace, yaws=2, progress=False, processes=processes)
+        assert m["scans"] == 4 and m["objects"] == 2  # the train can is not scanned
+        results[processes] = {f.name: load_scan(f) for f in sorted(ws.scans_dir.glob("*.npz"))}
+    assert list(results[1]) == list(results[2]) and len(results[1]) == 4
+    for name, a in results[1].items():
+        b = results[2][name]
+        np.testing.assert_array_equal(a.scan.points, b.scan.points)
+        np.testing.assert_array_equal(a.scan.T_W_O, b.scan.T_W_O)
+        assert a.yaw == b.yaw

@@ -224,9 +224,11 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
     )
     choices, metrics, trials = run_tune(cfg, None, runner)
     assert choices.patterns == {"mugs-handle": "ring", "bags-handle": "location", "bowls-rim": "ring"}
+    keep = cfg.transfer.fit.prune_keep  # prune_keep ties: the configured value stays
+    assert keep in cfg.tune.prune_keep and len(cfg.tune.prune_keep) > 1
     assert choices.surfaces == {
-        "handle": {"sphere_radius": 0.5, "prune_keep": 4},
-        "rim": {"sphere_radius": 0.25, "prune_keep": 4},
+        "handle": {"sphere_radius": 0.5, "prune_keep": keep},
+        "rim": {"sphere_radius": 0.25, "prune_keep": keep},
     }
     assert choices.max_fit_error == 0.1 and choices.cloud_opening_surfaces == []  # own opening holds more
     assert metrics["evidence"]["pattern"]["bags-handle"]["ring"]["success_rate"] == 0.25

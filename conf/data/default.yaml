@@ -67,3 +67,6 @@ sdf:
   num_surface_points: 20000
   sign_rays: 3  # odd; voting removes parity errors where a ray grazes an edge
   trace_objects: 4
+  # Only these splits are sampled: train (the models' data) and val (Table 1's bags and
+  # bottles, which have no train objects); nothing reads a test object's SDF.
+  splits: [train, val]

@@ -18,9 +18,9 @@ data:
     num_samples: 100000
 tune:  # the val pass on each val object's first yaw: its grid costs about as much as transfer itself
   yaws: 1
-align:  # Table 1 on 2 cores: 3 categories x 2 repetitions, about 1 minute each
+align:  # Table 1 on 2 cores: 3 categories x 1 repetition, about 1 minute each
   shapes_per_category: 6
-  repeats: 2
+  repeats: 1
   max_samples_per_shape: 10000
   grid_resolution: 64
   loop: {total_steps: 800, batch_shapes: 6, samples_per_shape: 700}
@@ -41,3 +41,4 @@ ndf:  # the NDF baseline on 2 cores: training about 3-4 minutes, about 1-2 s per
     query_points: 200
     steps: 100
     starts: 10
+    scan_yaws: 1  # Table 3: NDF on each mug's first yaw (n = 16 per row); Table 2 runs it at every yaw

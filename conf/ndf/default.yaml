@@ -30,6 +30,7 @@ train:
 transfer:
   seed: ${seed}
   rows: [mugs-handle, mugs-rim]
+  scan_yaws: 0  # Table 3 (stage transfer): NDF on each object's first this many scanned yaws (0: all)
   query_points: 500
   query_half_extent_m: [0.02, 0.045, 0.03]
   query_center_m: [0.0, 0.0, -0.01]
@@ -39,4 +40,5 @@ transfer:
   init_translation_std_m: 0.02
   demo_points: 2000
   cad_points: 2000
-  max_cloud_points: 2000
+  encode_points: ${ndf.train.cloud_points}  # the density the encoder was trained on
+  encode_repeats: 8

@@ -56,3 +56,4 @@ scan_seed: 0
 # Every val and test object is scanned (and lifted) at this many seeded random yaws:
 # Table 3's n per row is objects x scan_yaws.
 scan_yaws: 3
+scan_processes: 2  # one per core of the 2-core default machine; every scan is seeded on its own

@@ -30,7 +30,7 @@ fit:
   fix_scale: false
   min_inside: 32
   prune_after: 10      # successive halving: 10 steps with all candidates ...
-  prune_keep: 4        # ... then only the best 4 (cost nearly flat in the candidate count)
+  prune_keep: 2        # ... then only the best 2 (cost nearly flat in the candidate count; tune tries 4)
 max_fit_error: 0.05
 max_opening_m: 0.08
 max_points: 200000
@@ -60,6 +60,7 @@ nocs:  # docs/baselines.md
   yaw_errors_deg: [0.0, 20.0, 40.0, 60.0, 80.0]
   representative_split: val   # one representative per family: its first val object, with its expert grasp
   representative_points: 20000  # area-weighted samples of its mesh: its canonical-frame cloud
+  scan_yaws: 1  # NOCS on each object's first scanned yaw: n = objects per column, as in the paper (0: every yaw)
 precision:  # Table 2 (surfgrasp/pipeline/precision.py, docs/baselines.md)
   surface: handle
   families: [mug]

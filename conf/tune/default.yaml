@@ -4,6 +4,6 @@
 # transfer's configured value. Small grids: every setting is fitted and lifted on val.
 yaws: 0  # all sim.scan_yaws
 sphere_radius: [0.25, 0.5]
-prune_keep: [4, 6]
+prune_keep: [2, 4]  # the configured 2 stays unless val shows 4 (twice the fitting after pruning) helps
 max_fit_error: [0.05, 0.1]
 processes: 2  # one per core of the 2-core default machine

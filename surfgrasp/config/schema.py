@@ -8,6 +8,7 @@ Fields without a default are ``MISSING`` and must come from conf/.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import Enum
 
 from omegaconf import MISSING
 
@@ -97,6 +98,14 @@ class PrepareConfig:
     trace_objects: int = nonneg()  # objects drawn into the trace per family
 
 
+class Split(str, Enum):
+    """An object's split in data/meshes/index.json (compares equal to its name)."""
+
+    train = "train"
+    val = "val"
+    test = "test"
+
+
 @dataclass
 class SdfConfig:
     """Stage `sample`: DeepSDF-style SDF samples per mesh (docs/method.md#training)."""
@@ -110,6 +119,9 @@ class SdfConfig:
     num_surface_points: int = at_least(1)  # on-surface points with normals per mesh
     sign_rays: int = at_least(1)  # rays voted per query for the inside/outside sign
     trace_objects: int = nonneg()  # objects whose sample clouds go into the trace
+    # splits whose objects are sampled: the training data (train) and Table 1's shapes (stage
+    # align takes each category's first objects that have samples); no stage reads test SDFs
+    splits: list[Split] = field(default_factory=lambda: [Split.train, Split.val])
 
 
 @dataclass
@@ -199,6 +211,7 @@ class SimSection(SimConfig):
     scan_yaws: int = at_least(
         1
     )  # stage `scan`: seeded random yaws per val/test object (Table 3 n = objects x this)
+    scan_processes: int = at_least(1, 1)  # stage `scan`: worker processes; the scans do not depend on it
 
 
 @dataclass

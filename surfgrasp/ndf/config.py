@@ -62,18 +62,27 @@ class NdfTransferConfig:
     seed: int = nonneg()
     # the Table 3 rows NDF runs on
     rows: list[str] = field(default_factory=lambda: ["mugs-handle", "mugs-rim"])
+    # stage transfer: NDF on each object's first this many scanned yaws (0: all); Table 2
+    # (stage precision) runs it at every yaw perturbation regardless
+    scan_yaws: int = nonneg(0)
     query_points: int = at_least(1, 500)  # points around the gripper at the demonstrated grasp
     # The points fill a box in the gripper frame G (half extents x, y, z) centred at
     # ``query_center_m``: the fingers' span around the pads, where the grasped part must be.
     query_half_extent_m: list[float] = positive(factory=lambda: [0.02, 0.045, 0.03])
     query_center_m: list[float] = finite(factory=lambda: [0.0, 0.0, -0.01])
-    starts: int = at_least(1, 10)  # random initial poses (NDF: 10), optimised in one batch
+    # random initial poses (NDF: 10), optimised in one batch; Table 2 (stage precision) starts
+    # instead from the candidates around the expert grasp that ours gets (the paper's protocol)
+    starts: int = at_least(1, 10)
     steps: int = nonneg(300)
     lr: float = positive(0.01)  # Adam on axis-angle and translation [units] (NDF: 1e-2)
     init_translation_std_m: float = nonneg(0.02)  # starts' translation: the cloud's mean plus this noise
     demo_points: int = at_least(1, 2000)  # anchor cloud points encoded for the demonstration
     cad_points: int = at_least(1, 2000)  # points sampled from the mesh for `ndf-cad`
-    max_cloud_points: int = at_least(1, 2000)  # larger clouds are subsampled before encoding
+    # Every cloud is encoded as the mean latent of ``encode_repeats`` random subsamples of
+    # ``encode_points`` points: the density the encoder was trained on (conf: the training
+    # cloud size, ndf.train.cloud_points); 0 encodes the whole cloud at once.
+    encode_points: int = nonneg(512)
+    encode_repeats: int = at_least(1, 8)
 
 
 @dataclass

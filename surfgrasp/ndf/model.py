@@ -92,12 +92,34 @@ class Latent:
         return torch.as_tensor((points_m - self.centre_m) * self.units_per_m, dtype=torch.float32)
 
 
-def encode_cloud(net: NdfNet, cloud_m: np.ndarray) -> Latent:
-    """Encode a cloud (N, 3) in metres once; queries then go through :func:`cloud_descriptors`."""
-    centre = np.asarray(cloud_m, np.float64).mean(0)
-    pts = torch.as_tensor((cloud_m - centre) * net.cfg.units_per_m, dtype=torch.float32)
+def encode_cloud(
+    net: NdfNet,
+    cloud_m: np.ndarray,
+    points: int = 0,
+    repeats: int = 1,
+    rng: np.random.Generator | None = None,
+) -> Latent:
+    """Encode a cloud (N, 3) in metres once; queries then go through :func:`cloud_descriptors`.
+
+    ``points > 0``: the latent is the mean of ``repeats`` latents, each of a random subsample
+    of ``points`` points (without replacement; all of them when the cloud is smaller), every
+    subsample centred on the whole cloud's mean. The encoder's first layer reads each point's
+    nearest-neighbour edges, whose length scales with the point spacing, so a model sees the
+    density it was trained on (``ndf.train.cloud_points``); averaging removes most of one
+    subsample's noise. A mean of equivariant latents in one frame is equivariant.
+    """
+    cloud_m = np.asarray(cloud_m, np.float64)
+    centre = cloud_m.mean(0)
+    if points > 0 and len(cloud_m) > points:
+        rng = rng if rng is not None else np.random.default_rng(0)
+        idx = np.stack([rng.choice(len(cloud_m), size=points, replace=False) for _ in range(repeats)])
+        batch = cloud_m[idx]  # (R, points, 3)
+    else:
+        batch = cloud_m[None]
+    pts = torch.as_tensor((batch - centre) * net.cfg.units_per_m, dtype=torch.float32)
     with torch.no_grad():
-        z = net.encode(pts[None])
+        z = net.encode(pts).mean(0, keepdim=True)
+        z = z / (z.square().sum(-1).mean(-1)[:, None, None] + 1e-12).sqrt()
     return Latent(z, centre, net.cfg.units_per_m)
 
 

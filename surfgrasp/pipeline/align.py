@@ -65,16 +65,17 @@ class AlignSet:
 
 
 def category_names(ws: Workspace, family: str, count: int) -> list[str]:
-    """The first ``count`` objects of ``family`` in data/meshes/index.json (every split).
+    """The first ``count`` objects of ``family`` in data/meshes/index.json that stage `sample`
+    sampled (``data.sdf.splits``: train, then val; never test).
 
     A family with fewer objects uses all of them (logged; metrics record the count); one
     with fewer than two (an anchor and one perturbed shape) is an error.
     """
-    names = [e["name"] for e in read_index(ws) if e["family"] == family]
+    names = [e["name"] for e in read_index(ws) if e["family"] == family and ws.sdf_file(e["name"]).is_file()]
     if len(names) < 2:
         raise ValueError(
-            f"align: family {family!r} has {len(names)} objects in {ws.index_file}, "
-            f"needs at least 2 (raise data.prepare.counts.{family})"
+            f"align: family {family!r} has {len(names)} objects with SDF samples in {ws.sdf_dir}, "
+            f"needs at least 2 (raise data.prepare.counts.{family} for a sampled split, data.sdf.splits)"
         )
     if len(names) < count:
         log.warning(

@@ -14,10 +14,14 @@ the scan's, the pose is exact. Methods (``transfer.precision.methods``, one entr
 - ``naive``: the anchor's grasp in a yaw-0 frame at the cloud's centroid.
 - ``ndf`` / ``ndf-cad``: the NDF baseline (docs/ndf.md, transfer/ndf_runner.py) on the
   turned scan / on points sampled from the mesh at the turned pose (the paper's NDF ran
-  on CAD-sampled points); the model of stage train_ndf, loaded once per worker.
+  on CAD-sampled points); the model of stage train_ndf, loaded once per worker. As the
+  paper's protocol has it for every method, NDF starts from the candidates around the
+  expert grasp at yaw 0 (the very draws ours gets, without their scale), not from random
+  poses.
 
 Every method's grasp at every yaw is lift-tested in PyBullet on the mug placed at that yaw
-(stage `evaluate`'s trials); a rejected fit counts as a failure.
+(stage `evaluate`'s trials); a rejected fit counts as a failure. Ours, ``ours-ring`` and every
+method's opening use the settings stage `tune` chose on val for mugs-handle.
 
 Normalised error: per grasp, pos/P + rot/R, where P [cm] and R [deg] are the largest
 cell means over the table (or ``pos_norm_cm``/``rot_norm_deg``), then divided by the
@@ -40,7 +44,7 @@ from surfgrasp import io
 from surfgrasp.artifacts import Workspace, load_scan, object_seed, read_grasp, read_index
 from surfgrasp.config.schema import Config
 from surfgrasp.eval.stats import success_summary
-from surfgrasp.geometry.grasp import grasp_errors
+from surfgrasp.geometry.grasp import grasp_errors, rigid_part, units_to_metres
 from surfgrasp.geometry.transforms import invert_T, transform_points, yaw_of, yaw_T
 from surfgrasp.ndf.model import NdfMissingError
 from surfgrasp.objects.io import read_object
@@ -50,6 +54,7 @@ from surfgrasp.training.config import PerturbConfig
 from surfgrasp.training.fitting import perturb_candidates
 from surfgrasp.transfer.baselines import transfer_naive
 from surfgrasp.transfer.candidates import metres_to_units
+from surfgrasp.transfer.choices import chosen_config, read_choices
 from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.ndf_runner import METHODS as NDF_METHODS
 from surfgrasp.transfer.ndf_runner import NdfRunner
@@ -112,14 +117,22 @@ def expert_candidates(
     return T.double().numpy(), scale0
 
 
-def _ours(ctx: Context) -> MethodFn:
-    pc = ctx.cfg.precision.candidates
+def case_candidates(ctx: Context, case: Case) -> tuple[np.ndarray, torch.Tensor]:
+    """The case's candidates around its expert grasp at yaw 0 (:func:`expert_candidates`),
+    drawn once per mug: the same at every yaw (only the mug turns) and for every method."""
+    draw = torch.Generator().manual_seed(object_seed(ctx.cfg.seed, f"precision/{case.name}"))
+    return expert_candidates(ctx.sm, case.T_W_E0, ctx.cfg.precision.candidates, draw)
 
+
+def candidate_grasps(sm: SurfaceModel, T_W_C_units: np.ndarray) -> np.ndarray:
+    """(K, 4, 4) the unfitted grasps of candidate frames in model units, in metres."""
+    return np.stack([rigid_part(units_to_metres(T, sm.metres_per_unit)) @ sm.T_A_G for T in T_W_C_units])
+
+
+def _ours(ctx: Context) -> MethodFn:
     def run(case: Case) -> GraspResult:
         t0 = time.perf_counter()
-        # The same candidates at every yaw of a mug: only the mug turns.
-        draw = torch.Generator().manual_seed(object_seed(ctx.cfg.seed, f"precision/{case.name}"))
-        T, scale0 = expert_candidates(ctx.sm, case.T_W_E0, pc, draw)
+        T, scale0 = case_candidates(ctx, case)
         gen = torch.Generator().manual_seed(case.seed)
         return fit_grasp(ctx.sm, case.cloud_W, T, ctx.cfg, gen, ctx.offset_m, scale0=scale0, t0=t0)[0]
 
@@ -158,9 +171,10 @@ def _ndf(method: str) -> Callable[[Context], MethodFn]:
         runner = _ndf_runner(ctx)
 
         def run(case: Case) -> GraspResult:
-            # both NDF methods from the same case seed, as in stage transfer
+            # both NDF methods from the same case seed, as in stage transfer, and from ours' candidates
+            starts = candidate_grasps(ctx.sm, case_candidates(ctx, case)[0])
             r = runner.transfer_one(
-                ctx.ws, ctx.sm, case.name, case.cloud_W, case.T_W_O, case.seed, ctx.offset_m, method
+                ctx.ws, ctx.sm, case.name, case.cloud_W, case.T_W_O, case.seed, ctx.offset_m, method, starts
             )
             return with_cloud_opening(r, case.cloud_W, ctx.cfg.opening, ctx.cfg.max_opening_m)
 
@@ -178,9 +192,27 @@ METHODS: dict[str, Callable[[Context], MethodFn]] = {
 }
 
 
+def precision_config(config: Config, ws: Workspace) -> TransferConfig:
+    """``transfer`` with the val choices of stage `tune` (artifacts/tune/choices.json) for the
+    Table 3 row of Table 2's mugs and surface (mugs-handle): its sphere radius, pruning,
+    acceptance threshold and opening rule. Without that row, ``transfer`` as configured."""
+    tc, p = config.transfer, config.transfer.precision
+    rows = [
+        r
+        for r, spec in tc.rows.items()
+        if spec.surface == p.surface and set(p.families) <= set(spec.families)
+    ]
+    if not rows:
+        return tc
+    # the mugs' grasp location is the ring, so either row pattern gives the ring for ours-ring
+    return chosen_config(tc, read_choices(ws.choices_file), rows[0], p.surface, "ring")
+
+
 def load_methods(config: Config, root: Path) -> dict[str, MethodFn]:
-    """The configured methods on the workspace at ``root`` (in each worker process)."""
-    ws, tc = Workspace(root), config.transfer
+    """The configured methods on the workspace at ``root`` (in each worker process), with the
+    val choices (:func:`precision_config`)."""
+    ws = Workspace(root)
+    tc = precision_config(config, ws)
     sm = load_surface_model(ws, tc.precision.surface, quantile=tc.candidates.size_quantile)
     ctx = Context(sm, tc, config.sim.pregrasp_offset_m, ws, config)
     return {m: METHODS[m](ctx) for m in tc.precision.methods}
@@ -342,7 +374,7 @@ def lift_outcomes(
 
 
 def run_precision(cfg: Config, ws: Workspace, trace) -> dict:
-    tc, p = cfg.transfer, cfg.transfer.precision
+    tc, p = precision_config(cfg, ws), cfg.transfer.precision
     unknown = [m for m in p.methods if m not in METHODS]
     if unknown:
         raise ValueError(f"transfer.precision.methods: unknown {unknown} (known: {sorted(METHODS)})")
@@ -383,7 +415,7 @@ def run_precision(cfg: Config, ws: Workspace, trace) -> dict:
             "per_transfer_mean": float(np.mean([r.time_s for r in grasps[m]])),
             "per_transfer_max": float(np.max([r.time_s for r in grasps[m]])),
             "transfers": len(grasps[m]),
-            "starts": nc.starts,
+            "starts": len(grasps[m][0].extra["start_losses"]) if grasps[m] else 0,
             "steps": nc.steps,
         }
         for m in p.methods

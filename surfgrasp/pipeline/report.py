@@ -158,8 +158,10 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                 f"![precision]({PLOTS[1]})  ![time]({PLOTS[2]})",
                 "## Table 3: grasp success % [95% Wilson interval] / post-grasp motion (cm)",
                 (
-                    "Test split; n = trials = test objects x yaws per row; the interval is over "
-                    "those trials. "
+                    "Test split; n = trials = test objects x yaws per row (ours, naive, NDF); the "
+                    "interval is over those trials. NOCS runs on each object's first "
+                    "`transfer.nocs.scan_yaws` scanned yaw(s) (column n NOCS): its variable is the yaw "
+                    "error of the pose it is given, and the paper's n is the objects. "
                     "Settings: those chosen on val (above)."
                 ),
                 "Success: after closing, lifting by {lift_height_m} m and holding {hold_s} s, the "

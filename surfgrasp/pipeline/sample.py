@@ -1,4 +1,4 @@
-"""Stage `sample`: DeepSDF-style SDF samples for every prepared mesh."""
+"""Stage `sample`: DeepSDF-style SDF samples for the prepared meshes of ``data.sdf.splits``."""
 
 from __future__ import annotations
 
@@ -49,8 +49,9 @@ def _trace_samples(trace: Trace, name: str, row: int, samples: SdfSamples, rng: 
 
 
 def sample_all(cfg: SdfConfig, ws: Workspace, trace: Trace, progress: bool = True) -> dict:
-    """Write data/sdf/<name>.npz for every object of data/meshes/index.json."""
-    index = read_index(ws)
+    """Write data/sdf/<name>.npz for every object of data/meshes/index.json in ``cfg.splits``."""
+    splits = {str(getattr(s, "value", s)) for s in cfg.splits}
+    index = [e for e in read_index(ws) if e["split"] in splits]
     spec = sample_spec(cfg)
     total, seconds, inside = 0, 0.0, []
     with io.atomic_dir(ws.sdf_dir) as out:
@@ -67,6 +68,7 @@ def sample_all(cfg: SdfConfig, ws: Workspace, trace: Trace, progress: bool = Tru
                 _trace_samples(trace, entry["name"], i, samples, rng)
     return {
         "objects": len(index),
+        "splits": sorted(splits),
         "samples_per_object": cfg.num_samples,
         "samples_per_s": total / seconds if seconds else 0.0,
         "inside_fraction_mean": float(np.mean(inside)) if inside else 0.0,

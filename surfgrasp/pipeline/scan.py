@@ -10,7 +10,10 @@ Output per object and yaw k: artifacts/scans/<name>__yaw<k>.npz with ``points`` 
 from __future__ import annotations
 
 import logging
+import multiprocessing as mp
 import shutil
+from functools import partial
+from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
@@ -68,6 +71,13 @@ def trace_scan(trace, ws: Workspace, name: str, rec: ScanRecord, i: int) -> None
     trace.points(f"{root}/cloud", rec.scan.points, radius=0.0012, static=True)
 
 
+def _scan_job(
+    root: str, sim_cfg: SimConfig, scan_cfg: ScanConfig, seed: int, job: tuple[str, int]
+) -> ScanRecord:
+    """One scan in a worker process (module-level: pickled by the pool)."""
+    return scan_one(Workspace(Path(root)), job[0], sim_cfg, scan_cfg, seed, job[1])
+
+
 def scan_objects(
     sim_cfg: SimConfig,
     scan_cfg: ScanConfig,
@@ -76,9 +86,11 @@ def scan_objects(
     trace,
     yaws: int = 1,
     progress: bool = True,
+    processes: int = 1,
 ) -> dict:
     """Scan every val and test object at ``yaws`` yaws into artifacts/scans (rewritten
-    completely; the first yaw of each object goes into the trace)."""
+    completely; the first yaw of each object goes into the trace). ``processes`` > 1 scans
+    on that many spawned workers; each scan is seeded on its own, so the files are the same."""
     if yaws < 1:
         raise ValueError(f"sim.scan_yaws must be at least 1, got {yaws}")
     names = scanned_names(ws)
@@ -87,14 +99,23 @@ def scan_objects(
     ws.scans_dir.mkdir(parents=True)
     counts = {}
     jobs = [(name, k) for name in names for k in range(yaws)]
-    for name, k in tqdm(jobs, desc="scan", disable=not progress):
-        rec = scan_one(ws, name, sim_cfg, scan_cfg, seed, k)
-        save_scan(ws.scan_file(name, k), rec)
-        if k == 0:
-            trace_scan(trace, ws, name, rec, len(counts))
-        counts[f"{name}/{k}"] = len(rec.scan.points)
-        if counts[f"{name}/{k}"] == 0:
-            log.warning("scan: %s at yaw %d gave an empty cloud", name, k)
+    run = partial(_scan_job, str(ws.root), sim_cfg, scan_cfg, seed)
+    pool = (
+        mp.get_context("spawn").Pool(min(processes, len(jobs))) if processes > 1 and len(jobs) > 1 else None
+    )
+    try:
+        records = pool.imap(run, jobs, chunksize=4) if pool is not None else map(run, jobs)
+        for (name, k), rec in tqdm(zip(jobs, records), total=len(jobs), desc="scan", disable=not progress):
+            save_scan(ws.scan_file(name, k), rec)
+            if k == 0:
+                trace_scan(trace, ws, name, rec, len(counts))
+            counts[f"{name}/{k}"] = len(rec.scan.points)
+            if counts[f"{name}/{k}"] == 0:
+                log.warning("scan: %s at yaw %d gave an empty cloud", name, k)
+    finally:
+        if pool is not None:
+            pool.terminate()
+            pool.join()
     n = np.array(list(counts.values()) or [0])
     return {
         "objects": len(names),

@@ -2,14 +2,16 @@
 
 Methods on every scan (each test object at ``sim.scan_yaws`` yaws): ``ours`` (batched
 candidate fitting with the settings chosen on val, artifacts/tune/choices.json), ``naive``
-(the demo grasp reused in a yaw-0 frame at the cloud's centroid) and ``nocs_<e>deg``
-(unit-cube normalisation given the canonical yaw with error e). Ablations on the first
+(the demo grasp reused in a yaw-0 frame at the cloud's centroid); ``nocs_<e>deg``
+(unit-cube normalisation given the canonical yaw with error e) on each object's first
+``transfer.nocs.scan_yaws`` yaws (default 1: n = objects per column). Ablations on the first
 yaw of each object: ``ours-ring`` (the ring and ``transfer.fit`` for every row, none of
 the val choices), ``candidates-only`` (the chosen candidates, unfitted; ablations.py) and,
 on ``ablation.rows``, ``ours-<ablation.hyper_mode>`` (ours with the model of stage
-train_ablation, trained with that Hyper-Net mode). On ``ndf.transfer.rows`` at every yaw,
+train_ablation, trained with that Hyper-Net mode). On ``ndf.transfer.rows``,
 ``ndf`` / ``ndf-cad``: Neural Descriptor Fields on the scan / on mesh points at the
-true pose (transfer/ndf_runner.py; the model is loaded once per worker).
+true pose (transfer/ndf_runner.py; the model is loaded once per worker), on each object's
+first ``ndf.transfer.scan_yaws`` yaws.
 Output artifacts/transfer/grasps.json (README: format).
 """
 
@@ -85,16 +87,18 @@ def transfer_all_methods(
     offset_m: float,
     nocs_rep: NocsRepresentative,
     tracer=None,
+    nocs: bool = True,
 ) -> list[GraspResult]:
-    """Ours, naive and NOCS (from the object type's representative) at every configured yaw
-    error on one scan."""
+    """Ours, naive and (where ``nocs``) NOCS from the object type's representative at every
+    configured yaw error, on one scan."""
     cloud = rec.scan.points.astype(np.float64)
     gen = torch.Generator().manual_seed(seed)
     every = max(1, cfg.fit.steps // max(1, cfg.trace_snapshots))
     ours, _ = transfer_ours(sm, cloud, cfg, gen, offset_m, tracer=tracer, snapshot_every=every)
     yaw = yaw_of(rec.scan.T_W_O)
     baselines = [transfer_naive(sm, cloud, offset_m)]
-    baselines += [transfer_nocs(nocs_rep, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
+    if nocs:
+        baselines += [transfer_nocs(nocs_rep, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
     # Every method opens the hand by the same rule (ours already did inside transfer_ours).
     return [ours] + [with_cloud_opening(r, cloud, cfg.opening, cfg.max_opening_m) for r in baselines]
 
@@ -157,7 +161,11 @@ def run_job(state: dict, job: TransferJob) -> tuple[list[GraspResult], SnapshotR
     sm = state["models"][job.surface]
     rec = load_scan(Path(job.scan_file))
     recorder = SnapshotRecorder() if job.trace else None
-    results = transfer_all_methods(sm, rec, job.chosen, job.seed, job.offset_m, job.nocs_rep, recorder)
+    scan_yaws = job.chosen.nocs.scan_yaws
+    nocs = scan_yaws == 0 or job.yaw_index < scan_yaws
+    results = transfer_all_methods(
+        sm, rec, job.chosen, job.seed, job.offset_m, job.nocs_rep, recorder, nocs=nocs
+    )
     if job.ablate:
         results += ablation_methods(
             sm, rec, job.base, job.chosen, job.seed, job.offset_m, state["abl_pts"][job.surface], results[0]
@@ -267,6 +275,7 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
     radius = {s: choices.surfaces.get(s, {}).get("sphere_radius") or tc.fit.sphere_radius for s in surfaces}
     # NDF on its rows when stage train_ndf's model is there (else a warning, and no NDF)
     ndf_rows = set(cfg.ndf.transfer.rows) if NdfRunner.load(ws, cfg.ndf.transfer).available else set()
+    ndf_yaws = cfg.ndf.transfer.scan_yaws
     jobs, skipped = [], []
     for row, spec in tc.rows.items():
         if spec.surface not in models:
@@ -290,7 +299,7 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
                         trace=k == 0 and i < TRACED_PER_ROW,
                         hyper_method=hyper_method if k < ABLATION_YAWS and row in ab.rows else "",
                         nocs_rep=reps[(e["family"], spec.surface)],
-                        ndf=row in ndf_rows,
+                        ndf=row in ndf_rows and (ndf_yaws == 0 or k < ndf_yaws),
                     )
                 )
     log.info("transfer: %d scans on %d processes", len(jobs), tc.processes)

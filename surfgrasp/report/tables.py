@@ -133,12 +133,14 @@ def ndf_timing(precision: Mapping[str, Any]) -> str:
 
 def table3(evaluate: Mapping[str, Any], methods: list[str]) -> str:
     """Grasp success (% with 95% Wilson interval) / post-grasp motion (cm) per row and method;
-    n is the number of trials (objects x yaws) of ours."""
-    header = ["row", "n"] + methods
+    n is the number of trials (objects x yaws) of ours, n NOCS that of each NOCS column."""
+    nocs = [m for m in methods if m.startswith("nocs-")]
+    header = ["row", "n"] + (["n NOCS"] if nocs else []) + methods
     rows = []
     for row, per_method in _rows(evaluate):
         first = per_method.get("ours") or next(iter(per_method.values()), {})
-        rows.append([row, first.get("n", 0)] + [_cell(per_method.get(m)) for m in methods])
+        n_nocs = [per_method.get(nocs[0], {}).get("n", 0)] if nocs else []
+        rows.append([row, first.get("n", 0)] + n_nocs + [_cell(per_method.get(m)) for m in methods])
     return markdown_table(header, rows)
 
 

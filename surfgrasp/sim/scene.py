@@ -5,6 +5,7 @@ share the global default client. Poses follow docs/conventions.md: 4x4 T_a_b mat
 PyBullet's xyzw quaternions are converted in poses.py.
 """
 
+import hashlib
 import os
 import tempfile
 import warnings
@@ -86,27 +87,27 @@ def _inertial_xml(com: np.ndarray, inertia: np.ndarray, mass_kg: float) -> str:
     )
 
 
-def write_obj(mesh: trimesh.Trimesh, path: Path) -> None:
+def obj_text(mesh: trimesh.Trimesh) -> str:
     """Minimal OBJ (vertices and triangles only); ~10x faster than trimesh's exporter,
     which dominated the load time of objects with ~100 convex parts."""
     v = "".join("v {:.9g} {:.9g} {:.9g}\n".format(*tuple(r)) for r in mesh.vertices.tolist())
     f = "".join(f"f {a} {b} {c}\n" for a, b, c in (mesh.faces + 1).tolist())
-    Path(path).write_text(v + f)
+    return v + f
 
 
-def write_object_urdf(obj: SimObject, mass_kg: float, folder: Path) -> Path:
-    """Write the object as OBJ files plus a one-link URDF with one collision element per
-    convex part; the link frame is O. Returns the URDF path."""
-    write_obj(obj.mesh, folder / "visual.obj")
+def object_files(obj: SimObject, mass_kg: float) -> dict[str, str]:
+    """The files of the object's URDF: ``visual.obj``, ``part_<i>.obj`` and ``object.urdf``
+    (one-link, one collision element per convex part; the link frame is O)."""
+    files = {"visual.obj": obj_text(obj.mesh)}
     cols = []
     for i, part in enumerate(obj.collision_parts):
-        write_obj(part, folder / f"part_{i}.obj")
+        files[f"part_{i}.obj"] = obj_text(part)
         cols.append(f'<collision><geometry><mesh filename="part_{i}.obj"/></geometry></collision>')
     com, inertia = mass_properties(obj.collision_parts, mass_kg)
     # One element per line: Bullet's URDF reader splits lines longer than its ~8 kB line
     # buffer, so a one-line URDF with >~120 collision parts fails to parse
     # (XML_ERROR_PARSING_ATTRIBUTE), e.g. headphones with 142 parts.
-    urdf = "\n".join(
+    files["object.urdf"] = "\n".join(
         [
             f'<robot name="{obj.name}"><link name="base">{_inertial_xml(com, inertia, mass_kg)}',
             '<visual><geometry><mesh filename="visual.obj"/></geometry></visual>',
@@ -115,9 +116,40 @@ def write_object_urdf(obj: SimObject, mass_kg: float, folder: Path) -> Path:
             "",
         ]
     )
-    path = folder / "object.urdf"
-    path.write_text(urdf)
-    return path
+    return files
+
+
+# Per process: the URDF files of the objects loaded last, keyed by their geometry and mass.
+# Every lift trial starts a fresh client and loads its object again; formatting the OBJ
+# text and the mass properties was about a third of a trial's time.
+_FILES_CACHE: dict[bytes, dict[str, str]] = {}
+_FILES_CACHE_SIZE = 32
+
+
+def _geometry_key(obj: SimObject, mass_kg: float) -> bytes:
+    h = hashlib.blake2b(digest_size=16)
+    h.update(f"{obj.name}|{mass_kg!r}|{len(obj.collision_parts)}".encode())
+    for m in [obj.mesh, *obj.collision_parts]:
+        for a in (m.vertices, m.faces):
+            arr = np.ascontiguousarray(a)
+            h.update(f"{arr.dtype}{arr.shape}".encode())
+            h.update(arr.tobytes())
+    return h.digest()
+
+
+def write_object_urdf(obj: SimObject, mass_kg: float, folder: Path) -> Path:
+    """Write the object's OBJ files and URDF (:func:`object_files`, cached per process by
+    geometry) into ``folder``; returns the URDF path."""
+    key = _geometry_key(obj, mass_kg)
+    files = _FILES_CACHE.get(key)
+    if files is None:
+        files = object_files(obj, mass_kg)
+        if len(_FILES_CACHE) >= _FILES_CACHE_SIZE:
+            _FILES_CACHE.pop(next(iter(_FILES_CACHE)))
+        _FILES_CACHE[key] = files
+    for name, text in files.items():
+        (folder / name).write_text(text)
+    return folder / "object.urdf"
 
 
 @dataclass

@@ -63,6 +63,10 @@ class NocsConfig:
     yaw_errors_deg: list[float] = ranged(factory=lambda: [0.0, 20.0, 40.0, 60.0, 80.0], ge=0, le=180)
     representative_split: str = "val"  # each family's representative: its first object of this split
     representative_points: int = at_least(10, 20000)  # samples of its mesh: its canonical cloud
+    # NOCS runs on each object's first this many scanned yaws (of sim.scan_yaws; 0: all). Its
+    # variable is the yaw error of the given pose, not the scan, and every error column costs
+    # a lift trial per object: 1 gives n = objects per cell, the paper's n.
+    scan_yaws: int = nonneg(1)
 
 
 def _expert_perturbation() -> PerturbConfig:

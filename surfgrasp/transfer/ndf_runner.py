@@ -121,9 +121,11 @@ class NdfRunner:
         seed: int,
         offset_m: float,
         method: str,
+        starts_T_W_G: np.ndarray | None = None,
     ) -> GraspResult:
         """One of :data:`METHODS` (``ndf``: on ``scan_W``; ``ndf-cad``: on the mesh posed by
-        ``T_W_O``); the same result as that method's entry of :meth:`transfer`."""
+        ``T_W_O``); the same result as that method's entry of :meth:`transfer`. ``starts_T_W_G``
+        (S, 4, 4): initial grasp poses instead of random starts (Table 2's protocol)."""
         if method not in METHODS:
             raise ValueError(f"NDF method {method!r}: allowed {METHODS}")
         demo = self.demo(sm)
@@ -131,6 +133,6 @@ class NdfRunner:
         gen = torch.Generator().manual_seed(
             int(np.random.SeedSequence([seed, zlib.crc32(method.encode())]).generate_state(1)[0])
         )
-        out = transfer_ndf(self.trained(), demo, cloud, self.cfg, gen, offset_m, method)
+        out = transfer_ndf(self.trained(), demo, cloud, self.cfg, gen, offset_m, method, starts_T_W_G)
         self.times[method].append(out.time_s)
         return out
