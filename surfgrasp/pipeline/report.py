@@ -135,10 +135,11 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                 ndf_training_line(ws),
                 "## Table 1: shape alignment (two-way Chamfer x 1e-3)",
                 (
-                    "Objects: the first `align.shapes_per_category` of each family in "
-                    "data/meshes/index.json order "
-                    "(train, then val, then test); Table 1 scores shape alignment, not grasp "
-                    "transfer, and chooses nothing."
+                    "Objects: the first `align.shapes_per_category` of each family that stage "
+                    "`sample` sampled, in data/meshes/index.json order (train, then val; test "
+                    "objects have no SDF samples); Table 1 scores shape alignment, not grasp "
+                    "transfer, and chooses nothing. Mean ± std over `align.repeats` repetitions "
+                    "(the demo runs 1, so its std is 0)."
                 ),
                 tables.table1(align),
                 "## Table 2: spatial precision on mug handles",

@@ -87,8 +87,9 @@ def table2(precision: Mapping[str, Any]) -> str:
     )
     caption = (
         f"Cells: normalised error mean ± std (the table's worst cell is 1) / lift success % "
-        f"[95% Wilson interval], {precision.get('objects', '?')} test mugs per cell; "
-        "`ours` starts from "
+        f"[95% Wilson interval], {precision.get('objects', '?')} test mugs per cell (the test mugs "
+        "with an annotated expert handle grasp; an imported mesh without one is in Table 3 only); "
+        "`ours` and NDF start from "
         "candidates around the expert grasp at 0°, `ours-ring` from the Table 3 ring. The paper's "
         f"cells: {paper.TABLE2_OBJECTS} mugs, NDF on points sampled from the CAD model "
         "(our `ndf-cad`; `ndf` runs on the wrist-camera scan)."
