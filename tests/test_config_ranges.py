@@ -60,6 +60,9 @@ def test_the_coverage_check_finds_an_undeclared_field():
             "data.prepare.families.mug.height_m = [0.12, 0.08]: must be [low, high] with low <= high",
         ),
         ("sim.scan.fov_y_rad=4.0", "sim.scan.fov_y_rad = 4.0: must be in (0, 3.14159)"),
+        ("sim.scan_processes=0", "sim.scan_processes = 0: must be >= 1"),
+        ("transfer.nocs.scan_yaws=-1", "transfer.nocs.scan_yaws = -1: must be >= 0"),
+        ("ndf.transfer.encode_repeats=0", "ndf.transfer.encode_repeats = 0: must be >= 1"),
     ],
 )
 def test_a_value_out_of_range_is_one_line_naming_key_value_and_range(root, override, message):
@@ -188,3 +191,11 @@ def test_train_stage_with_an_unknown_surface_exits_2(root, tmp_path):
         "stage train: error: unknown surface 'spout'; expected one of handle, rim, cylinder"
     )
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_unknown_split_to_sample_names_the_allowed_ones(root):
+    with pytest.raises(ConfigError) as err:
+        compose_config(["data.sdf.splits=[train,tset]"], root / "conf")
+    assert str(err.value).endswith(
+        "bad value for 'data.sdf.splits[1]': Invalid value 'tset', expected one of [train, val, test]"
+    )
