@@ -93,7 +93,9 @@ def test_val_metrics_splits_yaws_and_ablations(repro):
     yaws = 3  # conf/sim: sim.scan_yaws
     mugs = sum(e["family"] == "mug" and e["split"] == "test" for e in index)
     handle = evaluate["mugs-handle"]
-    assert handle["ours"]["n"] == mugs * yaws and handle["nocs-0"]["n"] == mugs * yaws
+    assert handle["ours"]["n"] == mugs * yaws and handle["naive"]["n"] == mugs * yaws
+    # NOCS on each object's first scanned yaw (transfer.nocs.scan_yaws: 1): n = objects
+    assert all(handle[f"nocs-{e}"]["n"] == mugs for e in (0, 40))
     for method in (
         "ours-ring",
         "candidates-only",
