@@ -7,17 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 
 from surfgrasp.eval.alignment import reconstruct_shape, shape_scores, summarise_repeats
 from surfgrasp.eval.chamfer import chamfer_meshes, chamfer_points
 from surfgrasp.eval.reconstruct import marching_cubes_mesh
-from surfgrasp.models.config import HyperConfig, ModelConfig
-from surfgrasp.models.local_surface import LocalSurfaceModel
 from surfgrasp.pipeline.align import pose_errors, random_perturbations
-from surfgrasp.training.config import LossWeights, TrainConfig
-from surfgrasp.training.local_trainer import train_local_surface
-from surfgrasp.training.synthetic import handle_sdf, random_rigid, sample_shapes
+from surfgrasp.training.config import LossWeights
+from surfgrasp.training.synthetic import handle_sdf
+from tests.synthetic_model import train_synthetic
 
 
 def _grid(spacing: float = 1.0, n: int = 6) -> np.ndarray:
@@ -84,26 +81,17 @@ def test_summary_is_over_repetition_means_without_the_anchor():
 @pytest.fixture(scope="module")
 def aligned_synthetic():
     """The analytic handle under 4 known perturbations (anchor unperturbed), trained briefly."""
-    T = random_rigid(4, np.deg2rad(20.0), 0.05, np.random.default_rng(2))
-    data = sample_shapes(T, 3000, seed=1)
-    model = LocalSurfaceModel(
-        ModelConfig(code_dim=8, hidden=64, hyper=HyperConfig(mode="film", hidden=64)),
-        torch.Generator().manual_seed(0),
-    )
-    cfg = TrainConfig(
+    model, res, T = train_synthetic(
+        np.deg2rad(20.0),
+        0.05,
+        rng_seed=2,
         total_steps=500,
-        batch_shapes=4,
-        samples_per_shape=400,
         sphere_radius=0.8,
-        lr_net=1e-3,
         lr_codes=1e-4,
         lr_pose=1e-2,
-        fix_scale=True,
-        reselect_every=4,
         loss=LossWeights(clamp_delta=0.1),
-        progress_bar=False,
     )
-    return model, train_local_surface(model, data, cfg, torch.Generator().manual_seed(0)), T
+    return model, res, T
 
 
 @pytest.mark.slow

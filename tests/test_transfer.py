@@ -91,30 +91,9 @@ def test_turned_puts_the_object_at_the_requested_yaw():
 @pytest.fixture(scope="module")
 def handle_model():
     """A small model trained on the analytic handle (the training shapes of tests/models)."""
-    from surfgrasp.models.config import HyperConfig, ModelConfig
-    from surfgrasp.models.local_surface import LocalSurfaceModel
-    from surfgrasp.training.config import TrainConfig
-    from surfgrasp.training.local_trainer import train_local_surface
-    from surfgrasp.training.synthetic import random_rigid, sample_shapes
+    from tests.synthetic_model import train_synthetic
 
-    Ts = random_rigid(4, np.radians(8.0), 0.04, np.random.default_rng(0))
-    model = LocalSurfaceModel(
-        ModelConfig(code_dim=8, hidden=64, hyper=HyperConfig(mode="film", hidden=64)),
-        torch.Generator().manual_seed(0),
-    )
-    cfg = TrainConfig(
-        total_steps=600,
-        batch_shapes=4,
-        samples_per_shape=400,
-        lr_net=1e-3,
-        lr_codes=1e-3,
-        lr_pose=4e-3,
-        fix_scale=True,
-        reselect_every=4,
-        progress_bar=False,
-    )
-    train_local_surface(model, sample_shapes(Ts, 3000, seed=1), cfg, torch.Generator().manual_seed(0))
-    return model.eval()
+    return train_synthetic(np.radians(8.0), 0.04)[0].eval()
 
 
 @pytest.mark.slow

@@ -10,12 +10,10 @@ import pytest
 import torch
 
 from surfgrasp.geometry.transforms import invert_T, rotation_error, transform_points, translation_error
-from surfgrasp.models.config import HyperConfig, ModelConfig
-from surfgrasp.models.local_surface import LocalSurfaceModel
-from surfgrasp.training.config import FitConfig, LossWeights, TrainConfig
+from surfgrasp.training.config import FitConfig, LossWeights
 from surfgrasp.training.fitting import PerturbConfig, fit_candidates, perturb_candidates
-from surfgrasp.training.local_trainer import train_local_surface
-from surfgrasp.training.synthetic import random_rigid, sample_shapes, surface_points
+from surfgrasp.training.synthetic import random_rigid, surface_points
+from tests.synthetic_model import train_synthetic
 
 ANGLE = np.deg2rad(8.0)
 TRANS = 0.04  # model units (sphere radius 0.5)
@@ -23,25 +21,7 @@ TRANS = 0.04  # model units (sphere radius 0.5)
 
 @pytest.fixture(scope="module")
 def trained():
-    Ts = random_rigid(4, ANGLE, TRANS, np.random.default_rng(0))
-    data = sample_shapes(Ts, 3000, seed=1)
-    model = LocalSurfaceModel(
-        ModelConfig(code_dim=8, hidden=64, hyper=HyperConfig(mode="film", hidden=64)),
-        torch.Generator().manual_seed(0),
-    )
-    cfg = TrainConfig(
-        total_steps=600,
-        batch_shapes=4,
-        samples_per_shape=400,
-        lr_net=1e-3,
-        lr_codes=1e-3,
-        lr_pose=4e-3,
-        fix_scale=True,
-        reselect_every=4,
-        progress_bar=False,
-    )
-    res = train_local_surface(model, data, cfg, torch.Generator().manual_seed(0))
-    return model, res, Ts
+    return train_synthetic(ANGLE, TRANS)
 
 
 def test_training_recovers_perturbations(trained):

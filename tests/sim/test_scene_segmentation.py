@@ -72,24 +72,57 @@ def test_largest_cluster_is_chosen_without_a_near_point():
     assert seg.chosen == 0 and purity >= 0.95
 
 
+TRAIN_MUGS = 8
+TRAIN_STEPS = 1000
+
+
+def _handle_workspace(root: Path, params):
+    """A workspace with a handle model: the repository's (after `dvc repro`) or, on a fresh
+    clone, one trained here by the pipeline's own prepare, sample and train functions on
+    ``TRAIN_MUGS`` procedural train mugs for ``TRAIN_STEPS`` steps (the default's 2000 halved)."""
+    from dataclasses import fields, replace
+
+    from surfgrasp.artifacts import Workspace
+    from surfgrasp.config.schema import SplitCount
+    from surfgrasp.pipeline.prepare import prepare_objects
+    from surfgrasp.pipeline.sample import sample_all
+    from surfgrasp.pipeline.train import train_surface
+    from surfgrasp.tracking.mlflow_run import NullRun
+    from surfgrasp.tracking.trace import Trace
+
+    if (ROOT / "artifacts" / "models" / "handle" / "model.safetensors").is_file():
+        return Workspace(ROOT)
+    ws = Workspace(root)
+    (root / "dvc.yaml").write_text("stages: {}\n")
+    prep = params.data.prepare
+    none = SplitCount(train=0, val=0, test=0)
+    counts = {f.name: none for f in fields(prep.counts)}
+    counts["mug"] = SplitCount(train=TRAIN_MUGS, val=0, test=0)
+    prep = replace(prep, counts=replace(prep.counts, **counts), external=[])
+    trace = Trace(root / "trace.rrd", "scene_test", enabled=False)
+    prepare_objects(prep, ws, trace, progress=False)
+    sample_all(params.data.sdf, ws, trace, progress=False)
+    spec = params.train.surfaces.handle
+    spec = replace(spec, loop=replace(spec.loop, total_steps=TRAIN_STEPS, progress_bar=False))
+    train_surface("handle", spec, params.model, params.train.seed, ws, NullRun(), trace, 0, 100)
+    return ws
+
+
 @pytest.mark.slow
 @pytest.mark.sim
-def test_grasp_transferred_on_the_segmented_mug_lifts_it_among_the_others():
+def test_grasp_transferred_on_the_segmented_mug_lifts_it_among_the_others(tmp_path):
     """Segment the mug out of the raw 3-object scene, transfer the trained handle grasp in
     the plane frame, map it back to W and lift the mug with the others standing by."""
     import torch
 
-    from surfgrasp.artifacts import Workspace
     from surfgrasp.config.compose import load_params
     from surfgrasp.sim.lift import lift_body
     from surfgrasp.transfer.ours import transfer_ours
     from surfgrasp.transfer.surface_model import load_surface_model
 
-    models = ROOT / "artifacts" / "models" / "handle"
-    if not (models / "model.safetensors").is_file():
-        pytest.skip("no trained handle model in artifacts/models (run `dvc repro train`)")
     params = load_params(ROOT / "params.yaml")
-    sm = load_surface_model(Workspace(ROOT), "handle", quantile=params.transfer.candidates.size_quantile)
+    ws = _handle_workspace(tmp_path, params)
+    sm = load_surface_model(ws, "handle", quantile=params.transfer.candidates.size_quantile)
     with Scene(params.sim) as scene:
         bodies = _three_object_scene(scene)
         cloud, _ = scan_scene(scene, params.sim.scan)
