@@ -10,6 +10,7 @@ stages:
       - surfgrasp/artifacts.py
       - surfgrasp/io.py
       - surfgrasp/objects
+      - surfgrasp/transfer/pool.py
       - surfgrasp/pipeline/prepare.py
     params:
       - data.prepare
@@ -40,36 +41,45 @@ stages:
       - metrics/sample.json:
           cache: false
 
+  # One model per surface, trained at the same time (train.processes, one thread each).
   train:
-    foreach: [handle, rim, cylinder]
-    do:
-      cmd: python stages/train.py ${item}
-      deps:
-        - stages/train.py
-        - surfgrasp/artifacts.py
-        - surfgrasp/io.py
-        - data/meshes
-        - data/sdf
-        - surfgrasp/geometry
-        - surfgrasp/models
-        - surfgrasp/training
-        - surfgrasp/pipeline/train.py
-      params:
-        - device
-        - model
-        - train.seed
-        - train.surfaces.${item}
-        - train.snapshots
-        - train.log_every
-      outs:
-        - artifacts/models/${item}
-        - artifacts/traces/train_${item}.rrd
-      # artifacts/checkpoints/${item} (resume after an interruption) is scratch, not an
-      # output: a persistent output would keep the stage out of DVC's run cache, which
-      # sweeps rely on to train each model once (docs/sweeps.md).
-      metrics:
-        - metrics/train_${item}.json:
-            cache: false
+    cmd: python stages/train.py
+    deps:
+      - stages/train.py
+      - surfgrasp/artifacts.py
+      - surfgrasp/io.py
+      - data/meshes
+      - data/sdf
+      - surfgrasp/geometry
+      - surfgrasp/models
+      - surfgrasp/training
+      - surfgrasp/pipeline/train.py
+      - surfgrasp/pipeline/parallel.py
+    params:
+      - device
+      - model
+      - train.seed
+      - train.surfaces
+      - train.snapshots
+      - train.log_every
+      - train.torch_threads
+    outs:
+      - artifacts/models/handle
+      - artifacts/models/rim
+      - artifacts/models/cylinder
+      - artifacts/traces/train_handle.rrd
+      - artifacts/traces/train_rim.rrd
+      - artifacts/traces/train_cylinder.rrd
+    # artifacts/checkpoints/<surface> (resume after an interruption) is scratch, not an
+    # output: a persistent output would keep the stage out of DVC's run cache, which
+    # sweeps rely on to train the models once (docs/sweeps.md).
+    metrics:
+      - metrics/train_handle.json:
+          cache: false
+      - metrics/train_rim.json:
+          cache: false
+      - metrics/train_cylinder.json:
+          cache: false
 
   # The NDF baseline (docs/ndf.md): occupancy network on the training mugs plus extra
   # procedural mugs generated and labelled inside the stage.
@@ -97,40 +107,46 @@ stages:
     outs:
       - artifacts/models/ndf
       - artifacts/traces/train_ndf.rrd
-      # artifacts/checkpoints/ndf is scratch (resume), as for train@<surface>
+      # artifacts/checkpoints/ndf is scratch (resume), as for stage train
     metrics:
       - metrics/train_ndf.json:
           cache: false
 
-  # The model.hyper.mode ablation: the handle and rim models again with ablation.hyper_mode.
+  # The model.hyper.mode ablation: the handle and rim models (ablation.surfaces) again with
+  # ablation.hyper_mode, trained as stage train trains them.
   train_ablation:
-    foreach: [handle, rim]
-    do:
-      cmd: python stages/train_ablation.py ${item}
-      deps:
-        - stages/train_ablation.py
-        - surfgrasp/artifacts.py
-        - surfgrasp/io.py
-        - data/meshes
-        - data/sdf
-        - surfgrasp/geometry
-        - surfgrasp/models
-        - surfgrasp/training
-        - surfgrasp/pipeline/train.py
-      params:
-        - device
-        - model
-        - ablation
-        - train.seed
-        - train.surfaces.${item}
-        - train.snapshots
-        - train.log_every
-      outs:
-        - artifacts/ablation_models/${item}
-        - artifacts/traces/train_ablation_${item}.rrd
-      metrics:
-        - metrics/train_ablation_${item}.json:
-            cache: false
+    cmd: python stages/train_ablation.py
+    deps:
+      - stages/train_ablation.py
+      - surfgrasp/artifacts.py
+      - surfgrasp/io.py
+      - data/meshes
+      - data/sdf
+      - surfgrasp/geometry
+      - surfgrasp/models
+      - surfgrasp/training
+      - surfgrasp/pipeline/train.py
+      - surfgrasp/pipeline/parallel.py
+    params:
+      - device
+      - model
+      - ablation
+      - train.seed
+      - train.surfaces.handle
+      - train.surfaces.rim
+      - train.snapshots
+      - train.log_every
+      - train.torch_threads
+    outs:
+      - artifacts/ablation_models/handle
+      - artifacts/ablation_models/rim
+      - artifacts/traces/train_ablation_handle.rrd
+      - artifacts/traces/train_ablation_rim.rrd
+    metrics:
+      - metrics/train_ablation_handle.json:
+          cache: false
+      - metrics/train_ablation_rim.json:
+          cache: false
 
   scan:
     cmd: python stages/scan.py
@@ -268,6 +284,7 @@ stages:
       - surfgrasp/geometry
       - surfgrasp/models
       - surfgrasp/training
+      - surfgrasp/transfer/pool.py
       - surfgrasp/pipeline/align.py
     params:
       - device

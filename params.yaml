@@ -266,6 +266,7 @@ data:
         coacd_threshold: 0.05
         coacd_preprocess_resolution: 50
     trace_objects: 3
+    processes: 2
   sdf:
     seed: 0
     num_samples: 100000
@@ -406,6 +407,8 @@ train:
   seed: 0
   snapshots: 5
   log_every: 10
+  processes: 3
+  torch_threads: 1
 sim:
   table_height_m: 0.0
   table_half_extent_m: 0.5
@@ -634,6 +637,7 @@ align:
   grid_half_extent: 1.1
   recon_radius: 1.05
   torch_threads: 1
+  processes: 3
   chamfer_points: 10000
   saved_meshes: 3
   snapshots: 6

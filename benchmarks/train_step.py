@@ -2,6 +2,9 @@
 
 demo: width 128, code 64, hyper "film", 8 shapes x 1000 samples.
 paper: width 256, code 128, hyper "full" (~53 M params), 16 shapes x 2000 samples.
+``--concurrent N`` (default 3; 0: skip) also times the demo step in N processes at once with
+one torch thread each (how stage train runs its surfaces, surfgrasp/pipeline/parallel.py)
+against one process on all threads, and prints the throughput ratio.
 Prints a summary, then on the last line one JSON object with the figures.
 """
 
@@ -57,12 +60,36 @@ def time_steps(name: str, steps: int, warmup: int, device: str) -> dict:
     }
 
 
+def _one_thread_demo_step(steps: int) -> float:
+    torch.set_num_threads(1)
+    return time_steps("demo", steps, warmup=2, device="cpu")["step_s"]
+
+
+def concurrent_throughput(n: int, steps: int) -> dict:
+    """Demo training steps per second: ``n`` one-thread processes at once vs one process on
+    all threads (measured here, one after the other)."""
+    import multiprocessing as mp
+
+    alone = time_steps("demo", steps, warmup=2, device="cpu")["step_s"]
+    with mp.get_context("spawn").Pool(n) as pool:
+        each = pool.map(_one_thread_demo_step, [steps] * n)
+    together = n / max(each)  # steps/s of all n, the slowest one setting the pace
+    return {
+        "processes": n,
+        "alone_step_s": alone,
+        "alone_threads": torch.get_num_threads(),
+        "concurrent_step_s": each,
+        "throughput_ratio": together * alone,
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--threads", type=int, default=0, help="torch.set_num_threads (0: leave)")
     ap.add_argument("--demo-steps", type=int, default=50)
     ap.add_argument("--paper-steps", type=int, default=3)
+    ap.add_argument("--concurrent", type=int, default=3, help="processes at once (0: skip)")
     args = ap.parse_args()
     if args.threads > 0:
         torch.set_num_threads(args.threads)
@@ -80,6 +107,14 @@ def main() -> None:
         f"paper/demo step time: {out['paper_over_demo_step_time']:.1f}x; "
         f"2000 demo steps: {out['demo_2000_steps_s']:.0f} s"
     )
+    if args.concurrent > 0 and args.device == "cpu":
+        c = concurrent_throughput(args.concurrent, args.demo_steps)
+        out["concurrent"] = c
+        print(
+            f"{c['processes']} one-thread trainings at once: {max(c['concurrent_step_s']) * 1e3:.1f} ms/step "
+            f"each, against {c['alone_step_s'] * 1e3:.1f} ms/step alone on {c['alone_threads']} threads: "
+            f"{c['throughput_ratio']:.2f}x the steps per second"
+        )
     print(json.dumps(out))
 
 

@@ -1,15 +1,11 @@
 """DVC stage `align`: whole-object self-alignment (paper Table 1) -> artifacts/align/."""
 
-import torch
-
 from surfgrasp.pipeline.align import run_align
 from surfgrasp.pipeline.session import stage_session
 
 
 def main() -> None:
     with stage_session("align", ["device", "model", "align"]) as s:
-        if s.cfg.align.torch_threads > 0:
-            torch.set_num_threads(s.cfg.align.torch_threads)
         metrics = run_align(s.cfg.align, s.cfg.model, s.ws, s.run, s.trace, s.cfg.device)
         s.finish(metrics)
 

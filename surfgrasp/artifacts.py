@@ -11,11 +11,11 @@ Layout (below the project root):
   collision/part_000.obj ...}`` (stage prepare; objects/io.py writes the folders)
 - ``data/sdf/<object>.npz`` (sample): :class:`SdfSamples`
 - ``artifacts/models/<surface>/{model.safetensors, config.json, codes.safetensors,
-  codes.json, demo.json, training_grasps.json}`` (train@<surface>)
+  codes.json, demo.json, training_grasps.json}`` (train)
 - ``artifacts/checkpoints/<surface>/`` (train's resume scratch, not a DVC output)
 - ``artifacts/models/ndf/{model.safetensors, config.json, train.json}`` (train_ndf; its
   resume scratch in ``artifacts/checkpoints/ndf/``)
-- ``artifacts/ablation_models/<surface>/`` (train_ablation@<surface>: the hyper-mode ablation)
+- ``artifacts/ablation_models/<surface>/`` (train_ablation: the hyper-mode ablation)
 - ``artifacts/scans/<object>__yaw<k>.npz`` (scan): :class:`ScanRecord`
 - ``artifacts/tune/{choices.json, trials.json}`` (tune: the settings chosen on val)
 - ``artifacts/transfer/grasps.json`` (transfer), ``artifacts/precision/table2.md``
@@ -39,7 +39,7 @@ from surfgrasp import io
 _MARKERS = ("dvc.yaml", "pyproject.toml")
 
 SURFACES = ("handle", "rim", "cylinder")
-"""The surface types: one model folder artifacts/models/<surface>/ and stage train@<surface> each."""
+"""The surface types: one model folder artifacts/models/<surface>/ each, all written by stage train."""
 
 # -- an object folder (data/meshes/<object>/) ------------------------------------------
 MESH_FILE = "mesh.obj"
@@ -148,7 +148,7 @@ class Workspace:
     def sdf_file(self, name: str) -> Path:
         return self.sdf_dir / f"{name}.npz"
 
-    # -- stage train@<surface> -------------------------------------------------------
+    # -- stage train -----------------------------------------------------------------
     @property
     def models_dir(self) -> Path:
         return self.root / "artifacts" / "models"
@@ -172,7 +172,7 @@ class Workspace:
     def ndf_checkpoint_dir(self) -> Path:
         return self.checkpoint_dir(NDF_MODEL)
 
-    # -- stage train_ablation@<surface> ----------------------------------------------
+    # -- stage train_ablation --------------------------------------------------------
     @property
     def ablation_models_dir(self) -> Path:
         """artifacts/ablation_models/<surface>/: the models trained with ``ablation.hyper_mode``

@@ -41,7 +41,7 @@ def _paths(entries: Any) -> list[str]:
 def stage_outputs(root: Path, stage: str) -> list[Path]:
     """Declared outputs of ``stage`` in root/dvc.yaml.
 
-    ``stage`` is DVC's name (``train@handle``) or the session's (``train_handle``); a
+    ``stage`` is DVC's name (``train``, ``train@handle``) or the session's (``train_handle``); a
     ``foreach`` over a list is expanded with ``${item}``. An unknown stage has none.
     """
     dvc_yaml = root / "dvc.yaml"

@@ -124,6 +124,8 @@ def test_reconstruction_is_far_closer_than_the_perturbed_truth(aligned_synthetic
 @pytest.mark.slow
 def test_align_runs_on_the_smoke_config(tmp_path: Path):
     """prepare + sample + align as library calls on a tmp workspace with the smoke config."""
+    from dataclasses import replace
+
     from surfgrasp import io
     from surfgrasp.artifacts import Workspace
     from surfgrasp.config.compose import compose_config, validate
@@ -144,10 +146,23 @@ def test_align_runs_on_the_smoke_config(tmp_path: Path):
     for category in cfg.align.categories:
         m = metrics[category]
         assert m["repeats"] == cfg.align.repeats and m["perturbed_chamfer_mean"] > 0
-        assert {"recon_chamfer_std", "pose_rot_err_mean_deg", "wall_s"} <= set(m)
+        assert {"recon_chamfer_std", "pose_rot_err_mean_deg", "train_wall_s"} <= set(m)
     out = ws.align_dir
     assert "| paper | mugs | 1.5 | 17.5 |" in (out / "table1.md").read_text()
     results = io.read_json(out / "results.json")["categories"]
     assert len(results[cfg.align.categories[0]]) == cfg.align.repeats
     entities = read_entities(tmp_path / "align.rrd")
     assert any("/perturbed/" in e for e in entities) and any("/aligned/" in e for e in entities)
+
+    # On 2 worker processes: the same results, and the workers' MLflow calls reach the run.
+    logged: list[list[str]] = []
+
+    class Run(NullRun):
+        def log_metrics(self, metrics, step=0):
+            logged.append(sorted(metrics))
+
+    with Trace(tmp_path / "align2.rrd", "test", True) as trace:
+        run_align(replace(cfg.align, processes=2), cfg.model, ws, Run(), trace)
+    assert io.read_json(out / "results.json")["categories"] == results
+    assert any(any(k.endswith("/recon_chamfer_mean") for k in keys) for keys in logged)
+    assert read_entities(tmp_path / "align2.rrd") == entities

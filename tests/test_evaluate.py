@@ -68,3 +68,35 @@ def test_serial_and_parallel_evaluation_agree(tmp_path):
     parallel = run_attempts(attempts, ws, SimConfig(), processes=2)
     assert summarise(attempts, serial) == summarise(attempts, parallel)
     assert [r.success for r in serial] == [True, False, True, False]
+
+
+def test_a_repeated_trial_is_simulated_once(tmp_path, monkeypatch):
+    """ours-yaw0 repeats ours on the first yaw: the same grasp on the same scan runs once and
+    both attempts get its result; a different grasp or yaw is its own trial."""
+    import surfgrasp.eval.attempts as attempts_mod
+
+    ws = Workspace(tmp_path)
+    obj = generate_object("mug", 0, name="mug_0")
+    write_object(obj, ws.object_dir(obj.name))
+    g = obj.grasps["handle"]
+    moved = g.T_obj_grasp.copy()
+    moved[0, 3] += 0.01
+    T_W_O = np.eye(4)
+    attempts = [
+        Attempt("mugs-handle", obj.name, "ours", g.T_obj_grasp, g.opening_m, T_W_O, 0.0),
+        Attempt("mugs-handle", obj.name, "ours-yaw0", g.T_obj_grasp, g.opening_m, T_W_O, 0.0),
+        Attempt("mugs-handle", obj.name, "naive", moved, g.opening_m, T_W_O, 0.0),
+        Attempt("mugs-handle", obj.name, "ours", g.T_obj_grasp, g.opening_m, T_W_O, 0.5, 1),
+        Attempt("mugs-handle", obj.name, "candidates-only", None, g.opening_m, T_W_O, 0.0),
+    ]
+    simulated = []
+
+    def fake_run_trials(specs, processes):
+        simulated.extend(specs)
+        return [fake_result(i % 2 == 0, float(i)) for i in range(len(specs))]
+
+    monkeypatch.setattr(attempts_mod, "run_trials", fake_run_trials)
+    results = run_attempts(attempts, ws, SimConfig(), processes=1)
+    assert len(simulated) == 3
+    assert results[0] is results[1] and results[4] is None
+    assert [r.post_grasp_motion_cm for r in results[:4]] == [0.0, 0.0, 1.0, 2.0]

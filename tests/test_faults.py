@@ -94,16 +94,26 @@ def test_atomic_writers_name_their_owner(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "sdf"]
 
 
-def test_stage_outputs_come_from_dvc_yaml():
-    outs = {str(p.relative_to(ROOT)) for p in hygiene.stage_outputs(ROOT, "train_handle")}
+def test_stage_outputs_come_from_dvc_yaml(tmp_path):
+    outs = {str(p.relative_to(ROOT)) for p in hygiene.stage_outputs(ROOT, "train")}
     assert outs == {
-        "artifacts/models/handle",
-        "artifacts/traces/train_handle.rrd",
-        "metrics/train_handle.json",
+        f"{kind}{s}{ext}"
+        for s in ("handle", "rim", "cylinder")
+        for kind, ext in (
+            ("artifacts/models/", ""),
+            ("artifacts/traces/train_", ".rrd"),
+            ("metrics/train_", ".json"),
+        )
     }
-    assert hygiene.stage_outputs(ROOT, "train@rim") == hygiene.stage_outputs(ROOT, "train_rim")
     assert ROOT / "artifacts/report/success_vs_nocs_yaw.png" in hygiene.stage_outputs(ROOT, "report")
     assert hygiene.stage_outputs(ROOT, "no_such_stage") == []
+    # a foreach stage: DVC's name and the session's name the same expanded outputs
+    (tmp_path / "dvc.yaml").write_text(
+        "stages:\n  fit:\n    foreach: [a, b]\n    do:\n      cmd: x ${item}\n      outs:\n"
+        "        - out/${item}\n      metrics:\n        - m/${item}.json:\n            cache: false\n"
+    )
+    assert hygiene.stage_outputs(tmp_path, "fit@b") == [tmp_path / "out/b", tmp_path / "m/b.json"]
+    assert hygiene.stage_outputs(tmp_path, "fit_b") == hygiene.stage_outputs(tmp_path, "fit@b")
 
 
 def test_runs_of_dead_owners_end_killed(tmp_path):

@@ -64,11 +64,11 @@ def test_override_params_and_stage_events():
     lines = [
         "Running stage 'prepare':",
         "> python stages/prepare.py",
-        "Stage 'train@rim' is cached - skipping run, checking out outputs",
+        "Stage 'train' is cached - skipping run, checking out outputs",
         "Stage 'scan' didn't change, skipping",
         "Running stage 'transfer':",
     ]
-    assert stage_events(lines) == (["prepare", "transfer"], ["train@rim", "scan"])
+    assert stage_events(lines) == (["prepare", "transfer"], ["train", "scan"])
 
 
 def test_job_project_shares_the_cache(tmp_path):

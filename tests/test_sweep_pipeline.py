@@ -98,10 +98,10 @@ def test_2x2_sweep_gives_four_jobs_under_one_parent(project):
     assert names.count("train_handle") == names.count("train_rim") == names.count("prepare") == 1
     assert names.count("transfer") == 4 and names.count("evaluate") == 4
     files = job_files(project, parent)
-    assert "train@handle" in files[0]["stages_run"]
-    assert all(not any(s.startswith("train@") for s in f["stages_run"]) for f in files[1:])
-    assert all("train@handle" in f["stages_cached"] for f in files[1:])
-    assert "Stage 'train@handle' is cached" in log  # visible in the sweep's log
+    assert "train" in files[0]["stages_run"]
+    assert all("train" not in f["stages_run"] for f in files[1:])
+    assert all("train" in f["stages_cached"] for f in files[1:])
+    assert "Stage 'train' is cached" in log  # visible in the sweep's log
 
 
 def test_identical_sweep_recomputes_nothing(project):

@@ -22,6 +22,9 @@ recon_radius: 1.05
 # Threads of this stage's torch ops: small per-step work on a shared 2-core machine runs
 # several times faster on 1 thread than on 2 (measured: 0.2 vs 1.6 s per step under load).
 torch_threads: 1
+# Trainings at the same time (worker processes): one per category of the demo; on 2 cores the
+# three finish in about 1.5x the time of one. Results do not depend on it.
+processes: 3
 chamfer_points: 10000  # paper: two-way Chamfer on 10,000 points
 saved_meshes: 3
 snapshots: 6

@@ -55,6 +55,7 @@ prepare:
       coacd_threshold: 0.05
       coacd_preprocess_resolution: 50
   trace_objects: 3
+  processes: 2  # one per core of the 2-core default machine; the objects do not depend on it
 
 sdf:
   seed: ${seed}

@@ -34,6 +34,7 @@ align:  # Table 1: 64 shapes per category (fewer where a family has fewer), 5 re
   repeats: 5
   max_samples_per_shape: 100000
   torch_threads: 0
+  processes: 1  # one training after the other, each on every core (or the GPU)
   loop: {total_steps: 8000, batch_shapes: 16, samples_per_shape: 2000}
 report:
   experiment_note: "experiment paper (the paper's object counts and the release's network and steps)"

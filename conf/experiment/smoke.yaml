@@ -45,6 +45,7 @@ align:  # families with 2+ objects in the smoke data
   saved_meshes: 1
   snapshots: 2
   log_every: 5
+  processes: 1  # tiny trainings: worker start-up would cost more than it saves
   loop: {total_steps: 20, batch_shapes: 2, samples_per_shape: 200, progress_bar: false}
 tune:  # a handful of trials: worker start-up would cost more than it saves
   processes: 1

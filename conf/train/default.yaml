@@ -1,4 +1,4 @@
-# Stage train@<surface>: one local-surface model per surface type (docs/method.md#training).
+# Stage train: one local-surface model per surface type (docs/method.md#training).
 defaults:
   - loop@surfaces.handle.loop: default
   - loop@surfaces.rim.loop: default
@@ -8,6 +8,11 @@ defaults:
 seed: ${seed}
 snapshots: 5
 log_every: 10
+# The surfaces train at the same time, one process and one torch thread each: a small model's
+# step gains 1.5x from a second thread (0.090 -> 0.061 s), three 1-thread trainings on 2
+# cores finish in about 1.5x the time of one (surfgrasp/pipeline/parallel.py).
+processes: 3
+torch_threads: 1
 
 surfaces:
   handle:

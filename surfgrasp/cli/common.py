@@ -334,7 +334,7 @@ def load_models(
                 continue
             raise CliError(str(err)) from err
         except ModelFileError as err:
-            raise CliError(f"{one_line(str(err))}; retrain it with `dvc repro train@{s}`") from err
+            raise CliError(f"{one_line(str(err))}; retrain it with `dvc repro train`") from err
     if not out:
         raise CliError(f"{models_dir}: no trained surface model among {', '.join(surfaces)}")
     return out

@@ -96,6 +96,9 @@ class PrepareConfig:
         default_factory=ImportConfig
     )  # repair and collision parts of external meshes
     trace_objects: int = nonneg()  # objects drawn into the trace per family
+    # procedural objects generated at the same time (worker processes); each is seeded on its
+    # own, so the objects do not depend on it
+    processes: int = at_least(1)
 
 
 class Split(str, Enum):
@@ -167,12 +170,18 @@ class SurfacesConfig:
 
 @dataclass
 class TrainStageConfig:
-    """Stage `train@<surface>`."""
+    """Stages `train` (one model per surface) and `train_ablation`."""
 
     seed: int = nonneg()
     surfaces: SurfacesConfig = MISSING
     snapshots: int = nonneg()  # aligned-surface snapshots drawn into the trace over training
     log_every: int = at_least(1)  # steps between MLflow loss points
+    # models trained at the same time, each in its own process (surfgrasp/pipeline/parallel.py);
+    # the models do not depend on it
+    processes: int = at_least(1)
+    # torch CPU threads of each training (0: torch's default); fixed, so that a model is the
+    # same whether it trains alone or beside others
+    torch_threads: int = nonneg()
 
 
 @dataclass
@@ -193,8 +202,11 @@ class AlignConfig:
     grid_half_extent: float = positive()
     # reconstructions cut to this ball: outside it no sample constrains the SDF
     recon_radius: float = positive()
-    # torch CPU threads (0: torch's default); 1 avoids oversubscribing a busy CPU
+    # torch CPU threads of each training (0: torch's default); 1 avoids oversubscribing a busy CPU
     torch_threads: int = nonneg()
+    # (category, repetition) trainings at the same time, one worker process each; results do
+    # not depend on it
+    processes: int = at_least(1)
     chamfer_points: int = at_least(1)  # surface points per mesh in the Chamfer distance (paper: 10,000)
     saved_meshes: int = nonneg()  # reconstructions written to artifacts/align per family (first repeat)
     snapshots: int = nonneg()  # aligned-cloud snapshots drawn into the trace per training

@@ -63,16 +63,38 @@ def trial_specs(
     return specs
 
 
+def trial_key(a: Attempt, spec: TrialSpec) -> tuple:
+    """What a trial's outcome depends on: the same key, the same deterministic result."""
+    T_O_G = np.asarray(spec.T_O_G, dtype=np.float64)
+    return (
+        a.obj,
+        a.T_W_O.tobytes(),
+        T_O_G.tobytes(),
+        spec.opening_m,
+        spec.yaw_rad,
+        spec.seed,
+        spec.record_every,
+    )
+
+
 def run_attempts(
     attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, processes: int, record_every: int = 0
 ) -> list[LiftResult | None]:
+    """One result per attempt (None: no grasp). Attempts with the same grasp on the same scan
+    (``ours-yaw0`` is ``ours`` on the first yaw; ``ours-ring`` is ``ours`` on a row where val
+    chose the ring) are simulated once: trials are deterministic."""
     specs = trial_specs(attempts, ws, sim_cfg, record_every)
-    todo = [s for s in specs if s is not None]
+    keys = [None if s is None else trial_key(a, s) for a, s in zip(attempts, specs)]
+    unique: dict[tuple, TrialSpec] = {}
+    for k, s in zip(keys, specs):
+        if k is not None and s is not None and k not in unique:
+            unique[k] = s
     log.info(
-        "evaluate: %d lift trials (%d attempts without a grasp) on %d processes",
-        len(todo),
-        len(specs) - len(todo),
+        "evaluate: %d lift trials (%d attempts without a grasp, %d repeats of a trial) on %d processes",
+        len(unique),
+        keys.count(None),
+        len(keys) - keys.count(None) - len(unique),
         processes,
     )
-    done = iter(run_trials(todo, processes=processes))
-    return [next(done) if s is not None else None for s in specs]
+    by_key = dict(zip(unique, run_trials(list(unique.values()), processes=processes)))
+    return [None if k is None else by_key[k] for k in keys]

@@ -42,10 +42,12 @@ from surfgrasp.eval.table1 import table1_markdown
 from surfgrasp.geometry.transforms import transform_points
 from surfgrasp.models.config import ModelConfig
 from surfgrasp.models.local_surface import new_model
+from surfgrasp.tracking.recording import recorders, replay
 from surfgrasp.tracking.trace import PALETTE, TRACE_POINTS_PER_SHAPE
 from surfgrasp.training.config import TrainConfig
 from surfgrasp.training.local_trainer import TrainResult, train_local_surface
 from surfgrasp.training.sampling import LocalSurfaceData, stack_padded
+from surfgrasp.transfer.pool import map_jobs
 
 log = logging.getLogger(__name__)
 
@@ -334,20 +336,43 @@ def align_category(
     return rows, meshes, result.wall_time_s
 
 
+def _align_job(ws: Workspace, job: tuple) -> tuple:
+    """A worker's (category, repetition): rows, meshes, train seconds and the recorded MLflow
+    and trace calls, replayed by the parent (surfgrasp/tracking/recording.py)."""
+    category, repeat, cfg, model_cfg, device = job
+    run, trace, calls = recorders()
+    threads = torch.get_num_threads()
+    if cfg.torch_threads > 0:  # in a worker and in-process alike: the result depends on it
+        torch.set_num_threads(cfg.torch_threads)
+    try:
+        rows, meshes, seconds = align_category(category, repeat, cfg, model_cfg, ws, run, trace, device)
+    finally:
+        torch.set_num_threads(threads)
+    return rows, meshes, seconds, calls
+
+
 def run_align(
     cfg: AlignConfig, model_cfg: ModelConfig, ws: Workspace, run, trace, device: str = "cpu"
 ) -> dict:
-    """The whole experiment; writes artifacts/align/ and returns metrics/align.json's content."""
+    """The whole experiment; writes artifacts/align/ and returns metrics/align.json's content.
+
+    The (category, repetition) trainings are independent and seeded on their own: they run on
+    ``cfg.processes`` workers with ``cfg.torch_threads`` each, and their results do not
+    depend on the number of workers."""
     check_sphere(cfg)
     metrics, results = {}, {}
+    jobs = [(c, r, cfg, model_cfg, device) for c in cfg.categories for r in range(cfg.repeats)]
+    log.info("align: %d trainings on %d processes", len(jobs), min(cfg.processes, len(jobs)))
+    started = time.perf_counter()
+    done = map_jobs(_align_job, jobs, Workspace, ws.root, cfg.processes, cfg.torch_threads or 1)
+    wall = time.perf_counter() - started
     with io.atomic_dir(ws.align_dir) as out:
         for category in cfg.categories:
-            started = time.perf_counter()
             per_repeat, train_s = [], 0.0
-            for repeat in range(cfg.repeats):
-                rows, meshes, seconds = align_category(
-                    category, repeat, cfg, model_cfg, ws, run, trace, device
-                )
+            for (c, repeat, *_), (rows, meshes, seconds, calls) in zip(jobs, done):
+                if c != category:
+                    continue
+                replay(calls, run=run, trace=trace)
                 per_repeat.append(rows)
                 train_s += seconds
                 if repeat == 0:
@@ -358,11 +383,15 @@ def run_align(
                 "shapes": len(per_repeat[0]),
                 "repeats": cfg.repeats,
                 "train_wall_s": train_s,
-                "wall_s": time.perf_counter() - started,
             }
         io.write_json(out / ALIGN_RESULTS_FILE, {"chamfer": CHAMFER_DEFINITION, "categories": results})
         io.write_text(out / ALIGN_TABLE_FILE, table1_markdown(metrics, cfg.shapes_per_category, cfg.repeats))
-    return {**metrics, "chamfer_definition": CHAMFER_DEFINITION}
+    return {
+        **metrics,
+        "chamfer_definition": CHAMFER_DEFINITION,
+        "processes": cfg.processes,
+        "trainings_wall_s": wall,
+    }
 
 
 def save_meshes(directory, rows: list[dict], meshes: list[trimesh.Trimesh], count: int) -> None:

@@ -20,6 +20,7 @@ from surfgrasp.objects.io import write_object
 from surfgrasp.objects.registry import generate_object
 from surfgrasp.objects.spec import ObjectModel
 from surfgrasp.tracking.trace import TRACE_SPACING_M, Trace
+from surfgrasp.transfer.pool import map_jobs
 
 log = logging.getLogger(__name__)
 
@@ -155,6 +156,18 @@ def trace_objects(trace: Trace, objs: list[tuple[ObjectEntry, ObjectModel]], per
             trace.frame(f"{base}/grasps/{surface}", grasp.T_obj_grasp, static=True, label=surface)
 
 
+def _no_state(root: Path) -> None:
+    return None
+
+
+def _make_object(state: None, job: tuple) -> ObjectModel:
+    """Generate one procedural object and write its folder (in a worker)."""
+    entry, families, out = job
+    obj = generate_object(entry.family, entry.seed, families, name=entry.name)
+    write_object(obj, out / entry.name)
+    return obj
+
+
 def prepare_objects(cfg: PrepareConfig, ws: Workspace, trace: Trace, progress: bool = True) -> dict:
     """Write data/meshes/<name>/ for every object and data/meshes/index.json.
 
@@ -165,10 +178,15 @@ def prepare_objects(cfg: PrepareConfig, ws: Workspace, trace: Trace, progress: b
     externals = load_externals(cfg.external, ws.root, cfg.mesh_import)
     index, repairs, faces, written = [], 0, [], []
     with io.atomic_dir(ws.meshes_dir) as out:
-        for entry in tqdm(entries, desc="prepare", unit="obj", disable=not progress):
-            obj = generate_object(entry.family, entry.seed, cfg.families, name=entry.name)
-            write_object(obj, out / entry.name)
-            written.append((entry, obj))
+        jobs = [(entry, cfg.families, out) for entry in entries]
+        if cfg.processes > 1:
+            log.info("prepare: %d procedural objects on %d processes", len(jobs), cfg.processes)
+            objs = map_jobs(_make_object, jobs, _no_state, out, cfg.processes)
+        else:
+            objs = [
+                _make_object(None, j) for j in tqdm(jobs, desc="prepare", unit="obj", disable=not progress)
+            ]
+        written += list(zip(entries, objs))
         for entry, obj in externals:
             write_object(obj, out / entry.name)
             repairs += len(obj.repairs)

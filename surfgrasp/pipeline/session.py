@@ -74,22 +74,31 @@ def open_run(cfg: Config, stage: str) -> MlflowRun | NullRun:
     return MlflowRun(uri, cfg.tracking.experiment, stage, root, root / "mlartifacts")
 
 
+def stage_config(stage: str, ws: Workspace | None = None) -> Config:
+    """params.yaml as the typed config; a bad one is one line on stderr and exit status 2."""
+    ws = ws or Workspace.here()
+    try:
+        return load_params(ws.params_file)
+    except (ConfigError, FileNotFoundError) as err:  # one line and exit 2, no traceback
+        print(f"stage {stage}: error: {err}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_CONFIG) from None
+
+
 @contextlib.contextmanager
 def stage_session(
-    stage: str, param_keys: Sequence[str], trace_name: str | None = None
+    stage: str, param_keys: Sequence[str], trace_name: str | None = None, dvc_stage: str | None = None
 ) -> Iterator[StageSession]:
-    """Run one stage: params from params.yaml, an MLflow run, a trace; failures marked."""
+    """Run one stage: params from params.yaml, an MLflow run, a trace; failures marked.
+
+    ``dvc_stage``: the dvc.yaml stage this session is a piece of, where its name differs
+    (``train_handle`` is a piece of ``train``); its outputs are the ones cleaned at start."""
     setup_logging()
     ws = Workspace.here()
     # Crash hygiene (surfgrasp/hygiene.py): SIGTERM unwinds like Ctrl-C, and what a killed
     # earlier run of this stage left beside its outputs goes before anything else happens.
     with hygiene.terminate_as_exception():
-        hygiene.remove_stale_temporaries(ws.root, os.environ.get("DVC_STAGE") or stage)
-        try:
-            cfg = load_params(ws.params_file)
-        except (ConfigError, FileNotFoundError) as err:  # one line and exit 2, no traceback
-            print(f"stage {stage}: error: {err}", file=sys.stderr)
-            raise SystemExit(EXIT_BAD_CONFIG) from None
+        hygiene.remove_stale_temporaries(ws.root, os.environ.get("DVC_STAGE") or dvc_stage or stage)
+        cfg = stage_config(stage, ws)
         run = open_run(cfg, stage)
         trace: Trace | None = None
         try:

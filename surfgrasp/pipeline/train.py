@@ -1,4 +1,5 @@
-"""Stage `train@<surface>`: learn one self-aligning local-surface model (docs/method.md#training).
+"""Stage `train`: learn one self-aligning local-surface model per surface (docs/method.md#training),
+each in its own process (stages/train.py).
 
 Frames: the anchor's demonstrated grasp defines the demonstration frame D (``T_O_D`` =
 the anchor's ``T_obj_grasp``); every training object's samples are expressed in D by that
@@ -213,6 +214,7 @@ def train_surface(
     device: str = "cpu",
     out_dir: Path | None = None,
     checkpoint_dir: Path | None = None,
+    label: str = "",
 ) -> dict:
     """Train one surface model end to end; returns the metrics of metrics/train_<surface>.json.
     ``out_dir``, ``checkpoint_dir``: default ``ws.model_dir(surface)``, ``ws.checkpoint_dir(surface)``."""
@@ -240,6 +242,7 @@ def train_surface(
         on_step=monitor.on_step,
         on_snapshot=monitor.on_snapshot,
         state={"alignment_history": monitor.history},
+        label=label or f"train {surface}",
     )
     model.cpu()
     with io.atomic_dir(out_dir) as out:
@@ -275,3 +278,66 @@ def trace_grasps(trace, ws: Workspace, tset: TrainingSet, grasps: np.ndarray) ->
         trace.mesh(f"world/objects/{name}/mesh", mesh.vertices, mesh.faces)
         trace.frame(f"world/objects/{name}/grasps/transferred", T_est, static=True, label="transferred")
         trace.frame(f"world/objects/{name}/grasps/expert", T_true, length=0.02, static=True, label="expert")
+
+
+# -- the stages: one process per surface (surfgrasp/pipeline/parallel.py) -------------------
+
+
+def stage_keys(surface: str, ablation: bool = False) -> list[str]:
+    """params.yaml keys of one surface's training (its MLflow params)."""
+    keys = ["device", "model", "train.seed", f"train.surfaces.{surface}", "train.snapshots"]
+    keys += ["train.log_every", "train.torch_threads"]
+    return keys[:2] + ["ablation"] + keys[2:] if ablation else keys
+
+
+def train_piece(surface: str) -> None:
+    """Stage `train`, one surface: its own session (MLflow run train_<surface>, trace,
+    metrics/train_<surface>.json) -> artifacts/models/<surface>/."""
+    from surfgrasp.pipeline.session import stage_session
+
+    with stage_session(f"train_{surface}", stage_keys(surface), dvc_stage="train") as s:
+        t = s.cfg.train
+        if t.torch_threads:
+            torch.set_num_threads(t.torch_threads)
+        metrics = train_surface(
+            surface,
+            getattr(t.surfaces, surface),
+            s.cfg.model,
+            t.seed,
+            s.ws,
+            s.run,
+            s.trace,
+            t.snapshots,
+            t.log_every,
+            s.cfg.device,
+        )
+        s.finish(metrics)
+
+
+def train_ablation_piece(surface: str) -> None:
+    """Stage `train_ablation`, one surface: the same training with ``ablation.hyper_mode``
+    -> artifacts/ablation_models/<surface>/ (session train_ablation_<surface>)."""
+    from surfgrasp.pipeline.session import stage_session
+
+    keys = stage_keys(surface, ablation=True)
+    with stage_session(f"train_ablation_{surface}", keys, dvc_stage="train_ablation") as s:
+        t, mode = s.cfg.train, s.cfg.ablation.hyper_mode
+        if t.torch_threads:
+            torch.set_num_threads(t.torch_threads)
+        model_cfg = replace(s.cfg.model, hyper=replace(s.cfg.model.hyper, mode=mode))
+        metrics = train_surface(
+            surface,
+            getattr(t.surfaces, surface),
+            model_cfg,
+            t.seed,
+            s.ws,
+            s.run,
+            s.trace,
+            t.snapshots,
+            t.log_every,
+            s.cfg.device,
+            out_dir=s.ws.ablation_model_dir(surface),
+            checkpoint_dir=s.ws.ablation_checkpoint_dir(surface),
+            label=f"train_ablation {surface}",
+        )
+        s.finish(metrics)

@@ -185,6 +185,7 @@ def train_local_surface(
     on_step: StepHook | None = None,
     on_snapshot: SnapshotHook | None = None,
     state: dict[str, list] | None = None,
+    label: str = "train",
 ) -> TrainResult:
     """Train ``model`` (in place) and the per-shape codes on ``data`` (frame D, model units).
 
@@ -205,7 +206,7 @@ def train_local_surface(
         loop.try_resume(ck_dir)
     end = min(cfg.total_steps, cfg.max_steps) if cfg.max_steps > 0 else cfg.total_steps
     metrics: dict[str, float] = dict(loop.last_metrics)
-    bar = tqdm(total=end, initial=loop.step, disable=not cfg.progress_bar, desc="train")
+    bar = tqdm(total=end, initial=loop.step, disable=not cfg.progress_bar, desc=label)
     while loop.step < end:
         metrics = loop.one_step()
         s = loop.step
