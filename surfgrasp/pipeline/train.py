@@ -283,48 +283,25 @@ def trace_grasps(trace, ws: Workspace, tset: TrainingSet, grasps: np.ndarray) ->
 # -- the stages: one process per surface (surfgrasp/pipeline/parallel.py) -------------------
 
 
-def stage_keys(surface: str, ablation: bool = False) -> list[str]:
-    """params.yaml keys of one surface's training (its MLflow params)."""
-    keys = ["device", "model", "train.seed", f"train.surfaces.{surface}", "train.snapshots"]
-    keys += ["train.log_every", "train.torch_threads"]
-    return keys[:2] + ["ablation"] + keys[2:] if ablation else keys
-
-
-def train_piece(surface: str) -> None:
-    """Stage `train`, one surface: its own session (MLflow run train_<surface>, trace,
-    metrics/train_<surface>.json) -> artifacts/models/<surface>/."""
+def _train_piece(surface: str, ablation: bool) -> None:
+    """One surface of stage `train` (or `train_ablation`) in its own session: MLflow run,
+    trace and metrics file ``<stage>_<surface>``; the ablation trains with
+    ``ablation.hyper_mode`` into artifacts/ablation_models/<surface>/."""
     from surfgrasp.pipeline.session import stage_session
 
-    with stage_session(f"train_{surface}", stage_keys(surface), dvc_stage="train") as s:
-        t = s.cfg.train
+    stage = "train_ablation" if ablation else "train"
+    keys = ["device", "model", *(["ablation"] if ablation else []), "train.seed"]
+    keys += [f"train.surfaces.{surface}", "train.snapshots", "train.log_every", "train.torch_threads"]
+    with stage_session(f"{stage}_{surface}", keys, dvc_stage=stage) as s:
+        t, model_cfg, dirs = s.cfg.train, s.cfg.model, {}
         if t.torch_threads:
             torch.set_num_threads(t.torch_threads)
-        metrics = train_surface(
-            surface,
-            getattr(t.surfaces, surface),
-            s.cfg.model,
-            t.seed,
-            s.ws,
-            s.run,
-            s.trace,
-            t.snapshots,
-            t.log_every,
-            s.cfg.device,
-        )
-        s.finish(metrics)
-
-
-def train_ablation_piece(surface: str) -> None:
-    """Stage `train_ablation`, one surface: the same training with ``ablation.hyper_mode``
-    -> artifacts/ablation_models/<surface>/ (session train_ablation_<surface>)."""
-    from surfgrasp.pipeline.session import stage_session
-
-    keys = stage_keys(surface, ablation=True)
-    with stage_session(f"train_ablation_{surface}", keys, dvc_stage="train_ablation") as s:
-        t, mode = s.cfg.train, s.cfg.ablation.hyper_mode
-        if t.torch_threads:
-            torch.set_num_threads(t.torch_threads)
-        model_cfg = replace(s.cfg.model, hyper=replace(s.cfg.model.hyper, mode=mode))
+        if ablation:
+            model_cfg = replace(model_cfg, hyper=replace(model_cfg.hyper, mode=s.cfg.ablation.hyper_mode))
+            dirs = {
+                "out_dir": s.ws.ablation_model_dir(surface),
+                "checkpoint_dir": s.ws.ablation_checkpoint_dir(surface),
+            }
         metrics = train_surface(
             surface,
             getattr(t.surfaces, surface),
@@ -336,8 +313,17 @@ def train_ablation_piece(surface: str) -> None:
             t.snapshots,
             t.log_every,
             s.cfg.device,
-            out_dir=s.ws.ablation_model_dir(surface),
-            checkpoint_dir=s.ws.ablation_checkpoint_dir(surface),
-            label=f"train_ablation {surface}",
+            label=f"{stage} {surface}",
+            **dirs,
         )
         s.finish(metrics)
+
+
+def train_piece(surface: str) -> None:
+    """Stage `train`, one surface -> artifacts/models/<surface>/."""
+    _train_piece(surface, ablation=False)
+
+
+def train_ablation_piece(surface: str) -> None:
+    """Stage `train_ablation`, one surface -> artifacts/ablation_models/<surface>/."""
+    _train_piece(surface, ablation=True)

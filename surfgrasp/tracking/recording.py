@@ -1,10 +1,10 @@
 """Record calls on an MLflow run or a trace in a worker process and replay them in the
 process that owns the real one (a worker cannot write the stage's single trace file).
 
-    rec = CallRecorder()
-    monitor = SomeMonitor(run=rec, trace=rec)   # in the worker: calls are recorded
-    ...                                          # rec.calls travels back with the result
-    replay(rec.calls, run=run, trace=trace)      # in the parent, in the recorded order
+    run, trace, calls = recorders()            # in the worker: stand-ins for both
+    monitor = SomeMonitor(run=run, trace=trace)  # its calls are recorded into ``calls``
+    ...                                          # ``calls`` travels back with the result
+    replay(calls, run=real_run, trace=real_trace)  # in the parent, in the recorded order
 
 A recorder answers every method call with None and keeps ``(target, name, args, kwargs)``;
 the arguments (arrays, numbers, strings, trimesh meshes) must pickle.
