@@ -199,6 +199,39 @@ stages:
       - metrics/tune.json:
           cache: false
 
+  # `--surface auto` (transfer/auto.py): every surface model on every val and (some) test
+  # objects, each grasp checked and lifted; per-surface calibration and the rule chosen on val.
+  auto:
+    cmd: python stages/auto.py
+    deps:
+      - stages/auto.py
+      - surfgrasp/artifacts.py
+      - surfgrasp/io.py
+      - artifacts/scans
+      - artifacts/models
+      - artifacts/tune  # choices.json: each surface's fitting settings chosen on val
+      - data/meshes
+      - surfgrasp/transfer
+      - surfgrasp/training/fitting.py
+      - surfgrasp/geometry
+      - surfgrasp/models
+      - surfgrasp/sim
+      - surfgrasp/objects/io.py
+      - surfgrasp/objects/spec.py
+      - surfgrasp/eval/stats.py
+      - surfgrasp/eval/attempts.py
+      - surfgrasp/pipeline/auto.py
+    params:
+      - auto
+      - transfer
+      - sim
+    outs:
+      - artifacts/auto  # calibration.json (read by --surface auto), fits.json
+      - artifacts/traces/auto.rrd
+    metrics:
+      - metrics/auto.json:
+          cache: false
+
   transfer:
     cmd: python stages/transfer.py
     deps:
@@ -331,6 +364,7 @@ stages:
       - metrics/align.json
       - metrics/prepare.json
       - metrics/tune.json
+      - metrics/auto.json
       - metrics/precision.json
       - metrics/evaluate.json
       - metrics/train_handle.json
@@ -358,6 +392,8 @@ stages:
       - artifacts/report/precision_vs_yaw.png:
           cache: false
       - artifacts/report/time_vs_candidates.png:
+          cache: false
+      - artifacts/report/auto_calibration.png:
           cache: false
     metrics:
       - metrics/report.json:

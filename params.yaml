@@ -658,6 +658,17 @@ tune:
   - 0.05
   - 0.1
   processes: 2
+auto:
+  rule: calibrated_feasible
+  feasibility:
+    min_pad_points: 3
+    max_contact_points: 2
+    margin_m: 0.002
+  ridge: 1.0
+  val_objects: 0
+  test_objects: 8
+  processes: 2
+  trace_objects: 3
 ablation:
   hyper_mode: full
   surfaces:

@@ -9,6 +9,7 @@ defaults:
   - align: default
   - evaluate: default
   - tune: default
+  - auto: default
   - ablation: default
   - report: default
   - ndf: default

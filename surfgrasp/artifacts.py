@@ -206,6 +206,15 @@ class Workspace:
         return self.tune_dir / "choices.json"
 
     @property
+    def auto_dir(self) -> Path:
+        """Stage `auto`: calibration.json (read by ``--surface auto``) and fits.json."""
+        return self.root / "artifacts" / "auto"
+
+    @property
+    def calibration_file(self) -> Path:
+        return self.auto_dir / "calibration.json"
+
+    @property
     def transfer_dir(self) -> Path:
         """artifacts/transfer/grasps.json: transferred grasps per row, object and method."""
         return self.root / "artifacts" / "transfer"

@@ -13,7 +13,14 @@ from surfgrasp.transfer.candidates import (
     ring_candidates,
     top_point,
 )
-from surfgrasp.transfer.choices import Choices, ChoicesError, chosen_config, read_choices, ring_config
+from surfgrasp.transfer.choices import (
+    Choices,
+    ChoicesError,
+    chosen_config,
+    read_choices,
+    ring_config,
+    surface_config,
+)
 from surfgrasp.transfer.cloud import cloud_features
 from surfgrasp.transfer.config import CandidateConfig, TransferConfig
 
@@ -193,7 +200,12 @@ def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
     rc = chosen_config(cfg, choices, "headphones-rim", "rim", "radial")
     assert (rc.candidates.pattern, rc.fit.sphere_radius, rc.fit.prune_keep) == ("radial", 0.25, 6)
     assert rc.max_fit_error == 0.1 and rc.opening.surfaces == ["cylinder", "rim"]
-    assert (cfg.fit.sphere_radius, cfg.fit.prune_keep) == (0.5, 4) and rc.fit.steps == cfg.fit.steps
+    assert (cfg.fit.sphere_radius, cfg.fit.prune_keep) == (0.5, 2) and rc.fit.steps == cfg.fit.steps
+    auto = surface_config(cfg, choices, "rim")  # --surface auto: the ring, the surface's own choices
+    assert (auto.candidates.pattern, auto.fit.sphere_radius, auto.fit.prune_keep) == ("ring", 0.25, 6)
+    assert auto.max_fit_error == 0.1 and auto.opening.surfaces == ["cylinder", "rim"]
+    handle = surface_config(cfg, choices, "handle")  # no choice for it: transfer.fit
+    assert (handle.fit.sphere_radius, handle.fit.prune_keep) == (0.5, 2)
     bowl = chosen_config(
         cfg, choices, "bowls-rim", "rim", "ring"
     )  # the surface's fit, the row's (ring) pattern

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import subprocess
 import sys
@@ -10,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from mlflow.tracking import MlflowClient
 
 from surfgrasp import io
@@ -216,3 +218,51 @@ def test_ndf_baseline_reaches_transfer_evaluate_precision_and_report(repro):
     assert precision["ndf_time_s"]["ndf"]["per_transfer_mean"] > 0
     report = (project / "artifacts/report/report.md").read_text()
     assert "paper ndf (CAD points)" in report and "NDF time per transfer" in report
+
+
+def test_auto_calibrates_on_val_reports_every_rule_and_the_cli_uses_it(repro, tmp_path):
+    """Stage auto (pipeline/auto.py): every surface on every val object and the first
+    auto.test_objects test objects per family; the calibration.json it writes is what
+    `surfgrasp transfer --surface auto` applies inside the project."""
+    project, log = repro
+    assert "Running stage 'auto'" in log
+    index = io.read_json(project / "data/meshes/index.json")["objects"]
+    params = yaml.safe_load((project / "params.yaml").read_text())
+    families = {f for r in params["transfer"]["rows"].values() for f in r["families"]}
+    auto = io.read_json(project / "metrics/auto.json")
+    cal = io.read_json(project / "artifacts/auto/calibration.json")
+    assert cal["rule"] == auto["rule"] and set(cal["surfaces"]) == set(auto["surfaces"])
+    val = [e for e in index if e["split"] == "val" and e["family"] in families]
+    assert auto["val"]["objects"] == len(val)
+    for split in ("val", "test"):
+        m = auto[split]
+        assert set(m["rules"]) == {"calibrated_feasible", "calibrated", "raw_feasible", "raw"}
+        for summary in m["rules"].values():
+            assert summary["n"] == m["objects"] and summary["success_rate"] <= m["oracle"]["success_rate"]
+        f = m["feasibility"]
+        assert f["working"] + f["failing"] == m["objects"] * len(auto["surfaces"])
+    for s, c in cal["surfaces"].items():  # calibrated on every val object, not only its rows'
+        assert c["n"] == len(val), s
+    fits = io.read_json(project / "artifacts/auto/fits.json")["objects"]
+    assert len(fits) == auto["val"]["objects"] + auto["test"]["objects"]
+    assert all(set(o["surfaces"]) == set(auto["surfaces"]) for o in fits)
+    entities = read_entities(project / "artifacts/traces/auto.rrd")
+    assert any(e.startswith("/world/val/") and e.endswith("/grasps/handle") for e in entities)
+    assert "Choosing the surface (`--surface auto`)" in (project / "artifacts/report/report.md").read_text()
+
+    from surfgrasp.artifacts import load_scan
+
+    cloud = tmp_path / "cloud.npy"
+    np.save(cloud, load_scan(project / f"artifacts/scans/{val[0]['name']}__yaw0.npz").scan.points)
+    env = {**os.environ, "DVC_ROOT": str(project)}
+    out = subprocess.run(
+        [sys.executable, "-m", "surfgrasp.cli", "transfer", "--cloud", str(cloud), "--surface", "auto"],
+        cwd=project,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode in (0, 1), out.stderr
+    data = json.loads(out.stdout)
+    assert data["auto_rule"] == cal["rule"] and set(data["surfaces"]) == set(auto["surfaces"])
+    assert all(v["p_success"] is not None for v in data["surfaces"].values())

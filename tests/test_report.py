@@ -73,6 +73,41 @@ def write_metrics(ws: Workspace, cloud_surfaces=("cylinder",)) -> None:
             },
         },
     )
+
+    def auto_cell(k: int, n: int) -> dict:
+        return {"success_rate": k / n, "ci_low": 0.1, "ci_high": 0.9, "post_grasp_motion_cm": 0.3, "n": n}
+
+    rules = ("calibrated_feasible", "calibrated", "raw_feasible", "raw")
+    io.write_json(
+        ws.metrics_file("auto"),
+        {
+            "rule": "calibrated_feasible",
+            "configured_rule": "calibrated_feasible",
+            "surfaces": ["cylinder", "handle"],
+            "calibration": {
+                "cylinder": {"a": -5.0, "b": -1.5, "c": 1.0, "n": 10, "successes": 4},
+                "handle": {"a": -6.0, "b": -2.0, "c": 3.0, "n": 10, "successes": 3},
+            },
+            "val_points": {"cylinder": [[0.01, 1, 1], [0.08, 0, 0]], "handle": [[0.02, 0, 1]]},
+            **{
+                split: {
+                    "objects": 10,
+                    "rules": {r: auto_cell(k, 10) for r, k in zip(rules, (9, 8, 7, 5))},
+                    "oracle": auto_cell(10, 10),
+                    "feasibility": {
+                        "working": 7,
+                        "working_not_feasible": 1,
+                        "failing": 13,
+                        "failing_not_feasible": 9,
+                    },
+                    "families": {
+                        "box": {**auto_cell(4, 5), "picked": {"cylinder": 4, "handle": 1}, "oracle": 1.0},
+                    },
+                }
+                for split in ("val", "test")
+            },
+        },
+    )
     for s in ("handle", "rim", "cylinder"):
         io.write_json(
             ws.metrics_file(f"train_{s}"),
@@ -119,6 +154,15 @@ def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
     assert "| mugs-handle | 2 | 100 [10, 100] / 0.20 | 50 [10, 100] / 0.40 | 0 [10, 100] / - |" in ablations
     assert "Tuned on val" in text and "mugs-handle ring" in text and "max_fit_error 0.05" in text
     assert "test objects from their own stream, seed 1000" in text and "val: mug 6" in text
+    auto = text.split("## Choosing the surface")[1].split("## Ablations")[0]
+    assert "rule in force `calibrated_feasible`, the configured rule" in auto
+    assert "handle 3/10 lifted, b -2.00, c 3.00" in auto
+    assert (
+        "| `raw`: lowest raw fit error (the previous `--surface auto`) | 50 [10, 90] (10) | "
+        "50 [10, 90] (10) |" in auto
+    )
+    assert "| box | 5 | 80 | 100 | cylinder 4, handle 1 |" in auto
+    assert "val: 1 of 7 grasps that lift and 9 of 13 that do not were judged not feasible" in auto
     for name in PLOTS:
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert summary["ours_success_min"] == 1.0

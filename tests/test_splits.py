@@ -11,6 +11,7 @@ from surfgrasp.config.schema import (
     SplitCount,
     SplitCounts,
 )
+from surfgrasp.eval.stats import most_successes as pick
 from surfgrasp.objects.params import FamilyParams
 from surfgrasp.objects.registry import generate_object
 from surfgrasp.pipeline.evaluate import OURS_ABLATION_KEY, Attempt, summarise
@@ -21,7 +22,6 @@ from surfgrasp.pipeline.prepare import (
     split_names,
 )
 from surfgrasp.pipeline.scan import yaw_seed
-from surfgrasp.pipeline.tune import pick
 from surfgrasp.sim.lift import LiftResult
 
 FAMILIES = ("mug", "bowl", "bottle", "can", "box", "bag", "headphones", "prim_cylinder", "prim_cuboid")

@@ -58,3 +58,5 @@ ndf:  # NDF at its release's sizes, for a GPU
     query_points: 500
     steps: 500
     starts: 10
+auto:  # --surface auto scored on every test object (the demo: the first 8 of each family)
+  test_objects: 0

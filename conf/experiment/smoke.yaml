@@ -68,3 +68,5 @@ ndf:
   train: {extra_shapes: 1, val_shapes: 1, samples_per_shape: 2000, steps: 6, batch_shapes: 2, cloud_points: 64,
           query_points: 128, checkpoint_every: 3, log_every: 2, val_every: 3, val_rotations: 1}
   transfer: {query_points: 50, starts: 2, steps: 3, demo_points: 300, cad_points: 300, encode_repeats: 2}
+auto:  # a handful of fits: worker start-up would cost more than it saves
+  processes: 1

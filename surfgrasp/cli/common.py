@@ -20,7 +20,8 @@ from typing import TYPE_CHECKING, Any, NoReturn
 if TYPE_CHECKING:
     from surfgrasp.config.inputs import InputLimits
     from surfgrasp.sim.config import ScanConfig, SimConfig
-    from surfgrasp.transfer.config import TransferConfig
+    from surfgrasp.transfer.auto import Calibration
+    from surfgrasp.transfer.config import AutoConfig, TransferConfig
     from surfgrasp.transfer.surface_model import SurfaceModel
 
 
@@ -210,6 +211,7 @@ class Project:
     sim: SimConfig
     scan: ScanConfig
     inputs: InputLimits
+    auto: AutoConfig
 
     @property
     def models_dir(self) -> Path:
@@ -230,14 +232,14 @@ def project_config() -> Project:
             continue
         if (root / "params.yaml").is_file():
             cfg = load_params_file(root / "params.yaml")
-            project = Project(root, cfg.transfer, cfg.sim, cfg.sim.scan, cfg.inputs)
+            project = Project(root, cfg.transfer, cfg.sim, cfg.sim.scan, cfg.inputs, cfg.auto)
             check_limits(project, root / "params.yaml")
             return project
     from surfgrasp.config.inputs import InputLimits
     from surfgrasp.sim.config import ScanConfig, SimConfig
-    from surfgrasp.transfer.config import TransferConfig
+    from surfgrasp.transfer.config import AutoConfig, TransferConfig
 
-    return Project(None, TransferConfig(seed=0), SimConfig(), ScanConfig(), InputLimits())
+    return Project(None, TransferConfig(seed=0), SimConfig(), ScanConfig(), InputLimits(), AutoConfig())
 
 
 def load_params_file(path: Path) -> Any:
@@ -292,6 +294,44 @@ def with_row(
     return chosen_config(
         tcfg, choices, row, spec.surface, location
     ), spec.surface if surface == "auto" else surface
+
+
+def surface_configs(
+    tcfg: TransferConfig, surfaces: list[str], row: str | None, root: Path | None
+) -> dict[str, TransferConfig]:
+    """surface -> transfer config: with ``--row`` the row's (``with_row``), otherwise the
+    ring and each surface's fitting settings as chosen on val (artifacts/tune/choices.json;
+    ``transfer.fit`` where the project has none)."""
+    from surfgrasp.transfer.choices import Choices, read_choices, surface_config
+
+    if row is not None:
+        return {s: tcfg for s in surfaces}
+    choices = Choices()
+    if root is not None:
+        from surfgrasp.artifacts import Workspace
+
+        ws = Workspace(Path(root))
+        if ws.choices_file.is_file():
+            choices = read_choices(ws.choices_file)
+    return {s: surface_config(tcfg, choices, s) for s in surfaces}
+
+
+def load_calibration(surface: str, row: str | None, root: Path | None) -> Calibration | None:
+    """The val calibration of ``--surface auto`` (artifacts/auto/calibration.json of stage
+    `auto`), or None (one surface, a ``--row``, or no such file: the raw rule then)."""
+    from surfgrasp.transfer.auto import CalibrationError, read_calibration
+
+    if surface != "auto" or row is not None or root is None:
+        return None
+    from surfgrasp.artifacts import Workspace
+
+    path = Workspace(Path(root)).calibration_file
+    if not path.is_file():
+        return None
+    try:
+        return read_calibration(path)
+    except (CalibrationError, ValueError) as err:
+        raise CliError(f"{one_line(str(err))}; rebuild it with `dvc repro auto`") from err
 
 
 def surfaces_for(arg: str) -> list[str]:

@@ -26,11 +26,13 @@ from surfgrasp.cli.common import (
     device_arg,
     finite_float,
     int_in,
+    load_calibration,
     load_models,
     project_config,
     scale_arg,
     seed_arg,
     surface_arg,
+    surface_configs,
     surfaces_for,
     with_row,
 )
@@ -132,7 +134,17 @@ def run_try_cmd(args: argparse.Namespace) -> int:
     check_scan(scan.points, mesh, args.yaw, tcfg.max_points, float(obj.size["height_m"]))
     cloud = scan.points
     t_scan = time.perf_counter()
-    best = transfer_best(models, cloud, tcfg, args.seed, project.sim.pregrasp_offset_m, device=args.device)
+    best, _, _ = transfer_best(
+        models,
+        cloud,
+        surface_configs(tcfg, list(models), args.row, project.root),
+        args.seed,
+        project.sim.pregrasp_offset_m,
+        project.auto.rule,
+        project.auto.feasibility,
+        load_calibration(surface, args.row, project.root),
+        device=args.device,
+    )
     t_transfer = time.perf_counter()
     T_O_G = invert_T(scan.T_W_O) @ best.T_world_grasp
     lift = run_lift_trial(
@@ -149,6 +161,9 @@ def run_try_cmd(args: argparse.Namespace) -> int:
         "surface": best.surface,
         "fit_error": float(best.fit_error),
         "accepted": bool(best.accepted),
+        "feasible": bool(best.extra["surfaces"][best.surface]["feasible"]),
+        "auto_rule": best.extra["auto_rule"],
+        "surfaces": best.extra["surfaces"],  # every fitted surface: fit error, p_success, checks
         "T_world_grasp": np.round(best.T_world_grasp, 8).tolist(),
         "T_world_pregrasp": np.round(best.T_world_pregrasp, 8).tolist(),
         "opening_m": float(best.opening_m),

@@ -23,12 +23,14 @@ from surfgrasp.cli.common import (
     check_output,
     device_arg,
     int_in,
+    load_calibration,
     load_models,
     one_line,
     project_config,
     scale_arg,
     seed_arg,
     surface_arg,
+    surface_configs,
     surfaces_for,
     with_row,
 )
@@ -171,7 +173,18 @@ def run_transfer_cmd(args: argparse.Namespace) -> int:
         cloud = mesh_cloud(mesh, args.scale, project, max_points, seed)
     if args.steps is not None:
         tcfg = replace(tcfg, fit=replace(tcfg.fit, steps=args.steps))
-    best = transfer_best(models, cloud, tcfg, seed, project.sim.pregrasp_offset_m, device=args.device)
+    configs = surface_configs(tcfg, list(models), args.row, project.root)
+    best, _, _ = transfer_best(
+        models,
+        cloud,
+        configs,
+        seed,
+        project.sim.pregrasp_offset_m,
+        project.auto.rule,
+        project.auto.feasibility,
+        load_calibration(surface, args.row, project.root),
+        device=args.device,
+    )
     if scene is not None:  # the object was fitted in the table frame P: back into the world
         best = replace(
             best,
@@ -186,6 +199,9 @@ def run_transfer_cmd(args: argparse.Namespace) -> int:
         "fit_error": float(best.fit_error),
         "surface": best.surface,
         "accepted": bool(best.accepted),
+        "feasible": bool(best.extra["surfaces"][best.surface]["feasible"]),
+        "auto_rule": best.extra["auto_rule"],
+        "surfaces": best.extra["surfaces"],  # every fitted surface: fit error, p_success, checks
         "time_s": float(time.perf_counter() - t0),
     }
     if scene is not None:

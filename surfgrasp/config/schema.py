@@ -20,7 +20,7 @@ from surfgrasp.objects.import_config import ImportConfig
 from surfgrasp.objects.params import FamilyParams
 from surfgrasp.sim.config import ScanConfig, SimConfig
 from surfgrasp.training.config import TrainConfig
-from surfgrasp.transfer.config import TransferConfig
+from surfgrasp.transfer.config import AutoConfig, TransferConfig
 
 
 @dataclass
@@ -280,6 +280,7 @@ class Config:
     align: AlignConfig = MISSING
     evaluate: EvaluateConfig = MISSING
     tune: TuneConfig = MISSING
+    auto: AutoConfig = MISSING  # --surface auto and stage `auto` (transfer/auto.py)
     ablation: AblationConfig = MISSING
     report: ReportConfig = MISSING
     ndf: NdfConfig = MISSING  # the NDF baseline (surfgrasp/ndf/config.py)

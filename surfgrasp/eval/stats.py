@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 # z of a two-sided 95% interval
 Z_95 = 1.959963984540054
@@ -37,3 +38,13 @@ def success_summary(success: Sequence[bool], motion_cm: Sequence[float]) -> dict
         "post_grasp_motion_cm": float(sum(held) / len(held)) if held else None,
         "n": n,
     }
+
+
+def most_successes(evidence: Mapping[Any, Mapping[str, Any]], current: Any) -> Any:
+    """The option whose success summary (``success_rate``, ``n``) has the most successes; a
+    tie keeps ``current`` (else the first listed). How stages `tune` and `auto` choose on val."""
+    scores = {k: round(v["success_rate"] * v["n"]) for k, v in evidence.items()}
+    best = max(scores.values())
+    if current in scores and scores[current] == best:
+        return current
+    return next(k for k, v in scores.items() if v == best)

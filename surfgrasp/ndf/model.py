@@ -57,8 +57,7 @@ class NdfNet(nn.Module):
         (a mug is nearly symmetric about its axis): untrained latents are ~1e-3 of the
         cloud's size, which would leave the decoder's inner products without gradient.
         The common scale factor is invariant, so equivariance is kept."""
-        z = self.encoder(points)
-        return z / (z.square().sum(-1).mean(-1)[:, None, None] + 1e-12).sqrt()
+        return unit_rms(self.encoder(points))
 
     def invariants(self, z: Tensor, q: Tensor) -> Tensor:
         """Rotation-invariant decoder input (B, Q, C + 1 + 3C) of queries q (B, Q, 3)."""
@@ -92,6 +91,11 @@ class Latent:
         return torch.as_tensor((points_m - self.centre_m) * self.units_per_m, dtype=torch.float32)
 
 
+def unit_rms(z: Tensor) -> Tensor:
+    """Latents (B, C, 3) scaled to unit RMS vector length (a rotation-invariant factor)."""
+    return z / (z.square().sum(-1).mean(-1)[:, None, None] + 1e-12).sqrt()
+
+
 def encode_cloud(
     net: NdfNet,
     cloud_m: np.ndarray,
@@ -118,8 +122,7 @@ def encode_cloud(
         batch = cloud_m[None]
     pts = torch.as_tensor((batch - centre) * net.cfg.units_per_m, dtype=torch.float32)
     with torch.no_grad():
-        z = net.encode(pts).mean(0, keepdim=True)
-        z = z / (z.square().sum(-1).mean(-1)[:, None, None] + 1e-12).sqrt()
+        z = unit_rms(net.encode(pts).mean(0, keepdim=True))
     return Latent(z, centre, net.cfg.units_per_m)
 
 

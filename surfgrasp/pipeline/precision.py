@@ -44,7 +44,7 @@ from surfgrasp import io
 from surfgrasp.artifacts import Workspace, load_scan, object_seed, read_grasp, read_index
 from surfgrasp.config.schema import Config
 from surfgrasp.eval.stats import success_summary
-from surfgrasp.geometry.grasp import grasp_errors, rigid_part, units_to_metres
+from surfgrasp.geometry.grasp import grasp_errors
 from surfgrasp.geometry.transforms import invert_T, transform_points, yaw_of, yaw_T
 from surfgrasp.ndf.model import NdfMissingError
 from surfgrasp.objects.io import read_object
@@ -59,7 +59,7 @@ from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.ndf_runner import METHODS as NDF_METHODS
 from surfgrasp.transfer.ndf_runner import NdfRunner
 from surfgrasp.transfer.opening import with_cloud_opening
-from surfgrasp.transfer.ours import fit_grasp, transfer_ours
+from surfgrasp.transfer.ours import fit_grasp, grasp_from_frame, transfer_ours
 from surfgrasp.transfer.pool import map_jobs
 from surfgrasp.transfer.result import GraspResult
 from surfgrasp.transfer.surface_model import SurfaceModel, load_surface_model
@@ -126,7 +126,7 @@ def case_candidates(ctx: Context, case: Case) -> tuple[np.ndarray, torch.Tensor]
 
 def candidate_grasps(sm: SurfaceModel, T_W_C_units: np.ndarray) -> np.ndarray:
     """(K, 4, 4) the unfitted grasps of candidate frames in model units, in metres."""
-    return np.stack([rigid_part(units_to_metres(T, sm.metres_per_unit)) @ sm.T_A_G for T in T_W_C_units])
+    return np.stack([grasp_from_frame(sm, T) for T in T_W_C_units])
 
 
 def _ours(ctx: Context) -> MethodFn:

@@ -13,7 +13,12 @@ from surfgrasp.tracking.mlflow_run import git_commit
 
 log = logging.getLogger(__name__)
 
-PLOTS = ("success_vs_nocs_yaw.png", "precision_vs_yaw.png", "time_vs_candidates.png")
+PLOTS = (
+    "success_vs_nocs_yaw.png",
+    "precision_vs_yaw.png",
+    "time_vs_candidates.png",
+    "auto_calibration.png",
+)
 
 
 def _methods(evaluate: dict) -> list[str]:
@@ -71,6 +76,28 @@ def tune_text(tune: dict) -> str:
     )
 
 
+def auto_text(auto: dict) -> str:
+    cal = ", ".join(
+        f"{s} {m['successes']}/{m['n']} lifted, b {m['b']:.2f}, c {m['c']:.2f}"
+        for s, m in sorted(auto["calibration"].items())
+    )
+    chosen = (
+        f"`{auto['rule']}`, the configured rule"
+        if auto["rule"] == auto["configured_rule"]
+        else f"`{auto['rule']}` (configured: `{auto['configured_rule']}`; val showed more lifts)"
+    )
+    return (
+        "Stage `auto` fits every surface model to each object's first scanned yaw, as "
+        "`--surface auto` does for an object of unknown type (ring candidates, each surface's "
+        "val-chosen fitting settings), checks each best grasp on the cloud (material between the "
+        "pads, a clear approach) and lifts it. Calibrated on val (every val object of every "
+        "family; per surface a logistic model of the lift, sigmoid(a + b ln(fit error) + c "
+        f"feasible): {cal}); rule in force "
+        f"{chosen}. A pick succeeds when its grasp is accepted and lifts; test: the first "
+        "`auto.test_objects` test objects of each family."
+    )
+
+
 def nocs_yaws(evaluate: dict) -> list[int]:
     return sorted(
         {
@@ -88,6 +115,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
     align = io.read_json(ws.metrics_file("align"))
     prepare = io.read_json(ws.metrics_file("prepare"))
     tune = io.read_json(ws.metrics_file("tune"))
+    auto = io.read_json(ws.metrics_file("auto"))
     cloud_opening_surfaces = tuple(tune["chosen"]["cloud_opening_surfaces"] or ())
     precision = io.read_json(ws.metrics_file("precision"))
     # Rows only: the metrics file also holds the stage's wall time.
@@ -97,6 +125,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
     plots.success_vs_nocs_yaw(evaluate, nocs_yaws(evaluate), out / PLOTS[0])
     plots.precision_vs_yaw(precision, out / PLOTS[1])
     plots.time_vs_candidates(precision["time_s"], out / PLOTS[2])
+    plots.auto_calibration(auto, out / PLOTS[3])
     commit = git_commit(ws.root) or "unknown (not a git checkout)"
     text = (
         "\n\n".join(
@@ -186,6 +215,10 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                     "\n".join(tables.below_paper(evaluate))
                     or "- none (every row and method at or above the paper's success)"
                 ),
+                "## Choosing the surface (`--surface auto`)",
+                auto_text(auto),
+                tables.auto_table(auto),
+                f"![calibration]({PLOTS[3]})",
                 "## Ablations (test split, each object's first yaw)",
                 tables.ablation_table(evaluate),
                 f"![success]({PLOTS[0]})",

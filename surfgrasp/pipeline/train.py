@@ -223,7 +223,7 @@ def train_surface(
     tset = build_training_set(ws, surface, spec, seed)
     metres_per_unit = spec.sphere_radius_m / spec.loop.sphere_radius
     data = tset.data_m.scaled(1.0 / metres_per_unit)
-    log.info("train@%s: %d objects, %d samples each (padded)", surface, data.n_shapes, data.sdf.shape[1])
+    log.info("train %s: %d objects, %d samples each (padded)", surface, data.n_shapes, data.sdf.shape[1])
     loop = spec.loop
     snapshot_every = max(1, loop.total_steps // max(1, snapshots))
     loop = replace(loop, snapshot_every=snapshot_every, anchor=0)

@@ -32,6 +32,7 @@ import torch
 from surfgrasp.artifacts import Workspace, load_scan, read_index
 from surfgrasp.config.schema import Config
 from surfgrasp.eval.attempts import Attempt, run_attempts
+from surfgrasp.eval.stats import most_successes as pick
 from surfgrasp.eval.stats import success_summary
 from surfgrasp.transfer.choices import Choices, object_config, resolve_pattern
 from surfgrasp.transfer.config import TransferConfig
@@ -207,16 +208,6 @@ def successes(outcomes: list[Outcome], rule: str, max_fit_error: float) -> list[
 def summary(outcomes: list[Outcome], rule: str, max_fit_error: float) -> dict:
     ok = successes(outcomes, rule, max_fit_error)
     return success_summary(ok, [o.motion_cm[rule] for o in outcomes])
-
-
-def pick(evidence: dict, current) -> object:
-    """The option whose summary has the most successes; a tie keeps ``current`` (else the
-    first listed)."""
-    scores = {k: round(v["success_rate"] * v["n"]) for k, v in evidence.items()}
-    best = max(scores.values())
-    if current in scores and scores[current] == best:
-        return current
-    return next(k for k, v in scores.items() if v == best)
 
 
 def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tuple[Choices, dict, list[dict]]:

@@ -63,3 +63,34 @@ def time_vs_candidates(times: Mapping[str, float], path: Path) -> None:
     ax.set_ylim(bottom=0)
     ax.set_title("Transfer time vs number of candidates")
     _save(fig, path)
+
+
+def auto_calibration(auto: Mapping[str, Any], path: Path) -> None:
+    """Each surface's calibrated chance to lift against its fit error (solid: feasible grasps,
+    dashed: not feasible), over the val fits it was fitted on (dots at 1: lifted, 0: not;
+    filled: feasible; spread vertically so that equal outcomes stay apart)."""
+    import numpy as np
+
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    points = auto.get("val_points", {})
+    errs = [pt[0] for pts in points.values() for pt in pts if pt[0] > 0]
+    lo, hi = (min(errs) / 1.5, max(errs) * 1.5) if errs else (1e-3, 0.3)
+    grid = np.geomspace(lo, hi, 200)
+    for i, (surface, m) in enumerate(sorted(auto["calibration"].items())):
+        color = f"C{i % 10}"
+        for feasible, style in ((1, "-"), (0, "--")):
+            z = m["a"] + m["b"] * np.log(grid) + m.get("c", 0.0) * feasible
+            label = f"{surface} ({m['successes']}/{m['n']} lifted)" if feasible else None
+            ax.plot(grid, 1.0 / (1.0 + np.exp(-z)), style, color=color, label=label)
+        pts = np.asarray(points.get(surface, []), dtype=float).reshape(-1, 3)
+        jitter = (np.arange(len(pts)) % 5 - 2) * 0.012 + (i - 1) * 0.03
+        for feasible, face in ((1, color), (0, "none")):
+            sel = pts[:, 2] == feasible
+            ax.scatter(pts[sel, 0], pts[sel, 1] + jitter[sel], s=12, facecolors=face, edgecolors=color)
+    ax.set_xscale("log")
+    ax.set_xlabel("fit error (model units)")
+    ax.set_ylabel("chance to lift")
+    ax.set_ylim(-0.12, 1.12)
+    ax.set_title("--surface auto, calibrated on val (solid/filled: feasible; dashed/open: not)", fontsize=9)
+    ax.legend(fontsize=7)
+    _save(fig, path)

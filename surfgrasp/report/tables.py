@@ -205,3 +205,53 @@ def ablation_table(evaluate: Mapping[str, Any]) -> str:
         rows.append([row, first.get("n", 0)] + [_cell(per_method.get(m)) for m in present])
     legend = "\n".join(f"- `{m}`: {ABLATION_NOTES[m]}" for m in present)
     return markdown_table(header, rows) + "\n\n" + legend
+
+
+AUTO_RULE_NOTES = {
+    "calibrated_feasible": "highest calibrated lift chance among the feasible grasps",
+    "calibrated": "highest calibrated lift chance",
+    "raw_feasible": "lowest raw fit error among the feasible grasps",
+    "raw": "lowest raw fit error (the previous `--surface auto`)",
+}
+
+
+def auto_table(auto: Mapping[str, Any]) -> str:
+    """`--surface auto` per rule on val and test: % of objects whose pick lifts [CI], n."""
+    splits = [s for s in ("val", "test") if s in auto]
+    header = ["rule"] + [f"{s} (n)" for s in splits]
+
+    def cell(m: Mapping[str, Any]) -> str:
+        return f"{100 * m['success_rate']:.0f} [{100 * m['ci_low']:.0f}, {100 * m['ci_high']:.0f}] ({m['n']})"
+
+    rows = [
+        [f"`{r}`{' (in force)' if r == auto['rule'] else ''}: {note}"]
+        + [cell(auto[s]["rules"][r]) for s in splits]
+        for r, note in AUTO_RULE_NOTES.items()
+        if all(r in auto[s]["rules"] for s in splits)
+    ]
+    rows.append(["oracle: some surface's grasp lifts"] + [cell(auto[s]["oracle"]) for s in splits])
+    fam = auto.get("test", {}).get("families", {})
+    fam_rows = [
+        [
+            f,
+            m["n"],
+            f"{100 * m['success_rate']:.0f}",
+            f"{100 * m['oracle']:.0f}",
+            ", ".join(f"{s} {k}" for s, k in sorted(m["picked"].items())),
+        ]
+        for f, m in fam.items()
+    ]
+    feas = [
+        f"{s}: {auto[s]['feasibility']['working_not_feasible']} of {auto[s]['feasibility']['working']} "
+        f"grasps that lift and {auto[s]['feasibility']['failing_not_feasible']} of "
+        f"{auto[s]['feasibility']['failing']} that do not were judged not feasible"
+        for s in splits
+    ]
+    return (
+        markdown_table(header, rows)
+        + "\n\nTest objects per family under the rule in force (% lifted, oracle %, surfaces picked):\n\n"
+        + markdown_table(["family", "n", "picked lifts %", "oracle %", "picked"], fam_rows)
+        + "\n\nFeasibility check: "
+        + "; ".join(feas)
+        + "."
+    )

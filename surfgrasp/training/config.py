@@ -119,7 +119,7 @@ class FitConfig:
     prune_after: int = nonneg(0)
     """Successive halving: after this many steps only the ``prune_keep`` candidates with the
     lowest loss go on (0: never prune). The cost then barely grows with the candidate count."""
-    prune_keep: int = at_least(1, 4)
+    prune_keep: int = at_least(1, 2)
     """Candidates kept after pruning; the pruned ones get an infinite error."""
 
 

@@ -128,3 +128,12 @@ def chosen_config(
 def ring_config(cfg: TransferConfig) -> TransferConfig:
     """Ablation ``ours-ring``: the ring for every row and ``transfer.fit`` as configured."""
     return object_config(cfg, "ring", {}, None)
+
+
+def surface_config(cfg: TransferConfig, choices: Choices, surface: str) -> TransferConfig:
+    """The config of one surface on an object of unknown type (``--surface auto``, stage
+    `auto`): the ring, and the surface's fitting settings, threshold and opening rule as
+    chosen on val (all per surface, none per row)."""
+    return object_config(
+        cfg, "ring", choices.surfaces.get(surface, {}), choices.max_fit_error, choices.cloud_opening_surfaces
+    )

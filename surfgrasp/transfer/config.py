@@ -8,6 +8,7 @@ No torch import: the config schema, and with it every stage, imports this module
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import Enum
 
 from omegaconf import MISSING
 
@@ -27,6 +28,39 @@ class OpeningConfig:
     finger_reach_m: float = nonneg(0.05)  # how far before the pads (along -z of G) the fingers sweep
     pad_half_length_m: float = nonneg(0.009)  # the pad spans +-9 mm along z of G around the origin
     min_opening_m: float = nonneg(0.01)  # never open less than this
+
+
+@dataclass
+class FeasibilityConfig:
+    """Is a grasp executable on the cloud (transfer/feasibility.py)?"""
+
+    min_pad_points: int = nonneg(3)  # cloud points between the open pads, at least (fewer: closing on air)
+    max_contact_points: int = nonneg(2)  # cloud points in the open hand's swept volume, at most
+    margin_m: float = nonneg(0.002)  # the hand's boxes shrunk by this on every side
+
+
+class AutoRule(str, Enum):
+    """How ``--surface auto`` picks among the surfaces' best grasps (transfer/auto.py)."""
+
+    calibrated_feasible = "calibrated_feasible"
+    calibrated = "calibrated"
+    raw_feasible = "raw_feasible"
+    raw = "raw"
+
+
+@dataclass
+class AutoConfig:
+    """Group `auto`: ``--surface auto`` and stage `auto`, which calibrates each surface
+    model's fit error on val and measures how often the pick lifts (pipeline/auto.py)."""
+
+    # The rule in force; stage `auto` keeps it unless another rule lifts more val objects.
+    rule: AutoRule = AutoRule.calibrated_feasible
+    feasibility: FeasibilityConfig = field(default_factory=FeasibilityConfig)
+    ridge: float = nonneg(1.0)  # L2 penalty on each logistic calibration's two slopes
+    val_objects: int = nonneg(0)  # val objects per family (0: all)
+    test_objects: int = nonneg(8)  # test objects per family (0: all), each at its first scanned yaw
+    processes: int = at_least(1, 2)  # fit and lift-trial worker processes; results do not depend on it
+    trace_objects: int = nonneg(3)  # objects per split drawn into the trace with every surface's grasp
 
 
 @dataclass

@@ -26,10 +26,15 @@ def fitted_scale(fit: FitResult, j: int) -> float:
     return float(fit.scale[j].abs().prod().item() ** (-1.0 / 3.0))
 
 
+def grasp_from_frame(sm: SurfaceModel, T_W_A_units: np.ndarray) -> np.ndarray:
+    """T_W_G (4, 4) metres of a model frame T_W_A in model units (a similarity): its rigid
+    part in metres, then T_A_G."""
+    return rigid_part(units_to_metres(np.asarray(T_W_A_units, np.float64), sm.metres_per_unit)) @ sm.T_A_G
+
+
 def grasp_from_fit(sm: SurfaceModel, fit: FitResult, j: int) -> np.ndarray:
-    """T_W_G (4, 4) metres of candidate j: rigid part of T_W_A, then T_A_G."""
-    T_W_A = units_to_metres(fit.T_C0_A[j].double().numpy(), sm.metres_per_unit)
-    return rigid_part(T_W_A) @ sm.T_A_G
+    """T_W_G (4, 4) metres of fitted candidate j."""
+    return grasp_from_frame(sm, fit.T_C0_A[j].double().numpy())
 
 
 def transfer_ours(

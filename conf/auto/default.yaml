@@ -1,0 +1,15 @@
+# `--surface auto` and stage `auto` (surfgrasp/transfer/auto.py, surfgrasp/pipeline/auto.py).
+# Stage `auto` fits every surface model to every val object (ring candidates, each surface's
+# val-chosen fitting settings), lift-tests each best grasp, and fits per surface the chance
+# that a grasp with a given fit error and feasibility lifts. It keeps `rule` unless another rule lifts more
+# val objects, and reports every rule on test objects of every family.
+rule: calibrated_feasible  # calibrated_feasible, calibrated, raw_feasible or raw
+feasibility:
+  min_pad_points: 3  # cloud points between the open pads, at least (fewer: closing on air)
+  max_contact_points: 2  # cloud points in the open hand's swept volume, at most (scan noise)
+  margin_m: 0.002  # the hand's boxes shrunk by this on every side (its meshes are rounder)
+ridge: 1.0  # L2 penalty on each calibration's slopes (standardised log fit error, feasibility)
+val_objects: 0  # val objects per family (0: all)
+test_objects: 8  # test objects per family (0: all), each at its first scanned yaw
+processes: 2  # one per core of the 2-core default machine
+trace_objects: 3  # objects per split drawn into the trace with every surface's grasp
