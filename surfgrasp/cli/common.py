@@ -316,6 +316,40 @@ def surface_configs(
     return {s: surface_config(tcfg, choices, s) for s in surfaces}
 
 
+def best_grasp(
+    project: Project,
+    models: dict[str, SurfaceModel],
+    cloud: Any,
+    tcfg: TransferConfig,
+    surface: str,
+    row: str | None,
+    seed: int,
+    device: str,
+) -> tuple[Any, dict]:
+    """The grasp of ``--surface`` (one model, or ``auto``'s pick among ``models``) with
+    ``tcfg`` and the project's val choices -> (GraspResult, the JSON fields that say how it
+    was picked: ``feasible``, ``auto_rule``, ``surfaces``)."""
+    from surfgrasp.transfer.auto import transfer_best
+
+    best = transfer_best(
+        models,
+        cloud,
+        surface_configs(tcfg, list(models), row, project.root),
+        seed,
+        project.sim.pregrasp_offset_m,
+        project.auto.rule,
+        project.auto.feasibility,
+        load_calibration(surface, row, project.root),
+        device=device,
+    )
+    surfaces = best.extra["surfaces"]  # every fitted surface: fit error, p_success, checks
+    return best, {
+        "feasible": bool(surfaces[best.surface]["feasible"]),
+        "auto_rule": best.extra["auto_rule"],
+        "surfaces": surfaces,
+    }
+
+
 def load_calibration(surface: str, row: str | None, root: Path | None) -> Calibration | None:
     """The val calibration of ``--surface auto`` (artifacts/auto/calibration.json of stage
     `auto`), or None (one surface, a ``--row``, or no such file: the raw rule then)."""

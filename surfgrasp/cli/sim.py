@@ -21,18 +21,17 @@ import numpy as np
 from surfgrasp.cli.common import (
     ExitCode,
     add_row_option,
+    best_grasp,
     check_models_dir,
     check_output,
     device_arg,
     finite_float,
     int_in,
-    load_calibration,
     load_models,
     project_config,
     scale_arg,
     seed_arg,
     surface_arg,
-    surface_configs,
     surfaces_for,
     with_row,
 )
@@ -115,7 +114,6 @@ def run_try_cmd(args: argparse.Namespace) -> int:
     from surfgrasp.geometry.transforms import invert_T
     from surfgrasp.sim.camera import scan_object
     from surfgrasp.sim.lift import run_lift_trial
-    from surfgrasp.transfer.auto import transfer_best
 
     t0 = time.perf_counter()
     project = project_config()
@@ -134,17 +132,7 @@ def run_try_cmd(args: argparse.Namespace) -> int:
     check_scan(scan.points, mesh, args.yaw, tcfg.max_points, float(obj.size["height_m"]))
     cloud = scan.points
     t_scan = time.perf_counter()
-    best, _, _ = transfer_best(
-        models,
-        cloud,
-        surface_configs(tcfg, list(models), args.row, project.root),
-        args.seed,
-        project.sim.pregrasp_offset_m,
-        project.auto.rule,
-        project.auto.feasibility,
-        load_calibration(surface, args.row, project.root),
-        device=args.device,
-    )
+    best, picked = best_grasp(project, models, cloud, tcfg, surface, args.row, args.seed, args.device)
     t_transfer = time.perf_counter()
     T_O_G = invert_T(scan.T_W_O) @ best.T_world_grasp
     lift = run_lift_trial(
@@ -161,9 +149,7 @@ def run_try_cmd(args: argparse.Namespace) -> int:
         "surface": best.surface,
         "fit_error": float(best.fit_error),
         "accepted": bool(best.accepted),
-        "feasible": bool(best.extra["surfaces"][best.surface]["feasible"]),
-        "auto_rule": best.extra["auto_rule"],
-        "surfaces": best.extra["surfaces"],  # every fitted surface: fit error, p_success, checks
+        **picked,
         "T_world_grasp": np.round(best.T_world_grasp, 8).tolist(),
         "T_world_pregrasp": np.round(best.T_world_pregrasp, 8).tolist(),
         "opening_m": float(best.opening_m),

@@ -19,18 +19,17 @@ from surfgrasp.cli.common import (
     ExitCode,
     Project,
     add_row_option,
+    best_grasp,
     check_models_dir,
     check_output,
     device_arg,
     int_in,
-    load_calibration,
     load_models,
     one_line,
     project_config,
     scale_arg,
     seed_arg,
     surface_arg,
-    surface_configs,
     surfaces_for,
     with_row,
 )
@@ -144,8 +143,6 @@ def scene_object(args: argparse.Namespace, cfg, max_points: int):
 
 
 def run_transfer_cmd(args: argparse.Namespace) -> int:
-    from surfgrasp.transfer.auto import transfer_best
-
     t0 = time.perf_counter()
     if args.scale is not None and args.mesh is None:
         raise CliError("--scale applies to --mesh only; a --cloud must be in metres")
@@ -173,18 +170,7 @@ def run_transfer_cmd(args: argparse.Namespace) -> int:
         cloud = mesh_cloud(mesh, args.scale, project, max_points, seed)
     if args.steps is not None:
         tcfg = replace(tcfg, fit=replace(tcfg.fit, steps=args.steps))
-    configs = surface_configs(tcfg, list(models), args.row, project.root)
-    best, _, _ = transfer_best(
-        models,
-        cloud,
-        configs,
-        seed,
-        project.sim.pregrasp_offset_m,
-        project.auto.rule,
-        project.auto.feasibility,
-        load_calibration(surface, args.row, project.root),
-        device=args.device,
-    )
+    best, picked = best_grasp(project, models, cloud, tcfg, surface, args.row, seed, args.device)
     if scene is not None:  # the object was fitted in the table frame P: back into the world
         best = replace(
             best,
@@ -199,9 +185,7 @@ def run_transfer_cmd(args: argparse.Namespace) -> int:
         "fit_error": float(best.fit_error),
         "surface": best.surface,
         "accepted": bool(best.accepted),
-        "feasible": bool(best.extra["surfaces"][best.surface]["feasible"]),
-        "auto_rule": best.extra["auto_rule"],
-        "surfaces": best.extra["surfaces"],  # every fitted surface: fit error, p_success, checks
+        **picked,
         "time_s": float(time.perf_counter() - t0),
     }
     if scene is not None:

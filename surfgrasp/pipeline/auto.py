@@ -33,13 +33,13 @@ from surfgrasp.artifacts import Workspace, load_scan, read_index
 from surfgrasp.config.schema import Config
 from surfgrasp.eval.attempts import Attempt, run_attempts
 from surfgrasp.eval.stats import most_successes, success_summary
-from surfgrasp.transfer.auto import Calibration, SurfaceFit, fit_logistic, pick, surface_fit
+from surfgrasp.transfer.auto import Calibration, Logistic, SurfaceFit, fit_logistic, pick, surface_fit
 from surfgrasp.transfer.choices import Choices, read_choices, surface_config
-from surfgrasp.transfer.config import AutoConfig, AutoRule, TransferConfig
+from surfgrasp.transfer.config import AutoRule, FeasibilityConfig, TransferConfig
 from surfgrasp.transfer.feasibility import Feasibility
 from surfgrasp.transfer.pool import map_jobs
 from surfgrasp.transfer.result import GraspResult
-from surfgrasp.transfer.rows import fit_seed, load_models
+from surfgrasp.transfer.rows import fit_seed, load_models, load_models_at
 
 log = logging.getLogger(__name__)
 
@@ -56,12 +56,12 @@ class AutoJob:
     cfg: TransferConfig
     seed: int
     offset_m: float
-    auto: AutoConfig
+    feasibility: FeasibilityConfig
 
 
 @dataclass
 class ObjectFits:
-    """One object: its family, split, scan pose, and per surface the fit and lift outcome."""
+    """One object: its family and split, and per surface the fit, the lift and its motion."""
 
     name: str
     family: str
@@ -75,15 +75,11 @@ class ObjectFits:
         return bool(self.fits[i].result.accepted and self.lifted[i])
 
 
-def load_models_at(root: Path, surfaces: tuple[str, ...], quantile: float) -> dict:
-    return load_models(Workspace(root), set(surfaces), quantile)
-
-
 def auto_fit(models: dict, job: AutoJob) -> tuple[GraspResult, Feasibility, np.ndarray, float]:
     """(grasp, its checks, the scan's T_W_O, its yaw) of one job (no calibration yet)."""
     rec = load_scan(Path(job.scan_file))
     cloud = rec.scan.points.astype(np.float64)
-    f = surface_fit(models[job.surface], cloud, job.cfg, job.seed, job.offset_m, job.auto.feasibility, None)
+    f = surface_fit(models[job.surface], cloud, job.cfg, job.seed, job.offset_m, job.feasibility, None)
     return f.result, f.feasibility, rec.scan.T_W_O, rec.yaw
 
 
@@ -99,7 +95,7 @@ def chosen_objects(index: list[dict], families: list[str], split: str, per_famil
     return out
 
 
-def calibrate(objects: list[ObjectFits], surfaces: list[str], ridge: float) -> dict:
+def calibrate(objects: list[ObjectFits], surfaces: list[str], ridge: float) -> dict[str, Logistic]:
     """surface -> Logistic on the val objects' lift outcomes."""
     out = {}
     for k, s in enumerate(surfaces):
@@ -111,11 +107,11 @@ def calibrate(objects: list[ObjectFits], surfaces: list[str], ridge: float) -> d
     return out
 
 
-def with_calibration(objects: list[ObjectFits], calibration: Calibration) -> None:
-    """Set every fit's p_success under ``calibration`` (None for a surface it lacks)."""
+def with_calibration(objects: list[ObjectFits], models: dict[str, Logistic]) -> None:
+    """Set every fit's p_success under its surface's model (None for a surface without one)."""
     for o in objects:
         for f in o.fits:
-            m = calibration.surfaces.get(f.surface)
+            m = models.get(f.surface)
             f.p_success = m.p(f.result.fit_error, f.feasibility.feasible) if m is not None else None
 
 
@@ -186,7 +182,7 @@ def run_fits(cfg: Config, ws: Workspace, choices: Choices) -> tuple[list[ObjectF
                         configs[s],
                         seed,
                         cfg.sim.pregrasp_offset_m,
-                        au,
+                        au.feasibility,
                     )
                 )
                 owners.append((split, e))
@@ -226,12 +222,12 @@ def run_auto(cfg: Config, ws: Workspace, trace=None) -> tuple[Calibration, dict,
     val = [o for o in objects if o.split == "val"]
     if not val:
         raise ValueError("stage auto: no val object of a Table 3 family to calibrate on")
-    calibration = Calibration(calibrate(val, surfaces, au.ridge), au.rule)
-    with_calibration(objects, calibration)
+    models = calibrate(val, surfaces, au.ridge)
+    with_calibration(objects, models)
     by_split = {split: [o for o in objects if o.split == split] for split in SPLITS}
     evidence = {r.value: rule_summary(val, r) for r in AutoRule}
     chosen = AutoRule(most_successes(evidence, au.rule.value))
-    calibration = Calibration(calibration.surfaces, chosen)
+    calibration = Calibration(models, chosen)
     metrics: dict = {
         "rule": chosen.value,
         "configured_rule": au.rule.value,

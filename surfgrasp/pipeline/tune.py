@@ -40,7 +40,7 @@ from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import transfer_ours
 from surfgrasp.transfer.pool import map_jobs
 from surfgrasp.transfer.result import GraspResult
-from surfgrasp.transfer.rows import fit_seed, load_models, row_objects
+from surfgrasp.transfer.rows import fit_seed, load_models, load_models_at, row_objects
 
 log = logging.getLogger(__name__)
 
@@ -81,10 +81,6 @@ class TuneJob:
     cfg: TransferConfig
     seed: int
     offset_m: float
-
-
-def load_models_at(root: Path, surfaces: tuple[str, ...], quantile: float) -> dict:
-    return load_models(Workspace(root), set(surfaces), quantile)
 
 
 def tune_fit(models: dict, job: TuneJob) -> tuple[GraspResult, GraspResult, np.ndarray, float]:

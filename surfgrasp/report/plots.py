@@ -79,7 +79,7 @@ def auto_calibration(auto: Mapping[str, Any], path: Path) -> None:
     for i, (surface, m) in enumerate(sorted(auto["calibration"].items())):
         color = f"C{i % 10}"
         for feasible, style in ((1, "-"), (0, "--")):
-            z = m["a"] + m["b"] * np.log(grid) + m.get("c", 0.0) * feasible
+            z = m["a"] + m["b"] * np.log(grid) + m["c"] * feasible
             label = f"{surface} ({m['successes']}/{m['n']} lifted)" if feasible else None
             ax.plot(grid, 1.0 / (1.0 + np.exp(-z)), style, color=color, label=label)
         pts = np.asarray(points.get(surface, []), dtype=float).reshape(-1, 3)

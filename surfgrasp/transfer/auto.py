@@ -5,7 +5,8 @@ Raw fit errors of different surface models are not comparable: a handle model ca
 box's edge with a lower error than the cylinder model fits its side. Stage `auto` therefore
 calibrates each model on val (pipeline/auto.py): every surface's best grasp on every val
 object is lift-tested, and a logistic model per surface gives the chance that a grasp with
-a given fit error lifts, ``p = sigmoid(a + b log(fit error))``. The rules (``AutoRule``):
+a given fit error and feasibility lifts, ``p = sigmoid(a + b log(fit error) + c feasible)``.
+The rules (``AutoRule``):
 
 - ``calibrated``: the surface with the highest p (ties: the lower fit error);
 - ``raw``: the lowest fit error, as the errors come;
@@ -215,12 +216,12 @@ def transfer_best(
     feasibility: FeasibilityConfig,
     calibration: Calibration | None = None,
     device: str = "cpu",
-) -> tuple[GraspResult, list[SurfaceFit], AutoRule]:
+) -> GraspResult:
     """The grasp of the surface that ``rule`` (``calibration.rule`` where a calibration is
     given) picks among ``models`` (surface -> model) on ``cloud_W`` (N, 3) in W, each
     fitted with its ``configs[surface]`` and a generator seeded with ``seed`` (so one
-    surface's result does not depend on which others are tried) -> (grasp, every
-    surface's fit, the rule applied). The grasp's ``extra`` names the rule and the fits."""
+    surface's result does not depend on which others are tried). The grasp's ``extra``
+    names the rule applied (``auto_rule``) and every surface's fit (``surfaces``)."""
     if not models:
         raise ValueError("transfer_best needs at least one surface model")
     fits = [
@@ -242,4 +243,4 @@ def transfer_best(
         "auto_rule": applied.value,
         "surfaces": {f.surface: f.to_json() for f in fits},
     }
-    return replace(best.result, extra=extra), fits, applied
+    return replace(best.result, extra=extra)

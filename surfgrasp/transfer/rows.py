@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import logging
+from pathlib import Path
 
 from surfgrasp.artifacts import Workspace, object_seed
 from surfgrasp.transfer.config import RowSpec
@@ -34,6 +35,12 @@ def load_models(
                 "its ablation method is skipped" if ablation else "its rows are skipped",
             )
     return out
+
+
+def load_models_at(root: Path, surfaces: tuple[str, ...], quantile: float) -> dict[str, SurfaceModel]:
+    """:func:`load_models` of the workspace at ``root``: the loader of worker processes
+    (transfer/pool.py pickles it with its arguments)."""
+    return load_models(Workspace(root), set(surfaces), quantile)
 
 
 def row_objects(index: list[dict], row: RowSpec, split: str = "test") -> list[dict]:
