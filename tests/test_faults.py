@@ -134,6 +134,40 @@ def test_runs_of_dead_owners_end_killed(tmp_path):
     assert status == {stale: "KILLED", live: "RUNNING", other: "RUNNING", untagged: "RUNNING"}
 
 
+# A child of a process called `dvc` reads its invocation key, steps the clock that psutil's
+# epoch times derive from (the kernel's boot time in whole seconds moves when NTP or a resumed
+# VM steps the wall clock), and reads the key and its own owner again.
+_CLOCK_STEP = """
+import psutil, psutil._pslinux as linux
+from surfgrasp.owner import Owner
+from surfgrasp.tracking.mlflow_run import invocation_group
+me = Owner.current()
+before = invocation_group()
+boot = linux.boot_time
+linux.boot_time = psutil.boot_time = lambda: boot() + 1.0
+print(before, invocation_group(), me.alive(), Owner.parse(me.token).alive())
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the tick start time is Linux's")
+def test_invocation_key_and_liveness_survive_a_clock_step(tmp_path):
+    dvc = tmp_path / "dvc"  # a stand-in `dvc repro`: runs one "stage" as its child
+    dvc.write_text(
+        f"import subprocess, sys\nsubprocess.run([sys.executable, '-c', {_CLOCK_STEP!r}], check=True)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != GROUP_ENV}
+    out = subprocess.run(
+        [sys.executable, str(dvc)],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**env, "PYTHONPATH": str(ROOT)},
+    )
+    before, after, *alive = out.stdout.split()
+    assert before.startswith("dvc-") and before == after
+    assert alive == ["True", "True"]
+
+
 def test_sigterm_unwinds_as_an_exception():
     with pytest.raises(hygiene.StageTerminated) as err, hygiene.terminate_as_exception():
         os.kill(os.getpid(), signal.SIGTERM)

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import urlparse
 
-from surfgrasp.owner import Owner
+from surfgrasp.owner import Owner, start_time
 
 log = logging.getLogger(__name__)
 
@@ -207,7 +207,9 @@ def invocation_group() -> str | None:
     """Key shared by every stage of one pipeline invocation.
 
     ``SURFGRASP_RUN_GROUP`` wins; otherwise the nearest ``dvc`` ancestor process (every
-    stage of one ``dvc repro`` / ``dvc exp run`` is its child) identifies the invocation.
+    stage of one ``dvc repro`` / ``dvc exp run`` is its child) identifies the invocation, by
+    its pid and start time (clock ticks since boot on Linux: a key in epoch seconds changed
+    when the wall clock was stepped mid-run, and the later stages made a second parent).
     """
     env = os.environ.get(GROUP_ENV)
     if env:
@@ -219,7 +221,8 @@ def invocation_group() -> str | None:
         while proc is not None:
             cmd = " ".join(proc.cmdline())
             if "dvc" in Path(proc.name()).name or "/dvc " in f"{cmd} " or " -m dvc" in cmd:
-                return f"dvc-{proc.pid}-{int(proc.create_time())}"
+                start = start_time(proc.pid)
+                return None if start is None else f"dvc-{proc.pid}-{start}"
             proc = proc.parent()
     except (psutil.Error, OSError):
         return None
