@@ -540,6 +540,8 @@ transfer:
   opening:
     surfaces:
     - cylinder
+    nocs_surfaces:
+    - cylinder
     clearance_m: 0.007
     finger_half_width_m: 0.011
     finger_reach_m: 0.05

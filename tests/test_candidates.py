@@ -196,10 +196,12 @@ def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
         surfaces={"rim": {"sphere_radius": 0.25, "prune_keep": 6}},
         max_fit_error=0.1,
         cloud_opening_surfaces=["cylinder", "rim"],
+        nocs_cloud_opening_surfaces=["handle"],
     )
     rc = chosen_config(cfg, choices, "headphones-rim", "rim", "radial")
     assert (rc.candidates.pattern, rc.fit.sphere_radius, rc.fit.prune_keep) == ("radial", 0.25, 6)
     assert rc.max_fit_error == 0.1 and rc.opening.surfaces == ["cylinder", "rim"]
+    assert rc.opening.nocs_surfaces == ["handle"] and cfg.opening.nocs_surfaces == ["cylinder"]
     assert (cfg.fit.sphere_radius, cfg.fit.prune_keep) == (0.5, 2) and rc.fit.steps == cfg.fit.steps
     auto = surface_config(cfg, choices, "rim")  # --surface auto: the ring, the surface's own choices
     assert (auto.candidates.pattern, auto.fit.sphere_radius, auto.fit.prune_keep) == ("ring", 0.25, 6)
@@ -216,6 +218,14 @@ def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
     assert ring.candidates.pattern == "ring" and ring.fit == cfg.fit and ring.opening == cfg.opening
     io.write_json(tmp_path / "choices.json", choices.to_json())
     assert read_choices(tmp_path / "choices.json") == choices
+    older = {k: v for k, v in choices.to_json().items() if k != "nocs_cloud_opening_surfaces"}
+    io.write_json(tmp_path / "older.json", older)  # a file from before NOCS had its own rule
+    assert read_choices(tmp_path / "older.json").nocs_cloud_opening_surfaces is None
+    io.write_json(tmp_path / "bad_nocs.json", {**older, "nocs_cloud_opening_surfaces": "handle"})
+    with pytest.raises(
+        ChoicesError, match=r"bad_nocs.json: nocs_cloud_opening_surfaces 'handle'; expected a list"
+    ):
+        read_choices(tmp_path / "bad_nocs.json")
     bad = {**choices.to_json(), "patterns": {"bags-handle": "top"}}
     io.write_json(tmp_path / "bad.json", bad)
     with pytest.raises(

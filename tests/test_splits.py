@@ -199,6 +199,23 @@ class FakeRunner:
     def outcomes(self, row, st):
         return self.cache[(row, st)]
 
+    def nocs_outcomes(self, rows):
+        """NOCS at 0 and 20 deg error: on handles only the cloud's opening holds at 20 deg
+        (the bar is displaced across the pads); on rims both openings hold."""
+        from surfgrasp.pipeline.tune import NocsOutcome
+
+        out = {}
+        for row in rows:
+            handle = self._rows[row] == "handle"
+            out[row] = [
+                NocsOutcome(
+                    f"o{i}", 0, e, {"own": e == 0 or not handle, "cloud": True}, {"own": 0.3, "cloud": 0.4}
+                )
+                for i in range(4)
+                for e in (0.0, 20.0)
+            ]
+        return out
+
 
 def test_tune_changes_a_setting_only_where_val_shows_it_helps():
     from omegaconf import OmegaConf
@@ -231,6 +248,15 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
         "rim": {"sphere_radius": 0.25, "prune_keep": keep},
     }
     assert choices.max_fit_error == 0.1 and choices.cloud_opening_surfaces == []  # own opening holds more
+    # NOCS's rule from its own trials: the cloud on handles (8/8 vs 4/8); rims tie, so the
+    # configured rule (transfer.opening.nocs_surfaces) stays
+    assert "rim" not in cfg.transfer.opening.nocs_surfaces
+    assert choices.nocs_cloud_opening_surfaces == ["handle"]
+    nocs = metrics["evidence"]["nocs_opening"]
+    assert nocs["handle"]["own"]["success_rate"] == 0.5 and nocs["handle"]["cloud"]["n"] == 16
+    assert metrics["evidence"]["nocs_opening_by_yaw_error"]["handle"]["own"] == {
+        f"{e:g}": (1.0 if e == 0 else 0.0 if e == 20 else None) for e in cfg.transfer.nocs.yaw_errors_deg
+    }
     assert metrics["evidence"]["pattern"]["bags-handle"]["ring"]["success_rate"] == 0.25
     assert metrics["evidence"]["sphere_radius_by_row"]["bowls-rim"]["0.5"]["success_rate"] == 0.5
     assert metrics["rows"]["bowls-rim"]["n"] == 4 and metrics["rows"]["bowls-rim"]["success_rate"] == 1.0

@@ -138,7 +138,7 @@ def test_opening_clears_the_material_between_the_fingers_only():
     assert cloud_opening(near * [1, 3, 1], np.eye(4), cfg, 0.08) == 0.08  # capped at the hand's span
 
 
-def test_only_the_configured_surfaces_open_by_the_cloud():
+def test_only_the_configured_surfaces_open_by_the_cloud_and_nocs_has_its_own_rule():
     from surfgrasp.transfer.config import OpeningConfig
     from surfgrasp.transfer.opening import with_cloud_opening
     from surfgrasp.transfer.result import GraspResult
@@ -149,7 +149,8 @@ def test_only_the_configured_surfaces_open_by_the_cloud():
     ]
     cfg = OpeningConfig()
     assert cfg.surfaces == ["cylinder"]
-    for method in ("ours", "naive", "nocs_20deg"):  # the rule does not depend on the method
+    assert cfg.nocs_surfaces == ["cylinder"]
+    for method in ("ours", "naive", "nocs_20deg"):  # the configured rules agree
         for surface, opened in (("cylinder", True), ("handle", False), ("rim", False)):
             r = GraspResult(method, surface, np.eye(4), np.eye(4), 0.024, float("nan"), True, 0.0)
             out = with_cloud_opening(r, body, cfg, 0.08)
@@ -159,3 +160,7 @@ def test_only_the_configured_surfaces_open_by_the_cloud():
     every = OpeningConfig(surfaces=["handle", "rim", "cylinder"])
     r = GraspResult("ours", "handle", np.eye(4), np.eye(4), 0.024, 0.01, True, 0.0)
     assert with_cloud_opening(r, body, every, 0.08).opening_m > 0.07
+    nocs_handles = OpeningConfig(nocs_surfaces=["handle", "cylinder"])  # NOCS's rule differs
+    for method, opened in (("ours", False), ("naive", False), ("nocs_20deg", True), ("nocs_0deg", True)):
+        r = GraspResult(method, "handle", np.eye(4), np.eye(4), 0.024, float("nan"), True, 0.0)
+        assert (with_cloud_opening(r, body, nocs_handles, 0.08).opening_m > 0.05) == opened, method

@@ -49,8 +49,9 @@ rows:
   bottles-cylinder: {families: [bottle], surface: cylinder}
   boxes-cylinder: {families: [box], surface: cylinder}
   cans-cylinder: {families: [can], surface: cylinder}
-opening:  # each method's own opening, except on these surfaces: read off the cloud, for every method (transfer/opening.py)
-  surfaces: [cylinder]
+opening:  # each method's own opening, except on these surfaces: read off the cloud (transfer/opening.py)
+  surfaces: [cylinder]       # every method but NOCS; `tune` chooses it on ours' val trials
+  nocs_surfaces: [cylinder]  # NOCS's own rule; `tune` chooses it on NOCS's val trials
   clearance_m: 0.007
   finger_half_width_m: 0.011
   finger_reach_m: 0.05

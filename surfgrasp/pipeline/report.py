@@ -71,7 +71,8 @@ def tune_text(tune: dict) -> str:
         f"{tune['settings_tried']} row settings "
         f"tried; metrics/tune.json holds every setting's val success): each row's candidate pattern "
         f"(`location` = the object type's declared grasp location) - {pats}; per surface - {fits}; "
-        f"opening read off the cloud on: {', '.join(c['cloud_opening_surfaces'] or []) or 'no surface'}; "
+        f"opening read off the cloud on: {', '.join(c['cloud_opening_surfaces'] or []) or 'no surface'} "
+        f"(NOCS, on its own val trials: {', '.join(c.get('nocs_cloud_opening_surfaces') or []) or 'no surface'}); "
         f"max_fit_error {c['max_fit_error']:g}. No setting was chosen on test objects."
     )
 
@@ -117,6 +118,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
     tune = io.read_json(ws.metrics_file("tune"))
     auto = io.read_json(ws.metrics_file("auto"))
     cloud_opening_surfaces = tuple(tune["chosen"]["cloud_opening_surfaces"] or ())
+    nocs_opening_surfaces = tuple(tune["chosen"].get("nocs_cloud_opening_surfaces") or ())
     precision = io.read_json(ws.metrics_file("precision"))
     # Rows only: the metrics file also holds the stage's wall time.
     evaluate = {row: m for row, m in io.read_json(ws.metrics_file("evaluate")).items() if isinstance(m, dict)}
@@ -201,10 +203,12 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                 "Post-grasp motion: the object's displacement between before the approach and after closing, "
                 "averaged over the successful trials. Gripper opening: each method's own (the "
                 "anchor's, scaled by the "
-                "method's size estimate), except for {surfaces} grasps, which every method opens "
-                "as wide as the cloud's "
-                "material between the fingers needs.".format(
-                    surfaces=", ".join(cloud_opening_surfaces) or "no", **sim_thresholds
+                "method's size estimate), except for {surfaces} grasps, which every method but NOCS "
+                "opens as wide as the cloud's material between the fingers needs; NOCS, by its own "
+                "rule chosen on its val trials, opens so for {nocs} grasps.".format(
+                    surfaces=", ".join(cloud_opening_surfaces) or "no",
+                    nocs=", ".join(nocs_opening_surfaces) or "no",
+                    **sim_thresholds,
                 ),
                 tables.table3(evaluate, methods),
                 "The paper's Table 3 (success % / motion cm; 0 deg to 80 deg yaw error for NOCS):",

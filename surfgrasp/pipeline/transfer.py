@@ -29,7 +29,6 @@ from surfgrasp.artifacts import (
     ScanRecord,
     Workspace,
     load_scan,
-    object_seed,
     read_index,
     write_grasps,
 )
@@ -40,8 +39,7 @@ from surfgrasp.tracking.trace import TRACE_SPACING_M
 from surfgrasp.transfer.ablations import transfer_candidates_only
 from surfgrasp.transfer.baselines import (
     NocsRepresentative,
-    load_representative,
-    representative_name,
+    nocs_representatives,
     transfer_naive,
     transfer_nocs,
 )
@@ -64,21 +62,6 @@ ABLATION_YAWS = 1  # ablations run on each object's first yaw only (the issue: o
 TRACED_PER_ROW = 4  # objects per row whose fits go into the trace (all 200 would make it ~100 MB)
 
 
-def nocs_representatives(
-    ws: Workspace, index: list[dict], cfg: TransferConfig
-) -> dict[tuple[str, str], NocsRepresentative]:
-    """{(family, surface): NOCS representative} for every family of every row."""
-    out = {}
-    for spec in cfg.rows.values():
-        for family in spec.families:
-            if (family, spec.surface) not in out:
-                name = representative_name(index, family, spec.surface, cfg.nocs.representative_split)
-                out[(family, spec.surface)] = load_representative(
-                    ws, name, spec.surface, cfg.nocs.representative_points, object_seed(cfg.seed, name)
-                )
-    return out
-
-
 def transfer_all_methods(
     sm: SurfaceModel,
     rec: ScanRecord,
@@ -99,7 +82,7 @@ def transfer_all_methods(
     baselines = [transfer_naive(sm, cloud, offset_m)]
     if nocs:
         baselines += [transfer_nocs(nocs_rep, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
-    # Every method opens the hand by the same rule (ours already did inside transfer_ours).
+    # Each method opens the hand by its rule (transfer/opening.py; ours did inside transfer_ours).
     return [ours] + [with_cloud_opening(r, cloud, cfg.opening, cfg.max_opening_m) for r in baselines]
 
 

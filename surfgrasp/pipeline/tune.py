@@ -10,7 +10,11 @@ the other, each keeping the ones before it (a small coordinate-wise search, size
 2. per surface, ``sphere_radius`` from ``tune.sphere_radius``, pooled over the surface's rows;
 3. per surface, ``prune_keep`` from ``tune.prune_keep``;
 4. per surface, the opening rule: the method's own opening or the one read off the cloud;
-5. ``max_fit_error`` from ``tune.max_fit_error`` (a threshold on the same fits).
+5. ``max_fit_error`` from ``tune.max_fit_error`` (a threshold on the same fits);
+6. per surface, NOCS's own opening rule, on NOCS's val trials: each row's val objects at
+   their first ``transfer.nocs.scan_yaws`` yaws, every configured yaw error, the family's
+   representative (as stage `transfer` runs NOCS), each grasp lifted with both openings.
+   A baseline gets its best setting on val, as ours does.
 
 The score is the number of successful val trials; a tie keeps the value in force before the
 step (``transfer``'s configured value, the ring, the configured opening rule), so a setting
@@ -34,6 +38,8 @@ from surfgrasp.config.schema import Config
 from surfgrasp.eval.attempts import Attempt, run_attempts
 from surfgrasp.eval.stats import most_successes as pick
 from surfgrasp.eval.stats import success_summary
+from surfgrasp.geometry.transforms import yaw_of
+from surfgrasp.transfer.baselines import nocs_representatives, transfer_nocs
 from surfgrasp.transfer.choices import Choices, object_config, resolve_pattern
 from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.opening import with_cloud_opening
@@ -64,6 +70,17 @@ class Outcome:
     obj: str
     yaw_index: int
     fit_error: float
+    success: dict  # opening rule ("own", "cloud") -> bool
+    motion_cm: dict  # opening rule -> cm (0 on failure)
+
+
+@dataclass
+class NocsOutcome:
+    """One val trial of NOCS at one yaw error, lifted with both openings."""
+
+    obj: str
+    yaw_index: int
+    yaw_error_deg: float
     success: dict  # opening rule ("own", "cloud") -> bool
     motion_cm: dict  # opening rule -> cm (0 on failure)
 
@@ -195,6 +212,49 @@ class ValRunner:
     def outcomes(self, row: str, st: Setting) -> list[Outcome]:
         return self.cache[(row, st)]
 
+    def nocs_outcomes(self, rows: list[str]) -> dict[str, list[NocsOutcome]]:
+        """NOCS's val trials of ``rows`` (module docstring, step 6), lifted all at once."""
+        tc = self.cfg.transfer
+        reps = nocs_representatives(self.ws, self.index, tc)
+        yaws = min(tc.nocs.scan_yaws or self.yaws, self.yaws)
+        keys, attempts = [], []
+        for row in rows:
+            spec = tc.rows[row]
+            for e in row_objects(self.index, spec, "val"):
+                for k in range(yaws):
+                    rec = load_scan(self.ws.scan_file(e["name"], k))
+                    cloud = rec.scan.points.astype(np.float64)
+                    rep, yaw = reps[(e["family"], spec.surface)], yaw_of(rec.scan.T_W_O)
+                    for err in tc.nocs.yaw_errors_deg:
+                        own = transfer_nocs(rep, cloud, yaw, err, self.cfg.sim.pregrasp_offset_m)
+                        opening = replace(tc.opening, nocs_surfaces=[spec.surface])
+                        wide = with_cloud_opening(own, cloud, opening, tc.max_opening_m)
+                        keys.append((row, e["name"], k, float(err)))
+                        attempts += [
+                            Attempt(
+                                row,
+                                e["name"],
+                                f"tune/nocs/{rule}",
+                                r.T_world_grasp,
+                                r.opening_m,
+                                rec.scan.T_W_O,
+                                rec.yaw,
+                                k,
+                            )
+                            for rule, r in (("own", own), ("cloud", wide))
+                        ]
+        log.info(
+            "tune: %d NOCS val trials (both openings) on %d processes", len(attempts), self.cfg.tune.processes
+        )
+        results = run_attempts(attempts, self.ws, self.cfg.sim, self.cfg.tune.processes)
+        out: dict[str, list[NocsOutcome]] = {r: [] for r in rows}
+        for i, (row, name, k, err) in enumerate(keys):
+            res = {"own": results[2 * i], "cloud": results[2 * i + 1]}
+            ok = {rule: bool(x and x.success) for rule, x in res.items()}
+            motion = {rule: x.post_grasp_motion_cm if ok[rule] and x else 0.0 for rule, x in res.items()}
+            out[row].append(NocsOutcome(name, k, err, ok, motion))
+        return out
+
 
 def successes(outcomes: list[Outcome], rule: str, max_fit_error: float) -> list[bool]:
     """Per trial: held by ``rule``'s opening and accepted under the threshold."""
@@ -204,6 +264,10 @@ def successes(outcomes: list[Outcome], rule: str, max_fit_error: float) -> list[
 def summary(outcomes: list[Outcome], rule: str, max_fit_error: float) -> dict:
     ok = successes(outcomes, rule, max_fit_error)
     return success_summary(ok, [o.motion_cm[rule] for o in outcomes])
+
+
+def _rate(ok: list[bool]) -> float | None:
+    return float(np.mean(ok)) if ok else None
 
 
 def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tuple[Choices, dict, list[dict]]:
@@ -222,6 +286,8 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
         "prune_keep": {},
         "opening": {},
         "max_fit_error": {},
+        "nocs_opening": {},
+        "nocs_opening_by_yaw_error": {},
     }
 
     def setting(row: str, pattern: str, radius=None, keep=None) -> Setting:
@@ -302,6 +368,25 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
     evidence["max_fit_error"] = {f"{t:g}": v for t, v in ev.items()}
     max_err = pick(ev, tc.max_fit_error)
 
+    # 6. NOCS's opening rule per surface, on NOCS's own val trials (pooled over yaw errors)
+    nocs = vr.nocs_outcomes(rows)
+    nocs_rules = {}
+    for s in surfaces:
+        outs_s = [o for r in srows[s] for o in nocs[r]]
+        ev = {
+            rule: success_summary([o.success[rule] for o in outs_s], [o.motion_cm[rule] for o in outs_s])
+            for rule in ("own", "cloud")
+        }
+        evidence["nocs_opening"][s] = ev
+        evidence["nocs_opening_by_yaw_error"][s] = {
+            rule: {
+                f"{e:g}": _rate([o.success[rule] for o in outs_s if o.yaw_error_deg == e])
+                for e in tc.nocs.yaw_errors_deg
+            }
+            for rule in ("own", "cloud")
+        }
+        nocs_rules[s] = pick(ev, "cloud" if s in tc.opening.nocs_surfaces else "own")
+
     choices = Choices(
         patterns=patterns,
         surfaces={
@@ -310,6 +395,7 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
         },
         max_fit_error=float(max_err),
         cloud_opening_surfaces=[s for s in surfaces if rules[s] == "cloud"],
+        nocs_cloud_opening_surfaces=[s for s in surfaces if nocs_rules[s] == "cloud"],
     )
     per_row = {
         r: {

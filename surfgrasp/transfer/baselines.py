@@ -19,9 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from surfgrasp.artifacts import Workspace, read_grasp
+from surfgrasp.artifacts import Workspace, object_seed, read_grasp
 from surfgrasp.geometry.transforms import yaw_T
 from surfgrasp.transfer.cloud import cloud_features
+from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.result import GraspResult, pregrasp
 from surfgrasp.transfer.surface_model import SurfaceModel
 
@@ -126,6 +127,21 @@ def load_representative(ws: Workspace, name: str, surface: str, points: int, see
     return NocsRepresentative(
         name, surface, np.asarray(grasp.T_obj_grasp, float), float(grasp.opening_m), lo, size
     )
+
+
+def nocs_representatives(
+    ws: Workspace, index: list[dict], cfg: TransferConfig
+) -> dict[tuple[str, str], NocsRepresentative]:
+    """{(family, surface): NOCS representative} for every family of every row."""
+    out = {}
+    for spec in cfg.rows.values():
+        for family in spec.families:
+            if (family, spec.surface) not in out:
+                name = representative_name(index, family, spec.surface, cfg.nocs.representative_split)
+                out[(family, spec.surface)] = load_representative(
+                    ws, name, spec.surface, cfg.nocs.representative_points, object_seed(cfg.seed, name)
+                )
+    return out
 
 
 def nocs_grasp(rep: NocsRepresentative, cloud_W: np.ndarray, yaw_rad: float) -> tuple[np.ndarray, float]:

@@ -9,7 +9,9 @@ choice below is made on val objects and none on test objects:
 - ``surfaces``: per surface model, the fitting settings ``sphere_radius`` and ``prune_keep``;
 - ``max_fit_error``: the fit error above which ours gives no grasp;
 - ``cloud_opening_surfaces``: the surfaces whose grasps open as wide as the cloud's material
-  needs (transfer/opening.py), for every method; the others keep each method's own opening.
+  needs (transfer/opening.py), for every method but NOCS; the others keep each method's own
+  opening (chosen on ours' val trials);
+- ``nocs_cloud_opening_surfaces``: the same for NOCS, chosen on NOCS's own val trials.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ class Choices:
     surfaces: dict[str, dict] = field(default_factory=dict)  # surface -> {sphere_radius, prune_keep}
     max_fit_error: float | None = None  # None: transfer.max_fit_error
     cloud_opening_surfaces: list[str] | None = None  # None: transfer.opening.surfaces
+    nocs_cloud_opening_surfaces: list[str] | None = None  # None: transfer.opening.nocs_surfaces
 
     def to_json(self) -> dict:
         return {
@@ -43,10 +46,13 @@ class Choices:
             "patterns": dict(self.patterns),
             "surfaces": {s: dict(v) for s, v in self.surfaces.items()},
             "max_fit_error": self.max_fit_error,
-            "cloud_opening_surfaces": None
-            if self.cloud_opening_surfaces is None
-            else list(self.cloud_opening_surfaces),
+            "cloud_opening_surfaces": _list_or_none(self.cloud_opening_surfaces),
+            "nocs_cloud_opening_surfaces": _list_or_none(self.nocs_cloud_opening_surfaces),
         }
+
+
+def _list_or_none(xs: list[str] | None) -> list[str] | None:
+    return None if xs is None else list(xs)
 
 
 def read_choices(path: Path) -> Choices:
@@ -66,16 +72,17 @@ def read_choices(path: Path) -> Choices:
     m = d.get("max_fit_error")
     if m is not None and not (isinstance(m, (int, float)) and m > 0):
         raise ChoicesError(f"{path}: max_fit_error {m!r}; expected a positive number or null")
-    cloud = d.get("cloud_opening_surfaces")
-    if cloud is not None and not (isinstance(cloud, list) and all(isinstance(x, str) for x in cloud)):
-        raise ChoicesError(
-            f"{path}: cloud_opening_surfaces {cloud!r}; expected a list of surface names or null"
-        )
+    openings = {}
+    for key in ("cloud_opening_surfaces", "nocs_cloud_opening_surfaces"):
+        v = d.get(key)
+        if v is not None and not (isinstance(v, list) and all(isinstance(x, str) for x in v)):
+            raise ChoicesError(f"{path}: {key} {v!r}; expected a list of surface names or null")
+        openings[key] = v
     return Choices(
         dict(d.get("patterns", {})),
         {s: dict(v) for s, v in d.get("surfaces", {}).items()},
         None if m is None else float(m),
-        cloud,
+        **openings,
     )
 
 
@@ -98,14 +105,16 @@ def object_config(
     fit: dict,
     max_fit_error: float | None,
     cloud_opening_surfaces: list[str] | None = None,
+    nocs_cloud_opening_surfaces: list[str] | None = None,
 ) -> TransferConfig:
-    """``cfg`` with one candidate pattern, fitting overrides, threshold and opening rule applied."""
+    """``cfg`` with one candidate pattern, fitting overrides, threshold and opening rules
+    applied (None: as configured)."""
     fit = {k: v for k, v in fit.items() if v is not None}
-    opening = (
-        cfg.opening
-        if cloud_opening_surfaces is None
-        else replace(cfg.opening, surfaces=list(cloud_opening_surfaces))
-    )
+    opening = cfg.opening
+    if cloud_opening_surfaces is not None:
+        opening = replace(opening, surfaces=list(cloud_opening_surfaces))
+    if nocs_cloud_opening_surfaces is not None:
+        opening = replace(opening, nocs_surfaces=list(nocs_cloud_opening_surfaces))
     return replace(
         cfg,
         candidates=replace(cfg.candidates, pattern=pattern),
@@ -121,7 +130,12 @@ def chosen_config(
     """The transfer config of one object of ``row`` under the val choices."""
     pattern = resolve_pattern(choices.patterns.get(row, "ring"), grasp_location)
     return object_config(
-        cfg, pattern, choices.surfaces.get(surface, {}), choices.max_fit_error, choices.cloud_opening_surfaces
+        cfg,
+        pattern,
+        choices.surfaces.get(surface, {}),
+        choices.max_fit_error,
+        choices.cloud_opening_surfaces,
+        choices.nocs_cloud_opening_surfaces,
     )
 
 

@@ -23,6 +23,9 @@ class OpeningConfig:
 
     # opened by the cloud; others keep their own
     surfaces: list[str] = field(default_factory=lambda: ["cylinder"])
+    # NOCS's own rule: the surfaces on which its grasps open by the cloud (stage `tune`
+    # chooses it on NOCS's val trials, as it chooses ``surfaces`` on ours')
+    nocs_surfaces: list[str] = field(default_factory=lambda: ["cylinder"])
     clearance_m: float = nonneg(0.007)  # free space each side of the material, as the expert grasps
     finger_half_width_m: float = positive(0.011)  # the Panda pad is 2.2 cm wide along x of G
     finger_reach_m: float = nonneg(0.05)  # how far before the pads (along -z of G) the fingers sweep

@@ -10,6 +10,12 @@ the approach (within a finger's width of the closing plane, from a finger length
 the pads to the pads' far edge, and within the hand's maximum span) must fit between the
 pads with a clearance on each side. Points outside that slab (an opposite cup wall, the
 rest of the object) do not constrain the opening.
+
+NOCS has a rule of its own (``OpeningConfig.nocs_surfaces``): its grasp is the
+representative's, carried by a pose that is off by the yaw error, so the bar it should
+close on is displaced along the closing direction; a pinch as narrow as the
+representative's own misses a handle displaced by 2 cm, where an opening read off the
+cloud still spans it. Stage `tune` chooses each rule on the method's own val trials.
 """
 
 from __future__ import annotations
@@ -43,12 +49,19 @@ def cloud_opening(
     return float(np.clip(width, cfg.min_opening_m, max_opening_m))
 
 
+def cloud_surfaces(cfg: OpeningConfig, method: str) -> list[str]:
+    """The surfaces on which ``method``'s grasps open by the cloud: NOCS has a rule of its
+    own (``nocs_surfaces``), every other method follows ``surfaces``."""
+    return cfg.nocs_surfaces if method.startswith("nocs") else cfg.surfaces
+
+
 def with_cloud_opening(
     result: GraspResult, cloud_W: np.ndarray, cfg: OpeningConfig, max_opening_m: float
 ) -> GraspResult:
-    """The result with its opening read off the cloud where its surface is one of
-    ``cfg.surfaces`` (unchanged otherwise, or when the slab holds no point)."""
-    if result.surface not in cfg.surfaces:
+    """The result with its opening read off the cloud where its surface is one of its
+    method's cloud surfaces (:func:`cloud_surfaces`; unchanged otherwise, or when the slab
+    holds no point)."""
+    if result.surface not in cloud_surfaces(cfg, result.method):
         return result
     opening = cloud_opening(cloud_W, result.T_world_grasp, cfg, max_opening_m)
     return result if opening is None else replace(result, opening_m=opening)
