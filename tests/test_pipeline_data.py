@@ -90,6 +90,19 @@ def test_val_metrics_splits_yaws_and_ablations(repro):
     for row, m in tune["rows"].items():
         assert {"success_rate", "ci_low", "ci_high", "post_grasp_motion_cm", "n"} <= set(m)
         assert m["n"] == tune["objects"][row] * tune["yaws"]
+    # NOCS's own opening rule, from its val trials: objects x first yaw x yaw errors per surface
+    nocs_errors = 5  # conf/transfer: transfer.nocs.yaw_errors_deg
+    assert isinstance(tune["chosen"]["nocs_cloud_opening_surfaces"], list)
+    surface_of = {
+        "handle": ["mugs-handle", "bags-handle"],
+        "rim": ["mugs-rim", "bowls-rim", "headphones-rim"],
+    }
+    for s, rows in surface_of.items():
+        n = sum(tune["objects"].get(r, 0) for r in rows) * nocs_errors
+        assert {rule: m["n"] for rule, m in tune["evidence"]["nocs_opening"][s].items()} == {
+            "own": n,
+            "cloud": n,
+        }
     assert io.read_json(project / "artifacts/tune/choices.json") == tune["chosen"]
     evaluate = io.read_json(project / "metrics/evaluate.json")
     yaws = 3  # conf/sim: sim.scan_yaws
