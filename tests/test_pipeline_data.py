@@ -91,7 +91,8 @@ def test_val_metrics_splits_yaws_and_ablations(repro):
         assert {"success_rate", "ci_low", "ci_high", "post_grasp_motion_cm", "n"} <= set(m)
         assert m["n"] == tune["objects"][row] * tune["yaws"]
     # NOCS's own opening rule, from its val trials: objects x first yaw x yaw errors per surface
-    nocs_errors = 5  # conf/transfer: transfer.nocs.yaw_errors_deg
+    params = yaml.safe_load((project / "params.yaml").read_text())
+    nocs_errors = len(params["transfer"]["nocs"]["yaw_errors_deg"])
     assert isinstance(tune["chosen"]["nocs_cloud_opening_surfaces"], list)
     surface_of = {
         "handle": ["mugs-handle", "bags-handle"],
