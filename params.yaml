@@ -181,6 +181,94 @@ data:
         height_m:
         - 0.08
         - 0.25
+      cup:
+        height_m:
+        - 0.055
+        - 0.08
+        radius_m:
+        - 0.026
+        - 0.038
+        profiles:
+        - straight
+        - tapered
+        - barrel
+        taper_m:
+        - 0.002
+        - 0.006
+        bulge_m:
+        - 0.002
+        - 0.004
+        wall_thickness_m:
+        - 0.0025
+        - 0.0045
+        bottom_thickness_m:
+        - 0.004
+        - 0.007
+        handle_shapes:
+        - round
+        - d
+        - square
+        handle_span_m:
+        - 0.026
+        - 0.04
+        handle_center_frac:
+        - 0.45
+        - 0.6
+        handle_gap_m:
+        - 0.016
+        - 0.026
+        handle_thickness_m:
+        - 0.005
+        - 0.009
+        handle_width_m:
+        - 0.006
+        - 0.012
+        angular_sections: 72
+        handle_path_points: 48
+      pitcher:
+        height_m:
+        - 0.16
+        - 0.24
+        radius_m:
+        - 0.05
+        - 0.072
+        profiles:
+        - straight
+        - tapered
+        - barrel
+        taper_m:
+        - 0.004
+        - 0.012
+        bulge_m:
+        - 0.004
+        - 0.01
+        wall_thickness_m:
+        - 0.004
+        - 0.007
+        bottom_thickness_m:
+        - 0.006
+        - 0.01
+        handle_shapes:
+        - round
+        - d
+        - square
+        handle_span_m:
+        - 0.09
+        - 0.15
+        handle_center_frac:
+        - 0.5
+        - 0.62
+        handle_gap_m:
+        - 0.035
+        - 0.055
+        handle_thickness_m:
+        - 0.01
+        - 0.016
+        handle_width_m:
+        - 0.012
+        - 0.022
+        angular_sections: 72
+        handle_path_points: 48
       grasp:
         handle_clearance_m: 0.007
         rim_clearance_m: 0.012
@@ -232,6 +320,14 @@ data:
         train: 8
         val: 0
         test: 0
+      cup:
+        train: 0
+        val: 6
+        test: 12
+      pitcher:
+        train: 0
+        val: 6
+        test: 12
     grasp_locations:
       mug: ring
       bowl: ring
@@ -242,6 +338,8 @@ data:
       headphones: radial
       prim_cylinder: ring
       prim_cuboid: ring
+      cup: ring
+      pitcher: ring
     external:
     - path: pybullet_data:objects/mug.obj
       family: mug
@@ -494,6 +592,7 @@ transfer:
       w_trans: 100.0
       trans_margin: 0.5
     w_scale: 250.0
+    scale_prior: anchor
     fix_scale: false
     min_inside: 32
     prune_after: 10
@@ -537,6 +636,14 @@ transfer:
       families:
       - can
       surface: cylinder
+    cups-handle:
+      families:
+      - cup
+      surface: handle
+    pitchers-handle:
+      families:
+      - pitcher
+      surface: handle
   opening:
     surfaces:
     - cylinder
@@ -650,6 +757,9 @@ evaluate:
   trace_points: 400
 tune:
   yaws: 1
+  scale_prior:
+  - anchor
+  - measured
   sphere_radius:
   - 0.25
   - 0.5

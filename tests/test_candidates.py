@@ -5,6 +5,7 @@ import pytest
 
 from surfgrasp import io
 from surfgrasp.geometry.transforms import transform_points, yaw_T
+from surfgrasp.training.config import ScalePrior
 from surfgrasp.transfer.candidates import (
     approach_direction,
     candidate_frames,
@@ -193,13 +194,14 @@ def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
     cfg = TransferConfig(seed=0)
     choices = Choices(
         patterns={"headphones-rim": "location"},
-        surfaces={"rim": {"sphere_radius": 0.25, "prune_keep": 6}},
+        surfaces={"rim": {"scale_prior": "measured", "sphere_radius": 0.25, "prune_keep": 6}},
         max_fit_error=0.1,
         cloud_opening_surfaces=["cylinder", "rim"],
         nocs_cloud_opening_surfaces=["handle"],
     )
     rc = chosen_config(cfg, choices, "headphones-rim", "rim", "radial")
     assert (rc.candidates.pattern, rc.fit.sphere_radius, rc.fit.prune_keep) == ("radial", 0.25, 6)
+    assert rc.fit.scale_prior == ScalePrior.measured and cfg.fit.scale_prior == ScalePrior.anchor
     assert rc.max_fit_error == 0.1 and rc.opening.surfaces == ["cylinder", "rim"]
     assert rc.opening.nocs_surfaces == ["handle"] and cfg.opening.nocs_surfaces == ["cylinder"]
     assert (cfg.fit.sphere_radius, cfg.fit.prune_keep) == (0.5, 2) and rc.fit.steps == cfg.fit.steps
@@ -226,6 +228,11 @@ def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
         ChoicesError, match=r"bad_nocs.json: nocs_cloud_opening_surfaces 'handle'; expected a list"
     ):
         read_choices(tmp_path / "bad_nocs.json")
+    io.write_json(tmp_path / "bad_prior.json", {**older, "surfaces": {"rim": {"scale_prior": "cloud"}}})
+    with pytest.raises(
+        ChoicesError, match=r"bad_prior.json: surface 'rim' scale_prior 'cloud'; allowed: anchor, measured"
+    ):
+        read_choices(tmp_path / "bad_prior.json")
     bad = {**choices.to_json(), "patterns": {"bags-handle": "top"}}
     io.write_json(tmp_path / "bad.json", bad)
     with pytest.raises(

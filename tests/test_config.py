@@ -23,6 +23,22 @@ def test_every_experiment_composes_and_validates(root, experiment):
     assert cfg.data.prepare.counts.mug.train > 0
 
 
+@pytest.mark.parametrize("experiment", ["demo", "smoke", "paper"])
+def test_cups_and_pitchers_are_val_and_test_objects_of_their_own_handle_rows(root, experiment):
+    """No training cups or pitchers (the handle model knows mugs only), a val object for each
+    (tune and the NOCS representative need one) and test objects; one handle row each."""
+    cfg = compose_config([f"experiment={experiment}"], root / "conf")
+    for family, row in (("cup", "cups-handle"), ("pitcher", "pitchers-handle")):
+        count = cfg.data.prepare.counts[family]
+        assert count.train == 0 and count.val >= 1 and count.test >= 1
+        assert cfg.data.prepare.grasp_locations[family] == "ring"
+        assert dict(cfg.transfer.rows[row]) == {"families": [family], "surface": "handle"}
+        assert family not in cfg.train.surfaces.handle.families and family not in cfg.ndf.train.families
+    if experiment != "smoke":
+        assert (cfg.data.prepare.counts.cup.val, cfg.data.prepare.counts.cup.test) == (6, 12)
+        assert (cfg.data.prepare.counts.pitcher.val, cfg.data.prepare.counts.pitcher.test) == (6, 12)
+
+
 def test_paper_experiment_uses_the_paper_counts(root):
     cfg = compose_config(["experiment=paper"], root / "conf")
     assert cfg.data.prepare.counts.mug.train == 64

@@ -38,6 +38,7 @@ TINY = [
     *(
         f"data.prepare.counts.{f}={{train: 0, test: 0}}"
         for f in ("bowl", "bottle", "can", "box", "bag", "headphones", "prim_cylinder", "prim_cuboid")
+        + ("cup", "pitcher")
     ),
     "data.prepare.counts.mug={train: 1, test: 1}",
 ]

@@ -95,7 +95,7 @@ def test_val_metrics_splits_yaws_and_ablations(repro):
     nocs_errors = len(params["transfer"]["nocs"]["yaw_errors_deg"])
     assert isinstance(tune["chosen"]["nocs_cloud_opening_surfaces"], list)
     surface_of = {
-        "handle": ["mugs-handle", "bags-handle"],
+        "handle": ["mugs-handle", "bags-handle", "cups-handle", "pitchers-handle"],
         "rim": ["mugs-rim", "bowls-rim", "headphones-rim"],
     }
     for s, rows in surface_of.items():

@@ -185,3 +185,40 @@ def test_ndf_timing_line_quotes_both_methods_and_the_paper():
     line = ndf_timing({"ndf_time_s": t})
     assert "8 starts x 50 steps" in line and "ndf 3.25 s" in line and "ndf-cad 2.50 s" in line
     assert "62.2 s for 8 poses" in line
+
+
+def test_rows_not_in_the_paper_show_dashes_in_its_columns_and_say_why(tmp_path):
+    """cups-handle and pitchers-handle (sizes outside the training mugs' range) are ours only:
+    the paper's Table 3 lists them with a dash in every column and a note on why they exist."""
+    ws = Workspace(tmp_path)
+    write_metrics(ws)
+    evaluate = io.read_json(ws.metrics_file("evaluate"))
+    evaluate["cups-handle"] = {"ours": cell(0.5, 0.3), "nocs-0": cell(1.0, 0.2)}
+    evaluate["pitchers-handle"] = {"ours": cell(0.25, 0.4), "nocs-0": cell(0.0, None)}
+    io.write_json(ws.metrics_file("evaluate"), evaluate)
+    out = tmp_path / "report"
+    build_report(ws, out, SIM, "experiment test", SEEDS)
+    text = (out / "report.md").read_text()
+    section = text.split("## Table 3")[1].split("## Choosing the surface")[0]
+    ours, paper_part = section.split("The paper's Table 3")
+    assert "| cups-handle | 4 |" in ours and "| pitchers-handle | 4 |" in ours
+    dashes = " | ".join(["—"] * 7)
+    assert f"| cups-handle | {dashes} |" in paper_part and f"| pitchers-handle | {dashes} |" in paper_part
+    assert "| mugs-handle | 16 | 100 / 0.20 |" in paper_part  # the paper's rows as before
+    assert "- cups-handle: not in the paper: sizes outside the training mugs' range" in paper_part
+    assert "- pitchers-handle: not in the paper: sizes outside the training mugs' range" in paper_part
+    below = section.split("Below the paper:")[1]
+    assert "cups-handle" not in below and "pitchers-handle" not in below  # nothing to compare with
+
+
+def test_every_configured_row_is_in_the_paper_or_says_why_not(root):
+    from surfgrasp.config.compose import load_params
+    from surfgrasp.report import paper
+    from surfgrasp.report.tables import NOT_IN_PAPER, not_in_paper, table3_paper
+
+    rows = list(load_params(root / "params.yaml").transfer.rows)
+    assert {"cups-handle", "pitchers-handle"} <= set(not_in_paper(rows))
+    assert set(not_in_paper(rows)) <= set(NOT_IN_PAPER)
+    assert set(paper.TABLE3) <= set(rows)
+    assert table3_paper() == table3_paper(list(paper.TABLE3))  # only the paper's rows: no note
+    assert "not in the paper" not in table3_paper()

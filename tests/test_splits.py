@@ -25,10 +25,17 @@ from surfgrasp.pipeline.scan import yaw_seed
 from surfgrasp.sim.lift import LiftResult
 
 FAMILIES = ("mug", "bowl", "bottle", "can", "box", "bag", "headphones", "prim_cylinder", "prim_cuboid")
+NEW_FAMILIES = ("cup", "pitcher")  # added later: val and test objects only
 
 
-def prepare_cfg(train=3, val=2, test=4, seed=0, test_seed=1000) -> PrepareConfig:
-    counts = SplitCounts(**{f: SplitCount(train, val, test) for f in FAMILIES})
+def prepare_cfg(train=3, val=2, test=4, seed=0, test_seed=1000, families=FAMILIES) -> PrepareConfig:
+    """``families`` get these counts, the others none."""
+    counts = SplitCounts(
+        **{
+            f: SplitCount(train, val, test) if f in families else SplitCount()
+            for f in FAMILIES + NEW_FAMILIES
+        }
+    )
     return PrepareConfig(
         seed=seed,
         test_seed=test_seed,
@@ -53,6 +60,20 @@ def test_splits_are_disjoint_and_test_has_its_own_seed_stream():
     # ... and changes with its own seed
     moved = procedural_entries(prepare_cfg(test_seed=1001))
     assert not set(test.values()) & {e.seed for e in moved if e.split == "test"}
+
+
+def test_adding_families_leaves_the_existing_objects_unchanged():
+    """Each family has its own seed stream (prepare.object_seed hashes the family name), and
+    the new families come last: cups and pitchers append objects, the others keep theirs."""
+    before = procedural_entries(prepare_cfg())
+    after = procedural_entries(prepare_cfg(families=FAMILIES + NEW_FAMILIES))
+    assert after[: len(before)] == before  # names, seeds and order
+    assert {e.family for e in after[len(before) :]} == set(NEW_FAMILIES)
+    assert len(after) - len(before) == len(NEW_FAMILIES) * (3 + 2 + 4)
+    # known answers: seeds of the demo's objects (seed 0, test_seed 1000) before cups and pitchers
+    seeds = {e.name: e.seed for e in after}
+    assert (seeds["mug_train_000"], seeds["mug_test_000"]) == (2438765842, 3585536899)
+    assert (seeds["bag_val_001"], seeds["headphones_test_003"]) == (1173339992, 3041656810)
 
 
 def test_no_shared_geometry_across_splits():
@@ -233,6 +254,8 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
             ok = st.pattern == "location" or i == 0
         if row == "bowls-rim":  # the smaller sphere lifts 4/4, the default 2/4; prune_keep ties
             ok = st.sphere_radius == 0.25 or i < 2
+        if row == "mugs-handle":  # the measured scale prior lifts 4/4, the anchor's 3/4; rims tie
+            ok = st.scale_prior == "measured" or i != 2
         err = 0.07 if i == 3 else 0.01  # one fit per row between the two thresholds
         return err, {"own": ok, "cloud": ok and i > 0}, {"own": 0.2, "cloud": 0.2}
 
@@ -243,10 +266,16 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
     assert choices.patterns == {"mugs-handle": "ring", "bags-handle": "location", "bowls-rim": "ring"}
     keep = cfg.transfer.fit.prune_keep  # prune_keep ties: the configured value stays
     assert keep in cfg.tune.prune_keep and len(cfg.tune.prune_keep) > 1
+    assert cfg.transfer.fit.scale_prior == "anchor" and set(cfg.tune.scale_prior) == {"anchor", "measured"}
     assert choices.surfaces == {
-        "handle": {"sphere_radius": 0.5, "prune_keep": keep},
-        "rim": {"sphere_radius": 0.25, "prune_keep": keep},
+        "handle": {"scale_prior": "measured", "sphere_radius": 0.5, "prune_keep": keep},
+        "rim": {"scale_prior": "anchor", "sphere_radius": 0.25, "prune_keep": keep},
     }
+    prior = metrics["evidence"]["scale_prior"]
+    # pooled over the handle rows at the configured max_fit_error (0.05 rejects each row's i = 3)
+    assert prior["handle"]["measured"]["success_rate"] == 0.75 and prior["handle"]["anchor"]["n"] == 8
+    assert prior["handle"]["anchor"]["success_rate"] == 0.625
+    assert metrics["evidence"]["scale_prior_by_row"]["mugs-handle"]["anchor"]["success_rate"] == 0.5
     assert choices.max_fit_error == 0.1 and choices.cloud_opening_surfaces == []  # own opening holds more
     # NOCS's rule from its own trials: the cloud on handles (8/8 vs 4/8); rims tie, so the
     # configured rule (transfer.opening.nocs_surfaces) stays

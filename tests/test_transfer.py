@@ -68,6 +68,23 @@ def test_ring_scales_with_object_size():
     assert T[0][2, 3] == pytest.approx(1.5 * demo_pose()[2, 3], rel=1e-6)
 
 
+def test_measured_scale_code_is_the_inverse_relative_size_and_anchor_keeps_one():
+    from dataclasses import replace
+
+    from surfgrasp.training.config import ScalePrior
+    from surfgrasp.transfer.ours import measured_scale_code
+
+    pts = shape_points()
+    sm = fake_model(pts)
+    measured = replace(TransferConfig(), fit=FitConfig(scale_prior=ScalePrior.measured))
+    # 2x wider and 2x taller: cbrt(2^2 x 2) = 2; wider only: cbrt(3^2 x 1)
+    assert measured_scale_code(sm, place(yaw_T(1.0), pts * 2.0), measured) == pytest.approx(0.5, rel=1e-6)
+    wide = pts * np.array([3.0, 3.0, 1.0])
+    assert measured_scale_code(sm, wide, measured) == pytest.approx(9.0 ** (-1 / 3), rel=1e-6)
+    assert measured_scale_code(sm, pts * 2.0, TransferConfig()) is None  # anchor: the paper's C_p = 1
+    assert measured_scale_code(replace(sm, anchor_features=None), pts * 2.0, measured) is None
+
+
 def test_naive_reuses_the_demo_in_a_yaw_zero_frame():
     pts = shape_points()
     T_W_O = yaw_T(np.radians(90.0))

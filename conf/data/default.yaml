@@ -16,6 +16,8 @@ prepare:
     headphones: {train: 0, val: 0, test: 0}
     prim_cylinder: {train: 0, val: 0, test: 0}
     prim_cuboid: {train: 0, val: 0, test: 0}
+    cup: {train: 0, val: 0, test: 0}
+    pitcher: {train: 0, val: 0, test: 0}
   # Where each object type's demonstrated grasp sits (the candidate pattern that carries
   # it; config/schema.py GraspLocations). Declared, like the paper's per-type grasp pose.
   grasp_locations:
@@ -28,6 +30,8 @@ prepare:
     headphones: radial  # on the ear cups, off the object's axis
     prim_cylinder: ring
     prim_cuboid: ring
+    cup: ring  # the mug's handle and rim at other sizes
+    pitcher: ring
   external:
     # pybullet_data's mug, imported as an unseen real-world-style test object.
     - path: pybullet_data:objects/mug.obj

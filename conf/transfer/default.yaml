@@ -27,6 +27,7 @@ fit:
     w_trans: 100.0
     trans_margin: 0.5
   w_scale: 250.0
+  scale_prior: anchor  # scale codes start at / are pulled to the anchor's size (paper) or the cloud's measured size; `tune` chooses per surface
   fix_scale: false
   min_inside: 32
   prune_after: 10      # successive halving: 10 steps with all candidates ...
@@ -49,6 +50,9 @@ rows:
   bottles-cylinder: {families: [bottle], surface: cylinder}
   boxes-cylinder: {families: [box], surface: cylinder}
   cans-cylinder: {families: [can], surface: cylinder}
+  # not in the paper: the mug-trained handle model on sizes outside the training mugs' range
+  cups-handle: {families: [cup], surface: handle}
+  pitchers-handle: {families: [pitcher], surface: handle}
 opening:  # each method's own opening, except on these surfaces: read off the cloud (transfer/opening.py)
   surfaces: [cylinder]       # every method but NOCS; `tune` chooses it on ours' val trials
   nocs_surfaces: [cylinder]  # NOCS's own rule; `tune` chooses it on NOCS's val trials

@@ -1,8 +1,10 @@
 # Stage `tune`: the transfer settings are chosen on the val split (surfgrasp/pipeline/tune.py),
 # one after the other: each row's candidate pattern (ring or the type's grasp location), then
-# per surface sphere_radius, prune_keep and the opening rule, then max_fit_error. A tie keeps
-# transfer's configured value. Small grids: every setting is fitted and lifted on val.
+# per surface the scale prior, sphere_radius, prune_keep and the opening rule, then
+# max_fit_error. A tie keeps transfer's configured value. Small grids: every setting is fitted
+# and lifted on val.
 yaws: 0  # all sim.scan_yaws
+scale_prior: [anchor, measured]  # the anchor's size (paper) or the cloud's measured size
 sphere_radius: [0.25, 0.5]
 prune_keep: [2, 4]  # the configured 2 stays unless val shows 4 (twice the fitting after pruning) helps
 max_fit_error: [0.05, 0.1]

@@ -19,7 +19,7 @@ from surfgrasp.ndf.config import NdfConfig
 from surfgrasp.objects.import_config import ImportConfig
 from surfgrasp.objects.params import FamilyParams
 from surfgrasp.sim.config import ScanConfig, SimConfig
-from surfgrasp.training.config import TrainConfig
+from surfgrasp.training.config import ScalePrior, TrainConfig
 from surfgrasp.transfer.config import AutoConfig, TransferConfig
 
 
@@ -45,6 +45,8 @@ class SplitCounts:
     headphones: SplitCount = MISSING
     prim_cylinder: SplitCount = MISSING
     prim_cuboid: SplitCount = MISSING
+    cup: SplitCount = MISSING  # val and test only: sizes outside the training mugs' range
+    pitcher: SplitCount = MISSING
 
 
 @dataclass
@@ -80,6 +82,8 @@ class GraspLocations:
     headphones: str = "ring"
     prim_cylinder: str = "ring"
     prim_cuboid: str = "ring"
+    cup: str = "ring"
+    pitcher: str = "ring"
 
 
 @dataclass
@@ -240,6 +244,8 @@ class TuneConfig:
     """Stage `tune`: the transfer settings chosen on the val split (pipeline/tune.py)."""
 
     yaws: int = nonneg()  # val yaws per object used (0: all sim.scan_yaws)
+    # per surface: the scale codes' centre (transfer.fit.scale_prior), anchor and/or measured
+    scale_prior: list[ScalePrior] = field(default_factory=lambda: [ScalePrior.anchor, ScalePrior.measured])
     sphere_radius: list[float] = positive()  # per surface; model units (transfer.fit.sphere_radius)
     prune_keep: list[int] = at_least(1)  # per surface; candidates kept after pruning
     max_fit_error: list[float] = positive()  # acceptance thresholds, model units

@@ -69,6 +69,52 @@ class MugParams:
     handle_path_points: int = at_least(2, 48)
 
 
+def _cup_params() -> MugParams:
+    """Cup: espresso to tea cups, the mug generator with smaller ranges (val/test only).
+
+    Bodies 5.5-8 cm tall (mugs 8-12 cm), 2.6-3.8 cm in radius (mugs 3.5-4.7 cm), walls
+    2.5-4.5 mm (mugs 4-7 mm); handles about half a mug's (span 2.6-4 cm, hole 1.6-2.6 cm,
+    bar 5-9 mm thick along the approach and 6-12 mm wide across it). The radial handle
+    grasp's fingertips reach 8.8 mm past the bar centre (surfgrasp/sim/gripper.py), so a
+    1.6 cm hole keeps them off the wall.
+    """
+    return MugParams(
+        height_m=[0.055, 0.08],
+        radius_m=[0.026, 0.038],
+        taper_m=[0.002, 0.006],
+        bulge_m=[0.002, 0.004],
+        wall_thickness_m=[0.0025, 0.0045],
+        bottom_thickness_m=[0.004, 0.007],
+        handle_span_m=[0.026, 0.04],
+        handle_center_frac=[0.45, 0.6],
+        handle_gap_m=[0.016, 0.026],
+        handle_thickness_m=[0.005, 0.009],
+        handle_width_m=[0.006, 0.012],
+    )
+
+
+def _pitcher_params() -> MugParams:
+    """Pitcher / jug: the mug generator with larger ranges (val/test only).
+
+    Bodies 16-24 cm tall and 5-7.2 cm in radius, above the mugs' range; handles about twice
+    a mug's (span 9-15 cm, hole 3.5-5.5 cm, bar 1-1.6 cm thick, 1.2-2.2 cm wide: an opening
+    of at most 3.6 cm with the clearances, well inside the Panda's 8 cm).
+    """
+    return MugParams(
+        height_m=[0.16, 0.24],
+        radius_m=[0.05, 0.072],
+        taper_m=[0.004, 0.012],
+        bulge_m=[0.004, 0.01],
+        wall_thickness_m=[0.004, 0.007],
+        bottom_thickness_m=[0.006, 0.01],
+        handle_span_m=[0.09, 0.15],
+        handle_center_frac=[0.5, 0.62],
+        handle_gap_m=[0.035, 0.055],
+        handle_thickness_m=[0.01, 0.016],
+        handle_width_m=[0.012, 0.022],
+    )
+
+
 @dataclass
 class BowlParams:
     """Bowl: hollow revolved body with a rounded wall profile, wide open top."""
@@ -181,6 +227,9 @@ class FamilyParams:
     headphones: HeadphonesParams = field(default_factory=HeadphonesParams)
     prim_cylinder: PrimCylinderParams = field(default_factory=PrimCylinderParams)
     prim_cuboid: PrimCuboidParams = field(default_factory=PrimCuboidParams)
+    # the mug generator at sizes outside the training mugs' range (val and test objects only)
+    cup: MugParams = field(default_factory=_cup_params)
+    pitcher: MugParams = field(default_factory=_pitcher_params)
     grasp: GraspParams = field(default_factory=GraspParams)
     collision: CollisionParams = field(default_factory=CollisionParams)
 

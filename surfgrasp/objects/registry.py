@@ -24,6 +24,10 @@ _MAKERS = {
     "headphones": make_headphones,
     "prim_cylinder": make_prim_cylinder,
     "prim_cuboid": make_prim_cuboid,
+    # mugs at other sizes (objects/params.py _cup_params, _pitcher_params); last, so that the
+    # families before them keep their order
+    "cup": make_mug,
+    "pitcher": make_mug,
 }
 FAMILIES: tuple[str, ...] = tuple(_MAKERS)
 

@@ -62,7 +62,8 @@ def tune_text(tune: dict) -> str:
     c = tune["chosen"]
     pats = ", ".join(f"{r} {p}" for r, p in sorted(c["patterns"].items()))
     fits = ", ".join(
-        f"{s}: sphere_radius {v['sphere_radius']:g}, prune_keep {v['prune_keep']}"
+        f"{s}: scale prior {v.get('scale_prior', 'anchor')}, sphere_radius {v['sphere_radius']:g}, "
+        f"prune_keep {v['prune_keep']}"
         for s, v in sorted(c["surfaces"].items())
     )
     per_row = ", ".join(f"{r} {k}" for r, k in sorted(tune["objects"].items()))
@@ -213,7 +214,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                 ),
                 tables.table3(evaluate, methods),
                 "The paper's Table 3 (success % / motion cm; 0 deg to 80 deg yaw error for NOCS):",
-                tables.table3_paper(),
+                tables.table3_paper(evaluate),  # and our rows the paper has not, with "—"
                 paper.TABLE3_NOCS_NOTE,
                 "Below the paper:\n"
                 + (

@@ -7,11 +7,13 @@ the other, each keeping the ones before it (a small coordinate-wise search, size
 
 1. per row, the candidate pattern: the ring, or the object type's declared grasp location
    (``grasp_location`` in data/meshes/index.json; only where that is not the ring);
-2. per surface, ``sphere_radius`` from ``tune.sphere_radius``, pooled over the surface's rows;
-3. per surface, ``prune_keep`` from ``tune.prune_keep``;
-4. per surface, the opening rule: the method's own opening or the one read off the cloud;
-5. ``max_fit_error`` from ``tune.max_fit_error`` (a threshold on the same fits);
-6. per surface, NOCS's own opening rule, on NOCS's val trials: each row's val objects at
+2. per surface, ``scale_prior`` from ``tune.scale_prior`` (the scale codes centred on the
+   anchor's size or on the cloud's measured size), pooled over the surface's rows;
+3. per surface, ``sphere_radius`` from ``tune.sphere_radius``;
+4. per surface, ``prune_keep`` from ``tune.prune_keep``;
+5. per surface, the opening rule: the method's own opening or the one read off the cloud;
+6. ``max_fit_error`` from ``tune.max_fit_error`` (a threshold on the same fits);
+7. per surface, NOCS's own opening rule, on NOCS's val trials: each row's val objects at
    their first ``transfer.nocs.scan_yaws`` yaws, every configured yaw error, the family's
    representative (as stage `transfer` runs NOCS), each grasp lifted with both openings.
    A baseline gets its best setting on val, as ours does.
@@ -39,6 +41,7 @@ from surfgrasp.eval.attempts import Attempt, run_attempts
 from surfgrasp.eval.stats import most_successes as pick
 from surfgrasp.eval.stats import success_summary
 from surfgrasp.geometry.transforms import yaw_of
+from surfgrasp.training.config import ScalePrior
 from surfgrasp.transfer.baselines import nocs_representatives, transfer_nocs
 from surfgrasp.transfer.choices import Choices, object_config, resolve_pattern
 from surfgrasp.transfer.config import TransferConfig
@@ -56,11 +59,20 @@ class Setting:
     """One candidate setting of a row: pattern choice and the surface's fitting values."""
 
     pattern: str  # "ring" or "location"
+    scale_prior: str  # "anchor" or "measured" (transfer.fit.scale_prior)
     sphere_radius: float
     prune_keep: int
 
     def label(self) -> str:
-        return f"{self.pattern}/r{self.sphere_radius:g}/keep{self.prune_keep}"
+        return f"{self.pattern}/{self.scale_prior}/r{self.sphere_radius:g}/keep{self.prune_keep}"
+
+    def fit(self) -> dict:
+        """The setting's ``transfer.fit`` overrides (choices.py ``FIT_KEYS``)."""
+        return {
+            "scale_prior": self.scale_prior,
+            "sphere_radius": self.sphere_radius,
+            "prune_keep": self.prune_keep,
+        }
 
 
 @dataclass
@@ -133,7 +145,10 @@ class ValRunner:
         self.yaws = yaws
 
     def rows(self) -> list[str]:
-        return [r for r, s in self.cfg.transfer.rows.items() if s.surface in self.models]
+        """The Table 3 rows with a surface model and at least one val object."""
+        return [
+            r for r, s in self.cfg.transfer.rows.items() if s.surface in self.models and self.objects(r) > 0
+        ]
 
     def objects(self, row: str) -> int:
         return len(row_objects(self.index, self.cfg.transfer.rows[row], "val"))
@@ -151,12 +166,7 @@ class ValRunner:
         for row, st in todo:
             spec = tc.rows[row]
             for e in row_objects(self.index, spec, "val"):
-                oc = object_config(
-                    tc,
-                    resolve_pattern(st.pattern, e["grasp_location"]),
-                    {"sphere_radius": st.sphere_radius, "prune_keep": st.prune_keep},
-                    None,
-                )
+                oc = object_config(tc, resolve_pattern(st.pattern, e["grasp_location"]), st.fit(), None)
                 for k in range(self.yaws):
                     fits.append(
                         TuneJob(
@@ -213,7 +223,7 @@ class ValRunner:
         return self.cache[(row, st)]
 
     def nocs_outcomes(self, rows: list[str]) -> dict[str, list[NocsOutcome]]:
-        """NOCS's val trials of ``rows`` (module docstring, step 6), lifted all at once."""
+        """NOCS's val trials of ``rows`` (module docstring, step 7), lifted all at once."""
         tc = self.cfg.transfer
         reps = nocs_representatives(self.ws, self.index, tc)
         yaws = min(tc.nocs.scan_yaws or self.yaws, self.yaws)
@@ -278,9 +288,13 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
     rows = vr.rows()
     surfaces = sorted({tc.rows[r].surface for r in rows})
     rule0 = {s: "cloud" if s in tc.opening.surfaces else "own" for s in surfaces}
-    fit0 = {s: (tc.fit.sphere_radius, tc.fit.prune_keep) for s in surfaces}
+    fit0 = {
+        s: (ScalePrior(tc.fit.scale_prior).value, tc.fit.sphere_radius, tc.fit.prune_keep) for s in surfaces
+    }
     evidence: dict[str, dict] = {
         "pattern": {},
+        "scale_prior": {},
+        "scale_prior_by_row": {},
         "sphere_radius": {},
         "sphere_radius_by_row": {},
         "prune_keep": {},
@@ -290,9 +304,14 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
         "nocs_opening_by_yaw_error": {},
     }
 
-    def setting(row: str, pattern: str, radius=None, keep=None) -> Setting:
-        r0, k0 = fit0[tc.rows[row].surface]
-        return Setting(pattern, r0 if radius is None else radius, k0 if keep is None else keep)
+    def setting(row: str, pattern: str, prior=None, radius=None, keep=None) -> Setting:
+        p0, r0, k0 = fit0[tc.rows[row].surface]
+        return Setting(
+            pattern,
+            p0 if prior is None else prior,
+            r0 if radius is None else radius,
+            k0 if keep is None else keep,
+        )
 
     # 1. pattern per row, at the configured fit
     options = {r: ["ring"] + (["location"] if vr.locations(r) - {"ring"} else []) for r in rows}
@@ -308,28 +327,46 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
         outs = [o for r in rows if tc.rows[r].surface == surface for o in vr.outcomes(r, make(r))]
         return summary(outs, rule, max_err)
 
-    # 2. sphere radius per surface; 3. prune_keep per surface (each step's fits in one batch)
+    # 2. scale prior per surface; 3. sphere radius per surface; 4. prune_keep per surface
+    # (each step's fits in one batch)
     srows = {s: [r for r in rows if tc.rows[r].surface == s] for s in surfaces}
-    vr.run([(r, setting(r, patterns[r], radius=x)) for r in rows for x in tu.sphere_radius])
+    priors_tried = [ScalePrior(p).value for p in tu.scale_prior]
+    vr.run([(r, setting(r, patterns[r], prior=p)) for r in rows for p in priors_tried])
+    prior = {}
+    for s in surfaces:
+        ev = {
+            p: pooled(s, lambda r, p=p: setting(r, patterns[r], prior=p), rule0[s], tc.max_fit_error)
+            for p in priors_tried
+        }
+        evidence["scale_prior"][s] = ev
+        prior[s] = pick(ev, fit0[s][0])
+        for r in srows[s]:
+            evidence["scale_prior_by_row"][r] = {
+                p: summary(vr.outcomes(r, setting(r, patterns[r], prior=p)), rule0[s], tc.max_fit_error)
+                for p in priors_tried
+            }
+
+    def at_prior(r: str, **kw) -> Setting:
+        return setting(r, patterns[r], prior=prior[tc.rows[r].surface], **kw)
+
+    vr.run([(r, at_prior(r, radius=x)) for r in rows for x in tu.sphere_radius])
     radius = {}
     for s in surfaces:
         ev = {
-            x: pooled(s, lambda r, x=x: setting(r, patterns[r], radius=x), rule0[s], tc.max_fit_error)
+            x: pooled(s, lambda r, x=x: at_prior(r, radius=x), rule0[s], tc.max_fit_error)
             for x in tu.sphere_radius
         }
         evidence["sphere_radius"][s] = {f"{x:g}": v for x, v in ev.items()}
-        radius[s] = pick(ev, fit0[s][0])
+        radius[s] = pick(ev, fit0[s][1])
         # per row too, so that a row that would need its own radius shows in the val numbers
         for r in srows[s]:
             evidence["sphere_radius_by_row"][r] = {
-                f"{x:g}": summary(
-                    vr.outcomes(r, setting(r, patterns[r], radius=x)), rule0[s], tc.max_fit_error
-                )
+                f"{x:g}": summary(vr.outcomes(r, at_prior(r, radius=x)), rule0[s], tc.max_fit_error)
                 for x in tu.sphere_radius
             }
     vr.run(
         [
-            (r, setting(r, patterns[r], radius=radius[s], keep=k))
+            (r, at_prior(r, radius=radius[s], keep=k))
             for s in surfaces
             for r in srows[s]
             for k in tu.prune_keep
@@ -339,27 +376,24 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
     for s in surfaces:
         ev = {
             k: pooled(
-                s,
-                lambda r, k=k, x=radius[s]: setting(r, patterns[r], radius=x, keep=k),
-                rule0[s],
-                tc.max_fit_error,
+                s, lambda r, k=k, x=radius[s]: at_prior(r, radius=x, keep=k), rule0[s], tc.max_fit_error
             )
             for k in tu.prune_keep
         }
         evidence["prune_keep"][s] = {str(k): v for k, v in ev.items()}
-        chosen_fit[s] = (radius[s], pick(ev, fit0[s][1]))
+        chosen_fit[s] = (prior[s], radius[s], pick(ev, fit0[s][2]))
 
     def final(r: str) -> Setting:
         return setting(r, patterns[r], *chosen_fit[tc.rows[r].surface])
 
-    # 4. opening rule per surface (the same fits, lifted with each opening)
+    # 5. opening rule per surface (the same fits, lifted with each opening)
     rules = {}
     for s in surfaces:
         ev = {rule: pooled(s, final, rule, tc.max_fit_error) for rule in ("own", "cloud")}
         evidence["opening"][s] = ev
         rules[s] = pick(ev, rule0[s])
 
-    # 5. the acceptance threshold, over every row
+    # 6. the acceptance threshold, over every row
     outs = [(o, rules[tc.rows[r].surface]) for r in rows for o in vr.outcomes(r, final(r))]
     ev = {}
     for t in tu.max_fit_error:
@@ -368,7 +402,7 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
     evidence["max_fit_error"] = {f"{t:g}": v for t, v in ev.items()}
     max_err = pick(ev, tc.max_fit_error)
 
-    # 6. NOCS's opening rule per surface, on NOCS's own val trials (pooled over yaw errors)
+    # 7. NOCS's opening rule per surface, on NOCS's own val trials (pooled over yaw errors)
     nocs = vr.nocs_outcomes(rows)
     nocs_rules = {}
     for s in surfaces:
@@ -390,7 +424,11 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
     choices = Choices(
         patterns=patterns,
         surfaces={
-            s: {"sphere_radius": float(chosen_fit[s][0]), "prune_keep": int(chosen_fit[s][1])}
+            s: {
+                "scale_prior": str(chosen_fit[s][0]),
+                "sphere_radius": float(chosen_fit[s][1]),
+                "prune_keep": int(chosen_fit[s][2]),
+            }
             for s in surfaces
         },
         max_fit_error=float(max_err),

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 from surfgrasp.report import paper
@@ -149,16 +149,46 @@ def _paper_cell(v) -> str:
     return f"{v[0]} / {_fmt(v[1])}"
 
 
-def table3_paper() -> str:
-    """The paper's full Table 3: ours and NOCS at every yaw error, success % / motion cm."""
+NO_PAPER_VALUE = "—"
+# Table 3 rows of ours that the paper does not have, and why they are there; table3_paper
+# lists them with NO_PAPER_VALUE in every paper column (a row missing here: "not in the paper").
+NOT_IN_PAPER = {
+    "boxes-cylinder": "not in the paper: a row added to its six, the cylinder model on boxes",
+    "cans-cylinder": "not in the paper: a row added to its six, the cylinder model on cans",
+    "cups-handle": (
+        "not in the paper: sizes outside the training mugs' range (espresso to tea cups, handles "
+        "about half a mug's): how the handle model, trained on mugs only, generalises to smaller handles"
+    ),
+    "pitchers-handle": (
+        "not in the paper: sizes outside the training mugs' range (jugs, handles about twice a "
+        "mug's): how the handle model, trained on mugs only, generalises to larger handles"
+    ),
+}
+
+
+def not_in_paper(rows: Iterable[str]) -> list[str]:
+    """The rows of ``rows`` that the paper's Table 3 does not have, in their order."""
+    return [r for r in rows if r not in paper.TABLE3]
+
+
+def table3_paper(rows: Iterable[str] = ()) -> str:
+    """The paper's full Table 3: ours and NOCS at every yaw error, success % / motion cm; then
+    each of our ``rows`` that the paper does not have, with NO_PAPER_VALUE in its columns and a
+    note below the table saying why the row is there (NOT_IN_PAPER)."""
     header = ["row (paper)", "objects", "ours"] + [f"NOCS-{y}" for y in paper.TABLE3_NOCS_YAWS]
-    return markdown_table(
+    extra = not_in_paper(rows)
+    table = markdown_table(
         header,
         [
             [row, v["n"], _paper_cell(v["ours"])] + [_paper_cell(c) for c in v["nocs"]]
             for row, v in paper.TABLE3.items()
-        ],
+        ]
+        + [[row] + [NO_PAPER_VALUE] * (len(header) - 1) for row in extra],
     )
+    if not extra:
+        return table
+    notes = "\n".join(f"- {row}: {NOT_IN_PAPER.get(row, 'not in the paper')}" for row in extra)
+    return f"{table}\n\nRows not in the paper ({NO_PAPER_VALUE} in its columns):\n{notes}"
 
 
 def below_paper(evaluate: Mapping[str, Any]) -> list[str]:

@@ -8,6 +8,7 @@ the loops so that the config schema, and with it every stage, does not import to
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import Enum
 
 from surfgrasp.config.ranges import at_least, fraction, nonneg, positive
 
@@ -78,6 +79,13 @@ class TrainConfig:
     """Show a tqdm bar."""
 
 
+class ScalePrior(str, Enum):
+    """The centre of the fit's scale prior (``FitConfig.scale_prior``)."""
+
+    anchor = "anchor"
+    measured = "measured"
+
+
 @dataclass
 class FitConfig:
     """Fitting (inference) of candidates; lengths in model units."""
@@ -110,7 +118,15 @@ class FitConfig:
     loss: LossWeights = field(default_factory=LossWeights)
     """The SDF term and the code and translation regularisers, as in training."""
     w_scale: float = nonneg(2.5e2)
-    """w4 on ||C - 1||^2 (paper)."""
+    """w4 on the scale code's squared relative distance to its prior centre, ||C / C_p - 1||^2
+    (paper: C_p = 1, ||C - 1||^2; ``scale_prior``)."""
+    scale_prior: ScalePrior = ScalePrior.anchor
+    """Where each candidate's scale code C starts and what ``w_scale`` pulls it towards:
+    ``anchor``, C_p = 1, the surface as large as on the anchor (paper); ``measured``,
+    C_p = 1 / s with s the cloud's size relative to the anchor's (the cube root of
+    radial^2 x height, the ratios that place the candidates), so that a surface twice the
+    anchor's (a pitcher's handle) need not be fitted against the pull to the anchor's size.
+    Stage `tune` chooses it per surface on val."""
     fix_scale: bool = False
     """Keep C at its initial value. A free anisotropic C can trade off against rotation
     about directions in which the surface is nearly symmetric (a torus arc's axis)."""

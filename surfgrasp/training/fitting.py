@@ -146,11 +146,12 @@ def _per_candidate_l1(
     return (err * inside).sum(1) / n.clamp_min(1.0), n
 
 
-def _regularisers(c: _Candidates, cfg: FitConfig) -> Tensor:
-    """(K,) weighted code, translation and scale terms."""
+def _regularisers(c: _Candidates, cfg: FitConfig, prior: Tensor | None = None) -> Tensor:
+    """(K,) weighted code, translation and scale terms; ``prior`` (K, 3): the scale codes'
+    centres C_p (None: ones, the paper's ||C - 1||^2)."""
     code = (c.z * c.z).mean(1)
     trans = torch.relu(c.beta[:, 3:].norm(dim=-1) - cfg.loss.trans_margin) ** 2
-    scale = ((c.scale - 1.0) ** 2).sum(1)
+    scale = ((c.scale - 1.0) ** 2 if prior is None else (c.scale / prior - 1.0) ** 2).sum(1)
     return cfg.loss.w_code * code + cfg.loss.w_trans * trans + cfg.w_scale * scale
 
 
@@ -178,9 +179,11 @@ class _Batch:
         surf_C: Tensor,
         free_C: Tensor,
         free_d: Tensor,
+        prior: Tensor | None = None,
     ):
         self.c, self.opt, self.idx = c, opt, idx
         self.surf_C, self.free_C, self.free_d = surf_C, free_C, free_d
+        self.prior = prior  # (K, 3) scale-code centres, or None (ones)
 
     def subset(self, keep: Tensor, cfg: FitConfig) -> _Batch:
         """The batch restricted to rows ``keep``, Adam's moments carried over."""
@@ -194,7 +197,8 @@ class _Batch:
             st = self.opt.state.get(q_old)
             if st and q_new.requires_grad:
                 opt.state[q_new] = {k: (v[keep].clone() if v.dim() > 0 else v.clone()) for k, v in st.items()}
-        return _Batch(c, opt, self.idx[keep], self.surf_C[keep], self.free_C[keep], self.free_d[keep])
+        prior = None if self.prior is None else self.prior[keep]
+        return _Batch(c, opt, self.idx[keep], self.surf_C[keep], self.free_C[keep], self.free_d[keep], prior)
 
 
 def _pick_samples(b: _Batch, prio_s: Tensor, prio_f: Tensor, cfg: FitConfig) -> tuple[Tensor, Tensor]:
@@ -218,9 +222,12 @@ def fit_candidates(
     device: str | torch.device = "cpu",
     on_snapshot: SnapshotFn | None = None,
     snapshot_every: int = 0,
+    scale_prior: Tensor | None = None,
 ) -> FitResult:
     """Fit the frozen model to ``cloud`` (M, 3), given in frame C0 in model units, from
     candidate frames ``T_C0_C`` (K, 4, 4); ``scale0`` (K, 3) initial scale codes (ones).
+    ``scale_prior`` (K, 3): the centres C_p of the scale regulariser ``w_scale ||C / C_p -
+    1||^2`` (None: ones, the paper's ``||C - 1||^2``).
 
     With ``cfg.prune_after`` > 0 the batch shrinks to the ``cfg.prune_keep`` lowest-loss
     candidates after that many steps. ``on_snapshot`` is called every ``snapshot_every``
@@ -244,7 +251,10 @@ def fit_candidates(
     s0 = torch.ones(K, 3) if scale0 is None else torch.as_tensor(scale0, dtype=torch.float32)
     c = _Candidates(K, model.cfg.code_dim, s0.to(device), cfg.fix_scale).to(device)
     opt = torch.optim.Adam([q for q in c.parameters() if q.requires_grad], lr=cfg.lr)
-    b = _Batch(c, opt, torch.arange(K, device=device), surf_C, free_C, free_d)
+    prior = None if scale_prior is None else torch.as_tensor(scale_prior, dtype=torch.float32).to(device)
+    if prior is not None and (prior.shape != (K, 3) or not bool((prior > 0).all())):
+        raise ValueError(f"scale_prior must be ({K}, 3) and positive, got {tuple(prior.shape)}")
+    b = _Batch(c, opt, torch.arange(K, device=device), surf_C, free_C, free_d, prior)
     final = _Final(c)
     model.eval()
 
@@ -257,7 +267,7 @@ def fit_candidates(
             if on_snapshot is not None and snapshot_every > 0 and step % snapshot_every == 0:
                 on_snapshot(step, *final.snapshot(b))
             l1, n_in = _per_candidate_l1(model, b.c, pts, target, cfg)
-            per_cand = cfg.loss.w_sdf * l1 + _regularisers(b.c, cfg)
+            per_cand = cfg.loss.w_sdf * l1 + _regularisers(b.c, cfg, b.prior)
             b.opt.zero_grad(set_to_none=True)
             per_cand.sum().backward()
             b.opt.step()

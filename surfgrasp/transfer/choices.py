@@ -6,7 +6,9 @@ choice below is made on val objects and none on test objects:
 - ``patterns``: per Table 3 row, ``"ring"`` (the demo frame carried around the object's
   axis) or ``"location"`` (the object type's declared grasp location, ``grasp_location``
   of data/meshes/index.json, which `prepare` takes from ``data.prepare.grasp_locations``);
-- ``surfaces``: per surface model, the fitting settings ``sphere_radius`` and ``prune_keep``;
+- ``surfaces``: per surface model, the fitting settings ``scale_prior`` (``anchor`` or
+  ``measured``), ``sphere_radius`` and ``prune_keep`` (a file written before ``scale_prior``
+  existed keeps ``transfer.fit.scale_prior``);
 - ``max_fit_error``: the fit error above which ours gives no grasp;
 - ``cloud_opening_surfaces``: the surfaces whose grasps open as wide as the cloud's material
   needs (transfer/opening.py), for every method but NOCS; the others keep each method's own
@@ -20,12 +22,14 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from surfgrasp import io
+from surfgrasp.training.config import ScalePrior
 from surfgrasp.transfer.candidates import PATTERNS
 from surfgrasp.transfer.config import TransferConfig
 
 FORMAT = "surfgrasp.tune.choices/1"
 ROW_PATTERNS = ("ring", "location")
-FIT_KEYS = ("sphere_radius", "prune_keep")
+FIT_KEYS = ("scale_prior", "sphere_radius", "prune_keep")
+SCALE_PRIORS = tuple(p.value for p in ScalePrior)
 
 
 class ChoicesError(ValueError):
@@ -35,7 +39,8 @@ class ChoicesError(ValueError):
 @dataclass
 class Choices:
     patterns: dict[str, str] = field(default_factory=dict)  # row -> "ring" | "location"
-    surfaces: dict[str, dict] = field(default_factory=dict)  # surface -> {sphere_radius, prune_keep}
+    # surface -> {scale_prior, sphere_radius, prune_keep}
+    surfaces: dict[str, dict] = field(default_factory=dict)
     max_fit_error: float | None = None  # None: transfer.max_fit_error
     cloud_opening_surfaces: list[str] | None = None  # None: transfer.opening.surfaces
     nocs_cloud_opening_surfaces: list[str] | None = None  # None: transfer.opening.nocs_surfaces
@@ -68,6 +73,11 @@ def read_choices(path: Path) -> Choices:
         if bad:
             raise ChoicesError(
                 f"{path}: surface {surface!r} sets {sorted(bad)}; allowed: {', '.join(FIT_KEYS)}"
+            )
+        prior = fit.get("scale_prior")
+        if prior is not None and prior not in SCALE_PRIORS:
+            raise ChoicesError(
+                f"{path}: surface {surface!r} scale_prior {prior!r}; allowed: {', '.join(SCALE_PRIORS)}"
             )
     m = d.get("max_fit_error")
     if m is not None and not (isinstance(m, (int, float)) and m > 0):
@@ -109,7 +119,7 @@ def object_config(
 ) -> TransferConfig:
     """``cfg`` with one candidate pattern, fitting overrides, threshold and opening rules
     applied (None: as configured)."""
-    fit = {k: v for k, v in fit.items() if v is not None}
+    fit = {k: ScalePrior(v) if k == "scale_prior" else v for k, v in fit.items() if v is not None}
     opening = cfg.opening
     if cloud_opening_surfaces is not None:
         opening = replace(opening, surfaces=list(cloud_opening_surfaces))

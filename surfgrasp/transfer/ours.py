@@ -2,6 +2,8 @@
 
 i T_W_G = i T_W_Cj i T_Cj_A T_A_G, with the similarity T_Cj_A = inv(H_A_Cj) reduced to its
 rigid part so the gripper's axes stay orthonormal; the fitted scale sets the opening.
+With ``transfer.fit.scale_prior: measured`` the scale codes start at, and are pulled
+towards, the cloud's size relative to the anchor's instead of the anchor's own size.
 """
 
 from __future__ import annotations
@@ -13,8 +15,10 @@ import numpy as np
 import torch
 
 from surfgrasp.geometry.grasp import rigid_part, units_to_metres
+from surfgrasp.training.config import ScalePrior
 from surfgrasp.training.fitting import FitResult, SnapshotFn, fit_candidates
 from surfgrasp.transfer.candidates import candidate_frames, metres_to_units
+from surfgrasp.transfer.cloud import cloud_features
 from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.result import GraspResult, pregrasp
@@ -24,6 +28,19 @@ from surfgrasp.transfer.surface_model import SurfaceModel
 def fitted_scale(fit: FitResult, j: int) -> float:
     """Size of the observed surface relative to the anchor's: 1 / cbrt(prod C_j)."""
     return float(fit.scale[j].abs().prod().item() ** (-1.0 / 3.0))
+
+
+def measured_scale_code(sm: SurfaceModel, cloud_W: np.ndarray, cfg: TransferConfig) -> float | None:
+    """The isotropic scale code 1 / s of ``transfer.fit.scale_prior: measured``, with s the
+    cloud's size relative to the anchor's: the cube root of radial^2 x height, the ratios
+    (candidates.py ``size_ratios``) that place the candidates. None under ``anchor`` or when
+    the anchor's size is unknown (the scale codes then centre on 1)."""
+    if cfg.fit.scale_prior != ScalePrior.measured or sm.anchor_features is None:
+        return None
+    cloud = cloud_features(cloud_W, cfg.candidates.size_quantile)
+    anchor = sm.anchor_features
+    r, h = cloud.radial_size / anchor.radial_size, cloud.height / anchor.height
+    return float((r * r * h) ** (-1.0 / 3.0))
 
 
 def grasp_from_frame(sm: SurfaceModel, T_W_A_units: np.ndarray) -> np.ndarray:
@@ -85,10 +102,18 @@ def fit_grasp(
     t0: float | None = None,
 ) -> tuple[GraspResult, FitResult]:
     """Ours from given candidate frames T_W_C (K, 4, 4) in model units (initial scale codes
-    ``scale0`` (K, 3), ones by default); ``t0``: when the timed work began (now)."""
+    ``scale0`` (K, 3), ones by default, times the measured scale code of
+    :func:`measured_scale_code` when ``cfg.fit.scale_prior`` is ``measured``, which then also
+    centres the scale regulariser); ``t0``: when the timed work began (now)."""
     t0 = time.perf_counter() if t0 is None else t0
     mpu = sm.metres_per_unit
     T_units = torch.tensor(np.asarray(T_W_C_units), dtype=torch.float32)
+    code = measured_scale_code(sm, cloud_W, cfg)
+    prior = None
+    if code is not None:
+        K = len(T_units)
+        base = torch.ones(K, 3) if scale0 is None else torch.as_tensor(scale0, dtype=torch.float32)
+        scale0, prior = base * code, torch.full((K, 3), code)
     fit = fit_candidates(
         sm.net,
         cloud_W / mpu,
@@ -99,6 +124,7 @@ def fit_grasp(
         device=device,
         on_snapshot=on_snapshot,
         snapshot_every=snapshot_every,
+        scale_prior=prior,
     )
     j = fit.best
     T_W_G = grasp_from_fit(sm, fit, j)
@@ -113,6 +139,12 @@ def fit_grasp(
         err,
         bool(err <= cfg.max_fit_error),
         time.perf_counter() - t0,
-        {"candidate": j, "candidates": len(T_units), "scale": s, "fit_time_s": fit.wall_time_s},
+        {
+            "candidate": j,
+            "candidates": len(T_units),
+            "scale": s,
+            "prior_size": 1.0 if code is None else 1.0 / code,
+            "fit_time_s": fit.wall_time_s,
+        },
     )
     return with_cloud_opening(res, cloud_W, cfg.opening, cfg.max_opening_m), fit

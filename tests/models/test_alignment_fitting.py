@@ -110,3 +110,25 @@ def test_pruning_never_keeps_a_sphere_over_empty_space():
     loss = torch.tensor([5.0, 1.0, 3.0])  # candidate 1 scores best on 10 samples only
     rank = _prune_rank(loss, torch.tensor([256.0, 10.0, 200.0]), FitConfig(min_inside=32))
     assert rank.topk(2, largest=False).indices.tolist() == [2, 0]
+
+
+def test_scale_prior_lets_the_fit_reach_a_surface_larger_than_the_anchor(trained):
+    """A cloud of the anchor's surface 1.8 times larger: the scale codes centred on the
+    measured size (C_p = 1 / 1.8) end near 1 / 1.8 with a lower error; centred on the
+    anchor's size (C_p = 1, the paper's prior) the pull to 1 holds them back."""
+    model = trained[0]
+    size = 1.8
+    cloud = _cloud(np.eye(4)) * size
+    cfg = FitConfig(steps=100)
+    anchor = fit_candidates(model, cloud, torch.eye(4)[None], cfg, torch.Generator().manual_seed(0))
+    code = torch.full((1, 3), 1.0 / size)
+    measured = fit_candidates(
+        model, cloud, torch.eye(4)[None], cfg, torch.Generator().manual_seed(0), code, scale_prior=code
+    )
+    c_measured = float(measured.scale[0].prod() ** (1 / 3))
+    c_anchor = float(anchor.scale[0].prod() ** (1 / 3))
+    assert abs(c_measured * size - 1.0) < 0.1, c_measured
+    assert c_anchor * size > 1.15, c_anchor
+    assert float(measured.errors[0]) < float(anchor.errors[0])
+    with pytest.raises(ValueError, match="scale_prior must be"):
+        fit_candidates(model, cloud, torch.eye(4)[None], cfg, torch.Generator(), scale_prior=-code)

@@ -24,7 +24,14 @@ EXTENTS = {
     "headphones": ((0.18, 0.28), (0.1, 0.18), (0.03, 0.045)),
     "prim_cylinder": ((0.02, 0.067), (0.02, 0.067), (0.08, 0.25)),
     "prim_cuboid": ((0.02, 0.067), (0.02, 0.067), (0.08, 0.25)),
+    "cup": ((0.07, 0.13), (0.045, 0.085), (0.055, 0.08)),
+    "pitcher": ((0.14, 0.25), (0.09, 0.16), (0.16, 0.24)),
 }
+# families made by the mug generator (objects/mug.py) at their own size ranges
+MUG_LIKE = ("mug", "cup", "pitcher")
+# the Panda finger's tip lies this far past G along the approach (finger.obj's top at z 0.0538
+# of the finger link, whose joint sits at 0.0584 of panda_hand; G at 0.1034: sim/gripper.py)
+FINGERTIP_PAST_G_M = 0.0089
 CASES = [(f, s) for f in FAMILIES for s in SEEDS]
 _CACHE = {}
 
@@ -47,7 +54,7 @@ def test_mesh_is_clean_solid(family, seed):
     assert mesh_problems(o.mesh) == []
     assert o.mesh.is_watertight and o.mesh.volume > 0 and o.mesh.body_count == 1
     assert len(o.mesh.faces) <= 20_000
-    if family == "mug":
+    if family in MUG_LIKE:
         assert len(o.mesh.faces) >= 5_000
 
 
@@ -58,7 +65,7 @@ def test_canonical_frame_and_sizes(family, seed):
     assert abs(lo[2]) < 1e-9
     for axis, (low, high) in enumerate(EXTENTS[family]):
         assert low <= hi[axis] - lo[axis] <= high, (axis, hi - lo)
-    if family == "mug":  # handle toward +x
+    if family in MUG_LIKE:  # handle toward +x
         assert hi[0] > -lo[0] + 0.02
 
 
@@ -78,7 +85,12 @@ def test_same_seed_byte_identical_and_seeds_differ(family, tmp_path):
 @pytest.mark.parametrize("family,seed", CASES)
 def test_grasps_are_frames_that_close_across_material(family, seed):
     o = obj(family, seed)
-    expected = {"mug": {"handle", "rim"}, "bowl": {"rim"}, "bag": {"handle"}, "headphones": {"rim"}}
+    expected = {
+        **{f: {"handle", "rim"} for f in MUG_LIKE},
+        "bowl": {"rim"},
+        "bag": {"handle"},
+        "headphones": {"rim"},
+    }
     assert set(o.grasps) == expected.get(family, {"cylinder"})
     for g in o.grasps.values():
         R = g.T_obj_grasp[:3, :3]
@@ -111,6 +123,66 @@ def test_mug_handle_grasp_and_hole(seed):
     assert not points_in_parts(o.collision_parts, hole).any()
     a, b = finger_points(g)
     assert not o.mesh.contains(np.stack([a, b])).any()
+
+
+@pytest.mark.parametrize("family,seed", [(f, s) for f in MUG_LIKE for s in SEEDS])
+def test_handle_grasp_of_every_mug_size_keeps_the_fingertips_in_an_open_hole(family, seed):
+    """Cups (small holes) and pitchers (large handles) get the mug's radial handle grasp: the
+    pads straddle the bar, and the fingertips, 8.9 mm past G, stop short of the body wall."""
+    o = obj(family, seed)
+    s, g = o.size, o.grasps["handle"]
+    origin = g.T_obj_grasp[:3, 3]
+    assert np.allclose(g.T_obj_grasp[:3, 2], [-1, 0, 0]) and np.allclose(g.T_obj_grasp[:3, 1], [0, 1, 0])
+    assert np.isclose(g.opening_m, s["handle_width_m"] + 2 * FamilyParams().grasp.handle_clearance_m)
+    assert g.opening_m <= FamilyParams().grasp.max_opening_m
+    assert o.mesh.contains(origin[None])[0]  # in the bar's material
+    inner_x = origin[0] - 0.5 * s["handle_thickness_m"] - s["handle_gap_m"]  # the wall at the hole
+    assert np.isclose(inner_x, s["radius_m"], atol=0.006)  # barrel / taper move it a few mm
+    assert origin[0] - FINGERTIP_PAST_G_M > inner_x + 0.005  # 5 mm of free hole before the wall
+    hole = np.array(
+        [
+            [inner_x + f * s["handle_gap_m"], y, s["handle_center_z_m"]]
+            for f in (0.2, 0.5, 0.8)
+            for y in (-0.003, 0.0, 0.003)
+        ]
+    )
+    assert not o.mesh.contains(hole).any()
+    assert not points_in_parts(o.collision_parts, hole).any()
+    a, b = finger_points(g)
+    assert not o.mesh.contains(np.stack([a, b])).any()
+
+
+@pytest.mark.parametrize("family", ("cup", "pitcher"))
+def test_cups_and_pitchers_are_valid_solids_with_a_handle_grasp_for_more_seeds(family):
+    for seed in range(2, 7):
+        o = generate_object(family, seed)
+        assert mesh_problems(o.mesh) == [] and o.mesh.is_watertight and o.mesh.body_count == 1
+        assert set(o.grasps) == {"handle", "rim"}
+        assert all(closes_across_material(o.mesh, g) for g in o.grasps.values())
+
+
+def test_cup_and_pitcher_sizes_lie_below_and_above_the_mugs():
+    """Known answer from the configured ranges: cups are no taller than the shortest mug and
+    their handles shorter than the shortest mug handle; pitchers are taller and wider than the
+    largest mug, their handles longer; handle spans about half and twice a mug's."""
+    p = FamilyParams()
+    mug, cup, pitcher = p.mug, p.cup, p.pitcher
+    assert cup.height_m[1] <= mug.height_m[0] and cup.radius_m[0] < mug.radius_m[0]
+    assert cup.handle_span_m[1] < mug.handle_span_m[0] and cup.handle_gap_m[1] < mug.handle_gap_m[0]
+    assert cup.wall_thickness_m[1] < mug.wall_thickness_m[1]  # thinner walls
+    assert pitcher.height_m[0] > mug.height_m[1] and pitcher.radius_m[0] > mug.radius_m[1]
+    assert pitcher.handle_span_m[0] > mug.handle_span_m[1]
+    mid = {f: sum(getattr(p, f).handle_span_m) / 2 for f in MUG_LIKE}
+    assert 0.4 < mid["cup"] / mid["mug"] < 0.7 and 1.7 < mid["pitcher"] / mid["mug"] < 2.5
+    for seed in SEEDS:
+        c, m, j = obj("cup", seed).size, obj("mug", seed).size, obj("pitcher", seed).size
+        assert c["extent_z_m"] <= mug.height_m[0] + 1e-9 < m["extent_z_m"] <= mug.height_m[1] + 1e-9
+        assert j["extent_z_m"] > mug.height_m[1] and j["radius_m"] > mug.radius_m[1]
+        assert c["handle_span_m"] < mug.handle_span_m[0] < pitcher.handle_span_m[0] <= j["handle_span_m"]
+        for size, rng in ((c, cup), (j, pitcher)):
+            for key in ("height_m", "radius_m", "handle_gap_m", "handle_thickness_m", "handle_width_m"):
+                low, high = getattr(rng, key)
+                assert low <= size[key] <= high, (key, size[key])
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -152,7 +224,7 @@ def cavity_points(o):
     )
 
 
-@pytest.mark.parametrize("family,seed", [(f, s) for f in ("mug", "bowl", "headphones") for s in SEEDS])
+@pytest.mark.parametrize("family,seed", [(f, s) for f in (*MUG_LIKE, "bowl", "headphones") for s in SEEDS])
 def test_cavity_free_and_rim_grasp_in_wall(family, seed):
     o = obj(family, seed)
     pts = cavity_points(o)
@@ -167,7 +239,7 @@ def test_cavity_free_and_rim_grasp_in_wall(family, seed):
     assert o.mesh.contains(origin[None])[0]
     wall = o.size.get("wall_thickness_m", o.size.get("cup_wall_m"))
     assert np.isclose(g.opening_m, wall + 2 * FamilyParams().grasp.rim_clearance_m)
-    if family == "mug":
+    if family in MUG_LIKE:
         assert origin[0] < 0  # opposite the handle
 
 

@@ -180,6 +180,96 @@ prim_cuboid:
   height_m:
   - 0.08
   - 0.25
+# Cups and pitchers: the mug generator at sizes outside the training mugs' range (val and
+# test objects only; surfgrasp/objects/params.py _cup_params, _pitcher_params).
+cup:
+  height_m:
+  - 0.055
+  - 0.08
+  radius_m:
+  - 0.026
+  - 0.038
+  profiles:
+  - straight
+  - tapered
+  - barrel
+  taper_m:
+  - 0.002
+  - 0.006
+  bulge_m:
+  - 0.002
+  - 0.004
+  wall_thickness_m:
+  - 0.0025
+  - 0.0045
+  bottom_thickness_m:
+  - 0.004
+  - 0.007
+  handle_shapes:
+  - round
+  - d
+  - square
+  handle_span_m:
+  - 0.026
+  - 0.04
+  handle_center_frac:
+  - 0.45
+  - 0.6
+  handle_gap_m:
+  - 0.016
+  - 0.026
+  handle_thickness_m:
+  - 0.005
+  - 0.009
+  handle_width_m:
+  - 0.006
+  - 0.012
+  angular_sections: 72
+  handle_path_points: 48
+pitcher:
+  height_m:
+  - 0.16
+  - 0.24
+  radius_m:
+  - 0.05
+  - 0.072
+  profiles:
+  - straight
+  - tapered
+  - barrel
+  taper_m:
+  - 0.004
+  - 0.012
+  bulge_m:
+  - 0.004
+  - 0.01
+  wall_thickness_m:
+  - 0.004
+  - 0.007
+  bottom_thickness_m:
+  - 0.006
+  - 0.01
+  handle_shapes:
+  - round
+  - d
+  - square
+  handle_span_m:
+  - 0.09
+  - 0.15
+  handle_center_frac:
+  - 0.5
+  - 0.62
+  handle_gap_m:
+  - 0.035
+  - 0.055
+  handle_thickness_m:
+  - 0.01
+  - 0.016
+  handle_width_m:
+  - 0.012
+  - 0.022
+  angular_sections: 72
+  handle_path_points: 48
 grasp:
   handle_clearance_m: 0.007
   rim_clearance_m: 0.012
