@@ -290,3 +290,23 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
     assert metrics["evidence"]["sphere_radius_by_row"]["bowls-rim"]["0.5"]["success_rate"] == 0.5
     assert metrics["rows"]["bowls-rim"]["n"] == 4 and metrics["rows"]["bowls-rim"]["success_rate"] == 1.0
     assert trials and {"row", "setting", "fit_error", "success_own_opening"} <= set(trials[0])
+
+
+def test_tune_skips_rows_without_a_model_or_val_objects():
+    """A row whose families have no val object (a family configured with val: 0) has no
+    evidence to choose from: tune leaves it out instead of failing on it."""
+    from omegaconf import OmegaConf
+
+    from surfgrasp.config.compose import compose_config
+    from surfgrasp.config.schema import Config
+    from surfgrasp.pipeline.tune import ValRunner
+
+    cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(Config), compose_config([])))
+    vr = ValRunner.__new__(ValRunner)  # no models or scans needed for the row list
+    vr.cfg, vr.models = cfg, {"handle": object(), "rim": object()}
+    vr.index = [
+        {"name": "mug_val_000", "family": "mug", "split": "val"},
+        {"name": "cup_test_000", "family": "cup", "split": "test"},  # no val cup
+        {"name": "bowl_val_000", "family": "bowl", "split": "val"},
+    ]
+    assert vr.rows() == ["mugs-handle", "mugs-rim", "bowls-rim"]
