@@ -769,6 +769,7 @@ tune:
   max_fit_error:
   - 0.05
   - 0.1
+  row_margin: 2
   processes: 2
 auto:
   rule: calibrated_feasible

@@ -233,9 +233,38 @@ def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
         ChoicesError, match=r"bad_prior.json: surface 'rim' scale_prior 'cloud'; allowed: anchor, measured"
     ):
         read_choices(tmp_path / "bad_prior.json")
+    assert read_choices(tmp_path / "older.json").row_fit == {}  # before rows could keep their own
     bad = {**choices.to_json(), "patterns": {"bags-handle": "top"}}
     io.write_json(tmp_path / "bad.json", bad)
     with pytest.raises(
         ChoicesError, match=r"bad.json: row 'bags-handle' pattern 'top'; allowed: ring, location"
     ):
         read_choices(tmp_path / "bad.json")
+
+
+def test_a_row_that_val_set_apart_keeps_its_own_fitting_values(tmp_path):
+    """choices.json's row_fit: the row's own scale_prior / sphere_radius over its surface's;
+    other rows of the surface and --surface auto (no row) keep the surface's."""
+    cfg = TransferConfig(seed=0)
+    choices = Choices(
+        surfaces={"handle": {"scale_prior": "measured", "sphere_radius": 0.25, "prune_keep": 4}},
+        row_fit={"bags-handle": {"scale_prior": "anchor"}, "cups-handle": {"sphere_radius": 0.5}},
+    )
+    bag = chosen_config(cfg, choices, "bags-handle", "handle", "top")
+    assert (bag.fit.scale_prior, bag.fit.sphere_radius, bag.fit.prune_keep) == (ScalePrior.anchor, 0.25, 4)
+    cup = chosen_config(cfg, choices, "cups-handle", "handle", "ring")
+    assert (cup.fit.scale_prior, cup.fit.sphere_radius) == (ScalePrior.measured, 0.5)
+    mug = chosen_config(cfg, choices, "mugs-handle", "handle", "ring")
+    assert (mug.fit.scale_prior, mug.fit.sphere_radius) == (ScalePrior.measured, 0.25)
+    auto = surface_config(cfg, choices, "handle")
+    assert (auto.fit.scale_prior, auto.fit.sphere_radius) == (ScalePrior.measured, 0.25)
+    io.write_json(tmp_path / "choices.json", choices.to_json())
+    assert read_choices(tmp_path / "choices.json") == choices
+    for fit, message in (
+        ({"prune_keep": 6}, r"row 'bags-handle' sets \['prune_keep'\]; allowed: scale_prior, sphere_radius"),
+        ({"scale_prior": "cloud"}, r"row 'bags-handle' scale_prior 'cloud'; allowed: anchor, measured"),
+        ({"sphere_radius": -1}, r"row 'bags-handle' sphere_radius -1; expected a positive number"),
+    ):
+        io.write_json(tmp_path / "bad_row.json", {**choices.to_json(), "row_fit": {"bags-handle": fit}})
+        with pytest.raises(ChoicesError, match=r"bad_row.json: " + message):
+            read_choices(tmp_path / "bad_row.json")

@@ -276,6 +276,8 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
     assert prior["handle"]["measured"]["success_rate"] == 0.75 and prior["handle"]["anchor"]["n"] == 8
     assert prior["handle"]["anchor"]["success_rate"] == 0.625
     assert metrics["evidence"]["scale_prior_by_row"]["mugs-handle"]["anchor"]["success_rate"] == 0.5
+    # mugs-handle's 3/4 vs 2/4 under the anchor's prior is one trial: below tune.row_margin (2)
+    assert cfg.tune.row_margin == 2 and choices.row_fit == {}
     assert choices.max_fit_error == 0.1 and choices.cloud_opening_surfaces == []  # own opening holds more
     # NOCS's rule from its own trials: the cloud on handles (8/8 vs 4/8); rims tie, so the
     # configured rule (transfer.opening.nocs_surfaces) stays
@@ -290,6 +292,60 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
     assert metrics["evidence"]["sphere_radius_by_row"]["bowls-rim"]["0.5"]["success_rate"] == 0.5
     assert metrics["rows"]["bowls-rim"]["n"] == 4 and metrics["rows"]["bowls-rim"]["success_rate"] == 1.0
     assert trials and {"row", "setting", "fit_error", "success_own_opening"} <= set(trials[0])
+
+
+def test_row_value_needs_the_margin():
+    from surfgrasp.pipeline.tune import row_value
+
+    def ev(**k):
+        return {v: {"success_rate": n / 6, "n": 6} for v, n in k.items()}
+
+    assert row_value(ev(anchor=6, measured=4), "measured", 2) == "anchor"
+    assert row_value(ev(anchor=5, measured=4), "measured", 2) == "measured"
+    assert row_value(ev(anchor=5, measured=4), "measured", 1) == "anchor"
+    assert row_value(ev(anchor=4, measured=4), "anchor", 1) == "anchor"
+
+
+def test_tune_lets_a_row_keep_its_own_value_only_where_val_shows_it_needs_one():
+    """Pooled over the handle rows the measured prior wins (6 vs 5 of 12), but bags lift 4/4
+    with the anchor's and 1/4 with it: bags keep the anchor's prior, and the sphere radius is
+    then chosen with bags fitted at it. The radii tie pooled (9 vs 9: the configured 0.5
+    stays), but mugs lift 4/4 at 0.25 and 1/4 at 0.5: mugs keep 0.25."""
+    from omegaconf import OmegaConf
+
+    from surfgrasp.config.compose import compose_config
+    from surfgrasp.config.schema import Config
+    from surfgrasp.pipeline.tune import run_tune
+
+    cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(Config), compose_config([])))
+    assert cfg.transfer.fit.sphere_radius == 0.5 and cfg.tune.row_margin == 2
+    rows = {"mugs-handle": "handle", "bags-handle": "handle", "cups-handle": "handle"}
+
+    def outcome(row, st, i):
+        measured, small = st.scale_prior == "measured", st.sphere_radius == 0.25
+        if row == "cups-handle":
+            ok = measured
+        elif row == "mugs-handle":
+            ok = small or i == 0
+        else:  # bags: at the anchor's prior the larger sphere
+            ok = i == 0 or (not measured and not small)
+        return 0.01, {"own": ok, "cloud": ok}, {"own": 0.2, "cloud": 0.2}
+
+    runner = FakeRunner(rows, {r: {"ring"} for r in rows}, outcome)
+    choices, metrics, _ = run_tune(cfg, None, runner)
+    keep = cfg.transfer.fit.prune_keep
+    assert choices.surfaces == {
+        "handle": {"scale_prior": "measured", "sphere_radius": 0.5, "prune_keep": keep}
+    }
+    assert choices.row_fit == {
+        "bags-handle": {"scale_prior": "anchor"},
+        "mugs-handle": {"sphere_radius": 0.25},
+    }
+    by_row = metrics["evidence"]["sphere_radius_by_row"]
+    assert by_row["bags-handle"]["0.5"]["success_rate"] == 1.0  # fitted at its own (anchor) prior
+    assert metrics["rows"]["mugs-handle"]["setting"] == f"ring/measured/r0.25/keep{keep}"
+    assert metrics["rows"]["bags-handle"]["setting"] == f"ring/anchor/r0.5/keep{keep}"
+    assert all(metrics["rows"][r]["success_rate"] == 1.0 for r in rows)
 
 
 def test_tune_skips_rows_without_a_model_or_val_objects():

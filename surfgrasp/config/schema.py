@@ -249,6 +249,9 @@ class TuneConfig:
     sphere_radius: list[float] = positive()  # per surface; model units (transfer.fit.sphere_radius)
     prune_keep: list[int] = at_least(1)  # per surface; candidates kept after pruning
     max_fit_error: list[float] = positive()  # acceptance thresholds, model units
+    # a row keeps its own scale_prior / sphere_radius only when its val trials succeed at
+    # least this many more times with it than with its surface's pooled choice
+    row_margin: int = at_least(1, 2)
     processes: int = at_least(1)  # fit and lift-trial worker processes
 
 

@@ -66,6 +66,13 @@ def tune_text(tune: dict) -> str:
         f"prune_keep {v['prune_keep']}"
         for s, v in sorted(c["surfaces"].items())
     )
+    own = "; ".join(
+        f"{r} "
+        + ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}" for k, v in sorted(f.items()))
+        for r, f in sorted(c.get("row_fit", {}).items())
+    )
+    if own:
+        fits += f"; rows that keep their own (val showed it: tune.row_margin) - {own}"
     per_row = ", ".join(f"{r} {k}" for r, k in sorted(tune["objects"].items()))
     cloud = ", ".join(c["cloud_opening_surfaces"] or []) or "no surface"
     nocs = ", ".join(c.get("nocs_cloud_opening_surfaces") or []) or "no surface"

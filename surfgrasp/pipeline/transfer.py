@@ -110,19 +110,20 @@ def load_state(
     root: Path,
     surfaces: tuple[str, ...],
     quantile: float,
-    radius: dict,
+    radii: tuple[tuple[str, float], ...],
     points: int,
     ablation_surfaces: tuple[str, ...] = (),
     ndf_cfg: NdfTransferConfig | None = None,
 ) -> dict:
-    """Per worker: the surface models, each one's surface points inside its chosen sphere,
-    the train_ablation models and the NDF (``ndf_cfg``: the jobs run it)."""
+    """Per worker: the surface models, their surface points inside each (surface, sphere
+    radius) of ``radii`` that the jobs' chosen fits use, the train_ablation models and the NDF
+    (``ndf_cfg``: the jobs run it)."""
     ws = Workspace(root)
     models = load_models(ws, set(surfaces), quantile)
     return {
         "ws": ws,
         "models": models,
-        "abl_pts": {s: model_surface_points(m, radius[s], points) for s, m in models.items()},
+        "abl_pts": {(s, r): model_surface_points(models[s], r, points) for s, r in radii},
         "hyper": load_models(ws, set(ablation_surfaces), quantile, ablation=True),
         "ndf": NdfRunner.load(ws, ndf_cfg) if ndf_cfg is not None else None,
     }
@@ -151,7 +152,14 @@ def run_job(state: dict, job: TransferJob) -> tuple[list[GraspResult], SnapshotR
     )
     if job.ablate:
         results += ablation_methods(
-            sm, rec, job.base, job.chosen, job.seed, job.offset_m, state["abl_pts"][job.surface], results[0]
+            sm,
+            rec,
+            job.base,
+            job.chosen,
+            job.seed,
+            job.offset_m,
+            state["abl_pts"][(job.surface, job.chosen.fit.sphere_radius)],
+            results[0],
         )
     if job.hyper_method and job.surface in state["hyper"]:
         other, _ = transfer_ours(
@@ -254,8 +262,6 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
     surf_pts = {
         s: model_surface_points(m, tc.fit.sphere_radius, tc.trace_surface_points) for s, m in models.items()
     }
-    # candidates-only scores the model surface inside the sphere the chosen fit would use
-    radius = {s: choices.surfaces.get(s, {}).get("sphere_radius") or tc.fit.sphere_radius for s in surfaces}
     # NDF on its rows when stage train_ndf's model is there (else a warning, and no NDF)
     ndf_rows = set(cfg.ndf.transfer.rows) if NdfRunner.load(ws, cfg.ndf.transfer).available else set()
     ndf_yaws = cfg.ndf.transfer.scan_yaws
@@ -291,7 +297,8 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
         load_state,
         surfaces=tuple(sorted(models)),
         quantile=tc.candidates.size_quantile,
-        radius=radius,
+        # candidates-only scores the model surface inside the sphere the chosen fit uses
+        radii=tuple(sorted({(j.surface, j.chosen.fit.sphere_radius) for j in jobs if j.ablate})),
         points=tc.trace_surface_points,
         ablation_surfaces=ablation_surfaces,
         ndf_cfg=cfg.ndf.transfer if any(j.ndf for j in jobs) else None,

@@ -10,6 +10,10 @@ the other, each keeping the ones before it (a small coordinate-wise search, size
 2. per surface, ``scale_prior`` from ``tune.scale_prior`` (the scale codes centred on the
    anchor's size or on the cloud's measured size), pooled over the surface's rows;
 3. per surface, ``sphere_radius`` from ``tune.sphere_radius``;
+
+   in steps 2 and 3 a row keeps its own value where val shows it needs one: where its own
+   trials succeed at least ``tune.row_margin`` more times with another value than with the
+   surface's pooled choice (then it takes its best; the later steps fit it at that value);
 4. per surface, ``prune_keep`` from ``tune.prune_keep``;
 5. per surface, the opening rule: the method's own opening or the one read off the cloud;
 6. ``max_fit_error`` from ``tune.max_fit_error`` (a threshold on the same fits);
@@ -280,6 +284,20 @@ def _rate(ok: list[bool]) -> float | None:
     return float(np.mean(ok)) if ok else None
 
 
+def _successes(v: dict) -> int:
+    return round(v["success_rate"] * v["n"])
+
+
+def row_value(by_value: dict, pooled_choice, margin: int):
+    """A row's value of a per-surface setting: its own best (most val successes) where that
+    beats the surface's pooled choice by at least ``margin`` successes, else the pooled
+    choice. ``by_value``: value -> the row's success summary."""
+    own = pick(by_value, pooled_choice)
+    if _successes(by_value[own]) - _successes(by_value[pooled_choice]) >= margin:
+        return own
+    return pooled_choice
+
+
 def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tuple[Choices, dict, list[dict]]:
     """The val search of the module docstring -> (choices, metrics, trial rows);
     ``runner``: the ValRunner (tests pass one with known outcomes)."""
@@ -332,7 +350,7 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
     srows = {s: [r for r in rows if tc.rows[r].surface == s] for s in surfaces}
     priors_tried = [ScalePrior(p).value for p in tu.scale_prior]
     vr.run([(r, setting(r, patterns[r], prior=p)) for r in rows for p in priors_tried])
-    prior = {}
+    prior, row_prior = {}, {}
     for s in surfaces:
         ev = {
             p: pooled(s, lambda r, p=p: setting(r, patterns[r], prior=p), rule0[s], tc.max_fit_error)
@@ -341,16 +359,18 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
         evidence["scale_prior"][s] = ev
         prior[s] = pick(ev, fit0[s][0])
         for r in srows[s]:
-            evidence["scale_prior_by_row"][r] = {
+            by_row = {
                 p: summary(vr.outcomes(r, setting(r, patterns[r], prior=p)), rule0[s], tc.max_fit_error)
                 for p in priors_tried
             }
+            evidence["scale_prior_by_row"][r] = by_row
+            row_prior[r] = row_value(by_row, prior[s], tu.row_margin)
 
     def at_prior(r: str, **kw) -> Setting:
-        return setting(r, patterns[r], prior=prior[tc.rows[r].surface], **kw)
+        return setting(r, patterns[r], prior=row_prior[r], **kw)
 
     vr.run([(r, at_prior(r, radius=x)) for r in rows for x in tu.sphere_radius])
-    radius = {}
+    radius, row_radius = {}, {}
     for s in surfaces:
         ev = {
             x: pooled(s, lambda r, x=x: at_prior(r, radius=x), rule0[s], tc.max_fit_error)
@@ -358,33 +378,42 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
         }
         evidence["sphere_radius"][s] = {f"{x:g}": v for x, v in ev.items()}
         radius[s] = pick(ev, fit0[s][1])
-        # per row too, so that a row that would need its own radius shows in the val numbers
         for r in srows[s]:
-            evidence["sphere_radius_by_row"][r] = {
-                f"{x:g}": summary(vr.outcomes(r, at_prior(r, radius=x)), rule0[s], tc.max_fit_error)
+            by_row = {
+                x: summary(vr.outcomes(r, at_prior(r, radius=x)), rule0[s], tc.max_fit_error)
                 for x in tu.sphere_radius
             }
+            evidence["sphere_radius_by_row"][r] = {f"{x:g}": v for x, v in by_row.items()}
+            row_radius[r] = row_value(by_row, radius[s], tu.row_margin)
     vr.run(
         [
-            (r, at_prior(r, radius=radius[s], keep=k))
+            (r, at_prior(r, radius=row_radius[r], keep=k))
             for s in surfaces
             for r in srows[s]
             for k in tu.prune_keep
         ]
     )
-    chosen_fit = {}
+    keep = {}
     for s in surfaces:
         ev = {
-            k: pooled(
-                s, lambda r, k=k, x=radius[s]: at_prior(r, radius=x, keep=k), rule0[s], tc.max_fit_error
-            )
+            k: pooled(s, lambda r, k=k: at_prior(r, radius=row_radius[r], keep=k), rule0[s], tc.max_fit_error)
             for k in tu.prune_keep
         }
         evidence["prune_keep"][s] = {str(k): v for k, v in ev.items()}
-        chosen_fit[s] = (prior[s], radius[s], pick(ev, fit0[s][2]))
+        keep[s] = pick(ev, fit0[s][2])
 
     def final(r: str) -> Setting:
-        return setting(r, patterns[r], *chosen_fit[tc.rows[r].surface])
+        return setting(r, patterns[r], row_prior[r], row_radius[r], keep[tc.rows[r].surface])
+
+    # the rows that keep their own value (steps 2 and 3): only what differs from the surface's
+    row_fit = {}
+    for r in rows:
+        s = tc.rows[r].surface
+        own = {"scale_prior": row_prior[r], "sphere_radius": row_radius[r]}
+        surface_value = {"scale_prior": prior[s], "sphere_radius": radius[s]}
+        diff = {k: v for k, v in own.items() if v != surface_value[k]}
+        if diff:
+            row_fit[r] = {k: str(v) if k == "scale_prior" else float(v) for k, v in diff.items()}
 
     # 5. opening rule per surface (the same fits, lifted with each opening)
     rules = {}
@@ -425,12 +454,13 @@ def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tup
         patterns=patterns,
         surfaces={
             s: {
-                "scale_prior": str(chosen_fit[s][0]),
-                "sphere_radius": float(chosen_fit[s][1]),
-                "prune_keep": int(chosen_fit[s][2]),
+                "scale_prior": str(prior[s]),
+                "sphere_radius": float(radius[s]),
+                "prune_keep": int(keep[s]),
             }
             for s in surfaces
         },
+        row_fit=row_fit,
         max_fit_error=float(max_err),
         cloud_opening_surfaces=[s for s in surfaces if rules[s] == "cloud"],
         nocs_cloud_opening_surfaces=[s for s in surfaces if nocs_rules[s] == "cloud"],

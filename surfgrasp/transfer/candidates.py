@@ -42,13 +42,19 @@ def demo_offset(T_O_D: np.ndarray, anchor: CloudFeatures | None) -> tuple[np.nda
     return t[:2] - anchor.centroid_xy, float(t[2] - anchor.bottom_z)
 
 
+def relative_size(cloud: CloudFeatures, anchor: CloudFeatures) -> tuple[float, float]:
+    """(radial, height) size of the cloud relative to the anchor's."""
+    return cloud.radial_size / anchor.radial_size, cloud.height / anchor.height
+
+
 def size_ratios(
     cloud: CloudFeatures, anchor: CloudFeatures | None, cfg: CandidateConfig
 ) -> tuple[float, float]:
-    """(radial, height) size of the cloud relative to the anchor's (1, 1 when unknown)."""
+    """The candidates' placement ratios: :func:`relative_size`, or (1, 1) when the anchor's
+    size is unknown or ``cfg.scale_by_size`` is off."""
     if anchor is None or not cfg.scale_by_size:
         return 1.0, 1.0
-    return cloud.radial_size / anchor.radial_size, cloud.height / anchor.height
+    return relative_size(cloud, anchor)
 
 
 def yaw_angles(cfg: CandidateConfig) -> np.ndarray:

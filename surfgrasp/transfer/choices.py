@@ -9,6 +9,9 @@ choice below is made on val objects and none on test objects:
 - ``surfaces``: per surface model, the fitting settings ``scale_prior`` (``anchor`` or
   ``measured``), ``sphere_radius`` and ``prune_keep`` (a file written before ``scale_prior``
   existed keeps ``transfer.fit.scale_prior``);
+- ``row_fit``: per row, the fitting settings (``scale_prior``, ``sphere_radius``) in which the
+  row differs from its surface, where val showed it needs its own (``tune.row_margin``;
+  absent from older files: none);
 - ``max_fit_error``: the fit error above which ours gives no grasp;
 - ``cloud_opening_surfaces``: the surfaces whose grasps open as wide as the cloud's material
   needs (transfer/opening.py), for every method but NOCS; the others keep each method's own
@@ -29,6 +32,7 @@ from surfgrasp.transfer.config import TransferConfig
 FORMAT = "surfgrasp.tune.choices/1"
 ROW_PATTERNS = ("ring", "location")
 FIT_KEYS = ("scale_prior", "sphere_radius", "prune_keep")
+ROW_FIT_KEYS = ("scale_prior", "sphere_radius")  # what a row may set apart from its surface
 SCALE_PRIORS = tuple(p.value for p in ScalePrior)
 
 
@@ -44,6 +48,13 @@ class Choices:
     max_fit_error: float | None = None  # None: transfer.max_fit_error
     cloud_opening_surfaces: list[str] | None = None  # None: transfer.opening.surfaces
     nocs_cloud_opening_surfaces: list[str] | None = None  # None: transfer.opening.nocs_surfaces
+    # row -> {scale_prior and/or sphere_radius} where the row differs from its surface
+    row_fit: dict[str, dict] = field(default_factory=dict)
+
+    def fit(self, row: str | None, surface: str) -> dict:
+        """The fitting settings of ``row`` (None: an object of unknown type) on ``surface``:
+        the surface's, with the row's own where it has them."""
+        return {**self.surfaces.get(surface, {}), **(self.row_fit.get(row, {}) if row else {})}
 
     def to_json(self) -> dict:
         return {
@@ -53,6 +64,7 @@ class Choices:
             "max_fit_error": self.max_fit_error,
             "cloud_opening_surfaces": _list_or_none(self.cloud_opening_surfaces),
             "nocs_cloud_opening_surfaces": _list_or_none(self.nocs_cloud_opening_surfaces),
+            "row_fit": {r: dict(v) for r, v in self.row_fit.items()},
         }
 
 
@@ -69,16 +81,9 @@ def read_choices(path: Path) -> Choices:
         if p not in ROW_PATTERNS:
             raise ChoicesError(f"{path}: row {row!r} pattern {p!r}; allowed: {', '.join(ROW_PATTERNS)}")
     for surface, fit in d.get("surfaces", {}).items():
-        bad = set(fit) - set(FIT_KEYS)
-        if bad:
-            raise ChoicesError(
-                f"{path}: surface {surface!r} sets {sorted(bad)}; allowed: {', '.join(FIT_KEYS)}"
-            )
-        prior = fit.get("scale_prior")
-        if prior is not None and prior not in SCALE_PRIORS:
-            raise ChoicesError(
-                f"{path}: surface {surface!r} scale_prior {prior!r}; allowed: {', '.join(SCALE_PRIORS)}"
-            )
+        _check_fit(path, f"surface {surface!r}", fit, FIT_KEYS)
+    for row, fit in d.get("row_fit", {}).items():
+        _check_fit(path, f"row {row!r}", fit, ROW_FIT_KEYS)
     m = d.get("max_fit_error")
     if m is not None and not (isinstance(m, (int, float)) and m > 0):
         raise ChoicesError(f"{path}: max_fit_error {m!r}; expected a positive number or null")
@@ -93,7 +98,21 @@ def read_choices(path: Path) -> Choices:
         {s: dict(v) for s, v in d.get("surfaces", {}).items()},
         None if m is None else float(m),
         **openings,
+        row_fit={r: dict(v) for r, v in d.get("row_fit", {}).items()},
     )
+
+
+def _check_fit(path: Path, owner: str, fit: dict, allowed: tuple[str, ...]) -> None:
+    """A ChoicesError unless ``fit`` sets only ``allowed`` keys to allowed values."""
+    bad = set(fit) - set(allowed)
+    if bad:
+        raise ChoicesError(f"{path}: {owner} sets {sorted(bad)}; allowed: {', '.join(allowed)}")
+    prior = fit.get("scale_prior")
+    if prior is not None and prior not in SCALE_PRIORS:
+        raise ChoicesError(f"{path}: {owner} scale_prior {prior!r}; allowed: {', '.join(SCALE_PRIORS)}")
+    radius = fit.get("sphere_radius")
+    if radius is not None and not (isinstance(radius, (int, float)) and radius > 0):
+        raise ChoicesError(f"{path}: {owner} sphere_radius {radius!r}; expected a positive number")
 
 
 def resolve_pattern(choice: str, grasp_location: str) -> str:
@@ -142,7 +161,7 @@ def chosen_config(
     return object_config(
         cfg,
         pattern,
-        choices.surfaces.get(surface, {}),
+        choices.fit(row, surface),
         choices.max_fit_error,
         choices.cloud_opening_surfaces,
         choices.nocs_cloud_opening_surfaces,
@@ -159,5 +178,5 @@ def surface_config(cfg: TransferConfig, choices: Choices, surface: str) -> Trans
     `auto`): the ring, and the surface's fitting settings, threshold and opening rule as
     chosen on val (all per surface, none per row)."""
     return object_config(
-        cfg, "ring", choices.surfaces.get(surface, {}), choices.max_fit_error, choices.cloud_opening_surfaces
+        cfg, "ring", choices.fit(None, surface), choices.max_fit_error, choices.cloud_opening_surfaces
     )

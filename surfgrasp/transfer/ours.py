@@ -17,7 +17,7 @@ import torch
 from surfgrasp.geometry.grasp import rigid_part, units_to_metres
 from surfgrasp.training.config import ScalePrior
 from surfgrasp.training.fitting import FitResult, SnapshotFn, fit_candidates
-from surfgrasp.transfer.candidates import candidate_frames, metres_to_units
+from surfgrasp.transfer.candidates import candidate_frames, metres_to_units, relative_size
 from surfgrasp.transfer.cloud import cloud_features
 from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.opening import with_cloud_opening
@@ -33,13 +33,11 @@ def fitted_scale(fit: FitResult, j: int) -> float:
 def measured_scale_code(sm: SurfaceModel, cloud_W: np.ndarray, cfg: TransferConfig) -> float | None:
     """The isotropic scale code 1 / s of ``transfer.fit.scale_prior: measured``, with s the
     cloud's size relative to the anchor's: the cube root of radial^2 x height, the ratios
-    (candidates.py ``size_ratios``) that place the candidates. None under ``anchor`` or when
+    (candidates.py ``relative_size``) that place the candidates. None under ``anchor`` or when
     the anchor's size is unknown (the scale codes then centre on 1)."""
     if cfg.fit.scale_prior != ScalePrior.measured or sm.anchor_features is None:
         return None
-    cloud = cloud_features(cloud_W, cfg.candidates.size_quantile)
-    anchor = sm.anchor_features
-    r, h = cloud.radial_size / anchor.radial_size, cloud.height / anchor.height
+    r, h = relative_size(cloud_features(cloud_W, cfg.candidates.size_quantile), sm.anchor_features)
     return float((r * r * h) ** (-1.0 / 3.0))
 
 
