@@ -595,6 +595,7 @@ transfer:
     scale_prior: anchor
     fix_scale: false
     min_inside: 32
+    min_surface_inside: 16
     prune_after: 10
     prune_keep: 2
   max_fit_error: 0.05

@@ -30,6 +30,7 @@ fit:
   scale_prior: anchor  # scale codes start at / are pulled to the anchor's size (paper) or the cloud's measured size; `tune` chooses per surface
   fix_scale: false
   min_inside: 32
+  min_surface_inside: 16  # ... and at least this many cloud points among them (a sphere of free space only fits nothing seen)
   prune_after: 10      # successive halving: 10 steps with all candidates ...
   prune_keep: 2        # ... then only the best 2 (cost nearly flat in the candidate count; tune tries 4)
 max_fit_error: 0.05

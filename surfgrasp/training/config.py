@@ -132,6 +132,9 @@ class FitConfig:
     about directions in which the surface is nearly symmetric (a torus arc's axis)."""
     min_inside: int = nonneg(32)
     """Candidates with fewer samples inside the sphere get an infinite error."""
+    min_surface_inside: int = nonneg(16)
+    """... and so do those with fewer points of the cloud among them (at most ``n_surface``):
+    a sphere with only free space in it fits nothing the camera saw (0: no such check)."""
     prune_after: int = nonneg(0)
     """Successive halving: after this many steps only the ``prune_keep`` candidates with the
     lowest loss go on (0: never prune). The cost then barely grows with the candidate count."""

@@ -31,8 +31,9 @@ class FitResult:
     """Per-candidate outcome. ``H_A_C`` maps candidate-frame points into A (includes scale);
     ``T_C0_A = T_C0_C @ inv(H_A_C)`` maps A-points into the cloud's frame C0."""
 
-    errors: Tensor  # (K,) mean L1 inside the sphere [model units]; inf if too few samples
+    errors: Tensor  # (K,) mean L1 inside the sphere [model units]; inf if too few samples or cloud points
     n_inside: Tensor  # (K,) samples inside the sphere at the end
+    n_observed: Tensor  # (K,) of them, points of the cloud (at most n_surface)
     H_A_C: Tensor  # (K, 4, 4)
     T_C0_A: Tensor  # (K, 4, 4)
     T_C0_C: Tensor  # (K, 4, 4) candidate frames used
@@ -132,9 +133,11 @@ class _Candidates(torch.nn.Module):
 
 
 def _per_candidate_l1(
-    model: LocalSurfaceModel, c: _Candidates, pts: Tensor, target: Tensor, cfg: FitConfig
-) -> tuple[Tensor, Tensor]:
-    """Masked mean L1 (K,) of |pred| vs the unsigned target inside the sphere, and counts (K,)."""
+    model: LocalSurfaceModel, c: _Candidates, pts: Tensor, target: Tensor, n_obs: int, cfg: FitConfig
+) -> tuple[Tensor, Tensor, Tensor]:
+    """Masked mean L1 (K,) of |pred| vs the unsigned target inside the sphere, the samples
+    inside (K,) and the cloud's samples among them (K,): the first ``n_obs`` columns of
+    ``pts`` (:func:`_pick_samples`)."""
     XA = transform_points(c.H(), pts)
     pred = model(c.z, XA, None).abs()
     if cfg.loss.sdf_scale_correction:
@@ -143,7 +146,7 @@ def _per_candidate_l1(
     inside = (XA.detach().norm(dim=-1) <= cfg.sphere_radius).float()
     err = (pred.clamp(max=d) - target.clamp(max=d)).abs()
     n = inside.sum(1)
-    return (err * inside).sum(1) / n.clamp_min(1.0), n
+    return (err * inside).sum(1) / n.clamp_min(1.0), n, inside[:, :n_obs].sum(1)
 
 
 def _regularisers(c: _Candidates, cfg: FitConfig, prior: Tensor | None = None) -> Tensor:
@@ -155,12 +158,19 @@ def _regularisers(c: _Candidates, cfg: FitConfig, prior: Tensor | None = None) -
     return cfg.loss.w_code * code + cfg.loss.w_trans * trans + cfg.w_scale * scale
 
 
-def _prune_rank(per_cand: Tensor, n_in: Tensor, cfg: FitConfig) -> Tensor:
-    """(K,) pruning keys: the loss, but +inf where the sphere holds fewer than ``min_inside``
-    samples. A sphere over empty space averages its L1 over a few free-space points and
-    scores low, yet such a candidate is rejected at the end anyway; ranked by the raw loss
-    it would push the candidates that sit on the surface out of the batch."""
-    return torch.where(n_in >= cfg.min_inside, per_cand, torch.full_like(per_cand, float("inf")))
+def _valid(n_in: Tensor, n_obs: Tensor, cfg: FitConfig) -> Tensor:
+    """(K,) bool: the sphere holds at least ``min_inside`` samples, of them at least
+    ``min_surface_inside`` points of the cloud. A sphere over empty space (or beside the
+    object, with only free space in it) averages its L1 over free-space points, which any
+    surface far from them explains: a low error for a fit of nothing the camera saw."""
+    return (n_in >= cfg.min_inside) & (n_obs >= cfg.min_surface_inside)
+
+
+def _prune_rank(per_cand: Tensor, n_in: Tensor, n_obs: Tensor, cfg: FitConfig) -> Tensor:
+    """(K,) pruning keys: the loss, but +inf where the sphere is not :func:`_valid`. Such a
+    candidate is rejected at the end anyway; ranked by its raw (low) loss it would push the
+    candidates that sit on the surface out of the batch."""
+    return torch.where(_valid(n_in, n_obs, cfg), per_cand, torch.full_like(per_cand, float("inf")))
 
 
 SnapshotFn = Callable[[int, Tensor, Tensor], None]
@@ -201,15 +211,16 @@ class _Batch:
         return _Batch(c, opt, self.idx[keep], self.surf_C[keep], self.free_C[keep], self.free_d[keep], prior)
 
 
-def _pick_samples(b: _Batch, prio_s: Tensor, prio_f: Tensor, cfg: FitConfig) -> tuple[Tensor, Tensor]:
-    """Points (K, n, 3) in each candidate frame and their unsigned-distance targets (K, n)."""
+def _pick_samples(b: _Batch, prio_s: Tensor, prio_f: Tensor, cfg: FitConfig) -> tuple[Tensor, Tensor, int]:
+    """Points (K, n, 3) in each candidate frame, their unsigned-distance targets (K, n), and
+    how many leading columns are cloud points (the free points follow)."""
     with torch.no_grad():
         H, r = b.c.H(), cfg.sphere_radius
         i_s = _pick_inside(b.surf_C, H, prio_s, cfg.n_surface, r)
         i_f = _pick_inside(b.free_C, H, prio_f, cfg.n_free, r)
     k = torch.arange(len(b.idx), device=H.device)[:, None]
     pts = torch.cat((b.surf_C[k, i_s], b.free_C[k, i_f]), 1)
-    return pts, torch.cat((torch.zeros_like(i_s, dtype=torch.float32), b.free_d[k, i_f]), 1)
+    return pts, torch.cat((torch.zeros_like(i_s, dtype=torch.float32), b.free_d[k, i_f]), 1), i_s.shape[1]
 
 
 def fit_candidates(
@@ -263,23 +274,24 @@ def fit_candidates(
     with frozen(model):
         for step in range(cfg.steps):
             if step == 0 or (cfg.reselect_every > 0 and step % cfg.reselect_every == 0):
-                pts, target = _pick_samples(b, prio_s, prio_f, cfg)
+                pts, target, n_obs = _pick_samples(b, prio_s, prio_f, cfg)
             if on_snapshot is not None and snapshot_every > 0 and step % snapshot_every == 0:
                 on_snapshot(step, *final.snapshot(b))
-            l1, n_in = _per_candidate_l1(model, b.c, pts, target, cfg)
+            l1, n_in, n_seen = _per_candidate_l1(model, b.c, pts, target, n_obs, cfg)
             per_cand = cfg.loss.w_sdf * l1 + _regularisers(b.c, cfg, b.prior)
             b.opt.zero_grad(set_to_none=True)
             per_cand.sum().backward()
             b.opt.step()
             if cfg.prune_after > 0 and step + 1 == cfg.prune_after and cfg.prune_keep < len(b.idx):
-                keep = _prune_rank(per_cand.detach(), n_in, cfg).topk(cfg.prune_keep, largest=False).indices
+                rank = _prune_rank(per_cand.detach(), n_in, n_seen, cfg)
+                keep = rank.topk(cfg.prune_keep, largest=False).indices
                 final.store(b)
                 b = b.subset(keep, cfg)
                 pts, target = pts[keep], target[keep]
         with torch.no_grad():
-            pts, target = _pick_samples(b, prio_s, prio_f, cfg)
-            err, n_in = _per_candidate_l1(model, b.c, pts, target, cfg)
-    final.store(b, err, n_in)
+            pts, target, n_obs = _pick_samples(b, prio_s, prio_f, cfg)
+            err, n_in, n_seen = _per_candidate_l1(model, b.c, pts, target, n_obs, cfg)
+    final.store(b, err, n_in, n_seen)
     if on_snapshot is not None:
         on_snapshot(cfg.steps, *final.snapshot(b))
     return _fit_result(final, T, cfg, time.perf_counter() - t0)
@@ -297,16 +309,19 @@ class _Final:
         )
         self.err = torch.full((K,), float("inf"), device=c.z.device)
         self.n_in = torch.zeros(K, device=c.z.device)
+        self.n_obs = torch.zeros(K, device=c.z.device)
         self.alive = torch.ones(K, dtype=torch.bool, device=c.z.device)
 
-    def store(self, b: _Batch, err: Tensor | None = None, n_in: Tensor | None = None) -> None:
+    def store(
+        self, b: _Batch, err: Tensor | None = None, n_in: Tensor | None = None, n_obs: Tensor | None = None
+    ) -> None:
         """Record the batch's rows; without errors they are being pruned (error stays inf)."""
         i = b.idx
         self.z[i], self.beta[i], self.scale[i] = b.c.z.detach(), b.c.beta.detach(), b.c.scale.detach()
         if err is None:
             self.alive[:] = False
         else:
-            self.err[i], self.n_in[i] = err, n_in
+            self.err[i], self.n_in[i], self.n_obs[i] = err, n_in, n_obs
             self.alive[i] = True
 
     def H(self) -> Tensor:
@@ -322,11 +337,12 @@ class _Final:
 
 
 def _fit_result(f: _Final, T_C0_C: Tensor, cfg: FitConfig, wall: float) -> FitResult:
-    err = torch.where(f.n_in >= cfg.min_inside, f.err, torch.full_like(f.err, float("inf")))
+    err = torch.where(_valid(f.n_in, f.n_obs, cfg), f.err, torch.full_like(f.err, float("inf")))
     H = f.H()
     return FitResult(
         errors=err.cpu(),
         n_inside=f.n_in.cpu(),
+        n_observed=f.n_obs.cpu(),
         H_A_C=H.cpu(),
         T_C0_A=(T_C0_C @ torch.linalg.inv(H)).cpu(),
         T_C0_C=T_C0_C.cpu(),

@@ -107,9 +107,31 @@ def test_free_ball_points_lie_around_each_candidate_with_clamped_distances():
 def test_pruning_never_keeps_a_sphere_over_empty_space():
     from surfgrasp.training.fitting import _prune_rank
 
-    loss = torch.tensor([5.0, 1.0, 3.0])  # candidate 1 scores best on 10 samples only
-    rank = _prune_rank(loss, torch.tensor([256.0, 10.0, 200.0]), FitConfig(min_inside=32))
+    loss = torch.tensor([5.0, 1.0, 3.0, 0.5])  # 1 scores well on 10 samples only, 3 on free space only
+    n_in, n_obs = torch.tensor([256.0, 10.0, 200.0, 128.0]), torch.tensor([128.0, 10.0, 72.0, 0.0])
+    rank = _prune_rank(loss, n_in, n_obs, FitConfig(min_inside=32, min_surface_inside=16))
     assert rank.topk(2, largest=False).indices.tolist() == [2, 0]
+    free_only = _prune_rank(loss, n_in, n_obs, FitConfig(min_inside=32, min_surface_inside=0))
+    assert free_only.topk(1, largest=False).indices.tolist() == [3]  # without the check it wins
+
+
+def test_a_sphere_without_cloud_points_gets_no_finite_error(trained):
+    """A candidate placed beside the cloud sees free space only: its sphere holds the free
+    samples but no cloud point. It must not win on the low error that free space gives."""
+    model = trained[0]
+    cloud = _cloud(np.eye(4))
+    base = torch.eye(4).repeat(2, 1, 1)
+    base[1, 2, 3] = 1.5  # 1.5 units above a cloud of extent 0.9: no cloud point within 0.5
+    cfg = FitConfig(steps=5, fix_scale=True, n_free_ball=0, bbox_pad=1.5)
+    checked = fit_candidates(model, cloud, base, cfg, torch.Generator().manual_seed(0))
+    assert checked.n_observed.tolist() == [cfg.n_surface, 0] and checked.n_inside[1] >= cfg.min_inside
+    assert torch.isfinite(checked.errors[0]) and torch.isinf(checked.errors[1]) and checked.best == 0
+    from dataclasses import replace
+
+    unchecked = fit_candidates(
+        model, cloud, base, replace(cfg, min_surface_inside=0), torch.Generator().manual_seed(0)
+    )
+    assert torch.isfinite(unchecked.errors[1])  # what the check removes: a finite free-space error
 
 
 def test_scale_prior_lets_the_fit_reach_a_surface_larger_than_the_anchor(trained):
