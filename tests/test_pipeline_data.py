@@ -255,9 +255,15 @@ def test_auto_calibrates_on_val_reports_every_rule_and_the_cli_uses_it(repro, tm
             assert summary["n"] == m["objects"] and summary["success_rate"] <= m["oracle"]["success_rate"]
         f = m["feasibility"]
         assert f["working"] + f["failing"] == m["objects"] * len(auto["surfaces"])
-    for s, c in cal["surfaces"].items():  # calibrated on every val object, not only its rows'
-        assert c["n"] == len(val), s
     fits = io.read_json(project / "artifacts/auto/fits.json")["objects"]
+    rows = params["transfer"]["rows"]
+    for s, c in cal["surfaces"].items():
+        # calibrated on every val object the surface fitted (a fit whose sphere saw no cloud
+        # point has no error), not only on its own rows' objects
+        fitted = [o for o in fits if o["split"] == "val" and o["surfaces"][s]["fit_error"] is not None]
+        own = {f for r in rows.values() if r["surface"] == s for f in r["families"]}
+        assert c["n"] == len(fitted), s
+        assert any(o["family"] not in own for o in fitted), s
     assert len(fits) == auto["val"]["objects"] + auto["test"]["objects"]
     assert all(set(o["surfaces"]) == set(auto["surfaces"]) for o in fits)
     entities = read_entities(project / "artifacts/traces/auto.rrd")
