@@ -126,6 +126,29 @@ def test_representative_is_the_first_val_object_of_the_family():
         representative_name(index, "bowl", "rim", "val")
 
 
+def test_representatives_skip_families_without_objects_and_need_one_where_there_are(monkeypatch):
+    """A row family configured with no objects at all (counts 0) needs no representative; one
+    with test objects but no val object is an error naming the family."""
+    from surfgrasp.transfer import baselines
+    from surfgrasp.transfer.config import RowSpec, TransferConfig
+
+    monkeypatch.setattr(baselines, "load_representative", lambda ws, name, surface, points, seed: name)
+    rows = {
+        "mugs-handle": RowSpec(families=["mug"], surface="handle"),
+        "mugs-rim": RowSpec(families=["mug"], surface="rim"),
+        "cups-handle": RowSpec(families=["cup"], surface="handle"),
+    }
+    index = [
+        {"name": "mug_val_000", "family": "mug", "split": "val", "grasps": ["handle", "rim"]},
+        {"name": "mug_test_000", "family": "mug", "split": "test", "grasps": ["handle", "rim"]},
+    ]
+    reps = baselines.nocs_representatives(None, index, TransferConfig(seed=0, rows=rows))
+    assert reps == {("mug", "handle"): "mug_val_000", ("mug", "rim"): "mug_val_000"}
+    index.append({"name": "cup_test_000", "family": "cup", "split": "test", "grasps": ["handle", "rim"]})
+    with pytest.raises(ValueError, match="no 'val' object of family 'cup'"):
+        baselines.nocs_representatives(None, index, TransferConfig(seed=0, rows=rows))
+
+
 def test_load_representative_samples_its_mesh_in_its_frame(tmp_path):
     import trimesh
 

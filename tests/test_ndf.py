@@ -4,6 +4,7 @@ and the train_ndf stage on a tiny workspace."""
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
@@ -243,6 +244,7 @@ def test_train_ndf_stage_writes_model_metrics_and_resumes(tmp_path):
     from surfgrasp.pipeline.train_ndf import train_ndf
     from surfgrasp.tracking.mlflow_run import NullRun
     from surfgrasp.tracking.trace import Trace, read_entities
+    from surfgrasp.training.checkpoint import load_latest
 
     write_tiny_workspace(tmp_path)
     cfg = validate(
@@ -256,10 +258,18 @@ def test_train_ndf_stage_writes_model_metrics_and_resumes(tmp_path):
     net = load_ndf(ws.model_dir("ndf"))
     assert net.cfg == cfg.ndf.model
     assert any(e.endswith("/predicted_occupied") for e in read_entities(tmp_path / "t.rrd"))
+    recorded = load_latest(ws.ndf_checkpoint_dir).meta["scalars"]["train_wall_s"]
+    t0 = time.perf_counter()
     with Trace(tmp_path / "t2.rrd", "test", False) as trace:
         again = train_ndf(cfg, ws, NullRun(), trace, progress=False)
+    resume_s = time.perf_counter() - t0
     assert again["resumed_at"] == cfg.ndf.train.steps  # the finished checkpoint is picked up
     assert again["val_iou"] == pytest.approx(m["val_iou"])
+    # ... and reports the training's last loss and time, not its own (no steps, no loss)
+    assert again["final_bce"] == m["final_bce"] and np.isfinite(again["final_bce"])
+    assert again["final_train_accuracy"] == m["final_train_accuracy"]
+    assert 0.0 < recorded <= m["train_wall_s"]
+    assert recorded <= again["train_wall_s"] <= recorded + resume_s
 
 
 def test_runner_gives_ndf_on_the_scan_and_ndf_cad_on_the_posed_mesh(tmp_path):

@@ -181,3 +181,35 @@ def test_only_the_configured_surfaces_open_by_the_cloud_and_nocs_has_its_own_rul
     for method, opened in (("ours", False), ("naive", False), ("nocs_20deg", True), ("nocs_0deg", True)):
         r = GraspResult(method, "handle", np.eye(4), np.eye(4), 0.024, float("nan"), True, 0.0)
         assert (with_cloud_opening(r, body, nocs_handles, 0.08).opening_m > 0.05) == opened, method
+
+
+def test_ours_ring_is_ours_itself_where_val_chose_only_for_nocs(monkeypatch):
+    """Ablation ours-ring is not fitted again where the row's chosen config differs from the
+    ring's only in what NOCS reads (its opening rule, chosen on NOCS's val trials); any choice
+    that ours reads (fitting, candidates, its opening rule) means a fit of its own."""
+    from dataclasses import replace
+    from types import SimpleNamespace
+
+    from surfgrasp.pipeline import transfer as stage
+    from surfgrasp.transfer.choices import ring_config
+    from surfgrasp.transfer.result import GraspResult
+
+    tc = TransferConfig()
+    ring = ring_config(tc)
+    nocs_only = replace(ring, opening=replace(ring.opening, nocs_surfaces=["cylinder", "handle", "rim"]))
+    assert nocs_only != ring and stage.same_for_ours(ring, nocs_only)
+    assert not stage.same_for_ours(ring, replace(nocs_only, fit=replace(ring.fit, prune_keep=4)))
+    assert not stage.same_for_ours(ring, replace(ring, candidates=replace(ring.candidates, pattern="top")))
+    assert not stage.same_for_ours(ring, replace(ring, opening=replace(ring.opening, surfaces=["rim"])))
+
+    fits = []
+    monkeypatch.setattr(stage, "transfer_ours", lambda *a, **k: fits.append(a[2]) or (replace(ours), None))
+    monkeypatch.setattr(stage, "transfer_candidates_only", lambda *a, **k: "candidates-only")
+    rec = SimpleNamespace(scan=SimpleNamespace(points=np.zeros((4, 3), np.float32)))
+    ours = GraspResult("ours", "rim", np.eye(4), np.eye(4), 0.02, 0.01, True, 1.5, {"candidate": 3})
+    ring_res, _ = stage.ablation_methods(None, rec, tc, nocs_only, 0, 0.1, np.zeros((1, 3)), ours)
+    assert fits == [] and ring_res.method == "ours-ring" and ring_res.extra["same_as"] == "ours"
+    assert ring_res.T_world_grasp is ours.T_world_grasp and ours.method == "ours"
+    chosen = replace(nocs_only, fit=replace(ring.fit, prune_keep=4))
+    ring_res, _ = stage.ablation_methods(None, rec, tc, chosen, 0, 0.1, np.zeros((1, 3)), ours)
+    assert fits == [ring] and ring_res.method == "ours-ring" and "same_as" not in ring_res.extra

@@ -12,7 +12,7 @@ data:
       headphones: {train: 0, val: 1, test: 1}
       prim_cylinder: {train: 2, val: 0, test: 0}
       prim_cuboid: {train: 2, val: 0, test: 0}
-      cup: {train: 0, val: 1, test: 1}  # a val object: each Table 3 family needs a NOCS representative
+      cup: {train: 0, val: 1, test: 1}  # a val object: a family with test objects needs its NOCS representative
       pitcher: {train: 0, val: 1, test: 1}
     trace_objects: 1
   sdf:

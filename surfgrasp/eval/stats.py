@@ -40,10 +40,15 @@ def success_summary(success: Sequence[bool], motion_cm: Sequence[float]) -> dict
     }
 
 
+def success_count(summary: Mapping[str, Any]) -> int:
+    """The number of successes in a success summary (``success_rate``, ``n``)."""
+    return round(summary["success_rate"] * summary["n"])
+
+
 def most_successes(evidence: Mapping[Any, Mapping[str, Any]], current: Any) -> Any:
     """The option whose success summary (``success_rate``, ``n``) has the most successes; a
     tie keeps ``current`` (else the first listed). How stages `tune` and `auto` choose on val."""
-    scores = {k: round(v["success_rate"] * v["n"]) for k, v in evidence.items()}
+    scores = {k: success_count(v) for k, v in evidence.items()}
     best = max(scores.values())
     if current in scores and scores[current] == best:
         return current

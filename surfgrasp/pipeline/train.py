@@ -257,7 +257,8 @@ def train_surface(
         "final_loss": float(result.metrics.get("loss", float("nan"))),
         "objects": len(tset.names),
         "steps": result.steps,
-        "train_wall_s": result.wall_time_s,
+        "train_wall_s": result.wall_time_s,  # the whole training's, resumed runs summed
+        "resumed_at": result.resumed_at,
         "alignment_history": monitor.history,
     }
 

@@ -130,17 +130,28 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
     ckpt_dir = ws.ndf_checkpoint_dir
     guard_checkpoints(ckpt_dir, [mc, t, train.names, float(sum(p.sum() for p in train.points))])
     start, history = 0, []
+    # The last step's loss and accuracy and the time spent so far, carried by the checkpoints
+    # so that a resumed run (even one with no steps left) reports the whole training's.
+    loss = acc = float("nan")
+    prior_s = prior_cpu_s = 0.0
     ck = load_latest(ckpt_dir)
     if ck is not None:
         restore(ck, {"net": net}, {"opt": opt}, {"gen": gen})
-        start, history = ck.step, list(ck.meta["scalars"].get("history", []))
+        scalars = ck.meta["scalars"]
+        start, history = ck.step, list(scalars.get("history", []))
+        loss, acc = float(scalars.get("final_bce", loss)), float(scalars.get("final_train_accuracy", acc))
+        prior_s = float(scalars.get("train_wall_s", float("nan")))
+        prior_cpu_s = float(scalars.get("train_cpu_s", float("nan")))
         log.info("train_ndf: resumed at step %d", start)
     # Balanced BCE: occupied points are the minority (about a quarter of the samples), and
     # an unweighted loss first settles on "all empty".
     p_occ = min(max(train.occupied_fraction(), 1e-3), 1 - 1e-3)
     loss_fn = torch.nn.BCEWithLogitsLoss(pos_weight=torch.tensor((1 - p_occ) / p_occ, device=cfg.device))
-    loss = acc = float("nan")
     t_train, cpu_train = time.perf_counter(), time.process_time()
+
+    def spent() -> tuple[float, float]:
+        return prior_s + time.perf_counter() - t_train, prior_cpu_s + time.process_time() - cpu_train
+
     for step in tqdm(
         range(start, t.steps), desc="train_ndf", disable=not progress, initial=start, total=t.steps
     ):
@@ -163,10 +174,11 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
             trace.scalar("metrics/val_iou", scores["val_iou"])
             trace_snapshot(trace, net, val, t, mc.units_per_m, done)
         if done % t.checkpoint_every == 0 or done == t.steps:
-            save_checkpoint(
-                ckpt_dir, done, {"net": net}, {"opt": opt}, {"gen": gen}, scalars={"history": history}
-            )
-    train_s, train_cpu_s = time.perf_counter() - t_train, time.process_time() - cpu_train
+            wall_s, cpu_s = spent()
+            scalars = {"history": history, "final_bce": loss, "final_train_accuracy": acc}
+            scalars |= {"train_wall_s": wall_s, "train_cpu_s": cpu_s}
+            save_checkpoint(ckpt_dir, done, {"net": net}, {"opt": opt}, {"gen": gen}, scalars=scalars)
+    train_s, train_cpu_s = spent()
     net.cpu().eval()
     scores = occupancy_scores(net, val, t, mc.units_per_m)
     info = {"training_shapes": train.names, "val_shapes": val.names, "steps": t.steps, **scores}
@@ -182,7 +194,7 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
         "steps": t.steps,
         "resumed_at": start,
         "data_s": data_s,
-        "train_wall_s": train_s,
+        "train_wall_s": train_s,  # the whole training's, resumed runs summed
         "train_cpu_s": train_cpu_s,  # process CPU time: on a shared machine, wall time is not the cost
         "val_history": history,
     }

@@ -44,7 +44,7 @@ from surfgrasp.transfer.baselines import (
     transfer_nocs,
 )
 from surfgrasp.transfer.choices import chosen_config, read_choices, ring_config
-from surfgrasp.transfer.config import TransferConfig
+from surfgrasp.transfer.config import NocsConfig, TransferConfig
 from surfgrasp.transfer.ndf_runner import NdfRunner
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import transfer_ours
@@ -186,6 +186,16 @@ def trace_object(trace, entity: str, rec: ScanRecord, results: list[GraspResult]
             trace.frame(f"{entity}/grasps/{r.method}", r.T_world_grasp, static=True, label=r.method)
 
 
+def same_for_ours(a: TransferConfig, b: TransferConfig) -> bool:
+    """Whether ours transfers identically under ``a`` and ``b``: they differ at most in what
+    NOCS alone reads (``nocs``, ``opening.nocs_surfaces``, which val chooses for NOCS)."""
+
+    def ours_part(c: TransferConfig) -> TransferConfig:
+        return replace(c, nocs=NocsConfig(), opening=replace(c.opening, nocs_surfaces=[]))
+
+    return ours_part(a) == ours_part(b)
+
+
 def ablation_methods(
     sm: SurfaceModel,
     rec: ScanRecord,
@@ -197,11 +207,11 @@ def ablation_methods(
     ours: GraspResult,
 ) -> list[GraspResult]:
     """``ours-ring`` (ring, ``transfer.fit``) and ``candidates-only`` (the chosen candidates,
-    unfitted). Where val chose nothing else for the row, ours-ring is ``ours`` itself (the
-    same config and seed give the same fit), so it is not fitted twice."""
+    unfitted). Where val chose nothing else for ours on the row, ours-ring is ``ours`` itself
+    (the same config and seed give the same fit), so it is not fitted twice."""
     cloud = rec.scan.points.astype(np.float64)
     ring_cfg = ring_config(cfg)
-    if ring_cfg == chosen:
+    if same_for_ours(ring_cfg, chosen):
         ring = replace(ours, method="ours-ring", extra={**ours.extra, "same_as": "ours"})
     else:
         ring, _ = transfer_ours(sm, cloud, ring_cfg, torch.Generator().manual_seed(seed), offset_m)

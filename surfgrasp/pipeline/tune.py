@@ -43,7 +43,7 @@ from surfgrasp.artifacts import Workspace, load_scan, read_index
 from surfgrasp.config.schema import Config
 from surfgrasp.eval.attempts import Attempt, run_attempts
 from surfgrasp.eval.stats import most_successes as pick
-from surfgrasp.eval.stats import success_summary
+from surfgrasp.eval.stats import success_count, success_summary
 from surfgrasp.geometry.transforms import yaw_of
 from surfgrasp.training.config import ScalePrior
 from surfgrasp.transfer.baselines import nocs_representatives, transfer_nocs
@@ -284,16 +284,12 @@ def _rate(ok: list[bool]) -> float | None:
     return float(np.mean(ok)) if ok else None
 
 
-def _successes(v: dict) -> int:
-    return round(v["success_rate"] * v["n"])
-
-
 def row_value(by_value: dict, pooled_choice, margin: int):
     """A row's value of a per-surface setting: its own best (most val successes) where that
     beats the surface's pooled choice by at least ``margin`` successes, else the pooled
     choice. ``by_value``: value -> the row's success summary."""
     own = pick(by_value, pooled_choice)
-    if _successes(by_value[own]) - _successes(by_value[pooled_choice]) >= margin:
+    if success_count(by_value[own]) - success_count(by_value[pooled_choice]) >= margin:
         return own
     return pooled_choice
 

@@ -133,10 +133,10 @@ class _Candidates(torch.nn.Module):
 
 
 def _per_candidate_l1(
-    model: LocalSurfaceModel, c: _Candidates, pts: Tensor, target: Tensor, n_obs: int, cfg: FitConfig
+    model: LocalSurfaceModel, c: _Candidates, pts: Tensor, target: Tensor, n_cloud: int, cfg: FitConfig
 ) -> tuple[Tensor, Tensor, Tensor]:
     """Masked mean L1 (K,) of |pred| vs the unsigned target inside the sphere, the samples
-    inside (K,) and the cloud's samples among them (K,): the first ``n_obs`` columns of
+    inside (K,) and the cloud's samples among them (K,): the first ``n_cloud`` columns of
     ``pts`` (:func:`_pick_samples`)."""
     XA = transform_points(c.H(), pts)
     pred = model(c.z, XA, None).abs()
@@ -146,7 +146,7 @@ def _per_candidate_l1(
     inside = (XA.detach().norm(dim=-1) <= cfg.sphere_radius).float()
     err = (pred.clamp(max=d) - target.clamp(max=d)).abs()
     n = inside.sum(1)
-    return (err * inside).sum(1) / n.clamp_min(1.0), n, inside[:, :n_obs].sum(1)
+    return (err * inside).sum(1) / n.clamp_min(1.0), n, inside[:, :n_cloud].sum(1)
 
 
 def _regularisers(c: _Candidates, cfg: FitConfig, prior: Tensor | None = None) -> Tensor:
@@ -274,10 +274,10 @@ def fit_candidates(
     with frozen(model):
         for step in range(cfg.steps):
             if step == 0 or (cfg.reselect_every > 0 and step % cfg.reselect_every == 0):
-                pts, target, n_obs = _pick_samples(b, prio_s, prio_f, cfg)
+                pts, target, n_cloud = _pick_samples(b, prio_s, prio_f, cfg)
             if on_snapshot is not None and snapshot_every > 0 and step % snapshot_every == 0:
                 on_snapshot(step, *final.snapshot(b))
-            l1, n_in, n_seen = _per_candidate_l1(model, b.c, pts, target, n_obs, cfg)
+            l1, n_in, n_seen = _per_candidate_l1(model, b.c, pts, target, n_cloud, cfg)
             per_cand = cfg.loss.w_sdf * l1 + _regularisers(b.c, cfg, b.prior)
             b.opt.zero_grad(set_to_none=True)
             per_cand.sum().backward()
@@ -289,8 +289,8 @@ def fit_candidates(
                 b = b.subset(keep, cfg)
                 pts, target = pts[keep], target[keep]
         with torch.no_grad():
-            pts, target, n_obs = _pick_samples(b, prio_s, prio_f, cfg)
-            err, n_in, n_seen = _per_candidate_l1(model, b.c, pts, target, n_obs, cfg)
+            pts, target, n_cloud = _pick_samples(b, prio_s, prio_f, cfg)
+            err, n_in, n_seen = _per_candidate_l1(model, b.c, pts, target, n_cloud, cfg)
     final.store(b, err, n_in, n_seen)
     if on_snapshot is not None:
         on_snapshot(cfg.steps, *final.snapshot(b))

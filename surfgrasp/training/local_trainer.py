@@ -43,8 +43,10 @@ class TrainResult:
     beta: Tensor  # (S, 6) effective [omega, t] (anchor: zeros)
     scale: Tensor  # (S, 3) effective C (anchor: ones)
     H: Tensor  # (S, 4, 4) T_A_D per shape
+    # the whole training's, every resumed run summed (nan: resumed from a checkpoint without it)
     wall_time_s: float
     codes: LatentCodes
+    resumed_at: int = 0  # the step this call started from (0: from scratch)
 
 
 StepHook = Callable[[int, dict[str, float]], None]
@@ -119,6 +121,12 @@ class _Loop:
         self.reselect_every = cfg.reselect_every if cfg.reselect_every > 0 else epoch
         self.inside = torch.zeros(data.sdf.shape, dtype=torch.bool)
         self.step = 0
+        self.prior_s = 0.0  # wall seconds of the runs before this one (a resumed checkpoint's)
+        self.t0 = time.perf_counter()
+
+    def elapsed_s(self) -> float:
+        """Wall seconds of the whole training so far, this run included."""
+        return self.prior_s + time.perf_counter() - self.t0
 
     def modules(self) -> dict[str, torch.nn.Module]:
         return {"model": self.model, "codes": self.codes}
@@ -131,7 +139,12 @@ class _Loop:
             {"opt": self.opt},
             {"sampler": self.gen},
             {"inside": self.inside.to(torch.uint8)},
-            {"train_config": asdict(self.cfg), "last_metrics": self.last_metrics, "caller_state": self.state},
+            {
+                "train_config": asdict(self.cfg),
+                "last_metrics": self.last_metrics,
+                "caller_state": self.state,
+                "train_wall_s": self.elapsed_s(),
+            },
             self.cfg.keep_checkpoints,
         )
 
@@ -144,6 +157,7 @@ class _Loop:
         self.step = c.step
         scalars = c.meta.get("scalars", {})
         self.last_metrics = dict(scalars.get("last_metrics", {}))
+        self.prior_s = float(scalars.get("train_wall_s", float("nan")))
         for key, saved in scalars.get("caller_state", {}).items():
             if isinstance(self.state.get(key), list):
                 self.state[key][:] = saved
@@ -195,15 +209,16 @@ def train_local_surface(
     step (step = steps done), ``on_snapshot(step, model, codes)`` every ``snapshot_every``.
     ``state``: the caller's JSON-serialisable lists (a monitor's history), saved with every
     checkpoint and restored in place on resume, so that a resumed run (even one with no
-    steps left) reports what an uninterrupted one would; so are the last step's metrics.
+    steps left) reports what an uninterrupted one would; so are the last step's metrics and
+    the training's wall time (``TrainResult.wall_time_s``: every run's time, summed).
     """
-    t0 = time.perf_counter()
     device = torch.device(device)
     model.to(device).train()
     loop = _Loop(model, data, cfg, generator, device, state)
     ck_dir = Path(checkpoint_dir) if checkpoint_dir is not None else None
     if resume and ck_dir is not None:
         loop.try_resume(ck_dir)
+    resumed_at = loop.step
     end = min(cfg.total_steps, cfg.max_steps) if cfg.max_steps > 0 else cfg.total_steps
     metrics: dict[str, float] = dict(loop.last_metrics)
     bar = tqdm(total=end, initial=loop.step, disable=not cfg.progress_bar, desc=label)
@@ -221,10 +236,10 @@ def train_local_surface(
     bar.close()
     if ck_dir is not None:
         loop.save(ck_dir)
-    return _result(loop, metrics, time.perf_counter() - t0)
+    return _result(loop, metrics, loop.elapsed_s(), resumed_at)
 
 
-def _result(loop: _Loop, metrics: dict[str, float], wall: float) -> TrainResult:
+def _result(loop: _Loop, metrics: dict[str, float], wall: float, resumed_at: int) -> TrainResult:
     with torch.no_grad():
         beta, scale = loop.codes.refine.effective()
         H = loop.codes.refine.H()
@@ -237,4 +252,5 @@ def _result(loop: _Loop, metrics: dict[str, float], wall: float) -> TrainResult:
         H=H.detach().clone(),
         wall_time_s=wall,
         codes=loop.codes,
+        resumed_at=resumed_at,
     )

@@ -132,11 +132,14 @@ def load_representative(ws: Workspace, name: str, surface: str, points: int, see
 def nocs_representatives(
     ws: Workspace, index: list[dict], cfg: TransferConfig
 ) -> dict[tuple[str, str], NocsRepresentative]:
-    """{(family, surface): NOCS representative} for every family of every row."""
+    """{(family, surface): NOCS representative} for every family of every row that has
+    objects in the index: a family configured with no objects at all has none to map onto
+    (one with objects but no representative is an error, :func:`representative_name`)."""
+    present = {e["family"] for e in index}
     out = {}
     for spec in cfg.rows.values():
         for family in spec.families:
-            if (family, spec.surface) not in out:
+            if family in present and (family, spec.surface) not in out:
                 name = representative_name(index, family, spec.surface, cfg.nocs.representative_split)
                 out[(family, spec.surface)] = load_representative(
                     ws, name, spec.surface, cfg.nocs.representative_points, object_seed(cfg.seed, name)

@@ -1,5 +1,7 @@
 """Training loop: sphere selection, sampling mix, smoke per mode, save/load, exact resume."""
 
+import time
+
 import numpy as np
 import pytest
 import torch
@@ -7,6 +9,7 @@ import torch
 from surfgrasp.models.config import HYPER_MODES, HyperConfig, ModelConfig
 from surfgrasp.models.io import load_codes, load_model, save_model
 from surfgrasp.models.local_surface import LocalSurfaceModel
+from surfgrasp.training.checkpoint import load_latest
 from surfgrasp.training.config import TrainConfig
 from surfgrasp.training.local_trainer import _Loop, train_local_surface
 from surfgrasp.training.sampling import category_masks, draw_indices, split_counts
@@ -179,9 +182,16 @@ def test_resuming_a_finished_or_interrupted_run_reports_the_same(data, tmp_path)
     ref = run(tmp_path / "a", cfg, ref_history)
     assert [h["step"] for h in ref_history] == [3, 6, 9, 12]
     again: list = []
+    recorded = load_latest(tmp_path / "a").meta["scalars"]["train_wall_s"]
+    t0 = time.perf_counter()
     done = run(tmp_path / "a", cfg, again, resume=True, model_seed=5)
+    resume_s = time.perf_counter() - t0
     assert done.steps == 12 and done.metrics == ref.metrics and np.isfinite(done.metrics["loss"])
     assert again == ref_history
+    # the training's wall time travels too: the last checkpoint's record plus the resume's own
+    assert ref.resumed_at == 0 and done.resumed_at == 12
+    assert 0.0 < recorded <= ref.wall_time_s
+    assert recorded <= done.wall_time_s <= recorded + resume_s
     part_history: list = []
     run(
         tmp_path / "b",
@@ -192,3 +202,4 @@ def test_resuming_a_finished_or_interrupted_run_reports_the_same(data, tmp_path)
     resumed: list = []
     res = run(tmp_path / "b", cfg, resumed, resume=True, model_seed=5)
     assert res.metrics == ref.metrics and resumed == ref_history
+    assert res.resumed_at == 7 and res.wall_time_s > 0.0
