@@ -811,9 +811,11 @@ ndf:
     extra_shapes: 12
     val_shapes: 4
     samples_per_shape: 10000
-    steps: 800
+    steps: 1600
     batch_shapes: 8
     cloud_points: 256
+    cloud_sampling: fps
+    fps_pool: 16
     query_points: 1024
     lr: 0.001
     occupancy_margin_m: 0.004
@@ -845,6 +847,7 @@ ndf:
     demo_points: 2000
     cad_points: 2000
     encode_points: 256
+    encode_sampling: fps
     encode_repeats: 8
 tracking:
   mlflow: true

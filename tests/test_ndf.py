@@ -16,7 +16,8 @@ import torch
 from surfgrasp import io
 from surfgrasp.geometry.grasp import grasp_errors
 from surfgrasp.geometry.transforms import make_T, rot_z
-from surfgrasp.ndf.config import NdfModelConfig, NdfTransferConfig
+from surfgrasp.ndf.clouds import fps_subsamples
+from surfgrasp.ndf.config import CloudSampling, NdfModelConfig, NdfTransferConfig
 from surfgrasp.ndf.data import OccupancyShape, ShapeBank
 from surfgrasp.ndf.model import NdfNet, cloud_descriptors, encode_cloud, load_ndf, random_rotations
 from surfgrasp.ndf.vn import VNLeakyReLU, VNLinear, VNPointNet
@@ -116,6 +117,64 @@ def test_subsampled_encoding_is_equivariant():
     np.testing.assert_allclose(a.centre_m, cloud.mean(0))
     small = cloud[:150]
     torch.testing.assert_close(encode_cloud(net, small, 200, 8).z, encode_cloud(net, small).z)
+
+
+def min_spacing(points: np.ndarray) -> float:
+    d = np.linalg.norm(points[:, None] - points[None], axis=-1)
+    return float(d[np.triu_indices(len(points), 1)].min())
+
+
+def test_farthest_point_subsamples_spread_evenly_and_start_at_random():
+    """Farthest-point subsamples are points of the cloud, distinct, spaced far more evenly than
+    a random subsample of the same size (its closest pair several times further apart), and
+    differ with their start; a cloud no larger than n comes back whole."""
+    cloud = asymmetric_cloud(3000, 7).numpy().astype(np.float64)
+    sub = fps_subsamples(cloud, 128, 3, np.random.default_rng(0))
+    assert sub.shape == (3, 128, 3)
+    dist_to_cloud = np.linalg.norm(sub[0][:, None] - cloud[None], axis=-1).min(1)
+    assert dist_to_cloud.max() < 1e-9  # every point is a cloud point
+    assert len(np.unique(sub[0], axis=0)) == 128
+    random = cloud[np.random.default_rng(0).choice(len(cloud), 128, replace=False)]
+    assert min_spacing(sub[0]) > 3 * min_spacing(random)
+    assert not np.allclose(sub[0], sub[1])
+    small = cloud[:100]
+    np.testing.assert_array_equal(
+        fps_subsamples(small, 128, 2, np.random.default_rng(0)), np.stack([small] * 2)
+    )
+
+
+def test_fps_encoding_is_equivariant_and_translation_free():
+    """Farthest-point subsampling depends only on distances, so with the same starts a turned
+    and moved cloud gives the same subsamples turned and moved: the descriptors of queries
+    turned and moved with it are the same."""
+    torch.manual_seed(0)
+    net = NdfNet(TINY)
+    cloud = asymmetric_cloud(2000, 8).double().numpy() * 0.05
+    q = np.random.default_rng(2).normal(size=(40, 3)) * 0.05
+    R = rotation(6).double().numpy()
+    shift = np.array([-0.3, 0.5, 0.2])
+    a = encode_cloud(net, cloud, 200, 4, np.random.default_rng(0), CloudSampling.fps)
+    b = encode_cloud(net, cloud @ R.T + shift, 200, 4, np.random.default_rng(0), CloudSampling.fps)
+    da = cloud_descriptors(net, a, a.to_units(q)[None])
+    db = cloud_descriptors(net, b, b.to_units(q @ R.T + shift)[None])
+    torch.testing.assert_close(db, da, atol=1e-4, rtol=1e-3)
+    np.testing.assert_allclose(b.centre_m, a.centre_m @ R.T + shift, atol=1e-9)
+
+
+def test_shape_bank_draws_fps_clouds_from_its_pool():
+    """With ``fps_points`` the bank's clouds are its farthest-point subsamples (centred, turned,
+    scaled), and asking for another cloud size names both sizes."""
+    rng = np.random.default_rng(3)
+    shapes = [box_shape(rng, f"b{i}") for i in range(2)]
+    bank = ShapeBank(shapes, fps_points=64, fps_pool=3, seed=0)
+    gen = torch.Generator().manual_seed(0)
+    cloud, _, _ = bank.batch([1, 0], 64, 16, 1.0, gen)
+    pool = bank.pools[1].double().numpy()
+    c = cloud[0].double().numpy()  # R (p - mean) for one p of the pool
+    spreads = [np.sort(np.linalg.norm(p - p.mean(0), axis=1)) for p in pool]
+    assert min(np.abs(np.sort(np.linalg.norm(c, axis=1)) - s).max() for s in spreads) < 1e-5
+    with pytest.raises(ValueError, match="holds 64-point clouds, not 128"):
+        bank.batch([0], 128, 16, 1.0, gen)
 
 
 def test_given_starts_are_where_the_optimisation_begins():

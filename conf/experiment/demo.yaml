@@ -26,16 +26,16 @@ align:  # Table 1 on 2 cores: 3 categories x 1 repetition, about 1 minute each
   max_samples_per_shape: 10000
   grid_resolution: 64
   loop: {total_steps: 800, batch_shapes: 6, samples_per_shape: 700}
-ndf:  # the NDF baseline on 2 cores: training about 1.5 minutes, about 0.8 s per transfer (docs/ndf.md)
+ndf:  # the NDF baseline on 2 cores: training about 3.5 minutes, about 0.8 s per transfer (docs/ndf.md)
   train:
     extra_shapes: 12           # procedural mugs generated and labelled in the stage, on top of the 12 train mugs
     val_shapes: 4
     samples_per_shape: 10000
-    steps: 800
+    steps: 1600  # chosen on val within the 5-minute budget: IoU 0.74 at 800, 0.79 at 1600 (docs/ndf.md)
     batch_shapes: 8
-    cloud_points: 256
+    cloud_points: 256  # farthest-point subsamples (ndf.train.cloud_sampling)
     query_points: 1024
-    occupancy_margin_m: 0.004  # walls thickened by 4 mm: the 3-5 mm walls are too thin a target for 800 steps
+    occupancy_margin_m: 0.004  # walls thickened by 4 mm: the 3-5 mm walls are a thin target for a CPU model
     checkpoint_every: 200
     val_every: 200
     torch_threads: 1  # the layers are small: a second thread costs more in synchronisation than it gains

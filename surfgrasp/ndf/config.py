@@ -8,8 +8,16 @@ is not scale-invariant; the training mugs' size range is what it knows).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import Enum
 
 from surfgrasp.config.ranges import at_least, finite, nonneg, positive, ranged
+
+
+class CloudSampling(str, Enum):
+    """How a surface cloud is cut down to the encoder's input size (``cloud_points``)."""
+
+    random = "random"  # uniform random points (NDF)
+    fps = "fps"  # farthest-point sampling from a random start: a near-even spread over the surface
 
 
 @dataclass
@@ -41,6 +49,12 @@ class NdfTrainConfig:
     steps: int = at_least(1, 1000)
     batch_shapes: int = at_least(1, 8)
     cloud_points: int = at_least(1, 512)  # surface points per input cloud (resampled every step)
+    # random: a fresh random subsample every step; fps: one of ``fps_pool`` farthest-point
+    # subsamples per shape (random starts), drawn at random every step. A latent is a mean
+    # over the input points, and a random subsample's latent is mostly sampling noise
+    # (docs/ndf.md).
+    cloud_sampling: CloudSampling = CloudSampling.random
+    fps_pool: int = at_least(1, 16)
     query_points: int = at_least(1, 1024)  # labelled query points per shape per step
     lr: float = positive(1e-3)
     # Occupied where sdf < this [m]: a mug's 3-5 mm walls are a thin target for a few CPU
@@ -78,11 +92,12 @@ class NdfTransferConfig:
     init_translation_std_m: float = nonneg(0.02)  # starts' translation: the cloud's mean plus this noise
     demo_points: int = at_least(1, 2000)  # anchor cloud points encoded for the demonstration
     cad_points: int = at_least(1, 2000)  # points sampled from the mesh for `ndf-cad`
-    # Every cloud is encoded as the mean latent of ``encode_repeats`` random subsamples of
-    # ``encode_points`` points: the density the encoder was trained on (conf: the training
-    # cloud size, ndf.train.cloud_points); 0 encodes the whole cloud at once.
+    # Every cloud is encoded as the mean latent of ``encode_repeats`` subsamples of
+    # ``encode_points`` points, drawn as in training (conf: ndf.train.cloud_points and
+    # cloud_sampling): the density the encoder was trained on; 0 encodes the whole cloud at once.
     encode_points: int = nonneg(512)
     encode_repeats: int = at_least(1, 8)
+    encode_sampling: CloudSampling = CloudSampling.random
 
 
 @dataclass

@@ -16,6 +16,7 @@ import torch
 from torch import Tensor
 
 from surfgrasp.artifacts import SdfSamples
+from surfgrasp.ndf.clouds import fps_subsamples
 from surfgrasp.ndf.model import random_rotations
 from surfgrasp.objects.params import FamilyParams
 from surfgrasp.objects.registry import generate_object
@@ -76,14 +77,38 @@ def generated_shapes(
 class ShapeBank:
     """Shapes as tensors, and rotated training batches drawn from them."""
 
-    def __init__(self, shapes: list[OccupancyShape], margin_m: float = 0.0):
-        """Occupied: sdf < ``margin_m`` (0: the solid itself; > 0: the solid dilated)."""
+    def __init__(
+        self,
+        shapes: list[OccupancyShape],
+        margin_m: float = 0.0,
+        fps_points: int = 0,
+        fps_pool: int = 16,
+        seed: int = 0,
+    ):
+        """Occupied: sdf < ``margin_m`` (0: the solid itself; > 0: the solid dilated).
+
+        ``fps_points > 0``: each shape's input clouds are ``fps_pool`` farthest-point
+        subsamples of that many points (:func:`fps_subsamples`, seeded by ``seed`` and the
+        shape's index), made once; :meth:`batch` then draws one of them per shape.
+        """
         if not shapes:
             raise ValueError("NDF training needs at least one shape")
         self.names = [s.name for s in shapes]
         self.surface = [torch.as_tensor(s.surface) for s in shapes]
         self.points = [torch.as_tensor(s.points) for s in shapes]
         self.occupied = [torch.as_tensor(s.sdf < margin_m) for s in shapes]
+        self.fps_points = fps_points
+        self.pools = (
+            [
+                torch.as_tensor(
+                    fps_subsamples(s.surface, fps_points, fps_pool, np.random.default_rng([seed, i])),
+                    dtype=torch.float32,
+                )
+                for i, s in enumerate(shapes)
+            ]
+            if fps_points > 0
+            else []
+        )
 
     def occupied_fraction(self) -> float:
         return float(torch.cat(self.occupied).float().mean())
@@ -100,12 +125,18 @@ class ShapeBank:
         gen: torch.Generator,
         scale_jitter: float = 0.0,
     ) -> tuple[Tensor, Tensor, Tensor]:
-        """(clouds (B, N, 3), queries (B, Q, 3), labels (B, Q)): each shape's cloud is
-        centred on its mean, scaled to units and turned by its own random rotation, the
-        queries by the same centre, scale and rotation."""
+        """(clouds (B, N, 3), queries (B, Q, 3), labels (B, Q)): each shape's cloud (random
+        points, or one of its farthest-point subsamples) is centred on its mean, scaled to
+        units and turned by its own random rotation, the queries by the same centre, scale
+        and rotation."""
+        if self.pools and cloud_points != self.fps_points:
+            raise ValueError(f"the bank holds {self.fps_points}-point clouds, not {cloud_points}")
         clouds, queries, labels = [], [], []
         for i in idx:
-            c = self.surface[i][torch.randint(len(self.surface[i]), (cloud_points,), generator=gen)]
+            if self.pools:
+                c = self.pools[i][int(torch.randint(len(self.pools[i]), (1,), generator=gen))]
+            else:
+                c = self.surface[i][torch.randint(len(self.surface[i]), (cloud_points,), generator=gen)]
             j = torch.randint(len(self.points[i]), (query_points,), generator=gen)
             centre = c.mean(0)
             clouds.append(c - centre)

@@ -28,7 +28,8 @@ from torch import Tensor, nn
 from surfgrasp.artifacts import MODEL_CONFIG_FILE as CONFIG_FILE
 from surfgrasp.artifacts import MODEL_FILE, NDF_TRAIN_INFO_FILE
 from surfgrasp.models.io import atomic_save_json, atomic_save_tensors
-from surfgrasp.ndf.config import NdfModelConfig
+from surfgrasp.ndf.clouds import fps_subsamples
+from surfgrasp.ndf.config import CloudSampling, NdfModelConfig
 from surfgrasp.ndf.vn import VNLinear, VNPointNet
 
 INVARIANT_DIRECTIONS = 3  # vectors of Z' in the z Z'^T invariant
@@ -102,24 +103,31 @@ def encode_cloud(
     points: int = 0,
     repeats: int = 1,
     rng: np.random.Generator | None = None,
+    sampling: CloudSampling = CloudSampling.random,
 ) -> Latent:
     """Encode a cloud (N, 3) in metres once; queries then go through :func:`cloud_descriptors`.
 
-    ``points > 0``: the latent is the mean of ``repeats`` latents, each of a random subsample
-    of ``points`` points (without replacement; all of them when the cloud is smaller), every
-    subsample centred on the whole cloud's mean. The encoder's first layer reads each point's
-    nearest-neighbour edges, whose length scales with the point spacing, so a model sees the
-    density it was trained on (``ndf.train.cloud_points``); averaging removes most of one
-    subsample's noise. A mean of equivariant latents in one frame is equivariant.
+    ``points > 0``: the latent is the mean of ``repeats`` latents, each of a subsample of
+    ``points`` points: random points without replacement, or (``sampling`` fps) a
+    farthest-point subsample from a random start; all of them when the cloud is smaller.
+    The encoder's first layer reads each point's nearest-neighbour edges, whose length
+    scales with the point spacing, so a model sees the density it was trained on
+    (``ndf.train.cloud_points``); averaging removes most of one subsample's noise. Every
+    subsample is centred on one centre: the whole cloud's mean (random), the subsamples'
+    mean (fps: an even spread's mean, as in training, where a scan's denser near side would
+    pull the whole cloud's). A mean of equivariant latents in one frame is equivariant.
     """
     cloud_m = np.asarray(cloud_m, np.float64)
-    centre = cloud_m.mean(0)
+    rng = rng if rng is not None else np.random.default_rng(0)
     if points > 0 and len(cloud_m) > points:
-        rng = rng if rng is not None else np.random.default_rng(0)
-        idx = np.stack([rng.choice(len(cloud_m), size=points, replace=False) for _ in range(repeats)])
-        batch = cloud_m[idx]  # (R, points, 3)
+        if CloudSampling(sampling) == CloudSampling.fps:
+            batch = fps_subsamples(cloud_m, points, repeats, rng)  # (R, points, 3)
+        else:
+            idx = np.stack([rng.choice(len(cloud_m), size=points, replace=False) for _ in range(repeats)])
+            batch = cloud_m[idx]
     else:
         batch = cloud_m[None]
+    centre = batch.reshape(-1, 3).mean(0) if CloudSampling(sampling) == CloudSampling.fps else cloud_m.mean(0)
     pts = torch.as_tensor((batch - centre) * net.cfg.units_per_m, dtype=torch.float32)
     with torch.no_grad():
         z = unit_rms(net.encode(pts).mean(0, keepdim=True))

@@ -21,7 +21,7 @@ from tqdm import tqdm
 from surfgrasp import io
 from surfgrasp.artifacts import Workspace, load_samples, read_index
 from surfgrasp.config.schema import Config
-from surfgrasp.ndf.config import NdfTrainConfig
+from surfgrasp.ndf.config import CloudSampling, NdfTrainConfig
 from surfgrasp.ndf.data import OccupancyShape, ShapeBank, from_samples, generated_shapes, sample_spec
 from surfgrasp.ndf.model import NdfNet, save_ndf
 from surfgrasp.training.checkpoint import guard_checkpoints, load_latest, restore, save_checkpoint
@@ -113,8 +113,9 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
     if t.torch_threads:
         torch.set_num_threads(t.torch_threads)
     t0 = time.perf_counter()
-    train = ShapeBank(training_shapes(cfg, ws), t.occupancy_margin_m)
-    val = ShapeBank(val_shapes(cfg), t.occupancy_margin_m)
+    fps_points = t.cloud_points if t.cloud_sampling == CloudSampling.fps else 0
+    train = ShapeBank(training_shapes(cfg, ws), t.occupancy_margin_m, fps_points, t.fps_pool, t.seed)
+    val = ShapeBank(val_shapes(cfg), t.occupancy_margin_m, fps_points, t.fps_pool, t.seed + 1)
     data_s = time.perf_counter() - t0
     log.info(
         "train_ndf: %d training shapes (%d extra procedural), %d val shapes, data %.1f s",
