@@ -804,6 +804,7 @@ ndf:
     decoder_layers: 4
     units_per_m: 10.0
     negative_slope: 0.2
+    cloud_sampling: fps
   train:
     seed: 0
     families:
@@ -814,7 +815,6 @@ ndf:
     steps: 1600
     batch_shapes: 8
     cloud_points: 256
-    cloud_sampling: fps
     fps_pool: 16
     query_points: 1024
     lr: 0.001
@@ -847,7 +847,6 @@ ndf:
     demo_points: 2000
     cad_points: 2000
     encode_points: 256
-    encode_sampling: fps
     encode_repeats: 8
 tracking:
   mlflow: true

@@ -33,7 +33,7 @@ ndf:  # the NDF baseline on 2 cores: training about 3.5 minutes, about 0.8 s per
     samples_per_shape: 10000
     steps: 1600  # chosen on val within the 5-minute budget: IoU 0.74 at 800, 0.79 at 1600 (docs/ndf.md)
     batch_shapes: 8
-    cloud_points: 256  # farthest-point subsamples (ndf.train.cloud_sampling)
+    cloud_points: 256  # farthest-point subsamples (ndf.model.cloud_sampling)
     query_points: 1024
     occupancy_margin_m: 0.004  # walls thickened by 4 mm: the 3-5 mm walls are a thin target for a CPU model
     checkpoint_every: 200

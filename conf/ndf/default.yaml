@@ -9,6 +9,7 @@ model:
   decoder_layers: 4
   units_per_m: 10.0
   negative_slope: 0.2
+  cloud_sampling: fps  # fps: farthest-point input subsamples, chosen on val (docs/ndf.md); random: NDF's
 train:
   seed: ${seed}
   families: [mug]
@@ -18,8 +19,7 @@ train:
   steps: 1000
   batch_shapes: 8
   cloud_points: 512
-  cloud_sampling: fps     # fps: farthest-point subsamples, chosen on val (docs/ndf.md); random: NDF's
-  fps_pool: 16            # fps: subsamples made per shape, one drawn every step
+  fps_pool: 16  # model.cloud_sampling fps: subsamples made per shape, one drawn every step
   query_points: 1024
   lr: 0.001
   occupancy_margin_m: 0.0
@@ -42,6 +42,5 @@ transfer:
   init_translation_std_m: 0.02
   demo_points: 2000
   cad_points: 2000
-  encode_points: ${ndf.train.cloud_points}  # the density the encoder was trained on ...
-  encode_sampling: ${ndf.train.cloud_sampling}  # ... drawn the way it was trained on
+  encode_points: ${ndf.train.cloud_points}  # the density the encoder was trained on
   encode_repeats: 8

@@ -1,4 +1,4 @@
-"""Subsampling a surface cloud to the encoder's input size (``ndf.train.cloud_sampling``)."""
+"""Subsampling a surface cloud to the encoder's input size (``ndf.model.cloud_sampling``)."""
 
 from __future__ import annotations
 

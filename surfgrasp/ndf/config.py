@@ -33,6 +33,11 @@ class NdfModelConfig:
     units_per_m: float = positive(10.0)  # model units per metre (a 4 cm mug radius is 0.4 units)
     # VN-LeakyReLU: share of the component along the learned direction kept
     negative_slope: float = ranged(0.2, ge=0, lt=1)
+    # How an input cloud is cut to the encoder's size, in training and whenever the model
+    # encodes a cloud (it is the model's, like units_per_m): random (NDF's release) or fps,
+    # farthest-point subsamples. A latent is a mean over the input points, and a random
+    # subsample's latent is mostly sampling noise (docs/ndf.md).
+    cloud_sampling: CloudSampling = CloudSampling.random
 
 
 @dataclass
@@ -49,11 +54,7 @@ class NdfTrainConfig:
     steps: int = at_least(1, 1000)
     batch_shapes: int = at_least(1, 8)
     cloud_points: int = at_least(1, 512)  # surface points per input cloud (resampled every step)
-    # random: a fresh random subsample every step; fps: one of ``fps_pool`` farthest-point
-    # subsamples per shape (random starts), drawn at random every step. A latent is a mean
-    # over the input points, and a random subsample's latent is mostly sampling noise
-    # (docs/ndf.md).
-    cloud_sampling: CloudSampling = CloudSampling.random
+    # cloud_sampling fps: the farthest-point subsamples made per shape, one drawn every step
     fps_pool: int = at_least(1, 16)
     query_points: int = at_least(1, 1024)  # labelled query points per shape per step
     lr: float = positive(1e-3)
@@ -93,11 +94,11 @@ class NdfTransferConfig:
     demo_points: int = at_least(1, 2000)  # anchor cloud points encoded for the demonstration
     cad_points: int = at_least(1, 2000)  # points sampled from the mesh for `ndf-cad`
     # Every cloud is encoded as the mean latent of ``encode_repeats`` subsamples of
-    # ``encode_points`` points, drawn as in training (conf: ndf.train.cloud_points and
-    # cloud_sampling): the density the encoder was trained on; 0 encodes the whole cloud at once.
+    # ``encode_points`` points, drawn as in training (the model's cloud_sampling; conf:
+    # ndf.train.cloud_points): the density the encoder was trained on; 0 encodes the whole
+    # cloud at once.
     encode_points: int = nonneg(512)
     encode_repeats: int = at_least(1, 8)
-    encode_sampling: CloudSampling = CloudSampling.random
 
 
 @dataclass

@@ -103,13 +103,14 @@ def encode_cloud(
     points: int = 0,
     repeats: int = 1,
     rng: np.random.Generator | None = None,
-    sampling: CloudSampling = CloudSampling.random,
+    sampling: CloudSampling | None = None,
 ) -> Latent:
     """Encode a cloud (N, 3) in metres once; queries then go through :func:`cloud_descriptors`.
 
     ``points > 0``: the latent is the mean of ``repeats`` latents, each of a subsample of
-    ``points`` points: random points without replacement, or (``sampling`` fps) a
-    farthest-point subsample from a random start; all of them when the cloud is smaller.
+    ``points`` points drawn as ``sampling`` says (default: the model's
+    ``cfg.cloud_sampling``, the way it was trained): random points without replacement, or
+    a farthest-point subsample from a random start; all of them when the cloud is smaller.
     The encoder's first layer reads each point's nearest-neighbour edges, whose length
     scales with the point spacing, so a model sees the density it was trained on
     (``ndf.train.cloud_points``); averaging removes most of one subsample's noise. Every
@@ -119,15 +120,16 @@ def encode_cloud(
     """
     cloud_m = np.asarray(cloud_m, np.float64)
     rng = rng if rng is not None else np.random.default_rng(0)
+    fps = CloudSampling(sampling if sampling is not None else net.cfg.cloud_sampling) == CloudSampling.fps
     if points > 0 and len(cloud_m) > points:
-        if CloudSampling(sampling) == CloudSampling.fps:
+        if fps:
             batch = fps_subsamples(cloud_m, points, repeats, rng)  # (R, points, 3)
         else:
             idx = np.stack([rng.choice(len(cloud_m), size=points, replace=False) for _ in range(repeats)])
             batch = cloud_m[idx]
     else:
         batch = cloud_m[None]
-    centre = batch.reshape(-1, 3).mean(0) if CloudSampling(sampling) == CloudSampling.fps else cloud_m.mean(0)
+    centre = batch.reshape(-1, 3).mean(0) if fps else cloud_m.mean(0)
     pts = torch.as_tensor((batch - centre) * net.cfg.units_per_m, dtype=torch.float32)
     with torch.no_grad():
         z = unit_rms(net.encode(pts).mean(0, keepdim=True))

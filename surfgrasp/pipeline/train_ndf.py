@@ -113,7 +113,7 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
     if t.torch_threads:
         torch.set_num_threads(t.torch_threads)
     t0 = time.perf_counter()
-    fps_points = t.cloud_points if t.cloud_sampling == CloudSampling.fps else 0
+    fps_points = t.cloud_points if mc.cloud_sampling == CloudSampling.fps else 0
     train = ShapeBank(training_shapes(cfg, ws), t.occupancy_margin_m, fps_points, t.fps_pool, t.seed)
     val = ShapeBank(val_shapes(cfg), t.occupancy_margin_m, fps_points, t.fps_pool, t.seed + 1)
     data_s = time.perf_counter() - t0

@@ -62,12 +62,7 @@ def encode_demo(
     """Descriptors of the query points around the demonstrated grasp on the anchor cloud."""
     rng = np.random.default_rng(seed)
     latent = encode_cloud(
-        net,
-        subsample(anchor_cloud_O, cfg.demo_points, rng),
-        cfg.encode_points,
-        cfg.encode_repeats,
-        rng,
-        cfg.encode_sampling,
+        net, subsample(anchor_cloud_O, cfg.demo_points, rng), cfg.encode_points, cfg.encode_repeats, rng
     )
     query = gripper_query_points(T_O_G, cfg, rng)
     with torch.no_grad():
@@ -147,9 +142,7 @@ def transfer_ndf(
     t0 = time.perf_counter()
     seed = int(torch.randint(2**31 - 1, (1,), generator=generator))
     rng = np.random.default_rng(seed)
-    latent = encode_cloud(
-        net, np.asarray(cloud_W, np.float64), cfg.encode_points, cfg.encode_repeats, rng, cfg.encode_sampling
-    )
+    latent = encode_cloud(net, np.asarray(cloud_W, np.float64), cfg.encode_points, cfg.encode_repeats, rng)
     T_W_O, final, j = optimise_pose(net, latent, demo, cfg, generator, starts_T_W_G)
     T_W_G = T_W_O @ demo.T_O_G
     return GraspResult(
