@@ -176,7 +176,9 @@ stages:
       - surfgrasp/artifacts.py
       - surfgrasp/io.py
       - artifacts/scans
-      - artifacts/models
+      - artifacts/models/handle  # the surface models only: tune and auto never read the NDF
+      - artifacts/models/rim
+      - artifacts/models/cylinder
       - data/meshes
       - surfgrasp/transfer
       - surfgrasp/training/fitting.py
@@ -208,7 +210,9 @@ stages:
       - surfgrasp/artifacts.py
       - surfgrasp/io.py
       - artifacts/scans
-      - artifacts/models
+      - artifacts/models/handle  # the surface models only: tune and auto never read the NDF
+      - artifacts/models/rim
+      - artifacts/models/cylinder
       - artifacts/tune  # choices.json: each surface's fitting settings chosen on val
       - data/meshes
       - surfgrasp/transfer
