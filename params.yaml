@@ -841,7 +841,7 @@ ndf:
     - 0.0
     - -0.01
     starts: 10
-    steps: 100
+    steps: 300
     lr: 0.01
     init_translation_std_m: 0.02
     demo_points: 2000

@@ -148,13 +148,13 @@ def test_fps_encoding_is_equivariant_and_translation_free():
     and moved cloud gives the same subsamples turned and moved: the descriptors of queries
     turned and moved with it are the same."""
     torch.manual_seed(0)
-    net = NdfNet(TINY)
+    net = NdfNet(replace(TINY, cloud_sampling=CloudSampling.fps))
     cloud = asymmetric_cloud(2000, 8).double().numpy() * 0.05
     q = np.random.default_rng(2).normal(size=(40, 3)) * 0.05
     R = rotation(6).double().numpy()
     shift = np.array([-0.3, 0.5, 0.2])
-    a = encode_cloud(net, cloud, 200, 4, np.random.default_rng(0), CloudSampling.fps)
-    b = encode_cloud(net, cloud @ R.T + shift, 200, 4, np.random.default_rng(0), CloudSampling.fps)
+    a = encode_cloud(net, cloud, 200, 4, np.random.default_rng(0))
+    b = encode_cloud(net, cloud @ R.T + shift, 200, 4, np.random.default_rng(0))
     da = cloud_descriptors(net, a, a.to_units(q)[None])
     db = cloud_descriptors(net, b, b.to_units(q @ R.T + shift)[None])
     torch.testing.assert_close(db, da, atol=1e-4, rtol=1e-3)

@@ -103,13 +103,12 @@ def encode_cloud(
     points: int = 0,
     repeats: int = 1,
     rng: np.random.Generator | None = None,
-    sampling: CloudSampling | None = None,
 ) -> Latent:
     """Encode a cloud (N, 3) in metres once; queries then go through :func:`cloud_descriptors`.
 
     ``points > 0``: the latent is the mean of ``repeats`` latents, each of a subsample of
-    ``points`` points drawn as ``sampling`` says (default: the model's
-    ``cfg.cloud_sampling``, the way it was trained): random points without replacement, or
+    ``points`` points drawn as the model's ``cfg.cloud_sampling`` says (the way it was
+    trained): random points without replacement, or
     a farthest-point subsample from a random start; all of them when the cloud is smaller.
     The encoder's first layer reads each point's nearest-neighbour edges, whose length
     scales with the point spacing, so a model sees the density it was trained on
@@ -120,7 +119,7 @@ def encode_cloud(
     """
     cloud_m = np.asarray(cloud_m, np.float64)
     rng = rng if rng is not None else np.random.default_rng(0)
-    fps = CloudSampling(sampling if sampling is not None else net.cfg.cloud_sampling) == CloudSampling.fps
+    fps = CloudSampling(net.cfg.cloud_sampling) == CloudSampling.fps
     if points > 0 and len(cloud_m) > points:
         if fps:
             batch = fps_subsamples(cloud_m, points, repeats, rng)  # (R, points, 3)
