@@ -6,12 +6,15 @@ them, but they take space for ever. The next start of the stage removes those of
 declared outputs (dvc.yaml ``outs``, ``metrics``, ``plots``) whose owner is dead; other
 stages' temporaries, and a live run's, are left alone. Stale MLflow runs are ended by
 surfgrasp/tracking/mlflow_run.py (``end_stale_runs``); a run stopped by SIGINT or SIGTERM
-ends as KILLED through ``terminate_as_exception`` and ``end_status``.
+ends as KILLED through ``terminate_as_exception`` and ``end_status``. Training checkpoints
+(scratch, for resuming) carry ``code_digest`` in their identity, so a stage rerun because its
+code changed starts afresh instead of resuming the old code's training.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import logging
 import os
 import signal
@@ -26,6 +29,20 @@ from surfgrasp import io
 log = logging.getLogger(__name__)
 
 _OUTPUT_KINDS = ("outs", "metrics", "plots")
+
+
+def code_digest(package: Path | None = None) -> str:
+    """SHA-256 of every Python source of the package (default: surfgrasp), names and contents.
+
+    Part of each training's checkpoint identity (``surfgrasp.training.checkpoint.guard_checkpoints``):
+    a stage that DVC reruns because its code changed must not resume from the checkpoints the
+    old code wrote, or it would hand back the old code's model as the new one's."""
+    root = Path(package) if package is not None else Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode() + b"\0")
+        h.update(path.read_bytes() + b"\0")
+    return h.hexdigest()
 
 
 def _paths(entries: Any) -> list[str]:

@@ -86,6 +86,25 @@ def test_stale_temporaries_of_dead_owners_go_and_others_stay(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(n for n, gone in names.items() if not gone)
 
 
+def test_code_digest_follows_every_python_source(tmp_path):
+    """Checkpoint identity: the digest is stable, and changes with any source's contents or
+    name; files other than Python sources do not count."""
+    pkg = tmp_path / "pkg"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "a.py").write_text("x = 1\n")
+    (pkg / "sub" / "b.py").write_text("y = 2\n")
+    first = hygiene.code_digest(pkg)
+    assert hygiene.code_digest(pkg) == first and len(first) == 64
+    (pkg / "notes.md").write_text("not code")
+    assert hygiene.code_digest(pkg) == first
+    (pkg / "sub" / "b.py").write_text("y = 3\n")
+    changed = hygiene.code_digest(pkg)
+    assert changed != first
+    (pkg / "sub" / "b.py").rename(pkg / "sub" / "c.py")
+    assert hygiene.code_digest(pkg) not in (first, changed)
+    assert hygiene.code_digest() != first  # the default: the surfgrasp package itself
+
+
 def test_atomic_writers_name_their_owner(tmp_path):
     with io.atomic_dir(tmp_path / "sdf") as tmp:
         assert tmp.name.startswith(f".sdf.{Owner.current().token}.") and tmp.name.endswith(".tmp")

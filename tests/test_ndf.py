@@ -297,7 +297,7 @@ def write_tiny_workspace(root: Path) -> None:
 
 
 @pytest.mark.slow
-def test_train_ndf_stage_writes_model_metrics_and_resumes(tmp_path):
+def test_train_ndf_stage_writes_model_metrics_and_resumes(tmp_path, monkeypatch):
     from surfgrasp.artifacts import Workspace
     from surfgrasp.config.compose import compose_config, validate
     from surfgrasp.pipeline.train_ndf import train_ndf
@@ -329,6 +329,11 @@ def test_train_ndf_stage_writes_model_metrics_and_resumes(tmp_path):
     assert again["final_train_accuracy"] == m["final_train_accuracy"]
     assert 0.0 < recorded <= m["train_wall_s"]
     assert recorded <= again["train_wall_s"] <= recorded + resume_s
+    # Other code (DVC reruns the stage after a code change): the old checkpoints are dropped.
+    monkeypatch.setattr("surfgrasp.pipeline.train_ndf.code_digest", lambda: "other code")
+    with Trace(tmp_path / "t3.rrd", "test", False) as trace:
+        fresh = train_ndf(cfg, ws, NullRun(), trace, progress=False)
+    assert fresh["resumed_at"] == 0 and fresh["val_iou"] == pytest.approx(m["val_iou"])
 
 
 def test_runner_gives_ndf_on_the_scan_and_ndf_cad_on_the_posed_mesh(tmp_path):
