@@ -330,7 +330,7 @@ def test_train_ndf_stage_writes_model_metrics_and_resumes(tmp_path, monkeypatch)
     assert 0.0 < recorded <= m["train_wall_s"]
     assert recorded <= again["train_wall_s"] <= recorded + resume_s
     # Other code (DVC reruns the stage after a code change): the old checkpoints are dropped.
-    monkeypatch.setattr("surfgrasp.pipeline.train_ndf.code_digest", lambda: "other code")
+    monkeypatch.setattr("surfgrasp.hygiene.code_digest", lambda: "other code")
     with Trace(tmp_path / "t3.rrd", "test", False) as trace:
         fresh = train_ndf(cfg, ws, NullRun(), trace, progress=False)
     assert fresh["resumed_at"] == 0 and fresh["val_iou"] == pytest.approx(m["val_iou"])

@@ -21,14 +21,23 @@ _TAYLOR_THETA2 = 1e-2
 _NEAR_PI = 2.5
 
 
+# hat(w) = w @ _HAT reshaped to 3x3: one matmul, so that the fitting loop (which builds a
+# rotation every step) spends one kernel and one backward node on it, not a dozen.
+_HAT = torch.tensor(
+    [
+        [0, 0, 0, 0, 0, -1, 0, 1, 0],
+        [0, 0, 1, 0, 0, 0, -1, 0, 0],
+        [0, -1, 0, 1, 0, 0, 0, 0, 0],
+    ],
+    dtype=torch.float32,
+)
+
+
 def hat(w: Tensor) -> Tensor:
-    """Skew-symmetric matrices: (N, 3) -> (N, 3, 3) with ``hat(w) @ x = w x x``."""
+    """Skew-symmetric matrices: (..., 3) -> (..., 3, 3) with ``hat(w) @ x = w x x``."""
     if w.shape[-1] != 3:
         raise ValueError(f"hat expects (..., 3), got {tuple(w.shape)}")
-    x, y, z = w.unbind(-1)
-    o = torch.zeros_like(x)
-    rows = [torch.stack(r, -1) for r in ((o, -z, y), (z, o, -x), (-y, x, o))]
-    return torch.stack(rows, -2)
+    return (w @ _HAT.to(w)).unflatten(-1, (3, 3))
 
 
 def vee(W: Tensor) -> Tensor:
@@ -38,20 +47,29 @@ def vee(W: Tensor) -> Tensor:
     )
 
 
-def _coefficients(theta2: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-    """``sin t / t``, ``(1 - cos t) / t^2``, ``(t - sin t) / t^3`` for t^2 = theta2 (N,)."""
+# Taylor coefficients of 1, s, s^2, s^3 (s = theta^2) of the three coefficients, one column each.
+_SERIES = torch.tensor(
+    [
+        [1.0, 0.5, 1.0 / 6.0],
+        [-1.0 / 6.0, -1.0 / 24.0, -1.0 / 120.0],
+        [1.0 / 120.0, 1.0 / 720.0, 1.0 / 5040.0],
+        [-1.0 / 5040.0, -1.0 / 40320.0, -1.0 / 362880.0],
+    ],
+    dtype=torch.float64,
+)
+
+
+def _coefficients(theta2: Tensor) -> Tensor:
+    """(N, 3): ``sin t / t``, ``(1 - cos t) / t^2``, ``(t - sin t) / t^3`` for t^2 = theta2 (N,)."""
     small = theta2 < _TAYLOR_THETA2
     # Safe argument keeps the unused closed-form branch (and its gradient) finite.
     t2 = torch.where(small, torch.ones_like(theta2), theta2)
     t = torch.sqrt(t2)
-    a = torch.sin(t) / t
-    b = (1.0 - torch.cos(t)) / t2
-    c = (t - torch.sin(t)) / (t2 * t)
-    s = theta2
-    a_s = 1.0 - s / 6.0 + s * s / 120.0 - s**3 / 5040.0
-    b_s = 0.5 - s / 24.0 + s * s / 720.0 - s**3 / 40320.0
-    c_s = 1.0 / 6.0 - s / 120.0 + s * s / 5040.0 - s**3 / 362880.0
-    return torch.where(small, a_s, a), torch.where(small, b_s, b), torch.where(small, c_s, c)
+    sin = torch.sin(t)
+    closed = torch.stack((sin / t, (1.0 - torch.cos(t)) / t2, (t - sin) / (t2 * t)), -1)
+    s = theta2[:, None]
+    series = torch.cat((torch.ones_like(s), s, s * s, s * s * s), -1) @ _SERIES.to(theta2)
+    return torch.where(small[:, None], series, closed)
 
 
 def _check_last(x: Tensor, n: int, name: str) -> None:
@@ -59,22 +77,37 @@ def _check_last(x: Tensor, n: int, name: str) -> None:
         raise ValueError(f"{name} expects (N, {n}), got {tuple(x.shape)}")
 
 
+def _exp_terms(omega: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """``hat(omega)`` (N, 3, 3), its square and the coefficients (N, 3, 1, 1) of
+    :func:`_coefficients`, computed once for both R and V."""
+    W = hat(omega)
+    return W, W @ W, _coefficients((omega * omega).sum(-1))[..., None, None]
+
+
 def so3_exp(omega: Tensor) -> Tensor:
     """Rodrigues' formula: axis-angle (N, 3) [rad] -> rotation matrices (N, 3, 3)."""
     _check_last(omega, 3, "so3_exp")
-    a, b, _ = _coefficients((omega * omega).sum(-1))
-    W = hat(omega)
-    eye = torch.eye(3, dtype=omega.dtype, device=omega.device).expand_as(W)
-    return eye + a[:, None, None] * W + b[:, None, None] * (W @ W)
+    W, WW, k = _exp_terms(omega)
+    return torch.eye(3, dtype=omega.dtype, device=omega.device) + k[:, 0] * W + k[:, 1] * WW
 
 
 def left_jacobian(omega: Tensor) -> Tensor:
     """Left Jacobian of SO(3): (N, 3) -> (N, 3, 3), V = I + B [w] + C [w]^2."""
     _check_last(omega, 3, "left_jacobian")
-    _, b, c = _coefficients((omega * omega).sum(-1))
-    W = hat(omega)
-    eye = torch.eye(3, dtype=omega.dtype, device=omega.device).expand_as(W)
-    return eye + b[:, None, None] * W + c[:, None, None] * (W @ W)
+    W, WW, k = _exp_terms(omega)
+    return torch.eye(3, dtype=omega.dtype, device=omega.device) + k[:, 1] * W + k[:, 2] * WW
+
+
+def se3_exp_parts(xi: Tensor) -> tuple[Tensor, Tensor]:
+    """The rotation R (N, 3, 3) and translation ``v = V(omega) t`` (N, 3) of :func:`se3_exp`,
+    without assembling 4x4 matrices (the fitting loop applies them to points directly)."""
+    _check_last(xi, 6, "se3_exp")
+    omega, t = xi.split(3, -1)
+    W, WW, k = _exp_terms(omega)
+    eye = torch.eye(3, dtype=xi.dtype, device=xi.device)
+    R = eye + k[:, 0] * W + k[:, 1] * WW
+    v = ((eye + k[:, 1] * W + k[:, 2] * WW) @ t[:, :, None])[..., 0]
+    return R, v
 
 
 def se3_exp(xi: Tensor) -> Tensor:
@@ -83,10 +116,7 @@ def se3_exp(xi: Tensor) -> Tensor:
     ``R = so3_exp(omega)``, translation ``v = V(omega) t``. Units follow the input
     (radians for omega, the caller's length unit for t).
     """
-    _check_last(xi, 6, "se3_exp")
-    omega, t = xi[:, :3], xi[:, 3:]
-    R = so3_exp(omega)
-    v = (left_jacobian(omega) @ t[:, :, None])[..., 0]
+    R, v = se3_exp_parts(xi)
     top = torch.cat((R, v[:, :, None]), -1)
     bottom = torch.zeros(xi.shape[0], 1, 4, dtype=xi.dtype, device=xi.device)
     bottom[..., 3] = 1.0
@@ -100,7 +130,7 @@ def so3_log(R: Tensor) -> Tensor:
     cos = ((R.diagonal(dim1=-2, dim2=-1).sum(-1) - 1.0) * 0.5).clamp(-1.0, 1.0)
     theta = torch.arccos(cos)
     s = vee(R)  # sin(theta) * axis
-    a, _, _ = _coefficients(theta * theta)
+    a = _coefficients(theta * theta)[:, 0]
     w_generic = s / a[:, None]
     # Near pi: (R + R^T)/2 - cos I = (1 - cos) a a^T; take the column with the largest
     # diagonal (best conditioned) and fix the sign of the axis with the skew part.

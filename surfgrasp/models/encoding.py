@@ -43,6 +43,9 @@ def positional_encoding(x: Tensor, cfg: EncodingConfig, progress: float | None =
         return x
     freqs = (2.0 ** torch.arange(L, dtype=x.dtype, device=x.device)) * math.pi
     arg = x[..., None, :] * freqs[:, None]  # (..., L, D)
-    w = band_weights(progress, L, cfg.window_start, cfg.window_end).to(x)[:, None]
-    bands = torch.cat((torch.sin(arg) * w, torch.cos(arg) * w), -1)  # (..., L, 2D)
+    if progress is None:  # all bands on (inference): no weights to multiply by
+        bands = torch.cat((torch.sin(arg), torch.cos(arg)), -1)  # (..., L, 2D)
+    else:
+        w = band_weights(progress, L, cfg.window_start, cfg.window_end).to(x)[:, None]
+        bands = torch.cat((torch.sin(arg) * w, torch.cos(arg) * w), -1)
     return torch.cat((x, bands.flatten(-2)), -1)

@@ -111,7 +111,8 @@ class HyperNet(nn.Module):
         for (i, o), w, b, net in zip(self.dims, self.base_w, self.base_b, self.mod_nets):
             m = net(z)
             if self.mode == "film":
-                out.append(LayerParams(weight=w, bias=b, scale=m[:, :o], shift=m[:, o:]))
+                scale, shift = m.split(o, 1)
+                out.append(LayerParams(weight=w, bias=b, scale=scale, shift=shift))
                 continue
             k = self.rank
             u = m[:, : i * k].view(B, i, k)

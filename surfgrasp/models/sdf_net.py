@@ -54,10 +54,12 @@ def apply_layer(x: Tensor, p: LayerParams) -> Tensor:
     y = torch.bmm(x, p.weight) if p.weight.dim() == 3 else x @ p.weight
     if p.u is not None and p.v is not None:
         y = y + torch.bmm(torch.bmm(x, p.u), p.v)
-    y = y + (p.bias[:, None] if p.bias.dim() == 2 else p.bias)
+    bias = p.bias[:, None] if p.bias.dim() == 2 else p.bias
     if p.scale is not None and p.shift is not None:
-        y = torch.addcmul(p.shift[:, None], y, 1.0 + p.scale[:, None])
-    return y
+        # (y + b)(1 + s) + t with the bias folded into the shift: one pass over (B, P, out)
+        gain = 1.0 + p.scale[:, None]
+        return torch.addcmul(torch.addcmul(p.shift[:, None], bias, gain), y, gain)
+    return y + bias
 
 
 def sdf_forward(params: SDFParams, x: Tensor) -> Tensor:
@@ -66,5 +68,5 @@ def sdf_forward(params: SDFParams, x: Tensor) -> Tensor:
     for i, p in enumerate(params):
         h = apply_layer(h, p)
         if i < len(params) - 1:
-            h = torch.relu(h)
+            h = torch.relu_(h)  # in place: no layer's backward needs its pre-activation output
     return h[..., 0]

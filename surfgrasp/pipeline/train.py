@@ -30,7 +30,6 @@ from surfgrasp.artifacts import (
 from surfgrasp.config.schema import SurfaceSpec
 from surfgrasp.geometry.grasp import grasp_errors, rigid_part, units_to_metres
 from surfgrasp.geometry.transforms import invert_T, transform_points
-from surfgrasp.hygiene import code_digest
 from surfgrasp.models.config import ModelConfig
 from surfgrasp.models.io import save_model
 from surfgrasp.models.local_surface import LatentCodes, LocalSurfaceModel, new_model
@@ -229,7 +228,7 @@ def train_surface(
     snapshot_every = max(1, loop.total_steps // max(1, snapshots))
     loop = replace(loop, snapshot_every=snapshot_every, anchor=0)
     model, gen = new_model(model_cfg, seed)
-    identity = [spec, model_cfg, seed, tset.names, data.points.sum().item(), code_digest()]
+    identity = [spec, model_cfg, seed, tset.names, data.points.sum().item()]
     guard_checkpoints(checkpoint_dir, identity)
     monitor = TrainingMonitor(tset, run, trace, log_every, metres_per_unit, loop.sphere_radius)
     trace_demo(trace, tset)

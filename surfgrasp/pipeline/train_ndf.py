@@ -21,7 +21,6 @@ from tqdm import tqdm
 from surfgrasp import io
 from surfgrasp.artifacts import Workspace, load_samples, read_index
 from surfgrasp.config.schema import Config
-from surfgrasp.hygiene import code_digest
 from surfgrasp.ndf.config import CloudSampling, NdfTrainConfig
 from surfgrasp.ndf.data import OccupancyShape, ShapeBank, from_samples, generated_shapes, sample_spec
 from surfgrasp.ndf.model import NdfNet, save_ndf
@@ -130,9 +129,7 @@ def train_ndf(cfg: Config, ws: Workspace, run, trace, progress: bool = True) -> 
     opt = torch.optim.Adam(net.parameters(), lr=t.lr)
     gen = torch.Generator().manual_seed(t.seed)
     ckpt_dir = ws.ndf_checkpoint_dir
-    guard_checkpoints(
-        ckpt_dir, [mc, t, train.names, float(sum(p.sum() for p in train.points)), code_digest()]
-    )
+    guard_checkpoints(ckpt_dir, [mc, t, train.names, float(sum(p.sum() for p in train.points))])
     start, history = 0, []
     # The last step's loss and accuracy and the time spent so far, carried by the checkpoints
     # so that a resumed run (even one with no steps left) reports the whole training's.

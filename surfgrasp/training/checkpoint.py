@@ -119,13 +119,17 @@ def restore(
 
 
 def guard_checkpoints(directory: Path, identity: list) -> None:
-    """Drop checkpoints written for other params or data, so resuming never mixes runs."""
+    """Drop checkpoints written for another identity (the caller's params and data) or by
+    other code (``surfgrasp.hygiene.code_digest``, added here), so resuming never mixes runs:
+    a stage that DVC reruns because its code changed starts afresh instead of resuming the
+    old code's finished checkpoint."""
+    from surfgrasp.hygiene import code_digest
     from surfgrasp.tracking.mlflow_run import params_hash
 
-    key = params_hash({"identity": repr(identity)})
+    key = params_hash({"identity": repr([*identity, code_digest()])})
     marker = directory / "run_key.txt"
     if directory.exists() and (not marker.is_file() or marker.read_text() != key):
-        log.info("%s: checkpoints belong to other params or data; starting afresh", directory)
+        log.info("%s: checkpoints belong to other params, data or code; starting afresh", directory)
         shutil.rmtree(directory)
     directory.mkdir(parents=True, exist_ok=True)
     io.write_text(marker, key)

@@ -21,7 +21,7 @@ import torch
 from scipy.spatial import cKDTree
 from torch import Tensor
 
-from surfgrasp.geometry.se3 import se3_exp, transform_points
+from surfgrasp.geometry.se3 import se3_exp, se3_exp_parts, transform_points
 from surfgrasp.models.local_surface import LocalSurfaceModel, refinement_matrix, sdf_unit_factor
 from surfgrasp.training.config import FitConfig, PerturbConfig
 
@@ -131,6 +131,12 @@ class _Candidates(torch.nn.Module):
     def H(self) -> Tensor:
         return refinement_matrix(self.beta, self.scale)
 
+    def to_A(self, pts: Tensor) -> Tensor:
+        """``transform_points(H, pts)`` for candidate-frame points (K, P, 3), without the 4x4
+        matrices: ``R (C * X) + V t`` (fewer small kernels in the loop that runs it every step)."""
+        R, v = se3_exp_parts(self.beta)
+        return torch.baddbmm(v[:, None, :], pts * self.scale[:, None, :], R.transpose(-1, -2))
+
 
 def _per_candidate_l1(
     model: LocalSurfaceModel, c: _Candidates, pts: Tensor, target: Tensor, n_cloud: int, cfg: FitConfig
@@ -138,7 +144,7 @@ def _per_candidate_l1(
     """Masked mean L1 (K,) of |pred| vs the unsigned target inside the sphere, the samples
     inside (K,) and the cloud's samples among them (K,): the first ``n_cloud`` columns of
     ``pts`` (:func:`_pick_samples`)."""
-    XA = transform_points(c.H(), pts)
+    XA = c.to_A(pts)
     pred = model(c.z, XA, None).abs()
     if cfg.loss.sdf_scale_correction:
         pred = pred / sdf_unit_factor(c.scale)

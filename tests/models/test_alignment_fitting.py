@@ -154,3 +154,21 @@ def test_scale_prior_lets_the_fit_reach_a_surface_larger_than_the_anchor(trained
     assert float(measured.errors[0]) < float(anchor.errors[0])
     with pytest.raises(ValueError, match="scale_prior must be"):
         fit_candidates(model, cloud, torch.eye(4)[None], cfg, torch.Generator(), scale_prior=-code)
+
+
+def test_candidates_map_points_into_A_as_their_refinement_matrix_does():
+    """The loop's direct map R (C * X) + V t equals transform_points(H, X) with the 4x4
+    H = se3_exp(beta) diag(C, 1), values and gradients."""
+    from surfgrasp.geometry.se3 import transform_points as apply_T
+    from surfgrasp.training.fitting import _Candidates
+
+    g = torch.Generator().manual_seed(5)
+    c = _Candidates(4, 8, 0.5 + torch.rand(4, 3, generator=g), fix_scale=False).double()
+    with torch.no_grad():
+        c.beta.copy_(torch.randn(4, 6, generator=g))
+    X = torch.randn(4, 20, 3, generator=g, dtype=torch.float64)
+    direct, via_H = c.to_A(X), apply_T(c.H(), X)
+    assert torch.allclose(direct, via_H, atol=1e-12)
+    gd = torch.autograd.grad(direct.square().sum(), [c.beta, c.scale])
+    gh = torch.autograd.grad(apply_T(c.H(), X).square().sum(), [c.beta, c.scale])
+    assert all(torch.allclose(a, b, atol=1e-10) for a, b in zip(gd, gh))

@@ -93,3 +93,18 @@ def test_config_is_plain_dataclass():
 def test_layer_params_reject_half_a_modulation(half):
     with pytest.raises(ValueError, match="come in pairs"):
         LayerParams(weight=torch.zeros(3, 4), bias=torch.zeros(4), **half)
+
+
+def test_film_layer_is_the_modulated_linear_layer_and_inference_encoding_is_unweighted():
+    """apply_layer folds the bias into the FiLM shift: the same (x W + b)(1 + s) + t; the
+    encoding at progress None equals the one with every band fully on."""
+    from surfgrasp.models.sdf_net import apply_layer
+
+    g = torch.Generator().manual_seed(2)
+    x, W, b = torch.randn(3, 5, 4, generator=g), torch.randn(4, 6, generator=g), torch.randn(6, generator=g)
+    s, t = torch.randn(3, 6, generator=g), torch.randn(3, 6, generator=g)
+    y = apply_layer(x, LayerParams(weight=W, bias=b, scale=s, shift=t))
+    assert torch.allclose(y, (x @ W + b) * (1 + s[:, None]) + t[:, None], atol=1e-5)
+    cfg = ModelConfig().encoding
+    pts = torch.rand(2, 9, 3, generator=g)
+    assert torch.equal(positional_encoding(pts, cfg, None), positional_encoding(pts, cfg, 1.0))

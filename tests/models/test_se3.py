@@ -6,7 +6,16 @@ import torch
 from scipy.spatial.transform import Rotation
 
 from surfgrasp.geometry import transforms as tf
-from surfgrasp.geometry.se3 import se3_exp, se3_log, so3_exp, so3_log, transform_points
+from surfgrasp.geometry.se3 import (
+    hat,
+    left_jacobian,
+    se3_exp,
+    se3_exp_parts,
+    se3_log,
+    so3_exp,
+    so3_log,
+    transform_points,
+)
 from surfgrasp.geometry.transforms import invert_T, make_T, pose_error, rot_z, rotation_error, yaw_of, yaw_T
 
 
@@ -110,3 +119,21 @@ def test_yaw_of_reads_back_yaw_T():
     for yaw in (-2.5, 0.0, 0.7, 3.0):
         T = make_T(np.eye(3), [0.2, 0.1, 0.0]) @ yaw_T(yaw)
         assert yaw_of(T) == pytest.approx(yaw)
+
+
+def test_hat_is_the_cross_product_and_exp_parts_are_se3_exp_blocks():
+    """hat(w) x = w x x; se3_exp_parts gives se3_exp's R and V(omega) t without the 4x4, on
+    both sides of the Taylor switch."""
+    g = torch.Generator().manual_seed(3)
+    w, x = (
+        torch.randn(7, 3, generator=g, dtype=torch.float64),
+        torch.randn(7, 3, generator=g, dtype=torch.float64),
+    )
+    assert torch.allclose((hat(w) @ x[:, :, None])[..., 0], torch.linalg.cross(w, x), atol=1e-12)
+    xi = torch.cat((_twists(6, 3.0), _twists(6, 0.05, seed=1)))
+    R, v = se3_exp_parts(xi)
+    T = se3_exp(xi)
+    assert torch.equal(T[:, :3, :3], R) and torch.equal(T[:, :3, 3], v)
+    assert torch.allclose(R, so3_exp(xi[:, :3]), atol=1e-12)
+    assert torch.allclose(v, (left_jacobian(xi[:, :3]) @ xi[:, 3:, None])[..., 0], atol=1e-12)
+    assert torch.equal(T[:, 3], torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=torch.float64).expand(12, 4))
