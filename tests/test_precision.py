@@ -135,3 +135,33 @@ def test_table2_uses_the_val_choices_of_the_mug_handle_row(tmp_path):
     # no Table 3 row of the mugs' handles: transfer as configured, no choices read
     none = TransferConfig(seed=0, rows={"bowls-rim": RowSpec(["bowl"], "rim")})
     assert precision_config(SimpleNamespace(transfer=none), ws) == none
+
+
+def test_candidate_timing_leaves_the_first_transfer_of_the_process_untimed(monkeypatch):
+    """Known answer on a fake clock: the warm-up transfer 'takes' 100 s, every timed one 1 s,
+    so each count's mean is 1 s and the warm-up is not in it."""
+    from types import SimpleNamespace
+
+    from surfgrasp.pipeline import precision
+
+    clock = {"t": 0.0}
+    calls = []
+
+    def fake_transfer(sm, cloud, cfg, gen, offset_m):
+        calls.append(cfg.candidates.count)
+        clock["t"] += 100.0 if len(calls) == 1 else 1.0
+        return None, None
+
+    scan = SimpleNamespace(scan=SimpleNamespace(points=np.zeros((5, 3), np.float32)))
+    monkeypatch.setattr(precision, "transfer_ours", fake_transfer)
+    monkeypatch.setattr(precision, "load_scan", lambda path: scan)
+    monkeypatch.setattr(precision.time, "perf_counter", lambda: clock["t"])
+    ws = SimpleNamespace(scan_file=lambda name: name)
+    cfg = TransferConfig()
+    names = ["a", "b", "c"]
+    out = precision.time_candidates(None, ws, names, cfg, 0.1)
+    counts = [str(n) for n in cfg.precision.timing_counts]
+    assert list(out) == counts and all(v == pytest.approx(1.0) for v in out.values())
+    k = cfg.precision.timing_objects or len(names)
+    assert len(calls) == 1 + len(counts) * min(k, len(names))
+    assert precision.time_candidates(None, ws, [], cfg, 0.1) == {}

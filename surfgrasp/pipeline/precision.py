@@ -257,10 +257,16 @@ def time_candidates(
     sm: SurfaceModel, ws: Workspace, names: list[str], cfg: TransferConfig, offset_m: float
 ) -> dict:
     """Mean wall time per object [s] of ours with each configured ring candidate count (yaw 0),
-    on the first ``timing_objects`` objects."""
+    on the first ``timing_objects`` objects. One untimed transfer runs first: a process's first
+    fit pays one-off costs (thread pools, allocator, lazy set-up) that would otherwise be charged
+    to the first count (8 candidates had timed slower than 12)."""
     p = cfg.precision
     names = names[: p.timing_objects] if p.timing_objects > 0 else names
-    out = {}
+    out: dict = {}
+    if not names:
+        return out
+    warm = load_scan(ws.scan_file(names[0])).scan.points.astype(np.float64)
+    transfer_ours(sm, warm, cfg, torch.Generator().manual_seed(0), offset_m)
     for n in p.timing_counts:
         c = replace(cfg, candidates=replace(cfg.candidates, count=n, yaw_step_deg=360.0 / n))
         times = []
