@@ -602,6 +602,7 @@ transfer:
   max_opening_m: 0.08
   max_points: 200000
   processes: 2
+  batch_objects: 8
   trace_snapshots: 5
   trace_surface_points: 600
   rows:

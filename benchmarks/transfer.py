@@ -11,8 +11,10 @@ Target: 12 candidates < 2 s on 2 CPU cores, and t(48) <= 2 t(12); pruning
 ``--objects N``: instead, the throughput of stage transfer's fitting: N synthetic objects,
 12 candidates each, with the project's ``transfer.fit`` (params.yaml), on ``--processes``
 single-threaded workers (surfgrasp/transfer/pool.py) and, for comparison, in this process
-with ``--threads``. Target: about 0.5 s per object on 2 cores (Table 3's ~600 trials per
-method). Last line: one JSON object.
+with ``--threads``; each object fitted alone, then as the stages fit them, ``--batch``
+objects (default ``transfer.batch_objects``) in one optimisation (``fit_many``). Target:
+about 0.5 s per object on 2 cores (Table 3's ~600 trials per method). Last line: one JSON
+object.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import torch
 from surfgrasp.models.config import ModelConfig
 from surfgrasp.models.local_surface import LocalSurfaceModel
 from surfgrasp.training.config import FitConfig
-from surfgrasp.training.fitting import PerturbConfig, fit_candidates, perturb_candidates
+from surfgrasp.training.fitting import FitProblem, PerturbConfig, fit_candidates, fit_many, perturb_candidates
 from surfgrasp.training.synthetic import surface_points
 
 
@@ -60,27 +62,41 @@ def _throughput_model(root) -> LocalSurfaceModel:
     return LocalSurfaceModel(ModelConfig(), torch.Generator().manual_seed(0))
 
 
-def _throughput_fit(model: LocalSurfaceModel, job: tuple) -> float:
-    """Fit 12 perturbed candidates to the synthetic cloud of seed ``job[0]``; wall time [s]."""
-    seed, cfg = job
+def _throughput_problem(seed: int) -> FitProblem:
+    """12 perturbed candidates on the synthetic cloud of ``seed``."""
     cloud = surface_points(2000, np.random.default_rng(seed), extent=0.9)
     pert = PerturbConfig(se3_std=0.2, scale_min=0.5, scale_max=2.0)
     T, s0 = perturb_candidates(torch.eye(4)[None].expand(12, 4, 4), pert, torch.Generator().manual_seed(seed))
-    return fit_candidates(model, cloud, T, cfg, torch.Generator().manual_seed(seed), s0).wall_time_s
+    return FitProblem(cloud, T, torch.Generator().manual_seed(seed), s0)
 
 
-def object_throughput(objects: int, processes: int, threads: int, params: str = "") -> dict:
+def _throughput_fit(model: LocalSurfaceModel, job: tuple) -> float:
+    """Fit the problem of seed ``job[0]`` alone; wall time [s]."""
+    seed, cfg = job
+    p = _throughput_problem(seed)
+    return fit_candidates(model, p.cloud, p.T_C0_C, cfg, p.generator, p.scale0).wall_time_s
+
+
+def _throughput_fits(model: LocalSurfaceModel, jobs: list[tuple]) -> list[float]:
+    """Fit the problems of a chunk of jobs in one optimisation (as stage transfer does)."""
+    return [f.wall_time_s for f in fit_many(model, [_throughput_problem(s) for s, _ in jobs], jobs[0][1])]
+
+
+def object_throughput(objects: int, processes: int, threads: int, params: str = "", batch: int = 0) -> dict:
     """Seconds per object of the fitting of stage transfer: in this process with ``threads``
-    torch threads, and on ``processes`` single-threaded workers (wall time / objects)."""
+    torch threads, and on ``processes`` single-threaded workers (wall time / objects), each
+    object fitted alone and, as the stage does, ``batch`` objects (0: ``transfer.batch_objects``)
+    in one optimisation."""
     import time
     from pathlib import Path
 
     from surfgrasp.artifacts import find_root
     from surfgrasp.config.compose import load_params
-    from surfgrasp.transfer.pool import map_jobs
+    from surfgrasp.transfer.pool import map_batches, map_jobs
 
     root = find_root(Path(__file__).resolve().parent)
-    cfg = load_params(Path(params) if params else root / "params.yaml").transfer.fit
+    tc = load_params(Path(params) if params else root / "params.yaml").transfer
+    cfg, batch = tc.fit, batch or tc.batch_objects
     jobs = [(i, cfg) for i in range(objects)]
     if threads > 0:
         torch.set_num_threads(threads)
@@ -92,10 +108,14 @@ def object_throughput(objects: int, processes: int, threads: int, params: str = 
     t0 = time.perf_counter()
     map_jobs(_throughput_fit, jobs, _throughput_model, root, processes)
     pooled_s = (time.perf_counter() - t0) / objects
+    t0 = time.perf_counter()
+    map_batches(_throughput_fits, jobs, _throughput_model, root, processes, batch)
+    batched_s = (time.perf_counter() - t0) / objects
     print(
         f"{objects} objects x 12 candidates: {serial_s:.2f} s per object in-process "
         f"({torch.get_num_threads()} threads, fit alone {np.mean(serial):.2f} s), "
-        f"{pooled_s:.2f} s per object on {processes} workers (worker start-up included)"
+        f"{pooled_s:.2f} s per object on {processes} workers (worker start-up included), "
+        f"{batched_s:.2f} s in batches of {batch} on them ({batched_s / pooled_s:.2f} x)"
     )
     return {
         "objects": objects,
@@ -107,6 +127,9 @@ def object_throughput(objects: int, processes: int, threads: int, params: str = 
         "processes": processes,
         "s_per_object_in_process": serial_s,
         "s_per_object_workers": pooled_s,
+        "batch_objects": batch,
+        "s_per_object_batched_workers": batched_s,
+        "batched_over_alone": batched_s / pooled_s,
     }
 
 
@@ -130,13 +153,21 @@ def main() -> None:
     ap.add_argument("--objects", type=int, default=0, help="throughput of stage transfer's fitting (0: off)")
     ap.add_argument("--processes", type=int, default=2, help="workers for --objects")
     ap.add_argument(
+        "--batch",
+        type=int,
+        default=0,
+        help="objects per optimisation for --objects (0: transfer.batch_objects)",
+    )
+    ap.add_argument(
         "--params",
         default="",
         help="params.yaml of --objects' transfer.fit and the NDF sizes (default: the project's)",
     )
     args = ap.parse_args()
     if args.objects > 0:
-        print(json.dumps(object_throughput(args.objects, args.processes, args.threads, args.params)))
+        print(
+            json.dumps(object_throughput(args.objects, args.processes, args.threads, args.params, args.batch))
+        )
         return
     if args.threads > 0:
         torch.set_num_threads(args.threads)

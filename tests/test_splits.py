@@ -196,6 +196,39 @@ def test_transfer_workers_give_the_serial_results_in_order(tmp_path):
         np.testing.assert_allclose(T1, T2, rtol=1e-5, atol=1e-6)
 
 
+def _chunk_fit(model, seeds):
+    return [(len(seeds), *_tiny_fit(model, s)) for s in seeds]
+
+
+def test_batches_group_by_key_in_order_and_cap_the_size():
+    from surfgrasp.transfer.pool import batches
+
+    jobs = ["a1", "b1", "a2", "a3", "b2", "a4"]
+    assert batches(jobs, 2, key=lambda j: j[0]) == [[0, 2], [3, 5], [1, 4]]
+    assert batches(jobs, 4) == [[0, 1, 2, 3], [4, 5]]
+    assert batches([], 3) == []
+    with pytest.raises(ValueError, match="batch size must be at least 1, got 0"):
+        batches(jobs, 0)
+
+
+@pytest.mark.slow
+def test_batched_workers_give_the_serial_results_in_job_order(tmp_path):
+    """map_batches hands out the same chunks whatever the process count and returns the
+    outputs in the order of the jobs, not of the chunks."""
+    from surfgrasp.transfer.pool import map_batches
+
+    def key(seed):
+        return seed % 2
+
+    serial = map_batches(_chunk_fit, [0, 1, 2, 3, 4], _tiny_model, tmp_path, 1, 2, key=key)
+    pooled = map_batches(_chunk_fit, [0, 1, 2, 3, 4], _tiny_model, tmp_path, 2, 2, key=key)
+    assert [n for n, _, _ in serial] == [2, 2, 2, 2, 1]  # chunks [0, 2], [4], [1, 3]
+    for seed, (a, b) in enumerate(zip(serial, pooled)):
+        np.testing.assert_array_equal(a[1], b[1])
+        np.testing.assert_array_equal(a[2], b[2])
+        np.testing.assert_allclose(a[1], _tiny_fit(_tiny_model(tmp_path), seed)[0], rtol=1e-5, atol=1e-6)
+
+
 class FakeRunner:
     """ValRunner with known val outcomes: success by (row, setting) and opening rule."""
 

@@ -138,6 +138,52 @@ def test_synthetic_cloud_is_fitted_back_to_its_rigid_transform(handle_model, pru
     assert fit.alive.sum() == (4 if prune_after else 12)
 
 
+@pytest.mark.slow
+def test_objects_fitted_in_one_batch_each_get_their_own_grasp(handle_model, monkeypatch):
+    """transfer_ours_many: three objects turned differently share one optimisation (a fourth,
+    with another fit setting, gets its own); each grasp is the demo grasp carried along, and
+    the same candidate wins as when the object is fitted alone."""
+    from dataclasses import replace
+
+    from surfgrasp.transfer import ours
+
+    surf_A = surface_points(2000, np.random.default_rng(5), extent=0.9)
+    pts_O = place(demo_pose(), surf_A * MPU)
+    sm = fake_model(pts_O, handle_model)
+    cfg = TransferConfig(
+        seed=0, fit=FitConfig(fix_scale=True, prune_after=10), candidates=CandidateConfig(scale_by_size=False)
+    )
+    poses = []
+    for deg, xy in ((68.0, (0.12, -0.05)), (130.0, (-0.1, 0.2)), (-40.0, (0.0, 0.3)), (68.0, (0.3, 0.0))):
+        T = yaw_T(np.radians(deg))
+        T[:3, 3] = [*xy, 0.02]
+        poses.append(T)
+    cfgs = [cfg, cfg, cfg, replace(cfg, fit=replace(cfg.fit, prune_keep=4))]
+    requests = [
+        ours.OursRequest(sm, place(T, pts_O), c, torch.Generator().manual_seed(i), 0.08)
+        for i, (T, c) in enumerate(zip(poses, cfgs))
+    ]
+    sizes = []
+    real = ours.fit_many
+    monkeypatch.setattr(
+        ours,
+        "fit_many",
+        lambda model, problems, *a, **k: sizes.append(len(problems)) or real(model, problems, *a, **k),
+    )
+    results = ours.transfer_ours_many(requests, batch=8)
+    assert sizes == [3, 1]
+    for i, ((res, fit), T) in enumerate(zip(results, poses)):
+        T_true = T @ demo_pose()
+        assert np.degrees(rotation_error(res.T_world_grasp, T_true)) < 5.0
+        assert translation_error(res.T_world_grasp, T_true) < 0.02 * MPU / 0.07 * 0.5 + 0.002
+        alone, _ = ours.transfer_ours(
+            sm, requests[i].cloud_W, cfgs[i], torch.Generator().manual_seed(i), 0.08
+        )
+        assert res.extra["candidate"] == alone.extra["candidate"]
+        assert res.time_s > 0.0 and res.extra["fit_time_s"] == fit.wall_time_s
+    assert ours.transfer_ours_many([], batch=8) == []
+
+
 def test_opening_clears_the_material_between_the_fingers_only():
     from surfgrasp.transfer.config import OpeningConfig
     from surfgrasp.transfer.opening import cloud_opening
@@ -203,13 +249,35 @@ def test_ours_ring_is_ours_itself_where_val_chose_only_for_nocs(monkeypatch):
     assert not stage.same_for_ours(ring, replace(ring, opening=replace(ring.opening, surfaces=["rim"])))
 
     fits = []
-    monkeypatch.setattr(stage, "transfer_ours", lambda *a, **k: fits.append(a[2]) or (replace(ours), None))
+
+    def fake_many(requests, snapshot_every=0, batch=8):
+        fits.append([r.cfg for r in requests])
+        return [(replace(ours), None) for _ in requests]
+
+    monkeypatch.setattr(stage, "transfer_ours_many", fake_many)
     monkeypatch.setattr(stage, "transfer_candidates_only", lambda *a, **k: "candidates-only")
+    monkeypatch.setattr(stage, "baseline_methods", lambda *a, **k: [])
     rec = SimpleNamespace(scan=SimpleNamespace(points=np.zeros((4, 3), np.float32)))
+    monkeypatch.setattr(stage, "load_scan", lambda path: rec)
     ours = GraspResult("ours", "rim", np.eye(4), np.eye(4), 0.02, 0.01, True, 1.5, {"candidate": 3})
-    ring_res, _ = stage.ablation_methods(None, rec, tc, nocs_only, 0, 0.1, np.zeros((1, 3)), ours)
-    assert fits == [] and ring_res.method == "ours-ring" and ring_res.extra["same_as"] == "ours"
-    assert ring_res.T_world_grasp is ours.T_world_grasp and ours.method == "ours"
+    state = {"models": {"rim": None}, "hyper": {}, "abl_pts": {("rim", tc.fit.sphere_radius): None}}
+
+    def run(chosen):
+        job = stage.TransferJob(
+            "mugs-rim", "m", 0, "rim", "m.npz", chosen, tc, 0, 0.1, ablate=True, trace=False
+        )
+        ((results, _),) = stage.run_jobs(state, [job])
+        assert [r if isinstance(r, str) else r.method for r in results] == [
+            "ours",
+            "ours-ring",
+            "candidates-only",
+        ]
+        return results[0], results[1]
+
+    own, ring_res = run(nocs_only)
+    assert fits == [[nocs_only]] and ring_res.extra["same_as"] == "ours"
+    assert ring_res.T_world_grasp is own.T_world_grasp and own.method == "ours"
     chosen = replace(nocs_only, fit=replace(ring.fit, prune_keep=4))
-    ring_res, _ = stage.ablation_methods(None, rec, tc, chosen, 0, 0.1, np.zeros((1, 3)), ours)
-    assert fits == [ring] and ring_res.method == "ours-ring" and "same_as" not in ring_res.extra
+    fits.clear()
+    own, ring_res = run(chosen)
+    assert fits == [[chosen], [ring]] and "same_as" not in ring_res.extra

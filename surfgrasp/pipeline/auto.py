@@ -28,16 +28,18 @@ from functools import partial
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from surfgrasp.artifacts import Workspace, load_scan, read_index
 from surfgrasp.config.schema import Config
 from surfgrasp.eval.attempts import Attempt, run_attempts
 from surfgrasp.eval.stats import most_successes, success_summary
-from surfgrasp.transfer.auto import Calibration, Logistic, SurfaceFit, fit_logistic, pick, surface_fit
+from surfgrasp.transfer.auto import Calibration, Logistic, SurfaceFit, checked_fit, fit_logistic, pick
 from surfgrasp.transfer.choices import Choices, read_choices, surface_config
 from surfgrasp.transfer.config import AutoRule, FeasibilityConfig, TransferConfig
 from surfgrasp.transfer.feasibility import Feasibility
-from surfgrasp.transfer.pool import map_jobs
+from surfgrasp.transfer.ours import OursRequest, transfer_ours_many
+from surfgrasp.transfer.pool import map_batches
 from surfgrasp.transfer.result import GraspResult
 from surfgrasp.transfer.rows import fit_seed, load_models, load_models_at
 
@@ -75,12 +77,21 @@ class ObjectFits:
         return bool(self.fits[i].result.accepted and self.lifted[i])
 
 
-def auto_fit(models: dict, job: AutoJob) -> tuple[GraspResult, Feasibility, np.ndarray, float]:
-    """(grasp, its checks, the scan's T_W_O, its yaw) of one job (no calibration yet)."""
-    rec = load_scan(Path(job.scan_file))
-    cloud = rec.scan.points.astype(np.float64)
-    f = surface_fit(models[job.surface], cloud, job.cfg, job.seed, job.offset_m, job.feasibility, None)
-    return f.result, f.feasibility, rec.scan.T_W_O, rec.yaw
+def auto_fits(models: dict, jobs: list[AutoJob]) -> list[tuple[GraspResult, Feasibility, np.ndarray, float]]:
+    """(grasp, its checks, the scan's T_W_O, its yaw) of each job (no calibration yet); the
+    fits of one surface in batches of ``batch_objects`` (transfer_ours_many)."""
+    recs = [load_scan(Path(j.scan_file)) for j in jobs]
+    clouds = [r.scan.points.astype(np.float64) for r in recs]
+    requests = [
+        OursRequest(models[j.surface], c, j.cfg, torch.Generator().manual_seed(j.seed), j.offset_m)
+        for j, c in zip(jobs, clouds)
+    ]
+    done = transfer_ours_many(requests, batch=jobs[0].cfg.batch_objects) if jobs else []
+    out = []
+    for j, c, rec, (res, _) in zip(jobs, clouds, recs, done):
+        f = checked_fit(j.surface, c, res, j.offset_m, j.feasibility, None)
+        out.append((f.result, f.feasibility, rec.scan.T_W_O, rec.yaw))
+    return out
 
 
 def chosen_objects(index: list[dict], families: list[str], split: str, per_family: int) -> list[dict]:
@@ -195,7 +206,9 @@ def run_fits(cfg: Config, ws: Workspace, choices: Choices) -> tuple[list[ObjectF
         au.processes,
     )
     loader = partial(load_models_at, surfaces=tuple(surfaces), quantile=tc.candidates.size_quantile)
-    done = map_jobs(auto_fit, jobs, loader, ws.root, au.processes)
+    done = map_batches(
+        auto_fits, jobs, loader, ws.root, au.processes, tc.batch_objects, key=lambda j: j.surface
+    )
     attempts = [
         Attempt(
             f"auto/{split}", job.name, f"auto/{job.surface}", res.T_world_grasp, res.opening_m, T_W_O, yaw

@@ -47,8 +47,8 @@ from surfgrasp.transfer.choices import chosen_config, read_choices, ring_config
 from surfgrasp.transfer.config import NocsConfig, TransferConfig
 from surfgrasp.transfer.ndf_runner import NdfRunner
 from surfgrasp.transfer.opening import with_cloud_opening
-from surfgrasp.transfer.ours import transfer_ours
-from surfgrasp.transfer.pool import SnapshotRecorder, map_jobs
+from surfgrasp.transfer.ours import OursRequest, transfer_ours_many
+from surfgrasp.transfer.pool import SnapshotRecorder, map_batches
 from surfgrasp.transfer.result import GraspResult
 from surfgrasp.transfer.rows import fit_seed, load_models, row_objects
 from surfgrasp.transfer.surface_model import (
@@ -62,28 +62,22 @@ ABLATION_YAWS = 1  # ablations run on each object's first yaw only (the issue: o
 TRACED_PER_ROW = 4  # objects per row whose fits go into the trace (all 200 would make it ~100 MB)
 
 
-def transfer_all_methods(
+def baseline_methods(
     sm: SurfaceModel,
     rec: ScanRecord,
     cfg: TransferConfig,
-    seed: int,
     offset_m: float,
     nocs_rep: NocsRepresentative,
-    tracer=None,
     nocs: bool = True,
 ) -> list[GraspResult]:
-    """Ours, naive and (where ``nocs``) NOCS from the object type's representative at every
-    configured yaw error, on one scan."""
+    """Naive and (where ``nocs``) NOCS from the object type's representative at every
+    configured yaw error, on one scan, each opened by its rule (transfer/opening.py)."""
     cloud = rec.scan.points.astype(np.float64)
-    gen = torch.Generator().manual_seed(seed)
-    every = max(1, cfg.fit.steps // max(1, cfg.trace_snapshots))
-    ours, _ = transfer_ours(sm, cloud, cfg, gen, offset_m, tracer=tracer, snapshot_every=every)
     yaw = yaw_of(rec.scan.T_W_O)
     baselines = [transfer_naive(sm, cloud, offset_m)]
     if nocs:
         baselines += [transfer_nocs(nocs_rep, cloud, yaw, e, offset_m) for e in cfg.nocs.yaw_errors_deg]
-    # Each method opens the hand by its rule (transfer/opening.py; ours did inside transfer_ours).
-    return [ours] + [with_cloud_opening(r, cloud, cfg.opening, cfg.max_opening_m) for r in baselines]
+    return [with_cloud_opening(r, cloud, cfg.opening, cfg.max_opening_m) for r in baselines]
 
 
 @dataclass(frozen=True)
@@ -140,40 +134,83 @@ def ndf_methods(state: dict, sm: SurfaceModel, job: TransferJob, rec: ScanRecord
     return [with_cloud_opening(r, cloud, job.chosen.opening, job.chosen.max_opening_m) for r in results]
 
 
-def run_job(state: dict, job: TransferJob) -> tuple[list[GraspResult], SnapshotRecorder | None]:
-    """Every method on one scan (and the ablations where ``job.ablate``)."""
-    sm = state["models"][job.surface]
-    rec = load_scan(Path(job.scan_file))
-    recorder = SnapshotRecorder() if job.trace else None
-    scan_yaws = job.chosen.nocs.scan_yaws
-    nocs = scan_yaws == 0 or job.yaw_index < scan_yaws
-    results = transfer_all_methods(
-        sm, rec, job.chosen, job.seed, job.offset_m, job.nocs_rep, recorder, nocs=nocs
+def run_jobs(state: dict, jobs: list[TransferJob]) -> list[tuple[list[GraspResult], SnapshotRecorder | None]]:
+    """Every method on each scan (and the ablations where ``job.ablate``); ours and its
+    variants of all the jobs fitted in batches of ``batch_objects`` (transfer_ours_many)."""
+    recs = [load_scan(Path(j.scan_file)) for j in jobs]
+    clouds = [r.scan.points.astype(np.float64) for r in recs]
+    recorders = [SnapshotRecorder() if j.trace else None for j in jobs]
+    if not jobs:
+        return []
+    batch = jobs[0].chosen.batch_objects
+    every = max(1, jobs[0].chosen.fit.steps // max(1, jobs[0].chosen.trace_snapshots))
+
+    def ours_of(picked: list[int], model, cfg_of) -> dict[int, GraspResult]:
+        if not picked:
+            return {}
+        requests = [
+            OursRequest(
+                model(jobs[i]),
+                clouds[i],
+                cfg_of(jobs[i]),
+                torch.Generator().manual_seed(jobs[i].seed),
+                jobs[i].offset_m,
+            )
+            for i in picked
+        ]
+        return {i: r for i, (r, _) in zip(picked, transfer_ours_many(requests, batch=batch))}
+
+    requests = [
+        OursRequest(
+            state["models"][j.surface],
+            clouds[i],
+            j.chosen,
+            torch.Generator().manual_seed(j.seed),
+            j.offset_m,
+            recorders[i],
+        )
+        for i, j in enumerate(jobs)
+    ]
+    ours = [r for r, _ in transfer_ours_many(requests, snapshot_every=every, batch=batch)]
+    # ours-ring: where val chose nothing else for ours on the row it is ours itself (the same
+    # config and seed give the same fit), so it is not fitted twice
+    ring = ours_of(
+        [i for i, j in enumerate(jobs) if j.ablate and not same_for_ours(ring_config(j.base), j.chosen)],
+        lambda j: state["models"][j.surface],
+        lambda j: ring_config(j.base),
     )
-    if job.ablate:
-        results += ablation_methods(
-            sm,
-            rec,
-            job.base,
-            job.chosen,
-            job.seed,
-            job.offset_m,
-            state["abl_pts"][(job.surface, job.chosen.fit.sphere_radius)],
-            results[0],
-        )
-    if job.hyper_method and job.surface in state["hyper"]:
-        other, _ = transfer_ours(
-            state["hyper"][job.surface],
-            rec.scan.points.astype(np.float64),
-            job.chosen,
-            torch.Generator().manual_seed(job.seed),
-            job.offset_m,
-        )
-        other.method = job.hyper_method
-        results.append(other)
-    if job.ndf:
-        results += ndf_methods(state, sm, job, rec)
-    return results, recorder
+    hyper = ours_of(
+        [i for i, j in enumerate(jobs) if j.hyper_method and j.surface in state["hyper"]],
+        lambda j: state["hyper"][j.surface],
+        lambda j: j.chosen,
+    )
+    out = []
+    for i, job in enumerate(jobs):
+        sm, rec = state["models"][job.surface], recs[i]
+        scan_yaws = job.chosen.nocs.scan_yaws
+        nocs = scan_yaws == 0 or job.yaw_index < scan_yaws
+        results = [ours[i]] + baseline_methods(sm, rec, job.chosen, job.offset_m, job.nocs_rep, nocs=nocs)
+        if job.ablate:
+            r = ring.get(i)
+            if r is None:
+                r = replace(ours[i], method="ours-ring", extra={**ours[i].extra, "same_as": "ours"})
+            else:
+                r.method = "ours-ring"
+            cand = transfer_candidates_only(
+                sm,
+                clouds[i],
+                job.chosen,
+                state["abl_pts"][(job.surface, job.chosen.fit.sphere_radius)],
+                job.offset_m,
+            )
+            results += [r, cand]
+        if i in hyper:
+            hyper[i].method = job.hyper_method
+            results.append(hyper[i])
+        if job.ndf:
+            results += ndf_methods(state, sm, job, rec)
+        out.append((results, recorders[i]))
+    return out
 
 
 def trace_object(trace, entity: str, rec: ScanRecord, results: list[GraspResult], i: int) -> None:
@@ -194,29 +231,6 @@ def same_for_ours(a: TransferConfig, b: TransferConfig) -> bool:
         return replace(c, nocs=NocsConfig(), opening=replace(c.opening, nocs_surfaces=[]))
 
     return ours_part(a) == ours_part(b)
-
-
-def ablation_methods(
-    sm: SurfaceModel,
-    rec: ScanRecord,
-    cfg: TransferConfig,
-    chosen: TransferConfig,
-    seed: int,
-    offset_m: float,
-    surface_A_units: np.ndarray,
-    ours: GraspResult,
-) -> list[GraspResult]:
-    """``ours-ring`` (ring, ``transfer.fit``) and ``candidates-only`` (the chosen candidates,
-    unfitted). Where val chose nothing else for ours on the row, ours-ring is ``ours`` itself
-    (the same config and seed give the same fit), so it is not fitted twice."""
-    cloud = rec.scan.points.astype(np.float64)
-    ring_cfg = ring_config(cfg)
-    if same_for_ours(ring_cfg, chosen):
-        ring = replace(ours, method="ours-ring", extra={**ours.extra, "same_as": "ours"})
-    else:
-        ring, _ = transfer_ours(sm, cloud, ring_cfg, torch.Generator().manual_seed(seed), offset_m)
-        ring.method = "ours-ring"
-    return [ring, transfer_candidates_only(sm, cloud, chosen, surface_A_units, offset_m)]
 
 
 def load_yaw(job: TransferJob) -> tuple[float, np.ndarray]:
@@ -313,7 +327,16 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
         ablation_surfaces=ablation_surfaces,
         ndf_cfg=cfg.ndf.transfer if any(j.ndf for j in jobs) else None,
     )
-    outputs = map_jobs(run_job, jobs, loader, ws.root, tc.processes)
+    # a worker's batch: scans of one surface and fit setting (their ours fits share one optimisation)
+    outputs = map_batches(
+        run_jobs,
+        jobs,
+        loader,
+        ws.root,
+        tc.processes,
+        tc.batch_objects,
+        key=lambda j: (j.surface, repr(j.chosen.fit)),
+    )
     records, drawn = [], {}
     for job, (results, recorder) in zip(jobs, outputs):
         entity = f"world/transfer/{job.row}/{job.name}"

@@ -50,8 +50,8 @@ from surfgrasp.transfer.baselines import nocs_representatives, transfer_nocs
 from surfgrasp.transfer.choices import Choices, object_config, resolve_pattern
 from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.opening import with_cloud_opening
-from surfgrasp.transfer.ours import transfer_ours
-from surfgrasp.transfer.pool import map_jobs
+from surfgrasp.transfer.ours import OursRequest, transfer_ours_many
+from surfgrasp.transfer.pool import map_batches
 from surfgrasp.transfer.result import GraspResult
 from surfgrasp.transfer.rows import fit_seed, load_models, load_models_at, row_objects
 
@@ -116,22 +116,29 @@ class TuneJob:
     offset_m: float
 
 
-def tune_fit(models: dict, job: TuneJob) -> tuple[GraspResult, GraspResult, np.ndarray, float]:
-    """Ours on one val scan: (result with our own opening, the same grasp with the cloud's
-    opening, the scan's T_W_O, its yaw)."""
-    sm = models[job.surface]
-    rec = load_scan(Path(job.scan_file))
-    cloud = rec.scan.points.astype(np.float64)
-    oc = job.cfg
-    own, _ = transfer_ours(
-        sm,
-        cloud,
-        replace(oc, opening=replace(oc.opening, surfaces=[])),
-        torch.Generator().manual_seed(job.seed),
-        job.offset_m,
-    )
-    cloud_open = with_cloud_opening(own, cloud, replace(oc.opening, surfaces=[sm.surface]), oc.max_opening_m)
-    return own, cloud_open, rec.scan.T_W_O, rec.yaw
+def tune_fits(models: dict, jobs: list[TuneJob]) -> list[tuple[GraspResult, GraspResult, np.ndarray, float]]:
+    """Ours on each val scan: (result with our own opening, the same grasp with the cloud's
+    opening, the scan's T_W_O, its yaw); fits of one surface and setting in batches of
+    ``batch_objects`` (transfer_ours_many)."""
+    recs = [load_scan(Path(j.scan_file)) for j in jobs]
+    clouds = [r.scan.points.astype(np.float64) for r in recs]
+    requests = [
+        OursRequest(
+            models[j.surface],
+            c,
+            replace(j.cfg, opening=replace(j.cfg.opening, surfaces=[])),
+            torch.Generator().manual_seed(j.seed),
+            j.offset_m,
+        )
+        for j, c in zip(jobs, clouds)
+    ]
+    done = transfer_ours_many(requests, batch=jobs[0].cfg.batch_objects) if jobs else []
+    out = []
+    for j, c, rec, (own, _) in zip(jobs, clouds, recs, done):
+        oc = j.cfg
+        cloud_open = with_cloud_opening(own, c, replace(oc.opening, surfaces=[j.surface]), oc.max_opening_m)
+        out.append((own, cloud_open, rec.scan.T_W_O, rec.yaw))
+    return out
 
 
 class ValRunner:
@@ -191,7 +198,15 @@ class ValRunner:
         loader = partial(
             load_models_at, surfaces=tuple(sorted(self.models)), quantile=tc.candidates.size_quantile
         )
-        done = map_jobs(tune_fit, fits, loader, self.ws.root, self.cfg.tune.processes)
+        done = map_batches(
+            tune_fits,
+            fits,
+            loader,
+            self.ws.root,
+            self.cfg.tune.processes,
+            tc.batch_objects,
+            key=lambda j: (j.surface, repr(j.cfg.fit)),
+        )
         attempts = []
         for job, (own, cloud_open, T_W_O, yaw) in zip(fits, done):
             for rule, r in (("own", own), ("cloud", cloud_open)):

@@ -106,17 +106,21 @@ def _free_ball(
     )
 
 
-def _pick_inside(pts_C: Tensor, H: Tensor, priority: Tensor, n: int, radius: float) -> Tensor:
+_PAD = 1.0e6  # coordinate of padding points: outside every sphere, so never counted
+
+
+def _pick_inside(pts_C: Tensor, H: Tensor, priority: Tensor, P: Tensor, n: int, radius: float) -> Tensor:
     """Indices (K, n) of a random subset of the points (K, P, 3) inside the sphere under H.
 
-    ``priority`` (P,) is a fixed random permutation: each candidate takes the n
-    highest-priority points inside its sphere (then the nearest outside ones when short),
-    so the pick is uniform over the sphere and does not depend on the other candidates.
+    ``priority`` (K, P) is per row a fixed random permutation of its object's points and
+    ``P`` (K, 1) their number (rows of a batch of several objects are padded with far
+    points, which sort last): each candidate takes the n highest-priority points inside its
+    sphere (then the nearest outside ones when short), so the pick is uniform over the sphere
+    and does not depend on the other candidates.
     """
     d = transform_points(H, pts_C).norm(dim=-1)
-    P = d.shape[1]
-    key = torch.where(d <= radius, priority.to(d), P + d * P)
-    return key.topk(min(n, P), dim=1, largest=False).indices
+    key = torch.where(d <= radius, priority, P + d * P)
+    return key.topk(min(n, d.shape[1]), dim=1, largest=False).indices
 
 
 class _Candidates(torch.nn.Module):
@@ -184,22 +188,45 @@ SnapshotFn = Callable[[int, Tensor, Tensor], None]
 refinement (pruned ones frozen where they stopped), detached, on the CPU."""
 
 
-class _Batch:
-    """The candidates still being optimised: their codes, optimiser and frame-local samples."""
+@dataclass
+class FitProblem:
+    """One cloud to fit, for :func:`fit_many`: the cloud (M, 3) in frame C0 in model units,
+    the candidate frames ``T_C0_C`` (K, 4, 4), the generator of its random draws, initial
+    scale codes ``scale0`` (K, 3) (ones) and the scale regulariser's centres ``scale_prior``
+    (K, 3) (ones), and ``on_snapshot`` for traces (every ``snapshot_every`` steps)."""
 
-    def __init__(
-        self,
-        c: _Candidates,
-        opt: torch.optim.Optimizer,
-        idx: Tensor,
-        surf_C: Tensor,
-        free_C: Tensor,
-        free_d: Tensor,
-        prior: Tensor | None = None,
-    ):
-        self.c, self.opt, self.idx = c, opt, idx
-        self.surf_C, self.free_C, self.free_d = surf_C, free_C, free_d
-        self.prior = prior  # (K, 3) scale-code centres, or None (ones)
+    cloud: np.ndarray | Tensor
+    T_C0_C: Tensor
+    generator: torch.Generator
+    scale0: Tensor | None = None
+    scale_prior: Tensor | None = None
+    on_snapshot: SnapshotFn | None = None
+
+
+@dataclass
+class _Rows:
+    """Per-row (candidate) samples of a batch: frame-local cloud and free points, targets,
+    point priorities and counts, the scale centres and the problem each row belongs to."""
+
+    surf_C: Tensor  # (R, M, 3), padded with far points past each object's own M_i
+    free_C: Tensor  # (R, F, 3)
+    free_d: Tensor  # (R, F)
+    prio_s: Tensor  # (R, M) float priorities of the cloud points
+    n_s: Tensor  # (R, 1) float: the row's object's number of cloud points M_i
+    prio_f: Tensor  # (R, F)
+    n_f: Tensor  # (R, 1)
+    prior: Tensor  # (R, 3) scale-code centres (ones: the paper's ||C - 1||^2)
+    owner: Tensor  # (R,) index of the problem
+
+    def __getitem__(self, keep: Tensor) -> _Rows:
+        return _Rows(*(getattr(self, f)[keep] for f in self.__dataclass_fields__))
+
+
+class _Batch:
+    """The candidates still being optimised: their codes, optimiser and rows' samples."""
+
+    def __init__(self, c: _Candidates, opt: torch.optim.Optimizer, idx: Tensor, rows: _Rows):
+        self.c, self.opt, self.idx, self.rows = c, opt, idx, rows
 
     def subset(self, keep: Tensor, cfg: FitConfig) -> _Batch:
         """The batch restricted to rows ``keep``, Adam's moments carried over."""
@@ -213,20 +240,90 @@ class _Batch:
             st = self.opt.state.get(q_old)
             if st and q_new.requires_grad:
                 opt.state[q_new] = {k: (v[keep].clone() if v.dim() > 0 else v.clone()) for k, v in st.items()}
-        prior = None if self.prior is None else self.prior[keep]
-        return _Batch(c, opt, self.idx[keep], self.surf_C[keep], self.free_C[keep], self.free_d[keep], prior)
+        return _Batch(c, opt, self.idx[keep], self.rows[keep])
 
 
-def _pick_samples(b: _Batch, prio_s: Tensor, prio_f: Tensor, cfg: FitConfig) -> tuple[Tensor, Tensor, int]:
+def _pick_samples(b: _Batch, cfg: FitConfig) -> tuple[Tensor, Tensor, int]:
     """Points (K, n, 3) in each candidate frame, their unsigned-distance targets (K, n), and
     how many leading columns are cloud points (the free points follow)."""
+    r = b.rows
     with torch.no_grad():
-        H, r = b.c.H(), cfg.sphere_radius
-        i_s = _pick_inside(b.surf_C, H, prio_s, cfg.n_surface, r)
-        i_f = _pick_inside(b.free_C, H, prio_f, cfg.n_free, r)
+        H, radius = b.c.H(), cfg.sphere_radius
+        i_s = _pick_inside(r.surf_C, H, r.prio_s, r.n_s, cfg.n_surface, radius)
+        i_f = _pick_inside(r.free_C, H, r.prio_f, r.n_f, cfg.n_free, radius)
     k = torch.arange(len(b.idx), device=H.device)[:, None]
-    pts = torch.cat((b.surf_C[k, i_s], b.free_C[k, i_f]), 1)
-    return pts, torch.cat((torch.zeros_like(i_s, dtype=torch.float32), b.free_d[k, i_f]), 1), i_s.shape[1]
+    pts = torch.cat((r.surf_C[k, i_s], r.free_C[k, i_f]), 1)
+    return pts, torch.cat((torch.zeros_like(i_s, dtype=torch.float32), r.free_d[k, i_f]), 1), i_s.shape[1]
+
+
+def _problem_rows(
+    p: FitProblem, cfg: FitConfig, device: torch.device, owner: int
+) -> tuple[Tensor, Tensor, _Rows]:
+    """A problem's candidate frames (K, 4, 4), initial scales (K, 3) and rows (its random
+    draws in a fixed order: free pool, free ball, the two priority permutations)."""
+    generator = p.generator
+    cloud_np = np.asarray(torch.as_tensor(p.cloud).detach().cpu(), dtype=np.float64)
+    free, free_d = _free_pool(cloud_np, cfg, generator)
+    T = torch.as_tensor(p.T_C0_C, dtype=torch.float32).to(device)
+    K = T.shape[0]
+    T_C_C0 = torch.linalg.inv(T)
+    surf_C = transform_points(
+        T_C_C0, torch.tensor(cloud_np, dtype=torch.float32, device=device).expand(K, -1, 3)
+    )
+    free_C = transform_points(T_C_C0, free.to(device).expand(K, -1, 3))
+    free_d = free_d.to(device).expand(K, -1)
+    if cfg.n_free_ball > 0:
+        ball_C, ball_d = _free_ball(T, cloud_np, cfg, generator)
+        free_C, free_d = torch.cat((free_C, ball_C), 1), torch.cat((free_d, ball_d), 1)
+    s0 = torch.ones(K, 3) if p.scale0 is None else torch.as_tensor(p.scale0, dtype=torch.float32)
+    prior = torch.ones(K, 3) if p.scale_prior is None else torch.as_tensor(p.scale_prior, dtype=torch.float32)
+    if prior.shape != (K, 3) or not bool((prior > 0).all()):
+        raise ValueError(f"scale_prior must be ({K}, 3) and positive, got {tuple(prior.shape)}")
+    M, F = surf_C.shape[1], free_C.shape[1]
+    prio_s = torch.randperm(M, generator=generator).to(device=device, dtype=torch.float32)
+    prio_f = torch.randperm(F, generator=generator).to(device=device, dtype=torch.float32)
+    rows = _Rows(
+        surf_C,
+        free_C,
+        free_d,
+        prio_s.expand(K, -1),
+        torch.full((K, 1), float(M), device=device),
+        prio_f.expand(K, -1),
+        torch.full((K, 1), float(F), device=device),
+        prior.to(device),
+        torch.full((K,), owner, dtype=torch.long, device=device),
+    )
+    return T, s0.to(device), rows
+
+
+def _stack_rows(rows: list[_Rows]) -> _Rows:
+    """The problems' rows as one batch, cloud points padded to the largest cloud."""
+    M = max(r.surf_C.shape[1] for r in rows)
+
+    def pad(t: Tensor, value: float) -> Tensor:
+        return torch.nn.functional.pad(
+            t, (0, 0, 0, M - t.shape[1]) if t.dim() == 3 else (0, M - t.shape[1]), value=value
+        )
+
+    return _Rows(
+        torch.cat([pad(r.surf_C, _PAD) for r in rows]),
+        torch.cat([r.free_C for r in rows]),
+        torch.cat([r.free_d for r in rows]),
+        torch.cat([pad(r.prio_s, 0.0) for r in rows]),
+        *(torch.cat([getattr(r, f) for r in rows]) for f in ("n_s", "prio_f", "n_f", "prior", "owner")),
+    )
+
+
+def _prune_keep(rank: Tensor, owner: Tensor, keep_n: int) -> Tensor | None:
+    """Rows to keep: per problem its ``keep_n`` lowest ranks (all rows of a problem with no
+    more); None when no problem has more than ``keep_n`` rows."""
+    keep, pruned = [], False
+    for p in torch.unique(owner).tolist():
+        rows = (owner == p).nonzero().squeeze(1)
+        if keep_n < len(rows):
+            rows, pruned = rows[rank[rows].topk(keep_n, largest=False).indices], True
+        keep.append(rows)
+    return torch.cat(keep) if pruned else None
 
 
 def fit_candidates(
@@ -250,57 +347,76 @@ def fit_candidates(
     candidates after that many steps. ``on_snapshot`` is called every ``snapshot_every``
     steps (and at the end) with the current refinements, for traces.
     """
+    problem = FitProblem(cloud, T_C0_C, generator, scale0, scale_prior, on_snapshot)
+    return fit_many(model, [problem], cfg, device, snapshot_every)[0]
+
+
+def fit_many(
+    model: LocalSurfaceModel,
+    problems: list[FitProblem],
+    cfg: FitConfig,
+    device: str | torch.device = "cpu",
+    snapshot_every: int = 0,
+) -> list[FitResult]:
+    """:func:`fit_candidates` of several clouds in one optimisation: their candidates are
+    rows of one batch, so each step's fixed cost (a few hundred small kernels, about 3 ms on
+    one core) is paid once for all of them. Rows are independent (candidate losses are
+    summed, Adam is element-wise, each problem draws from its own generator in the order of
+    a fit alone, and pruning ranks a problem's own candidates), so each result is the one of
+    fitting that cloud alone, up to float rounding. ``wall_time_s`` of each result is the
+    batch's wall time over the number of problems."""
+    if not problems:
+        return []
     t0 = time.perf_counter()
     device = torch.device(device)
-    cloud_np = np.asarray(torch.as_tensor(cloud).detach().cpu(), dtype=np.float64)
-    free, free_d = _free_pool(cloud_np, cfg, generator)
-    T = torch.as_tensor(T_C0_C, dtype=torch.float32).to(device)
-    K = T.shape[0]
-    T_C_C0 = torch.linalg.inv(T)
-    surf_C = transform_points(
-        T_C_C0, torch.tensor(cloud_np, dtype=torch.float32, device=device).expand(K, -1, 3)
-    )
-    free_C = transform_points(T_C_C0, free.to(device).expand(K, -1, 3))
-    free_d = free_d.to(device).expand(K, -1)
-    if cfg.n_free_ball > 0:
-        ball_C, ball_d = _free_ball(T, cloud_np, cfg, generator)
-        free_C, free_d = torch.cat((free_C, ball_C), 1), torch.cat((free_d, ball_d), 1)
-    s0 = torch.ones(K, 3) if scale0 is None else torch.as_tensor(scale0, dtype=torch.float32)
-    c = _Candidates(K, model.cfg.code_dim, s0.to(device), cfg.fix_scale).to(device)
+    frames, scales, parts = zip(*(_problem_rows(p, cfg, device, i) for i, p in enumerate(problems)))
+    sizes = [len(T) for T in frames]
+    offsets = np.cumsum([0] + sizes)
+    rows = parts[0] if len(parts) == 1 else _stack_rows(list(parts))
+    R = int(offsets[-1])
+    c = _Candidates(R, model.cfg.code_dim, torch.cat(scales), cfg.fix_scale).to(device)
     opt = torch.optim.Adam([q for q in c.parameters() if q.requires_grad], lr=cfg.lr)
-    prior = None if scale_prior is None else torch.as_tensor(scale_prior, dtype=torch.float32).to(device)
-    if prior is not None and (prior.shape != (K, 3) or not bool((prior > 0).all())):
-        raise ValueError(f"scale_prior must be ({K}, 3) and positive, got {tuple(prior.shape)}")
-    b = _Batch(c, opt, torch.arange(K, device=device), surf_C, free_C, free_d, prior)
+    b = _Batch(c, opt, torch.arange(R, device=device), rows)
     final = _Final(c)
     model.eval()
 
-    prio_s = torch.randperm(surf_C.shape[1], generator=generator).to(device)
-    prio_f = torch.randperm(free_C.shape[1], generator=generator).to(device)
+    def snapshot(step: int) -> None:
+        if not any(p.on_snapshot is not None for p in problems):
+            return
+        H, alive = final.snapshot(b)
+        for i, p in enumerate(problems):
+            if p.on_snapshot is not None:
+                p.on_snapshot(step, H[offsets[i] : offsets[i + 1]], alive[offsets[i] : offsets[i + 1]])
+
     with frozen(model):
         for step in range(cfg.steps):
             if step == 0 or (cfg.reselect_every > 0 and step % cfg.reselect_every == 0):
-                pts, target, n_cloud = _pick_samples(b, prio_s, prio_f, cfg)
-            if on_snapshot is not None and snapshot_every > 0 and step % snapshot_every == 0:
-                on_snapshot(step, *final.snapshot(b))
+                pts, target, n_cloud = _pick_samples(b, cfg)
+            if snapshot_every > 0 and step % snapshot_every == 0:
+                snapshot(step)
             l1, n_in, n_seen = _per_candidate_l1(model, b.c, pts, target, n_cloud, cfg)
-            per_cand = cfg.loss.w_sdf * l1 + _regularisers(b.c, cfg, b.prior)
+            per_cand = cfg.loss.w_sdf * l1 + _regularisers(b.c, cfg, b.rows.prior)
             b.opt.zero_grad(set_to_none=True)
             per_cand.sum().backward()
             b.opt.step()
-            if cfg.prune_after > 0 and step + 1 == cfg.prune_after and cfg.prune_keep < len(b.idx):
-                rank = _prune_rank(per_cand.detach(), n_in, n_seen, cfg)
-                keep = rank.topk(cfg.prune_keep, largest=False).indices
-                final.store(b)
-                b = b.subset(keep, cfg)
-                pts, target = pts[keep], target[keep]
+            if cfg.prune_after > 0 and step + 1 == cfg.prune_after:
+                keep = _prune_keep(
+                    _prune_rank(per_cand.detach(), n_in, n_seen, cfg), b.rows.owner, cfg.prune_keep
+                )
+                if keep is not None:
+                    final.store(b)
+                    b = b.subset(keep, cfg)
+                    pts, target = pts[keep], target[keep]
         with torch.no_grad():
-            pts, target, n_cloud = _pick_samples(b, prio_s, prio_f, cfg)
+            pts, target, n_cloud = _pick_samples(b, cfg)
             err, n_in, n_seen = _per_candidate_l1(model, b.c, pts, target, n_cloud, cfg)
     final.store(b, err, n_in, n_seen)
-    if on_snapshot is not None:
-        on_snapshot(cfg.steps, *final.snapshot(b))
-    return _fit_result(final, T, cfg, time.perf_counter() - t0)
+    snapshot(cfg.steps)
+    wall = (time.perf_counter() - t0) / len(problems)
+    return [
+        _fit_result(final, slice(offsets[i], offsets[i + 1]), frames[i], cfg, wall)
+        for i in range(len(problems))
+    ]
 
 
 class _Final:
@@ -342,20 +458,22 @@ class _Final:
         return H.cpu(), alive.cpu()
 
 
-def _fit_result(f: _Final, T_C0_C: Tensor, cfg: FitConfig, wall: float) -> FitResult:
-    err = torch.where(_valid(f.n_in, f.n_obs, cfg), f.err, torch.full_like(f.err, float("inf")))
-    H = f.H()
+def _fit_result(f: _Final, rows: slice, T_C0_C: Tensor, cfg: FitConfig, wall: float) -> FitResult:
+    """The result of one problem: rows ``rows`` of the batch."""
+    valid = _valid(f.n_in[rows], f.n_obs[rows], cfg)
+    err = torch.where(valid, f.err[rows], torch.full_like(f.err[rows], float("inf")))
+    H = refinement_matrix(f.beta[rows], f.scale[rows])
     return FitResult(
         errors=err.cpu(),
-        n_inside=f.n_in.cpu(),
-        n_observed=f.n_obs.cpu(),
+        n_inside=f.n_in[rows].cpu(),
+        n_observed=f.n_obs[rows].cpu(),
         H_A_C=H.cpu(),
         T_C0_A=(T_C0_C @ torch.linalg.inv(H)).cpu(),
         T_C0_C=T_C0_C.cpu(),
-        shape_codes=f.z.cpu(),
-        beta=f.beta.cpu(),
-        scale=f.scale.cpu(),
+        shape_codes=f.z[rows].cpu(),
+        beta=f.beta[rows].cpu(),
+        scale=f.scale[rows].cpu(),
         best=int(torch.argmin(err)),
         wall_time_s=wall,
-        alive=f.alive.cpu(),
+        alive=f.alive[rows].cpu(),
     )

@@ -200,10 +200,22 @@ def surface_fit(
     res, _ = transfer_ours(
         sm, cloud_W, cfg, torch.Generator().manual_seed(seed), pregrasp_offset_m, device=device
     )
+    return checked_fit(sm.surface, cloud_W, res, pregrasp_offset_m, feasibility, calibration)
+
+
+def checked_fit(
+    surface: str,
+    cloud_W: np.ndarray,
+    res: GraspResult,
+    pregrasp_offset_m: float,
+    feasibility: FeasibilityConfig,
+    calibration: Calibration | None,
+) -> SurfaceFit:
+    """Our grasp ``res`` with one surface model, checked on the cloud and calibrated."""
     feas = grasp_feasibility(cloud_W, res.T_world_grasp, res.opening_m, pregrasp_offset_m, feasibility)
-    model = calibration.surfaces.get(sm.surface) if calibration is not None else None
+    model = calibration.surfaces.get(surface) if calibration is not None else None
     p = model.p(res.fit_error, feas.feasible) if model is not None else None
-    return SurfaceFit(sm.surface, res, feas, p)
+    return SurfaceFit(surface, res, feas, p)
 
 
 def transfer_best(

@@ -141,6 +141,9 @@ class TransferConfig:
     processes: int = at_least(
         1, 1
     )  # stage transfer: single-threaded worker processes (results do not depend on it)
+    # clouds of one surface model and fit setting fitted in one optimisation by stages
+    # transfer, tune and auto (fit_many): each as if alone, up to float rounding
+    batch_objects: int = at_least(1, 8)
     trace_snapshots: int = nonneg(5)  # optimisation snapshots per object drawn into the trace
     trace_surface_points: int = nonneg(600)  # model-surface points per drawn candidate
     rows: dict[str, RowSpec] = field(default_factory=dict)

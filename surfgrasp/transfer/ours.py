@@ -9,14 +9,15 @@ towards, the cloud's size relative to the anchor's instead of the anchor's own s
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import torch
 
 from surfgrasp.geometry.grasp import rigid_part, units_to_metres
 from surfgrasp.training.config import ScalePrior
-from surfgrasp.training.fitting import FitResult, SnapshotFn, fit_candidates
+from surfgrasp.training.fitting import FitProblem, FitResult, SnapshotFn, fit_many
 from surfgrasp.transfer.candidates import candidate_frames, metres_to_units, relative_size
 from surfgrasp.transfer.cloud import cloud_features
 from surfgrasp.transfer.config import TransferConfig
@@ -52,6 +53,18 @@ def grasp_from_fit(sm: SurfaceModel, fit: FitResult, j: int) -> np.ndarray:
     return grasp_from_frame(sm, fit.T_C0_A[j].double().numpy())
 
 
+@dataclass
+class OursRequest:
+    """One call of :func:`transfer_ours` for :func:`transfer_ours_many`."""
+
+    sm: SurfaceModel
+    cloud_W: np.ndarray
+    cfg: TransferConfig
+    generator: torch.Generator
+    pregrasp_offset_m: float
+    tracer: Callable[[np.ndarray], SnapshotFn] | None = None
+
+
 def transfer_ours(
     sm: SurfaceModel,
     cloud_W: np.ndarray,
@@ -67,23 +80,59 @@ def transfer_ours(
     ``tracer(T_W_C (K, 4, 4))`` may return a snapshot callback, called every
     ``snapshot_every`` fitting steps (trace drawing; not timed separately).
     """
-    t0 = time.perf_counter()
-    T_W_C = candidate_frames(
-        sm.T_O_D, sm.T_A_G, sm.anchor_features, sm.anchor_points, cloud_W, cfg.candidates
-    )
-    on_snapshot = tracer(T_W_C) if tracer is not None else None
-    return fit_grasp(
-        sm,
-        cloud_W,
-        metres_to_units(T_W_C, sm.metres_per_unit),
-        cfg,
-        generator,
-        pregrasp_offset_m,
-        device=device,
-        on_snapshot=on_snapshot,
-        snapshot_every=snapshot_every,
-        t0=t0,
-    )
+    request = OursRequest(sm, cloud_W, cfg, generator, pregrasp_offset_m, tracer)
+    return transfer_ours_many([request], device, snapshot_every, batch=1)[0]
+
+
+def transfer_ours_many(
+    requests: Sequence[OursRequest], device: str = "cpu", snapshot_every: int = 0, batch: int = 8
+) -> list[tuple[GraspResult, FitResult]]:
+    """:func:`transfer_ours` of each request, up to ``batch`` clouds of the same model and
+    ``cfg.fit`` fitted in one optimisation (training/fitting.py ``fit_many``: the result of
+    each is that of its fit alone up to float rounding). A result's ``time_s`` is its own
+    candidate sampling and grasp read-out plus its share of the batch's fitting."""
+    out: list[tuple[GraspResult, FitResult] | None] = [None] * len(requests)
+    started, prepared = [], []
+    for r in requests:
+        t0 = time.perf_counter()
+        T_W_C = candidate_frames(
+            r.sm.T_O_D, r.sm.T_A_G, r.sm.anchor_features, r.sm.anchor_points, r.cloud_W, r.cfg.candidates
+        )
+        on_snapshot = r.tracer(T_W_C) if r.tracer is not None else None
+        prepared.append(
+            _problem(
+                r.sm,
+                r.cloud_W,
+                metres_to_units(T_W_C, r.sm.metres_per_unit),
+                r.cfg,
+                r.generator,
+                None,
+                on_snapshot,
+            )
+        )
+        started.append(time.perf_counter() - t0)
+    groups: list[list[int]] = []
+    for i, r in enumerate(requests):
+        g = next(
+            (
+                g
+                for g in groups
+                if len(g) < batch and requests[g[0]].sm is r.sm and requests[g[0]].cfg.fit == r.cfg.fit
+            ),
+            None,
+        )
+        if g is None:
+            groups.append([i])
+        else:
+            g.append(i)
+    for g in groups:
+        r0 = requests[g[0]]
+        fits = fit_many(r0.sm.net, [prepared[i][0] for i in g], r0.cfg.fit, device, snapshot_every)
+        for i, fit in zip(g, fits):
+            r = requests[i]
+            t0 = time.perf_counter() - started[i] - fit.wall_time_s
+            out[i] = _grasp(r.sm, r.cloud_W, r.cfg, fit, prepared[i][1], r.pregrasp_offset_m, t0), fit
+    return out  # type: ignore[return-value]
 
 
 def fit_grasp(
@@ -104,7 +153,22 @@ def fit_grasp(
     :func:`measured_scale_code` when ``cfg.fit.scale_prior`` is ``measured``, which then also
     centres the scale regulariser); ``t0``: when the timed work began (now)."""
     t0 = time.perf_counter() if t0 is None else t0
-    mpu = sm.metres_per_unit
+    problem, code = _problem(sm, cloud_W, T_W_C_units, cfg, generator, scale0, on_snapshot)
+    fit = fit_many(sm.net, [problem], cfg.fit, device, snapshot_every)[0]
+    return _grasp(sm, cloud_W, cfg, fit, code, pregrasp_offset_m, t0), fit
+
+
+def _problem(
+    sm: SurfaceModel,
+    cloud_W: np.ndarray,
+    T_W_C_units: np.ndarray,
+    cfg: TransferConfig,
+    generator: torch.Generator,
+    scale0: torch.Tensor | None,
+    on_snapshot: SnapshotFn | None,
+) -> tuple[FitProblem, float | None]:
+    """The fit of candidate frames T_W_C (model units) on the cloud, and the measured scale
+    code (None under ``scale_prior: anchor``)."""
     T_units = torch.tensor(np.asarray(T_W_C_units), dtype=torch.float32)
     code = measured_scale_code(sm, cloud_W, cfg)
     prior = None
@@ -112,18 +176,20 @@ def fit_grasp(
         K = len(T_units)
         base = torch.ones(K, 3) if scale0 is None else torch.as_tensor(scale0, dtype=torch.float32)
         scale0, prior = base * code, torch.full((K, 3), code)
-    fit = fit_candidates(
-        sm.net,
-        cloud_W / mpu,
-        T_units,
-        cfg.fit,
-        generator,
-        scale0=scale0,
-        device=device,
-        on_snapshot=on_snapshot,
-        snapshot_every=snapshot_every,
-        scale_prior=prior,
-    )
+    return FitProblem(cloud_W / sm.metres_per_unit, T_units, generator, scale0, prior, on_snapshot), code
+
+
+def _grasp(
+    sm: SurfaceModel,
+    cloud_W: np.ndarray,
+    cfg: TransferConfig,
+    fit: FitResult,
+    code: float | None,
+    pregrasp_offset_m: float,
+    t0: float,
+) -> GraspResult:
+    """Our grasp from a finished fit: its best candidate's frame, opening and acceptance;
+    ``t0``: when the timed work began."""
     j = fit.best
     T_W_G = grasp_from_fit(sm, fit, j)
     err = float(fit.errors[j])
@@ -139,10 +205,10 @@ def fit_grasp(
         time.perf_counter() - t0,
         {
             "candidate": j,
-            "candidates": len(T_units),
+            "candidates": len(fit.errors),
             "scale": s,
             "prior_size": 1.0 if code is None else 1.0 / code,
             "fit_time_s": fit.wall_time_s,
         },
     )
-    return with_cloud_opening(res, cloud_W, cfg.opening, cfg.max_opening_m), fit
+    return with_cloud_opening(res, cloud_W, cfg.opening, cfg.max_opening_m)

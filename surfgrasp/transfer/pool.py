@@ -6,12 +6,14 @@ costs far more than they gain (measured: 7 s per object with 1 thread vs 84 s wi
 a machine with load 10). Objects are independent and seeded one by one, so running them
 on ``processes`` single-threaded workers gives the same results in the same order, at up
 to ``processes`` times the throughput. Each worker loads the surface models once.
+:func:`map_batches` hands a worker several jobs at a time, so that their fits can share one
+optimisation (training/fitting.py ``fit_many``).
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -74,3 +76,38 @@ def map_jobs(
         min(processes, len(jobs)), initializer=_init, initargs=(loader, str(root), threads)
     ) as pool:
         return pool.map(partial(_call, fn), jobs, chunksize=1)
+
+
+def batches(jobs: Sequence[Any], size: int, key: Callable[[Any], Hashable] | None = None) -> list[list[int]]:
+    """Job indices in chunks of at most ``size``: jobs of the same ``key`` together (in their
+    order; keys in the order they first appear), each key's jobs split into consecutive chunks."""
+    if size < 1:
+        raise ValueError(f"batch size must be at least 1, got {size}")
+    groups: dict[Hashable, list[int]] = {}
+    for i, j in enumerate(jobs):
+        groups.setdefault(key(j) if key is not None else None, []).append(i)
+    return [g[a : a + size] for g in groups.values() for a in range(0, len(g), size)]
+
+
+def map_batches(
+    fn: Callable[[Any, list], list],
+    jobs: Sequence[Any],
+    loader: Callable[[Path], Any],
+    root: Path,
+    processes: int,
+    size: int,
+    key: Callable[[Any], Hashable] | None = None,
+    threads: int = 1,
+) -> list:
+    """:func:`map_jobs` with ``fn(state, chunk) -> [output per job]`` on the chunks of
+    :func:`batches` (``size``, ``key``); outputs in the order of ``jobs``. The chunks do not
+    depend on ``processes``, so neither do the results."""
+    chunks = batches(jobs, size, key)
+    done = map_jobs(fn, [[jobs[i] for i in c] for c in chunks], loader, root, processes, threads)
+    out: list = [None] * len(jobs)
+    for c, d in zip(chunks, done):
+        if len(d) != len(c):
+            raise RuntimeError(f"{fn.__name__} returned {len(d)} outputs for {len(c)} jobs")
+        for i, o in zip(c, d):
+            out[i] = o
+    return out

@@ -73,6 +73,61 @@ def test_batched_equals_separate_and_best_is_right(trained):
     assert batched.best in (0, 1) and batched.errors[2] > batched.errors[batched.best]
 
 
+def test_fit_many_is_each_fit_alone(trained):
+    """Several clouds in one optimisation (clouds of different sizes, so padded; different
+    candidate counts; pruning per cloud) give each cloud its own fit: the same random draws,
+    candidates and pruning as alone, equal up to float rounding over a short fit (over a long
+    one Adam's normalised steps amplify the rounding, as for any change of the arithmetic)."""
+    from surfgrasp.training.fitting import FitProblem, fit_many
+
+    model = trained[0]
+    rng = np.random.default_rng(9)
+    clouds = [
+        _cloud(random_rigid(1, np.deg2rad(10.0), 0.03, rng)[0], seed=s)[: 100 + 600 * s] for s in range(3)
+    ]
+    cands = [
+        perturb_candidates(
+            torch.eye(4)[None].expand(k, 4, 4), PerturbConfig(se3_std=0.15), torch.Generator().manual_seed(k)
+        )[0]
+        for k in (6, 3, 8)
+    ]
+    cfg = FitConfig(steps=12, reselect_every=5, prune_after=4, prune_keep=2, fix_scale=False)
+    prior = torch.full((3, 3), 1.2)
+    problems = [
+        FitProblem(clouds[0], cands[0], torch.Generator().manual_seed(0)),
+        FitProblem(clouds[1], cands[1], torch.Generator().manual_seed(1), scale_prior=prior),
+        FitProblem(clouds[2], cands[2], torch.Generator().manual_seed(2), scale0=torch.full((8, 3), 0.9)),
+    ]
+    snaps = {i: [] for i in range(3)}
+    for i, p in enumerate(problems):
+        p.on_snapshot = lambda step, H, alive, i=i: snaps[i].append((step, H.shape[0], int(alive.sum())))
+    many = fit_many(model, problems, cfg, snapshot_every=4)
+    for i, p in enumerate(problems):
+        alone = fit_candidates(
+            model,
+            p.cloud,
+            p.T_C0_C,
+            cfg,
+            torch.Generator().manual_seed(i),
+            p.scale0,
+            scale_prior=p.scale_prior,
+        )
+        got = many[i]
+        assert got.errors.shape == alone.errors.shape == (len(cands[i]),)
+        assert torch.equal(got.alive, alone.alive) and int(got.alive.sum()) == 2
+        assert got.best == alone.best
+        fin = torch.isfinite(alone.errors)
+        assert torch.equal(fin, torch.isfinite(got.errors))
+        assert torch.allclose(got.errors[fin], alone.errors[fin], rtol=1e-4, atol=1e-6)
+        assert torch.allclose(got.H_A_C, alone.H_A_C, atol=1e-4)
+        assert torch.equal(got.n_inside, alone.n_inside) and torch.equal(got.n_observed, alone.n_observed)
+        k = len(cands[i])
+        assert snaps[i] == [(0, k, k), (4, k, 2), (8, k, 2), (12, k, 2)]
+    with pytest.raises(ValueError, match="scale_prior must be"):
+        fit_many(model, [FitProblem(clouds[0], cands[0], torch.Generator(), scale_prior=-prior)], cfg)
+    assert fit_many(model, [], cfg) == []
+
+
 def test_perturbation_config():
     base = torch.eye(4)[None].repeat(2, 1, 1)
     pc = PerturbConfig(n_per_base=3, se3_std=0.2, scale_min=0.5, scale_max=2.0, add_flip=True)
