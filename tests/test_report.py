@@ -222,3 +222,19 @@ def test_every_configured_row_is_in_the_paper_or_says_why_not(root):
     assert set(paper.TABLE3) <= set(rows)
     assert table3_paper() == table3_paper(list(paper.TABLE3))  # only the paper's rows: no note
     assert "not in the paper" not in table3_paper()
+
+
+def test_below_the_paper_shows_a_decimal_where_the_rounded_rate_equals_the_paper():
+    """60/66 = 90.9% is below the paper's 91% for headphones-rim: the line says 90.9, not 91."""
+    from surfgrasp.report.tables import below_paper
+
+    def rate(k, n, lo, hi):
+        return {"success_rate": k / n, "ci_low": lo, "ci_high": hi, "n": n, "post_grasp_motion_cm": 0.2}
+
+    lines = below_paper(
+        {"headphones-rim": {"ours": rate(60, 66, 0.82, 0.96)}, "mugs-rim": {"ours": rate(3, 4, 0.3, 0.95)}}
+    )
+    assert lines == [
+        "- headphones-rim ours: 90.9% (n=66) below the paper's 91% (within our 95% interval)",
+        "- mugs-rim ours: 75% (n=4) below the paper's 100% (outside our 95% interval)",
+    ]

@@ -207,8 +207,10 @@ def below_paper(evaluate: Mapping[str, Any]) -> list[str]:
             if m is None or 100 * m["success_rate"] >= pct:
                 continue
             outside = 100 * m["ci_high"] < pct
+            ours = 100 * m["success_rate"]
+            shown = f"{ours:.0f}" if round(ours) < pct else f"{ours:.1f}"  # 90.9, not "91 below 91"
             lines.append(
-                f"- {row} {method}: {100 * m['success_rate']:.0f}% (n={m['n']}) below the paper's {pct}%"
+                f"- {row} {method}: {shown}% (n={m['n']}) below the paper's {pct}%"
                 + (" (outside our 95% interval)" if outside else " (within our 95% interval)")
             )
     return lines
