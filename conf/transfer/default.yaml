@@ -37,7 +37,7 @@ max_fit_error: 0.05
 max_opening_m: 0.08
 max_points: 200000
 processes: 2  # stage transfer: one single-threaded worker per core (transfer/pool.py); results do not depend on it
-batch_objects: 8  # clouds fitted in one optimisation (stages transfer, tune, auto): the per-step cost is mostly fixed, so 8 cost about 4 alone
+batch_objects: 8  # clouds fitted in one optimisation (stages transfer, tune, auto): a step alone is mostly fixed cost, so 8 together cost about what 4-6 cost alone
 trace_snapshots: 5
 trace_surface_points: 600
 # Table 3 rows. Each row's candidate pattern (the ring, or the object type's declared grasp
