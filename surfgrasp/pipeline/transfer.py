@@ -137,15 +137,16 @@ def ndf_methods(state: dict, sm: SurfaceModel, job: TransferJob, rec: ScanRecord
 def run_jobs(state: dict, jobs: list[TransferJob]) -> list[tuple[list[GraspResult], SnapshotRecorder | None]]:
     """Every method on each scan (and the ablations where ``job.ablate``); ours and its
     variants of all the jobs fitted in batches of ``batch_objects`` (transfer_ours_many)."""
+    if not jobs:
+        return []
     recs = [load_scan(Path(j.scan_file)) for j in jobs]
     clouds = [r.scan.points.astype(np.float64) for r in recs]
     recorders = [SnapshotRecorder() if j.trace else None for j in jobs]
-    if not jobs:
-        return []
     batch = jobs[0].chosen.batch_objects
     every = max(1, jobs[0].chosen.fit.steps // max(1, jobs[0].chosen.trace_snapshots))
 
-    def ours_of(picked: list[int], model, cfg_of) -> dict[int, GraspResult]:
+    def ours_of(picked: list[int], model, cfg_of, traced: bool = False) -> dict[int, GraspResult]:
+        """Ours with ``model(job)`` and ``cfg_of(job)`` on the jobs ``picked``, in batches."""
         if not picked:
             return {}
         requests = [
@@ -155,23 +156,16 @@ def run_jobs(state: dict, jobs: list[TransferJob]) -> list[tuple[list[GraspResul
                 cfg_of(jobs[i]),
                 torch.Generator().manual_seed(jobs[i].seed),
                 jobs[i].offset_m,
+                recorders[i] if traced else None,
             )
             for i in picked
         ]
-        return {i: r for i, (r, _) in zip(picked, transfer_ours_many(requests, batch=batch))}
+        done = transfer_ours_many(requests, snapshot_every=every if traced else 0, batch=batch)
+        return {i: r for i, (r, _) in zip(picked, done)}
 
-    requests = [
-        OursRequest(
-            state["models"][j.surface],
-            clouds[i],
-            j.chosen,
-            torch.Generator().manual_seed(j.seed),
-            j.offset_m,
-            recorders[i],
-        )
-        for i, j in enumerate(jobs)
-    ]
-    ours = [r for r, _ in transfer_ours_many(requests, snapshot_every=every, batch=batch)]
+    ours = ours_of(
+        list(range(len(jobs))), lambda j: state["models"][j.surface], lambda j: j.chosen, traced=True
+    )
     # ours-ring: where val chose nothing else for ours on the row it is ours itself (the same
     # config and seed give the same fit), so it is not fitted twice
     ring = ours_of(
