@@ -825,7 +825,7 @@ ndf:
     log_every: 50
     val_every: 200
     val_rotations: 2
-    torch_threads: 1
+    torch_threads: 2
   transfer:
     seed: 0
     rows:

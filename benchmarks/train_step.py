@@ -4,7 +4,9 @@ demo: width 128, code 64, hyper "film", 8 shapes x 1000 samples.
 paper: width 256, code 128, hyper "full" (~53 M params), 16 shapes x 2000 samples.
 ``--concurrent N`` (default 3; 0: skip) also times the demo step in N processes at once with
 one torch thread each (how stage train runs its surfaces, surfgrasp/pipeline/parallel.py)
-against one process on all threads, and prints the throughput ratio.
+against one process on all threads, and prints the throughput ratio. ``film_fold``: the demo
+step with the FiLM gain applied to the output (as written) against folded into the weights
+(what training runs).
 Prints a summary, then on the last line one JSON object with the figures.
 """
 
@@ -60,6 +62,24 @@ def time_steps(name: str, steps: int, warmup: int, device: str) -> dict:
     }
 
 
+def film_fold(steps: int, device: str) -> dict:
+    """Demo step time with the FiLM gain modulating the output, as written, against folded
+    into per-shape weights (what training uses, models/sdf_net.py); interleaved, best of 3."""
+    from surfgrasp.models import sdf_net
+
+    fold = sdf_net._fold_gain
+    best = {"unfolded": float("inf"), "folded": float("inf")}
+    try:
+        for _ in range(3):
+            for name, so_far in best.items():
+                sdf_net._fold_gain = fold if name == "folded" else (lambda p: False)
+                best[name] = min(so_far, time_steps("demo", steps, warmup=2, device=device)["step_s"])
+    finally:
+        sdf_net._fold_gain = fold
+    ratio = best["folded"] / best["unfolded"]
+    return {**{f"{k}_step_s": v for k, v in best.items()}, "folded_over_unfolded": ratio}
+
+
 def _one_thread_demo_step(steps: int) -> float:
     torch.set_num_threads(1)
     return time_steps("demo", steps, warmup=2, device="cpu")["step_s"]
@@ -106,6 +126,12 @@ def main() -> None:
     print(
         f"paper/demo step time: {out['paper_over_demo_step_time']:.1f}x; "
         f"2000 demo steps: {out['demo_2000_steps_s']:.0f} s"
+    )
+    f = film_fold(args.demo_steps, args.device)
+    out["film_fold"] = f
+    print(
+        f"demo step, FiLM gain on the output: {f['unfolded_step_s'] * 1e3:.1f} ms; folded into the "
+        f"weights: {f['folded_step_s'] * 1e3:.1f} ms ({f['folded_over_unfolded']:.2f}x)"
     )
     if args.concurrent > 0 and args.device == "cpu":
         c = concurrent_throughput(args.concurrent, args.demo_steps)

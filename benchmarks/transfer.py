@@ -4,7 +4,9 @@ Uses the demo model size (untrained: the cost does not depend on the weights) an
 synthetic handle cloud. Prints a summary, then on the last line one JSON object.
 ``--ndf-starts K`` (default 8; 0: skip) also times NDF's pose optimisation (docs/ndf.md) with
 K starts in one batch on the same cloud, at the configured NDF sizes, beside ours with K
-candidates (the paper's timing claim: ours 4.62 s for 8 candidates, NDF 62.2 s for 8 poses).
+candidates (the paper's timing claim: ours 4.62 s for 8 candidates, NDF 62.2 s for 8 poses),
+and one pose step with the loss on the concatenated descriptors against the layer-by-layer
+loss the transfer uses (``ndf.pose_step``).
 Target: 12 candidates < 2 s on 2 CPU cores, and t(48) <= 2 t(12); pruning
 (``--prune-after N --keep k``: all candidates for N steps, then the best k) gets there.
 
@@ -56,6 +58,44 @@ def bench_ndf(cloud: np.ndarray, starts: int, params: str, repeats: int) -> floa
         transfer_ndf(net, demo, cloud_m, cfg, torch.Generator().manual_seed(0), 0.05).time_s
         for _ in range(repeats)
     )
+
+
+def bench_ndf_loss(starts: int, params: str, steps: int = 100) -> dict:
+    """ms per pose step (loss and backward, ``starts`` x the configured query points) of the
+    loss as written, the mean of the concatenated descriptors' absolute difference, and of
+    the layer-by-layer ``descriptor_l1`` that the transfer uses; interleaved, best of 3."""
+    import time
+    from pathlib import Path
+
+    from surfgrasp.artifacts import find_root
+    from surfgrasp.config.compose import load_params
+    from surfgrasp.ndf.model import NdfNet
+
+    root = find_root(Path(__file__).resolve().parent)
+    ndf = load_params(Path(params) if params else root / "params.yaml").ndf
+    torch.manual_seed(0)
+    net = NdfNet(ndf.model).eval().requires_grad_(False)
+    with torch.no_grad():
+        z = net.encode(torch.randn(1, 256, 3) * 0.4).expand(starts, -1, -1)
+        q0 = torch.randn(starts, ndf.transfer.query_points, 3) * 0.3
+        target = net.decode(z[:1], q0[:1] * 1.1)[1][0]
+
+    def written(q):
+        return (net.decode(z, q)[1] - target).abs().mean(dim=(1, 2))
+
+    def layerwise(q):
+        return net.descriptor_l1(z, q, target)
+
+    best = {"concatenated": float("inf"), "layerwise": float("inf")}
+    for _ in range(3):
+        for name, loss in (("concatenated", written), ("layerwise", layerwise)):
+            t = torch.zeros(starts, 1, 3, requires_grad=True)
+            start = time.perf_counter()
+            for _ in range(steps):
+                loss(q0 + t).sum().backward()
+            best[name] = min(best[name], (time.perf_counter() - start) / steps * 1e3)
+    ratio = best["layerwise"] / best["concatenated"]
+    return {**{f"{k}_ms": v for k, v in best.items()}, "layerwise_over_concatenated": ratio}
 
 
 def _throughput_model(root) -> LocalSurfaceModel:
@@ -223,7 +263,19 @@ def main() -> None:
             f"NDF {k} starts: {t_ndf:6.2f} s; ours {k} candidates: {times[k]:6.2f} s; "
             f"NDF / ours {t_ndf / times[k]:.1f}"
         )
-        out["ndf"] = {"starts": k, "ndf_s": t_ndf, "ours_s": times[k], "ndf_over_ours": t_ndf / times[k]}
+        loss = bench_ndf_loss(k, args.params)
+        print(
+            f"NDF pose step, {k} starts: {loss['concatenated_ms']:.2f} ms with the concatenated "
+            f"descriptors, {loss['layerwise_ms']:.2f} ms layer by layer "
+            f"({loss['layerwise_over_concatenated']:.2f}x)"
+        )
+        out["ndf"] = {
+            "starts": k,
+            "ndf_s": t_ndf,
+            "ours_s": times[k],
+            "ndf_over_ours": t_ndf / times[k],
+            "pose_step": loss,
+        }
     print(json.dumps(out))
 
 

@@ -89,3 +89,16 @@ def test_family_defaults_in_conf_match_the_library_defaults(root):
     """Library callers (tests, notebooks) and the pipeline generate the same objects."""
     conf = OmegaConf.to_container(OmegaConf.load(root / "conf" / "data" / "families" / "default.yaml"))
     assert conf == asdict(FamilyParams())
+
+
+def test_stage_params_are_the_selected_subtrees_and_a_missing_key_is_named(root):
+    """What a stage logs to MLflow as its params: plain values of each dotted key."""
+    from surfgrasp.pipeline.session import select
+
+    cfg = load_params(root / "params.yaml")
+    got = select(cfg, ["train.seed", "ndf.model", "device"])
+    assert got["train.seed"] == cfg.train.seed and got["device"] == cfg.device
+    assert got["ndf.model"] == OmegaConf.to_container(OmegaConf.structured(cfg.ndf.model))
+    assert isinstance(got["ndf.model"], dict)
+    with pytest.raises(KeyError, match="no key 'ndf.nowhere'"):
+        select(cfg, ["train.seed", "ndf.nowhere"])

@@ -91,7 +91,7 @@ def test_a_repeated_trial_is_simulated_once(tmp_path, monkeypatch):
     ]
     simulated = []
 
-    def fake_run_trials(specs, processes):
+    def fake_run_trials(specs, processes, workers=None):
         simulated.extend(specs)
         return [fake_result(i % 2 == 0, float(i)) for i in range(len(specs))]
 

@@ -87,6 +87,28 @@ def test_descriptors_are_invariant_to_rotating_cloud_and_queries_together():
     assert (net.decode(net.encode(p), q @ R.T)[1] - d).abs().max() > 1e-3
 
 
+def test_factored_first_layer_and_layerwise_l1_are_the_written_functions():
+    """activations() folds the first layer per cloud; it must equal the linear layer on the
+    concatenated invariants, and descriptor_l1 (no concatenation) the mean absolute
+    difference of the full descriptors, in value and in its gradient with respect to q."""
+    torch.manual_seed(0)
+    net = NdfNet(TINY)
+    with torch.no_grad():
+        z = net.encode(asymmetric_cloud(200, 6)[None]).expand(3, -1, -1)
+        target = net.decode(z[:1], torch.randn(1, 40, 3))[1][0]
+    q = torch.randn(3, 40, 3)
+    first = torch.relu(net.hidden[0](net.invariants(z, q)))
+    torch.testing.assert_close(net.activations(z, q)[0], first, atol=1e-5, rtol=1e-5)
+    qa, qb = q.clone().requires_grad_(True), q.clone().requires_grad_(True)
+    written = (net.decode(z, qa)[1] - target).abs().mean(dim=(1, 2))
+    fast = net.descriptor_l1(z, qb, target)
+    torch.testing.assert_close(fast, written, atol=1e-6, rtol=1e-5)
+    assert fast.min() > 1e-3  # not trivially zero
+    written.sum().backward()
+    fast.sum().backward()
+    torch.testing.assert_close(qb.grad, qa.grad, atol=1e-6, rtol=1e-4)
+
+
 def test_translation_is_removed_by_centring():
     torch.manual_seed(0)
     net = NdfNet(TINY)

@@ -1,6 +1,8 @@
 """Train / val / test splits, the yaws per scanned object, n = objects x yaws, the val choice rule."""
 
 import hashlib
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -227,6 +229,53 @@ def test_batched_workers_give_the_serial_results_in_job_order(tmp_path):
         np.testing.assert_array_equal(a[1], b[1])
         np.testing.assert_array_equal(a[2], b[2])
         np.testing.assert_allclose(a[1], _tiny_fit(_tiny_model(tmp_path), seed)[0], rtol=1e-5, atol=1e-6)
+
+
+def _loaded_by(root: Path) -> dict:
+    """A worker state that leaves one file per load: <root>/load-<pid>-<n>."""
+    n = len(list(Path(root).glob(f"load-{os.getpid()}-*")))
+    (Path(root) / f"load-{os.getpid()}-{n}").touch()
+    return {"pid": os.getpid()}
+
+
+def _pid_and_square(state, job):
+    return state["pid"], job * job
+
+
+def _pid_and_next(job):
+    return os.getpid(), job + 1
+
+
+@pytest.mark.slow
+def test_workers_are_kept_across_maps_and_load_each_state_once(tmp_path):
+    """One Workers pool for several maps (tune's rounds of fits and lifts): the same results
+    as without it, on the same (at most 2) worker processes throughout, each worker loading
+    a loader's state once however many maps use it; stopped when the block ends."""
+    from surfgrasp.transfer.pool import Workers, map_batches, map_jobs
+
+    jobs = list(range(8))
+    serial = map_batches(_chunk_fit, [0, 1, 2, 3, 4], _tiny_model, tmp_path, 1, 2, key=_parity)
+    with Workers(2) as workers:
+        first = map_jobs(_pid_and_square, jobs, _loaded_by, tmp_path, 2, workers=workers)
+        plain = workers.map(_pid_and_next, jobs)
+        second = map_jobs(_pid_and_square, jobs, _loaded_by, tmp_path, 2, workers=workers)
+        fits = map_batches(
+            _chunk_fit, [0, 1, 2, 3, 4], _tiny_model, tmp_path, 2, 2, key=_parity, workers=workers
+        )
+    assert [v for _, v in first] == [v for _, v in second] == [j * j for j in jobs]
+    assert [v for _, v in plain] == [j + 1 for j in jobs]
+    pids = {p for p, _ in first + second + plain}
+    assert os.getpid() not in pids and 1 <= len(pids) <= 2
+    loads = sorted(f.name for f in tmp_path.glob("load-*"))
+    assert loads == sorted(f"load-{p}-0" for p in {p for p, _ in first + second})
+    for a, b in zip(serial, fits):
+        np.testing.assert_array_equal(a[1], b[1])
+        np.testing.assert_array_equal(a[2], b[2])
+    assert workers._pool is None
+
+
+def _parity(seed):
+    return seed % 2
 
 
 class FakeRunner:

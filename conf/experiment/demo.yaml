@@ -38,7 +38,9 @@ ndf:  # the NDF baseline on 2 cores: training about 2-3 minutes, about 2 s per t
     occupancy_margin_m: 0.004  # walls thickened by 4 mm: the 3-5 mm walls are a thin target for a CPU model
     checkpoint_every: 200
     val_every: 200
-    torch_threads: 1  # the layers are small: a second thread costs more in synchronisation than it gains
+    # 2 threads: the stage runs alone, and a step took 53 ms on 2 threads vs 85 ms on 1. On a
+    # machine with another busy process, 2 threads took 160-240 ms vs 93 ms: set 1 there.
+    torch_threads: 2
   transfer:
     query_points: 200
     steps: 300  # NDF's few hundred; on val 100 steps lost the handle at 30-40 deg (docs/ndf.md)

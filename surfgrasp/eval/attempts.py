@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -78,11 +79,17 @@ def trial_key(a: Attempt, spec: TrialSpec) -> tuple:
 
 
 def run_attempts(
-    attempts: list[Attempt], ws: Workspace, sim_cfg: SimConfig, processes: int, record_every: int = 0
+    attempts: list[Attempt],
+    ws: Workspace,
+    sim_cfg: SimConfig,
+    processes: int,
+    record_every: int = 0,
+    workers: Any = None,
 ) -> list[LiftResult | None]:
     """One result per attempt (None: no grasp). Attempts with the same grasp on the same scan
     (``ours-yaw0`` is ``ours`` on the first yaw; ``ours-ring`` is ``ours`` on a row where val
-    chose the ring) are simulated once: trials are deterministic."""
+    chose the ring) are simulated once: trials are deterministic. ``workers``: a pool the
+    caller keeps (:func:`surfgrasp.sim.parallel.run_trials`)."""
     specs = trial_specs(attempts, ws, sim_cfg, record_every)
     keys = [None if s is None else trial_key(a, s) for a, s in zip(attempts, specs)]
     unique: dict[tuple, TrialSpec] = {}
@@ -96,5 +103,5 @@ def run_attempts(
         len(keys) - keys.count(None) - len(unique),
         processes,
     )
-    by_key = dict(zip(unique, run_trials(list(unique.values()), processes=processes)))
+    by_key = dict(zip(unique, run_trials(list(unique.values()), processes=processes, workers=workers)))
     return [None if k is None else by_key[k] for k in keys]

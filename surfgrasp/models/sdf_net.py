@@ -51,6 +51,14 @@ def layer_dims(in_dim: int, hidden: int, n_layers: int) -> list[tuple[int, int]]
 
 def apply_layer(x: Tensor, p: LayerParams) -> Tensor:
     """One linear layer on x (B, P, in) -> (B, P, out)."""
+    if p.scale is not None and p.shift is not None and _fold_gain(p):
+        # x (W diag(1 + s)) + (b (1 + s) + t): the same layer with the FiLM gain folded into
+        # per-shape weights. When W is trained, its gradient is a product over all the
+        # samples either way, and this form saves three passes over (B, P, out) per step
+        # (the gain's gradient comes from the small (B, in, out) weight gradient instead).
+        gain = 1.0 + p.scale
+        shift = torch.addcmul(p.shift, p.bias, gain)
+        return torch.baddbmm(shift[:, None], x, p.weight * gain[:, None])
     y = torch.bmm(x, p.weight) if p.weight.dim() == 3 else x @ p.weight
     if p.u is not None and p.v is not None:
         y = y + torch.bmm(torch.bmm(x, p.u), p.v)
@@ -60,6 +68,13 @@ def apply_layer(x: Tensor, p: LayerParams) -> Tensor:
         gain = 1.0 + p.scale[:, None]
         return torch.addcmul(torch.addcmul(p.shift[:, None], bias, gain), y, gain)
     return y + bias
+
+
+def _fold_gain(p: LayerParams) -> bool:
+    """Fold the FiLM gain into the weight while training the shared weight (the layer's
+    gradient with respect to W is then needed anyway). Not when fitting codes to a frozen
+    net: with many candidates the per-row weights would cost more than they save."""
+    return p.weight.dim() == 2 and p.bias.dim() == 1 and p.weight.requires_grad and torch.is_grad_enabled()
 
 
 def sdf_forward(params: SDFParams, x: Tensor) -> Tensor:

@@ -8,6 +8,11 @@ the C inner products <z_c, q>, |q|^2 and the C x 3 products z Z'^T with Z' = VNL
 (3 vectors); every one is unchanged when q and z rotate together. The occupancy logit is
 the last layer; the descriptor of q is the concatenation of the hidden layers' activations.
 
+The first layer is evaluated factored, not on the concatenated features: its weights on
+the C inner products fold into one 3 x H map per cloud, q . (sum_c W_c z_c), and the
+z Z'^T part is one H-vector per cloud, so a query costs a 3 x H product instead of a
+(4C + 1) x H one (the same function; docs/ndf.md).
+
 Encode once, query many: :meth:`NdfNet.encode` then :meth:`NdfNet.decode` (or
 :func:`encode_cloud` / :func:`cloud_descriptors` in metres).
 """
@@ -61,20 +66,47 @@ class NdfNet(nn.Module):
         return unit_rms(self.encoder(points))
 
     def invariants(self, z: Tensor, q: Tensor) -> Tensor:
-        """Rotation-invariant decoder input (B, Q, C + 1 + 3C) of queries q (B, Q, 3)."""
+        """Rotation-invariant decoder input (B, Q, C + 1 + 3C) of queries q (B, Q, 3): the
+        first layer's input as written; :meth:`activations` evaluates it factored."""
         dots = torch.einsum("bcd,bqd->bqc", z, q)
         norm = (q * q).sum(-1, keepdim=True)
-        zz = torch.einsum("bcd,bkd->bck", z, self.z_dirs(z)).flatten(1)
-        return torch.cat([dots, norm, zz[:, None, :].expand(-1, q.shape[1], -1)], dim=-1)
+        return torch.cat([dots, norm, self._zz(z)[:, None, :].expand(-1, q.shape[1], -1)], dim=-1)
+
+    def _zz(self, z: Tensor) -> Tensor:
+        return torch.einsum("bcd,bkd->bck", z, self.z_dirs(z)).flatten(1)
+
+    def activations(self, z: Tensor, q: Tensor) -> list[Tensor]:
+        """The hidden layers' activations [(B, Q, H)] * L of queries q (B, Q, 3).
+
+        The first layer equals ``self.hidden[0](self.invariants(z, q))``, factored per cloud:
+        sum_c W_hc <z_c, q> = q . M_h with M = sum_c W_c z_c (B, 3, H), and the z Z'^T
+        columns give one bias per cloud."""
+        first = self.hidden[0]
+        C = z.shape[1]
+        W = first.weight  # (H, C + 1 + 3C)
+        M = torch.einsum("hc,bcd->bdh", W[:, :C], z)
+        bias = torch.addmm(first.bias, self._zz(z), W[:, C + 1 :].T)  # (B, H)
+        h = torch.relu(torch.baddbmm(bias[:, None, :], q, M) + (q * q).sum(-1, keepdim=True) * W[:, C])
+        acts = [h]
+        for layer in self.hidden[1:]:
+            h = torch.relu(layer(h))
+            acts.append(h)
+        return acts
 
     def decode(self, z: Tensor, q: Tensor) -> tuple[Tensor, Tensor]:
         """(occupancy logits (B, Q), descriptors (B, Q, L * H)) of queries q (B, Q, 3)."""
-        h = self.invariants(z, q)
-        acts = []
-        for layer in self.hidden:
-            h = torch.relu(layer(h))
-            acts.append(h)
-        return self.head(h)[..., 0], torch.cat(acts, dim=-1)
+        acts = self.activations(z, q)
+        return self.head(acts[-1])[..., 0], torch.cat(acts, dim=-1)
+
+    def descriptor_l1(self, z: Tensor, q: Tensor, target: Tensor) -> Tensor:
+        """Mean absolute difference (B,) between the descriptors of q (B, Q, 3) and
+        ``target`` (Q, L * H) or (B, Q, L * H), layer by layer: the same number as
+        ``(decode(z, q)[1] - target).abs().mean((1, 2))`` without building the
+        concatenation, whose copies and backward dominate a pose step."""
+        acts = self.activations(z, q)
+        H = acts[0].shape[-1]
+        total = sum((h - target[..., i * H : (i + 1) * H]).abs().sum(dim=(1, 2)) for i, h in enumerate(acts))
+        return total / (q.shape[1] * H * len(acts))
 
     def forward(self, points: Tensor, q: Tensor) -> Tensor:
         return self.decode(self.encode(points), q)[0]
@@ -139,6 +171,12 @@ def cloud_descriptors(net: NdfNet, latent: Latent, queries_units: Tensor) -> Ten
     """Descriptors (S, Q, D) of query batches (S, Q, 3) given in the latent's units frame."""
     z = latent.z.expand(queries_units.shape[0], -1, -1)
     return net.decode(z, queries_units)[1]
+
+
+def descriptor_l1(net: NdfNet, latent: Latent, queries_units: Tensor, target: Tensor) -> Tensor:
+    """Mean absolute descriptor difference (S,) of query batches (S, Q, 3) from ``target``
+    (Q, D): :meth:`NdfNet.descriptor_l1` on the latent."""
+    return net.descriptor_l1(latent.z.expand(queries_units.shape[0], -1, -1), queries_units, target)
 
 
 def save_ndf(directory: Path, net: NdfNet, info: dict) -> None:

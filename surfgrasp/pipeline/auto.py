@@ -39,7 +39,7 @@ from surfgrasp.transfer.choices import Choices, read_choices, surface_config
 from surfgrasp.transfer.config import AutoRule, FeasibilityConfig, TransferConfig
 from surfgrasp.transfer.feasibility import Feasibility
 from surfgrasp.transfer.ours import OursRequest, transfer_ours_many
-from surfgrasp.transfer.pool import map_batches
+from surfgrasp.transfer.pool import Workers, map_batches
 from surfgrasp.transfer.result import GraspResult
 from surfgrasp.transfer.rows import fit_seed, load_models, load_models_at
 
@@ -206,16 +206,24 @@ def run_fits(cfg: Config, ws: Workspace, choices: Choices) -> tuple[list[ObjectF
         au.processes,
     )
     loader = partial(load_models_at, surfaces=tuple(surfaces), quantile=tc.candidates.size_quantile)
-    done = map_batches(
-        auto_fits, jobs, loader, ws.root, au.processes, tc.batch_objects, key=lambda j: j.surface
-    )
-    attempts = [
-        Attempt(
-            f"auto/{split}", job.name, f"auto/{job.surface}", res.T_world_grasp, res.opening_m, T_W_O, yaw
+    with Workers(au.processes) as workers:  # one pool for the fits and the lifts
+        done = map_batches(
+            auto_fits,
+            jobs,
+            loader,
+            ws.root,
+            au.processes,
+            tc.batch_objects,
+            key=lambda j: j.surface,
+            workers=workers,
         )
-        for (split, _), job, (res, _, T_W_O, yaw) in zip(owners, jobs, done)
-    ]
-    lifts = run_attempts(attempts, ws, cfg.sim, au.processes)
+        attempts = [
+            Attempt(
+                f"auto/{split}", job.name, f"auto/{job.surface}", res.T_world_grasp, res.opening_m, T_W_O, yaw
+            )
+            for (split, _), job, (res, _, T_W_O, yaw) in zip(owners, jobs, done)
+        ]
+        lifts = run_attempts(attempts, ws, cfg.sim, au.processes, workers=workers)
     objects: list[ObjectFits] = []
     n = len(surfaces)
     for i in range(0, len(jobs), n):

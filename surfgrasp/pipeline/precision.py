@@ -60,7 +60,7 @@ from surfgrasp.transfer.ndf_runner import METHODS as NDF_METHODS
 from surfgrasp.transfer.ndf_runner import NdfRunner
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import fit_grasp, grasp_from_frame, transfer_ours
-from surfgrasp.transfer.pool import map_jobs
+from surfgrasp.transfer.pool import Workers, map_jobs
 from surfgrasp.transfer.result import GraspResult
 from surfgrasp.transfer.surface_model import SurfaceModel, load_surface_model
 
@@ -344,11 +344,15 @@ def markdown_table(summary: dict, yaws: list[float]) -> str:
 
 
 def lift_outcomes(
-    ws: Workspace, cfg: Config, cases: list[Case], grasps: dict[str, list[GraspResult]]
+    ws: Workspace,
+    cfg: Config,
+    cases: list[Case],
+    grasps: dict[str, list[GraspResult]],
+    workers: Workers | None = None,
 ) -> dict[str, list[bool]]:
     """{method: [success per case]}: every grasp lift-tested, as stage `evaluate` does, on its
     mug placed upright at the case's yaw (the grasp in the mug's frame); no grasp (a rejected
-    fit) is a failure without simulating."""
+    fit) is a failure without simulating. ``workers``: the caller's pool."""
     objects = {n: read_object(ws.object_dir(n)) for n in dict.fromkeys(c.name for c in cases)}
     keys, specs = [], []
     for m, results in grasps.items():
@@ -372,7 +376,7 @@ def lift_outcomes(
         len(specs) - len(todo),
         cfg.evaluate.processes,
     )
-    done = iter(run_trials(todo, processes=cfg.evaluate.processes))
+    done = iter(run_trials(todo, processes=cfg.evaluate.processes, workers=workers))
     out: dict[str, list[bool]] = {m: [] for m in grasps}
     for m, s in zip(keys, specs):
         out[m].append(bool(next(done).success) if s is not None else False)
@@ -398,9 +402,12 @@ def run_precision(cfg: Config, ws: Workspace, trace) -> dict:
         p.methods,
         cfg.evaluate.processes,
     )
-    outputs = map_jobs(run_case, cases, partial(load_methods, cfg), ws.root, cfg.evaluate.processes)
-    grasps = {m: [o[m] for o in outputs] for m in p.methods}
-    lifted = lift_outcomes(ws, cfg, cases, grasps)
+    with Workers(cfg.evaluate.processes) as workers:  # one pool for the transfers and the lifts
+        outputs = map_jobs(
+            run_case, cases, partial(load_methods, cfg), ws.root, cfg.evaluate.processes, workers=workers
+        )
+        grasps = {m: [o[m] for o in outputs] for m in p.methods}
+        lifted = lift_outcomes(ws, cfg, cases, grasps, workers)
     errs = {m: {y: [] for y in p.yaws_deg} for m in p.methods}
     success = {m: {y: [] for y in p.yaws_deg} for m in p.methods}
     for m in p.methods:

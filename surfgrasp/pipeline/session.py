@@ -33,12 +33,17 @@ log = logging.getLogger(__name__)
 _MAX_TRACE_ARTIFACT_BYTES = 50_000_000
 
 
-def select(cfg: Config, dotted: str) -> Any:
-    """The config subtree at a dotted key, as plain containers."""
-    node = OmegaConf.select(OmegaConf.structured(cfg), dotted, throw_on_missing=True)
-    if node is None:
-        raise KeyError(f"config has no key '{dotted}'")
-    return OmegaConf.to_container(node, resolve=True) if OmegaConf.is_config(node) else node
+def select(cfg: Config, keys: Sequence[str]) -> dict[str, Any]:
+    """The config subtrees at dotted keys, as plain containers (the structured config is
+    built once: it takes about 0.2 s)."""
+    tree = OmegaConf.structured(cfg)
+    out = {}
+    for dotted in keys:
+        node = OmegaConf.select(tree, dotted, throw_on_missing=True)
+        if node is None:
+            raise KeyError(f"config has no key '{dotted}'")
+        out[dotted] = OmegaConf.to_container(node, resolve=True) if OmegaConf.is_config(node) else node
+    return out
 
 
 @dataclass
@@ -102,7 +107,7 @@ def stage_session(
         run = open_run(cfg, stage)
         trace: Trace | None = None
         try:
-            params = {key: select(cfg, key) for key in param_keys}
+            params = select(cfg, param_keys)
             run.log_params(params)
             run.log_text(ws.params_file.read_text(encoding="utf-8"), "config/params.yaml")
             trace = Trace(ws.trace_file(trace_name or stage), f"surfgrasp_{stage}", cfg.tracking.rerun)

@@ -51,7 +51,7 @@ from surfgrasp.transfer.choices import Choices, object_config, resolve_pattern
 from surfgrasp.transfer.config import TransferConfig
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import OursRequest, transfer_ours_many
-from surfgrasp.transfer.pool import map_batches
+from surfgrasp.transfer.pool import Workers, map_batches
 from surfgrasp.transfer.result import GraspResult
 from surfgrasp.transfer.rows import fit_seed, load_models, load_models_at, row_objects
 
@@ -144,8 +144,9 @@ def tune_fits(models: dict, jobs: list[TuneJob]) -> list[tuple[GraspResult, Gras
 class ValRunner:
     """Runs (and caches) our transfer plus lift trials of a setting on a row's val objects."""
 
-    def __init__(self, cfg: Config, ws: Workspace):
+    def __init__(self, cfg: Config, ws: Workspace, workers: Workers | None = None):
         self.cfg, self.ws = cfg, ws
+        self.workers = workers  # one pool for every round's fits and lifts
         self.index = read_index(ws)
         tc = cfg.transfer
         self.models = load_models(ws, {r.surface for r in tc.rows.values()}, tc.candidates.size_quantile)
@@ -206,6 +207,7 @@ class ValRunner:
             self.cfg.tune.processes,
             tc.batch_objects,
             key=lambda j: (j.surface, repr(j.cfg.fit)),
+            workers=self.workers,
         )
         attempts = []
         for job, (own, cloud_open, T_W_O, yaw) in zip(fits, done):
@@ -222,7 +224,7 @@ class ValRunner:
                         job.yaw_index,
                     )
                 )
-        results = run_attempts(attempts, self.ws, self.cfg.sim, self.cfg.tune.processes)
+        results = run_attempts(attempts, self.ws, self.cfg.sim, self.cfg.tune.processes, workers=self.workers)
         for i, (job, (own_fit, _, _, _)) in enumerate(zip(fits, done)):
             own, cl = results[2 * i], results[2 * i + 1]
             self.cache.setdefault((job.row, job.setting), []).append(
@@ -275,7 +277,7 @@ class ValRunner:
         log.info(
             "tune: %d NOCS val trials (both openings) on %d processes", len(attempts), self.cfg.tune.processes
         )
-        results = run_attempts(attempts, self.ws, self.cfg.sim, self.cfg.tune.processes)
+        results = run_attempts(attempts, self.ws, self.cfg.sim, self.cfg.tune.processes, workers=self.workers)
         out: dict[str, list[NocsOutcome]] = {r: [] for r in rows}
         for i, (row, name, k, err) in enumerate(keys):
             res = {"own": results[2 * i], "cloud": results[2 * i + 1]}
@@ -311,9 +313,16 @@ def row_value(by_value: dict, pooled_choice, margin: int):
 
 def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tuple[Choices, dict, list[dict]]:
     """The val search of the module docstring -> (choices, metrics, trial rows);
-    ``runner``: the ValRunner (tests pass one with known outcomes)."""
+    ``runner``: the ValRunner (tests pass one with known outcomes). Every round runs on one
+    pool of ``tune.processes`` workers."""
+    if runner is not None:
+        return _search(cfg, runner)
+    with Workers(cfg.tune.processes) as workers:
+        return _search(cfg, ValRunner(cfg, ws, workers))
+
+
+def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
     tc, tu = cfg.transfer, cfg.tune
-    vr = runner or ValRunner(cfg, ws)
     rows = vr.rows()
     surfaces = sorted({tc.rows[r].surface for r in rows})
     rule0 = {s: "cloud" if s in tc.opening.surfaces else "own" for s in surfaces}

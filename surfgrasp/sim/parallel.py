@@ -2,6 +2,7 @@
 
 import multiprocessing as mp
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -44,11 +45,16 @@ def run_trial(spec: TrialSpec) -> LiftResult:
     )
 
 
-def run_trials(trials: list[TrialSpec], processes: int = 1, start_method: str = "spawn") -> list[LiftResult]:
+def run_trials(
+    trials: list[TrialSpec], processes: int = 1, start_method: str = "spawn", workers: Any = None
+) -> list[LiftResult]:
     """Run lift trials serially (processes <= 1) or in a process pool; the results are in
     input order and identical either way (each trial is self-contained and deterministic).
     spawn is the default because forking a process that holds open3d/torch threads is
-    unsafe."""
+    unsafe. ``workers``: a pool kept by the caller (anything with ``map(fn, items)``, e.g.
+    surfgrasp.transfer.pool.Workers) instead of a new one."""
+    if workers is not None:
+        return list(workers.map(run_trial, trials))
     if processes <= 1 or len(trials) <= 1:
         return [run_trial(t) for t in trials]
     ctx = mp.get_context(start_method)

@@ -22,7 +22,14 @@ import torch
 
 from surfgrasp.geometry.se3 import so3_exp, so3_log
 from surfgrasp.ndf.config import NdfTransferConfig
-from surfgrasp.ndf.model import Latent, NdfNet, cloud_descriptors, encode_cloud, random_rotations
+from surfgrasp.ndf.model import (
+    Latent,
+    NdfNet,
+    cloud_descriptors,
+    descriptor_l1,
+    encode_cloud,
+    random_rotations,
+)
 from surfgrasp.transfer.result import GraspResult, pregrasp
 
 
@@ -103,11 +110,10 @@ def optimise_pose(
     opt = torch.optim.Adam([w, t], lr=cfg.lr)
     for p in net.parameters():
         p.requires_grad_(False)
-    target = demo.target[None]
 
     def losses() -> torch.Tensor:
         x = P[None] @ so3_exp(w).transpose(1, 2) + t[:, None, :]
-        return (cloud_descriptors(net, latent, x) - target).abs().mean(dim=(1, 2))
+        return descriptor_l1(net, latent, x, demo.target)
 
     try:
         for _ in range(cfg.steps):

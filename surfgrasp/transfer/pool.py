@@ -7,21 +7,26 @@ a machine with load 10). Objects are independent and seeded one by one, so runni
 on ``processes`` single-threaded workers gives the same results in the same order, at up
 to ``processes`` times the throughput. Each worker loads the surface models once.
 :func:`map_batches` hands a worker several jobs at a time, so that their fits can share one
-optimisation (training/fitting.py ``fit_many``).
+optimisation (training/fitting.py ``fit_many``). A stage with several rounds of fits and lifts
+(tune, auto, precision) keeps one :class:`Workers` pool for all of them: a spawned worker's
+start-up (Python, torch and PyBullet imports, about 3 s) is paid once, and each worker loads a
+loader's state the first time one of its jobs needs it.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
+import pickle
 from collections.abc import Callable, Hashable, Sequence
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 import torch
 
 _STATE: dict[str, Any] = {}
+_LOADED: dict[bytes, Any] = {}  # a Workers worker's states, by pickled (loader, root)
 
 
 class SnapshotRecorder:
@@ -57,6 +62,46 @@ def _call(fn: Callable[[Any, Any], Any], job: Any) -> Any:
     return fn(_STATE["state"], job)
 
 
+def _set_threads(threads: int) -> None:
+    torch.set_num_threads(threads)
+
+
+def _call_loaded(fn: Callable[[Any, Any], Any], loader: Callable[[Path], Any], root: str, job: Any) -> Any:
+    key = pickle.dumps((loader, root))
+    if key not in _LOADED:
+        _LOADED[key] = loader(Path(root))
+    return fn(_LOADED[key], job)
+
+
+class Workers:
+    """``processes`` spawned workers (``threads`` torch threads each) kept for several maps;
+    started at the first map that needs them, stopped when the ``with`` block ends. Jobs are
+    self-contained, so results do not depend on which worker ran what before."""
+
+    def __init__(self, processes: int, threads: int = 1):
+        self.processes, self.threads = processes, threads
+        self._pool: Any = None
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+
+    def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> list:
+        """``[fn(x) for x in items]`` on the workers (here for fewer than 2 items or processes);
+        ``fn`` must pickle (a module-level function or a partial of one)."""
+        if self.processes <= 1 or len(items) <= 1:
+            return [fn(x) for x in items]
+        if self._pool is None:
+            ctx = mp.get_context("spawn")  # forking a process that holds torch/open3d threads is unsafe
+            self._pool = ctx.Pool(self.processes, initializer=_set_threads, initargs=(self.threads,))
+        return self._pool.map(fn, items, chunksize=1)
+
+
 def map_jobs(
     fn: Callable[[Any, Any], Any],
     jobs: Sequence[Any],
@@ -64,10 +109,14 @@ def map_jobs(
     root: Path,
     processes: int,
     threads: int = 1,
+    workers: Workers | None = None,
 ) -> list:
     """``[fn(state, job) for job in jobs]`` with ``state = loader(root)``, on ``processes``
     spawned workers (``threads`` torch threads each) or, for ``processes`` <= 1, here.
-    ``fn`` and ``loader`` must be module-level functions (they are pickled)."""
+    ``workers``: run on that pool instead (its processes and threads), each worker loading
+    the state once. ``fn`` and ``loader`` must be module-level functions (they are pickled)."""
+    if workers is not None and workers.processes > 1 and len(jobs) > 1:
+        return workers.map(partial(_call_loaded, fn, loader, str(root)), jobs)
     if processes <= 1 or len(jobs) <= 1:
         state = loader(Path(root))
         return [fn(state, j) for j in jobs]
@@ -98,12 +147,13 @@ def map_batches(
     size: int,
     key: Callable[[Any], Hashable] | None = None,
     threads: int = 1,
+    workers: Workers | None = None,
 ) -> list:
     """:func:`map_jobs` with ``fn(state, chunk) -> [output per job]`` on the chunks of
     :func:`batches` (``size``, ``key``); outputs in the order of ``jobs``. The chunks do not
     depend on ``processes``, so neither do the results."""
     chunks = batches(jobs, size, key)
-    done = map_jobs(fn, [[jobs[i] for i in c] for c in chunks], loader, root, processes, threads)
+    done = map_jobs(fn, [[jobs[i] for i in c] for c in chunks], loader, root, processes, threads, workers)
     out: list = [None] * len(jobs)
     for c, d in zip(chunks, done):
         if len(d) != len(c):

@@ -95,6 +95,33 @@ def test_layer_params_reject_half_a_modulation(half):
         LayerParams(weight=torch.zeros(3, 4), bias=torch.zeros(4), **half)
 
 
+@pytest.mark.parametrize("train_weight", [True, False])
+def test_film_layer_value_and_gradients_are_the_same_whether_the_gain_is_folded(train_weight):
+    """With a trained shared weight apply_layer folds the FiLM gain into per-shape weights
+    (docs/method.md); with a frozen one (fitting) it modulates the output. Both are
+    (x W + b)(1 + s) + t, in value and in every gradient."""
+    from surfgrasp.models.sdf_net import apply_layer
+
+    g = torch.Generator().manual_seed(3)
+    leaves = [torch.randn(*shape, generator=g) for shape in ((3, 50, 4), (4, 6), (6,), (3, 6), (3, 6))]
+    got = [t.clone().requires_grad_(True) for t in leaves]
+    ref = [t.clone().requires_grad_(True) for t in leaves]
+    for t in (got[1], got[2], ref[1], ref[2]):
+        t.requires_grad_(train_weight)
+    x, W, b, s, t = got
+    y = apply_layer(x, LayerParams(weight=W, bias=b, scale=s, shift=t))
+    xr, Wr, br, sr, tr = ref
+    y_ref = (xr @ Wr + br) * (1 + sr[:, None]) + tr[:, None]
+    torch.testing.assert_close(y, y_ref, atol=1e-5, rtol=1e-5)
+    w = torch.randn(y.shape, generator=g)
+    (y * w).sum().backward()
+    (y_ref * w).sum().backward()
+    for a, r in zip(got, ref):
+        assert (a.grad is None) == (r.grad is None)
+        if a.grad is not None:
+            torch.testing.assert_close(a.grad, r.grad, atol=1e-4, rtol=1e-5)
+
+
 def test_film_layer_is_the_modulated_linear_layer_and_inference_encoding_is_unweighted():
     """apply_layer folds the bias into the FiLM shift: the same (x W + b)(1 + s) + t; the
     encoding at progress None equals the one with every band fully on."""
