@@ -26,7 +26,7 @@ align:  # Table 1 on 2 cores: 3 categories x 1 repetition, about 1 minute each
   max_samples_per_shape: 10000
   grid_resolution: 64
   loop: {total_steps: 800, batch_shapes: 6, samples_per_shape: 700}
-ndf:  # the NDF baseline on 2 cores: training about 2-3 minutes, about 2 s per transfer (docs/ndf.md)
+ndf:  # the NDF baseline on 2 cores: training about 1.5 minutes, about 1.3 s per transfer (docs/ndf.md)
   train:
     extra_shapes: 12           # procedural mugs generated and labelled in the stage, on top of the 12 train mugs
     val_shapes: 4
