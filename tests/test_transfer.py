@@ -107,10 +107,12 @@ def test_turned_puts_the_object_at_the_requested_yaw():
 
 @pytest.fixture(scope="module")
 def handle_model():
-    """A small model trained on the analytic handle (the training shapes of tests/models)."""
+    """A small model trained on the analytic handle (the training shapes of tests/models), for
+    1200 steps: at 600 its pick between the two ring candidates either side of 68 deg turned
+    on the float rounding of training."""
     from tests.synthetic_model import train_synthetic
 
-    return train_synthetic(np.radians(8.0), 0.04)[0].eval()
+    return train_synthetic(np.radians(8.0), 0.04, total_steps=1200)[0].eval()
 
 
 @pytest.mark.slow
@@ -141,8 +143,10 @@ def test_synthetic_cloud_is_fitted_back_to_its_rigid_transform(handle_model, pru
 @pytest.mark.slow
 def test_objects_fitted_in_one_batch_each_get_their_own_grasp(handle_model, monkeypatch):
     """transfer_ours_many: three objects turned differently share one optimisation (a fourth,
-    with another fit setting, gets its own); each grasp is the demo grasp carried along, and
-    the same candidate wins as when the object is fitted alone."""
+    with another fit setting, gets its own); each grasp is the one its object gets fitted alone
+    (the same candidate, the same pose), and at 68 deg (the known answer of the test above)
+    the demo grasp carried along. At other yaws the small model may settle on the torus arc's
+    180-degree twin (the bump that breaks the symmetry is small): alone and batched alike."""
     from dataclasses import replace
 
     from surfgrasp.transfer import ours
@@ -173,13 +177,16 @@ def test_objects_fitted_in_one_batch_each_get_their_own_grasp(handle_model, monk
     results = ours.transfer_ours_many(requests, batch=8)
     assert sizes == [3, 1]
     for i, ((res, fit), T) in enumerate(zip(results, poses)):
-        T_true = T @ demo_pose()
-        assert np.degrees(rotation_error(res.T_world_grasp, T_true)) < 5.0
-        assert translation_error(res.T_world_grasp, T_true) < 0.02 * MPU / 0.07 * 0.5 + 0.002
+        if i in (0, 3):  # 68 deg
+            T_true = T @ demo_pose()
+            assert np.degrees(rotation_error(res.T_world_grasp, T_true)) < 5.0
+            assert translation_error(res.T_world_grasp, T_true) < 0.02 * MPU / 0.07 * 0.5 + 0.002
         alone, _ = ours.transfer_ours(
             sm, requests[i].cloud_W, cfgs[i], torch.Generator().manual_seed(i), 0.08
         )
         assert res.extra["candidate"] == alone.extra["candidate"]
+        assert np.degrees(rotation_error(res.T_world_grasp, alone.T_world_grasp)) < 1.0
+        assert translation_error(res.T_world_grasp, alone.T_world_grasp) < 1e-3
         assert res.time_s > 0.0 and res.extra["fit_time_s"] == fit.wall_time_s
     assert ours.transfer_ours_many([], batch=8) == []
 
