@@ -34,19 +34,33 @@ from surfgrasp.training.fitting import FitProblem, PerturbConfig, fit_candidates
 from surfgrasp.training.synthetic import surface_points
 
 
+def _root():
+    """The project's root (this script's repository)."""
+    from pathlib import Path
+
+    from surfgrasp.artifacts import find_root
+
+    return find_root(Path(__file__).resolve().parent)
+
+
+def _params(params: str):
+    """The composed config at ``params``, or the project's params.yaml when empty."""
+    from pathlib import Path
+
+    from surfgrasp.config.compose import load_params
+
+    return load_params(Path(params) if params else _root() / "params.yaml")
+
+
 def bench_ndf(cloud: np.ndarray, starts: int, params: str, repeats: int) -> float:
     """Best-of-``repeats`` wall time [s] of one NDF transfer with ``starts`` starts, at the
     sizes of ``params`` (a composed params.yaml); untrained weights, as for ours."""
     from dataclasses import replace
-    from pathlib import Path
 
-    from surfgrasp.artifacts import find_root
-    from surfgrasp.config.compose import load_params
     from surfgrasp.ndf.model import NdfNet
     from surfgrasp.transfer.ndf import encode_demo, transfer_ndf
 
-    root = find_root(Path(__file__).resolve().parent)
-    ndf = load_params(Path(params) if params else root / "params.yaml").ndf
+    ndf = _params(params).ndf
     cfg = replace(ndf.transfer, starts=starts)
     torch.manual_seed(0)
     net = NdfNet(ndf.model).eval()
@@ -65,14 +79,10 @@ def bench_ndf_loss(starts: int, params: str, steps: int = 100) -> dict:
     loss as written, the mean of the concatenated descriptors' absolute difference, and of
     the layer-by-layer ``descriptor_l1`` that the transfer uses; interleaved, best of 3."""
     import time
-    from pathlib import Path
 
-    from surfgrasp.artifacts import find_root
-    from surfgrasp.config.compose import load_params
     from surfgrasp.ndf.model import NdfNet
 
-    root = find_root(Path(__file__).resolve().parent)
-    ndf = load_params(Path(params) if params else root / "params.yaml").ndf
+    ndf = _params(params).ndf
     torch.manual_seed(0)
     net = NdfNet(ndf.model).eval().requires_grad_(False)
     with torch.no_grad():
@@ -128,14 +138,11 @@ def object_throughput(objects: int, processes: int, threads: int, params: str = 
     object fitted alone and, as the stage does, ``batch`` objects (0: ``transfer.batch_objects``)
     in one optimisation."""
     import time
-    from pathlib import Path
 
-    from surfgrasp.artifacts import find_root
-    from surfgrasp.config.compose import load_params
     from surfgrasp.transfer.pool import map_batches, map_jobs
 
-    root = find_root(Path(__file__).resolve().parent)
-    tc = load_params(Path(params) if params else root / "params.yaml").transfer
+    root = _root()
+    tc = _params(params).transfer
     cfg, batch = tc.fit, batch or tc.batch_objects
     jobs = [(i, cfg) for i in range(objects)]
     if threads > 0:
