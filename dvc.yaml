@@ -55,6 +55,8 @@ stages:
       - surfgrasp/training
       - surfgrasp/pipeline/train.py
       - surfgrasp/pipeline/parallel.py
+      - surfgrasp/transfer/candidates.py
+      - surfgrasp/transfer/cloud.py
     params:
       - device
       - model
@@ -127,6 +129,8 @@ stages:
       - surfgrasp/training
       - surfgrasp/pipeline/train.py
       - surfgrasp/pipeline/parallel.py
+      - surfgrasp/transfer/candidates.py
+      - surfgrasp/transfer/cloud.py
     params:
       - device
       - model

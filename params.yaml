@@ -28,6 +28,7 @@ data:
         - round
         - d
         - square
+        - ear
         handle_span_m:
         - 0.045
         - 0.068
@@ -208,6 +209,7 @@ data:
         - round
         - d
         - square
+        - ear
         handle_span_m:
         - 0.026
         - 0.04
@@ -252,6 +254,7 @@ data:
         - round
         - d
         - square
+        - ear
         handle_span_m:
         - 0.09
         - 0.15
@@ -321,11 +324,11 @@ data:
         val: 0
         test: 0
       cup:
-        train: 0
+        train: 3
         val: 6
         test: 12
       pitcher:
-        train: 0
+        train: 3
         val: 6
         test: 12
     grasp_locations:
@@ -423,9 +426,13 @@ train:
         progress_bar: true
       families:
       - mug
+      - cup
+      - pitcher
       anchor: mug_train_000
       T_obj_grasp: null
       pre_aligned: false
+      place_by_size: true
+      size_quantile: 0.95
       sphere_radius_m: 0.035
       keep_radius_factor: 2.0
       max_samples_per_shape: 30000
@@ -459,9 +466,13 @@ train:
         progress_bar: true
       families:
       - mug
+      - cup
+      - pitcher
       anchor: mug_train_000
       T_obj_grasp: null
       pre_aligned: false
+      place_by_size: true
+      size_quantile: 0.95
       sphere_radius_m: 0.035
       keep_radius_factor: 2.0
       max_samples_per_shape: 30000
@@ -499,6 +510,8 @@ train:
       anchor: prim_cylinder_train_000
       T_obj_grasp: null
       pre_aligned: true
+      place_by_size: false
+      size_quantile: 0.95
       sphere_radius_m: 0.035
       keep_radius_factor: 2.0
       max_samples_per_shape: 30000

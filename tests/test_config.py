@@ -24,16 +24,21 @@ def test_every_experiment_composes_and_validates(root, experiment):
 
 
 @pytest.mark.parametrize("experiment", ["demo", "smoke", "paper"])
-def test_cups_and_pitchers_are_val_and_test_objects_of_their_own_handle_rows(root, experiment):
-    """No training cups or pitchers (the handle model knows mugs only), a val object for each
-    (tune and the NOCS representative need one) and test objects; one handle row each."""
+def test_cups_and_pitchers_train_the_handle_and_rim_models_and_have_their_own_handle_rows(root, experiment):
+    """Training cups and pitchers (the demo and paper runs) widen the handle and rim models,
+    placed by size; the NDF baseline keeps to mugs, as its paper. A val object for each (tune
+    and the NOCS representative need one) and test objects; one handle row each."""
     cfg = compose_config([f"experiment={experiment}"], root / "conf")
     for family, row in (("cup", "cups-handle"), ("pitcher", "pitchers-handle")):
         count = cfg.data.prepare.counts[family]
-        assert count.train == 0 and count.val >= 1 and count.test >= 1
+        assert (count.train > 0) == (experiment != "smoke") and count.val >= 1 and count.test >= 1
         assert cfg.data.prepare.grasp_locations[family] == "ring"
         assert dict(cfg.transfer.rows[row]) == {"families": [family], "surface": "handle"}
-        assert family not in cfg.train.surfaces.handle.families and family not in cfg.ndf.train.families
+        for surface in ("handle", "rim"):
+            spec = cfg.train.surfaces[surface]
+            assert family in spec.families and spec.place_by_size and not spec.pre_aligned
+        assert family not in cfg.ndf.train.families
+    assert cfg.train.surfaces.handle.size_quantile == cfg.transfer.candidates.size_quantile
     if experiment != "smoke":
         assert (cfg.data.prepare.counts.cup.val, cfg.data.prepare.counts.cup.test) == (6, 12)
         assert (cfg.data.prepare.counts.pitcher.val, cfg.data.prepare.counts.pitcher.test) == (6, 12)

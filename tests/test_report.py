@@ -188,7 +188,7 @@ def test_ndf_timing_line_quotes_both_methods_and_the_paper():
 
 
 def test_rows_not_in_the_paper_show_dashes_in_its_columns_and_say_why(tmp_path):
-    """cups-handle and pitchers-handle (sizes outside the training mugs' range) are ours only:
+    """cups-handle and pitchers-handle (sizes below and above the mugs') are ours only:
     the paper's Table 3 lists them with a dash in every column and a note on why they exist."""
     ws = Workspace(tmp_path)
     write_metrics(ws)
@@ -205,8 +205,8 @@ def test_rows_not_in_the_paper_show_dashes_in_its_columns_and_say_why(tmp_path):
     dashes = " | ".join(["—"] * 7)
     assert f"| cups-handle | {dashes} |" in paper_part and f"| pitchers-handle | {dashes} |" in paper_part
     assert "| mugs-handle | 16 | 100 / 0.20 |" in paper_part  # the paper's rows as before
-    assert "- cups-handle: not in the paper: sizes outside the training mugs' range" in paper_part
-    assert "- pitchers-handle: not in the paper: sizes outside the training mugs' range" in paper_part
+    assert "- cups-handle: not in the paper: sizes below the mugs'" in paper_part
+    assert "- pitchers-handle: not in the paper: sizes above the mugs'" in paper_part
     below = section.split("Below the paper:")[1]
     assert "cups-handle" not in below and "pitchers-handle" not in below  # nothing to compare with
 

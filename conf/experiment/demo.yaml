@@ -14,8 +14,10 @@ data:
       headphones: {train: 0, val: 6, test: 22}
       prim_cylinder: {train: 8, val: 0, test: 0}
       prim_cuboid: {train: 8, val: 0, test: 0}
-      cup: {train: 0, val: 6, test: 12}  # val/test only: sizes outside the training mugs' range
-      pitcher: {train: 0, val: 6, test: 12}
+      # cups and pitchers: the mug generator at about half and twice a mug's size; their train
+      # objects widen the handle and rim models' training set (conf/train/default.yaml)
+      cup: {train: 3, val: 6, test: 12}
+      pitcher: {train: 3, val: 6, test: 12}
   sdf:
     num_samples: 100000
 tune:  # the val pass on each val object's first yaw: its grid costs about as much as transfer itself

@@ -12,8 +12,8 @@ data:
       headphones: {train: 0, val: 6, test: 22}
       prim_cylinder: {train: 32, val: 0, test: 0}
       prim_cuboid: {train: 32, val: 0, test: 0}
-      cup: {train: 0, val: 6, test: 12}  # not in the paper: sizes outside the training mugs' range
-      pitcher: {train: 0, val: 6, test: 12}
+      cup: {train: 8, val: 6, test: 12}  # not in the paper: about half and twice a mug's size
+      pitcher: {train: 8, val: 6, test: 12}
   sdf:
     num_samples: 500000  # DeepSDF: 500k per mesh
 # The release's network: 256 wide, 128-d codes, every SDF-Net weight from the Hyper-Net.

@@ -16,20 +16,25 @@ torch_threads: 1
 
 surfaces:
   handle:
-    families: [mug]
+    # mugs, and cups and pitchers (about half and twice a mug's handle), each placed by size
+    families: [mug, cup, pitcher]
     anchor: mug_train_000
     T_obj_grasp: null  # the anchor's expert handle grasp (data/meshes/<anchor>/meta.json)
     pre_aligned: false
+    place_by_size: true
+    size_quantile: ${transfer.candidates.size_quantile}
     sphere_radius_m: 0.035  # r = 0.5 units of a ~7 cm mug radius, as the release
     keep_radius_factor: 2.0
     max_samples_per_shape: 30000
     loop:
       checkpoint_every: 500
   rim:
-    families: [mug]
+    families: [mug, cup, pitcher]
     anchor: mug_train_000
     T_obj_grasp: null
     pre_aligned: false
+    place_by_size: true
+    size_quantile: ${transfer.candidates.size_quantile}
     sphere_radius_m: 0.035
     keep_radius_factor: 2.0
     max_samples_per_shape: 30000
@@ -41,6 +46,8 @@ surfaces:
     T_obj_grasp: null
     # Primitives are expressed in their own side-grasp frames and their poses stay fixed.
     pre_aligned: true
+    place_by_size: false  # pre-aligned: each object in its own grasp frame
+    size_quantile: ${transfer.candidates.size_quantile}
     sphere_radius_m: 0.035
     keep_radius_factor: 2.0
     max_samples_per_shape: 30000

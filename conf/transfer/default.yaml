@@ -52,7 +52,7 @@ rows:
   bottles-cylinder: {families: [bottle], surface: cylinder}
   boxes-cylinder: {families: [box], surface: cylinder}
   cans-cylinder: {families: [can], surface: cylinder}
-  # not in the paper: the mug-trained handle model on sizes outside the training mugs' range
+  # not in the paper: the handle model on sizes below and above the mugs' (new instances)
   cups-handle: {families: [cup], surface: handle}
   pitchers-handle: {families: [pitcher], surface: handle}
 opening:  # each method's own opening, except on these surfaces: read off the cloud (transfer/opening.py)

@@ -45,7 +45,7 @@ class SplitCounts:
     headphones: SplitCount = MISSING
     prim_cylinder: SplitCount = MISSING
     prim_cuboid: SplitCount = MISSING
-    cup: SplitCount = MISSING  # val and test only: sizes outside the training mugs' range
+    cup: SplitCount = MISSING  # about half a mug's size (train: widens the handle and rim models)
     pitcher: SplitCount = MISSING
 
 
@@ -159,6 +159,12 @@ class SurfaceSpec:
     # Each training object in its own expert grasp frame (the cylinder model's
     # "grasps pre-aligned"); otherwise every object is placed by the anchor's grasp.
     pre_aligned: bool = MISSING
+    # Objects of other sizes (cups to pitchers): each object's D at the demo's height and
+    # offset scaled by its size relative to the anchor's, as candidates are placed on a cloud,
+    # its samples kept within a sphere scaled alike, and its scale code starting at 1 / size
+    # (pipeline/train.py size_placements). Off: every object at the anchor's D, codes at 1.
+    place_by_size: bool = MISSING
+    size_quantile: float = fraction()  # the radial size's quantile (transfer.candidates.size_quantile)
     sphere_radius_m: float = positive()  # the local surface: radius r of the sphere in metres
     keep_radius_factor: float = positive()  # samples kept within this x r of D (alignment moves the sphere)
     max_samples_per_shape: int = at_least(1)  # cap on kept samples per training object

@@ -78,14 +78,29 @@ class RefinementCodes(nn.Module):
 
     ``fix_pose`` / ``fix_scale`` freeze beta / C (no gradient). ``anchor`` (index or None)
     pins that shape's H to the identity: the anchor defines the common frame A.
+    ``init_scale`` (n,): each shape's isotropic C at the start (default ones), e.g. 1 / its
+    size relative to the anchor's (stage train's ``place_by_size``).
     """
 
     free: Tensor  # (n,) buffer: 0 for the anchor, 1 for every other shape
 
-    def __init__(self, n: int, fix_pose: bool = False, fix_scale: bool = False, anchor: int | None = None):
+    def __init__(
+        self,
+        n: int,
+        fix_pose: bool = False,
+        fix_scale: bool = False,
+        anchor: int | None = None,
+        init_scale: Tensor | None = None,
+    ):
         super().__init__()
         self.beta = nn.Parameter(torch.zeros(n, 6), requires_grad=not fix_pose)
-        self.scale = nn.Parameter(torch.ones(n, 3), requires_grad=not fix_scale)
+        scale = torch.ones(n, 3)
+        if init_scale is not None:
+            init = torch.as_tensor(init_scale, dtype=torch.float32).reshape(-1)
+            if init.shape != (n,) or not bool(torch.isfinite(init).all() and (init > 0).all()):
+                raise ValueError(f"init_scale must be {n} finite values > 0, got shape {tuple(init.shape)}")
+            scale = scale * init[:, None]
+        self.scale = nn.Parameter(scale, requires_grad=not fix_scale)
         free = torch.ones(n)
         if anchor is not None:
             free[anchor] = 0.0
@@ -121,11 +136,12 @@ class LatentCodes(nn.Module):
         fix_scale: bool = False,
         anchor: int | None = None,
         generator: torch.Generator | None = None,
+        init_scale: Tensor | None = None,
     ):
         super().__init__()
         z = torch.randn(n, code_dim, generator=generator) * code_std  # release: N(0, 0.01^2)
         self.shape_codes = nn.Parameter(z)
-        self.refine = RefinementCodes(n, fix_pose, fix_scale, anchor)
+        self.refine = RefinementCodes(n, fix_pose, fix_scale, anchor, init_scale)
 
     @property
     def n(self) -> int:

@@ -102,7 +102,7 @@ class NdfNet(nn.Module):
         """Mean absolute difference (B,) between the descriptors of q (B, Q, 3) and
         ``target`` (Q, L * H) or (B, Q, L * H), layer by layer: the same number as
         ``(decode(z, q)[1] - target).abs().mean((1, 2))`` without building the
-        concatenation, whose copies and backward dominate a pose step."""
+        concatenation, whose copies and backward took a quarter to a third of a pose step."""
         acts = self.activations(z, q)
         H = acts[0].shape[-1]
         total = sum((h - target[..., i * H : (i + 1) * H]).abs().sum(dim=(1, 2)) for i, h in enumerate(acts))

@@ -16,8 +16,8 @@ generator's own geometry; opening = material width + 2 clearances (GraspParams):
   close along y, origin on the axis (or ``side_reach_m`` past the near face for wide
   boxes) at ``cylinder_height_frac`` of the body height (below a bottle's shoulder).
 Headphones lie flat: ear cups open side up, headband arc on the table toward +y.
-Cups and pitchers are the mug generator (mug.py) with their own ranges (params.py): sizes
-outside the training mugs' range, for val and test objects only.
+Cups and pitchers are the mug generator (mug.py) with their own ranges (params.py): about
+half and twice a mug's size. Handles are round, D-shaped, square or ear-shaped.
 
 The package imports none of its modules (import them by name), so that `objects.params`
 and `objects.spec` stay light for the config schema and the stages that only read objects.

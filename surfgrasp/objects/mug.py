@@ -1,4 +1,5 @@
-"""Mug family: hollow revolved body (straight / tapered / barrel) with a handle at +x."""
+"""Mug family: hollow revolved body (straight / tapered / barrel) with a handle at +x
+(round, D-shaped, square or ear-shaped: :func:`handle_path`)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,8 @@ from .spec import FamilyBuild
 BOTTOM_BEVEL_M = 0.002  # small chamfer so the footprint edge is not a knife edge
 TABLE_MARGIN_M = 0.005  # handle keeps this far from the table and from the rim
 CAVITY_OVERSHOOT_M = 0.01  # cavity cutter pokes above the rim to avoid coplanar faces
+EAR_LEAN = 0.25  # ear handle: relative growth of the reach per unit of sin(angle) above mid-height
+HANDLE_SHAPES = ("round", "d", "square", "ear")
 
 
 @dataclass(frozen=True)
@@ -65,11 +68,20 @@ def body_solids(b: Body, sections: int):
 def handle_path(shape: str, x0: float, a: float, zc: float, hb: float) -> np.ndarray:
     """Dense centreline (N, 2) of (x, z), top attach -> bottom attach, bulging to +x.
 
-    ``x0`` is the attach x, ``a`` the reach beyond it, ``hb`` the half span in z.
+    ``x0`` is the attach x, ``a`` the reach beyond it at mid-height ``zc``, ``hb`` the half
+    span in z. Shapes: ``round`` (a half ellipse), ``d`` and ``square`` (straight bar with
+    soft or tight corners) and ``ear`` (a teacup's ear: the ellipse's reach grows by
+    ``EAR_LEAN`` toward the top and shrinks toward the bottom, so the loop is widest above
+    the middle and the bar leans). Every shape passes through (x0 + a, zc): the hole is the
+    same width there, where the expert grasp pinches the bar.
     """
+    if shape not in HANDLE_SHAPES:
+        raise ValueError(f"handle shape {shape!r}; allowed: {', '.join(HANDLE_SHAPES)}")
+    th = np.linspace(np.pi / 2, -np.pi / 2, 200)
     if shape == "round":
-        th = np.linspace(np.pi / 2, -np.pi / 2, 200)
         return np.column_stack([x0 + a * np.cos(th), zc + hb * np.sin(th)])
+    if shape == "ear":
+        return np.column_stack([x0 + a * np.cos(th) * (1.0 + EAR_LEAN * np.sin(th)), zc + hb * np.sin(th)])
     rc = (0.7 if shape == "d" else 0.35) * min(a, hb)  # corner radius: D soft, square tight
     arc = np.linspace(np.pi / 2, 0.0, 50)
     top = np.column_stack([x0 + a - rc + rc * np.cos(arc), zc + hb - rc + rc * np.sin(arc)])

@@ -58,7 +58,7 @@ class MugParams:
     bulge_m: Range = _range(0.003, 0.006)  # extra mid-height radius (barrel profile)
     wall_thickness_m: Range = _range(0.004, 0.007)
     bottom_thickness_m: Range = _range(0.006, 0.010)
-    handle_shapes: list[str] = _options("round", "d", "square")
+    handle_shapes: list[str] = _options("round", "d", "square", "ear")  # objects/mug.py handle_path
     handle_span_m: Range = _range(0.045, 0.068)  # vertical span of the handle centreline
     handle_center_frac: Range = _range(0.45, 0.58)  # handle mid-height / body height
     # wall-to-bar hole: room for two human fingers (the Panda pinches the bar from outside)
@@ -70,7 +70,7 @@ class MugParams:
 
 
 def _cup_params() -> MugParams:
-    """Cup: espresso to tea cups, the mug generator with smaller ranges (val/test only).
+    """Cup: espresso to tea cups, the mug generator with smaller ranges.
 
     Bodies 5.5-8 cm tall (mugs 8-12 cm), 2.6-3.8 cm in radius (mugs 3.5-4.7 cm), walls
     2.5-4.5 mm (mugs 4-7 mm); handles about half a mug's (span 2.6-4 cm, hole 1.6-2.6 cm,
@@ -94,7 +94,7 @@ def _cup_params() -> MugParams:
 
 
 def _pitcher_params() -> MugParams:
-    """Pitcher / jug: the mug generator with larger ranges (val/test only).
+    """Pitcher / jug: the mug generator with larger ranges.
 
     Bodies 16-24 cm tall and 5-7.2 cm in radius, above the mugs' range; handles about twice
     a mug's (span 9-15 cm, hole 3.5-5.5 cm, bar 1-1.6 cm thick, 1.2-2.2 cm wide: an opening
@@ -227,7 +227,7 @@ class FamilyParams:
     headphones: HeadphonesParams = field(default_factory=HeadphonesParams)
     prim_cylinder: PrimCylinderParams = field(default_factory=PrimCylinderParams)
     prim_cuboid: PrimCuboidParams = field(default_factory=PrimCuboidParams)
-    # the mug generator at sizes outside the training mugs' range (val and test objects only)
+    # the mug generator at about half and twice a mug's size
     cup: MugParams = field(default_factory=_cup_params)
     pitcher: MugParams = field(default_factory=_pitcher_params)
     grasp: GraspParams = field(default_factory=GraspParams)

@@ -6,6 +6,9 @@ the anchor's ``T_obj_grasp``); every training object's samples are expressed in 
 same pose (or by its own expert grasp when ``pre_aligned``). The trainer learns per shape
 ``H_i = T_A_D`` (model units). The anchor's H is the identity, so A = D and ``T_A_G`` is
 the identity; a training object's transferred grasp is ``T_O_G = T_O_D inv(H_i) T_A_G``.
+With ``place_by_size`` (objects from espresso cups to pitchers) each object's ``T_O_D`` is
+the demo frame carried to its size (:func:`size_placements`) and its scale code starts at
+1 / size, so that the self-alignment starts where transfer's candidates would.
 """
 
 from __future__ import annotations
@@ -37,6 +40,8 @@ from surfgrasp.tracking.trace import PALETTE, TRACE_POINTS_PER_SHAPE
 from surfgrasp.training.checkpoint import guard_checkpoints
 from surfgrasp.training.local_trainer import TrainResult, train_local_surface
 from surfgrasp.training.sampling import LocalSurfaceData, stack_padded
+from surfgrasp.transfer.candidates import demo_offset, relative_size
+from surfgrasp.transfer.cloud import CloudFeatures, cloud_features
 
 log = logging.getLogger(__name__)
 
@@ -50,6 +55,7 @@ class TrainingSet:
     expert: np.ndarray  # (S, 4, 4): each object's expert grasp of this surface, T_O_G
     opening_m: float  # the demonstrated gripper opening
     data_m: LocalSurfaceData  # samples in D, metres
+    size: np.ndarray  # (S,) each object's size relative to the anchor's (ones unless place_by_size)
 
 
 def training_names(ws: Workspace, spec: SurfaceSpec) -> list[str]:
@@ -80,6 +86,29 @@ def local_samples(
     return points_D[keep].astype(np.float32), sdf[keep], on_surface[keep]
 
 
+def size_placements(T_demo: np.ndarray, features: list[CloudFeatures]) -> tuple[np.ndarray, np.ndarray]:
+    """(T_O_D (S, 4, 4), size (S,)) of ``place_by_size``: the demo frame (in the anchor's O)
+    put on each object as a yaw-0 ring candidate is put on a cloud (transfer/candidates.py):
+    its horizontal offset from the centroid scaled by the radial size ratio, its height above
+    the bottom by the height ratio; ``size`` is cbrt(radial^2 x height), the isotropic ratio
+    of ``transfer.fit.scale_prior: measured``. ``features[0]`` is the anchor's."""
+    offset, height = demo_offset(T_demo, features[0])
+    poses, sizes = [], []
+    for f in features:
+        r, h = relative_size(f, features[0])
+        T = np.asarray(T_demo, np.float64).copy()
+        T[:2, 3] = f.centroid_xy + offset * r
+        T[2, 3] = f.bottom_z + height * h
+        poses.append(T)
+        sizes.append((r * r * h) ** (1.0 / 3.0))
+    return np.stack(poses), np.asarray(sizes)
+
+
+def object_features(ws: Workspace, name: str, quantile: float) -> CloudFeatures:
+    """Size features of a training object from its SDF file's surface samples (frame O)."""
+    return cloud_features(np.asarray(load_samples(ws, name).surface_points, np.float64), quantile)
+
+
 def build_training_set(ws: Workspace, surface: str, spec: SurfaceSpec, seed: int) -> TrainingSet:
     names = training_names(ws, spec)
     experts = [read_grasp(ws, n, surface) for n in names]
@@ -90,15 +119,26 @@ def build_training_set(ws: Workspace, surface: str, spec: SurfaceSpec, seed: int
     )
     if demo.shape != (4, 4):
         raise ValueError(f"train.surfaces.{surface}.T_obj_grasp must be 4x4, got shape {demo.shape}")
-    T_O_D = np.stack([g.T_obj_grasp if spec.pre_aligned else demo for g in experts])
+    size = np.ones(len(names))
+    if spec.pre_aligned:
+        T_O_D = np.stack([g.T_obj_grasp for g in experts])
+    elif spec.place_by_size:
+        T_O_D, size = size_placements(demo, [object_features(ws, n, spec.size_quantile) for n in names])
+    else:
+        T_O_D = np.stack([demo] * len(names))
     rng = np.random.default_rng([seed, zlib.crc32(surface.encode())])
     keep_m = spec.keep_radius_factor * spec.sphere_radius_m
     parts = [
-        local_samples(ws, n, invert_T(T), keep_m, spec.max_samples_per_shape, rng)
-        for n, T in zip(names, T_O_D)
+        local_samples(ws, n, invert_T(T), keep_m * s, spec.max_samples_per_shape, rng)
+        for n, T, s in zip(names, T_O_D, size)
     ]
     return TrainingSet(
-        names, T_O_D, np.stack([g.T_obj_grasp for g in experts]), experts[0].opening_m, stack_padded(parts)
+        names,
+        T_O_D,
+        np.stack([g.T_obj_grasp for g in experts]),
+        experts[0].opening_m,
+        stack_padded(parts),
+        size,
     )
 
 
@@ -157,6 +197,7 @@ def save_surface_model(
                 "T_obj_grasp": grasps[i].tolist(),
                 "T_obj_expert": tset.expert[i].tolist(),
                 "H_A_D_units": result.H[i].tolist(),
+                "size": float(tset.size[i]),  # relative to the anchor's (place_by_size; else 1)
                 "pos_err_cm": pos * 100,
                 "rot_err_deg": float(np.degrees(rot)),
             }
@@ -244,6 +285,7 @@ def train_surface(
         on_snapshot=monitor.on_snapshot,
         state={"alignment_history": monitor.history},
         label=label or f"train {surface}",
+        init_scale=torch.as_tensor(1.0 / tset.size, dtype=torch.float32) if spec.place_by_size else None,
     )
     model.cpu()
     with io.atomic_dir(out_dir) as out:
@@ -257,6 +299,8 @@ def train_surface(
         "final_sdf_loss": float(result.metrics.get("sdf_l1", float("nan"))),
         "final_loss": float(result.metrics.get("loss", float("nan"))),
         "objects": len(tset.names),
+        "object_size_min": float(tset.size.min()),  # relative to the anchor's (place_by_size)
+        "object_size_max": float(tset.size.max()),
         "steps": result.steps,
         "train_wall_s": result.wall_time_s,  # the whole training's, resumed runs summed
         "resumed_at": result.resumed_at,

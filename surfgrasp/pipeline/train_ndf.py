@@ -1,7 +1,8 @@
 """Stage `train_ndf`: the NDF occupancy network (docs/ndf.md) -> artifacts/models/ndf/.
 
-Training shapes: the train split of ``ndf.train.families`` (the same mugs our models
-train on; labels from their SDF samples, occupied where sdf < 0) plus
+Training shapes: the train split of ``ndf.train.families`` (the mugs our handle and rim
+models train on, without their cups and pitchers: NDF's paper trains on mugs; labels from
+their SDF samples, occupied where sdf < 0) plus
 ``ndf.train.extra_shapes`` procedural mugs generated and labelled inside this stage.
 Validation: ``ndf.train.val_shapes`` further procedural mugs, never trained on; the
 occupancy IoU is measured on them, each cloud at random rotations. Occupancy is

@@ -54,7 +54,7 @@ def run_trials(
     unsafe. ``workers``: a pool kept by the caller (anything with ``map(fn, items)``, e.g.
     surfgrasp.transfer.pool.Workers) instead of a new one."""
     if workers is not None:
-        return list(workers.map(run_trial, trials))
+        return workers.map(run_trial, trials)
     if processes <= 1 or len(trials) <= 1:
         return [run_trial(t) for t in trials]
     ctx = mp.get_context(start_method)

@@ -104,6 +104,7 @@ class _Loop:
         generator: torch.Generator,
         device: torch.device,
         state: dict[str, list] | None = None,
+        init_scale: Tensor | None = None,
     ):
         self.model, self.cfg, self.gen, self.device = model, cfg, generator, device
         self.state = state if state is not None else {}
@@ -112,7 +113,14 @@ class _Loop:
         self.data = data.to(device)
         anchor = cfg.anchor if cfg.anchor >= 0 else None
         self.codes = LatentCodes(
-            data.n_shapes, model.cfg.code_dim, cfg.code_std, cfg.fix_pose, cfg.fix_scale, anchor, generator
+            data.n_shapes,
+            model.cfg.code_dim,
+            cfg.code_std,
+            cfg.fix_pose,
+            cfg.fix_scale,
+            anchor,
+            generator,
+            init_scale,
         ).to(device)
         self.opt = make_optimizer(model, self.codes, cfg)
         self.masks = category_masks(data)
@@ -200,6 +208,7 @@ def train_local_surface(
     on_snapshot: SnapshotHook | None = None,
     state: dict[str, list] | None = None,
     label: str = "train",
+    init_scale: Tensor | None = None,
 ) -> TrainResult:
     """Train ``model`` (in place) and the per-shape codes on ``data`` (frame D, model units).
 
@@ -211,10 +220,11 @@ def train_local_surface(
     checkpoint and restored in place on resume, so that a resumed run (even one with no
     steps left) reports what an uninterrupted one would; so are the last step's metrics and
     the training's wall time (``TrainResult.wall_time_s``: every run's time, summed).
+    ``init_scale`` (S,): each shape's isotropic scale code at the start (default ones).
     """
     device = torch.device(device)
     model.to(device).train()
-    loop = _Loop(model, data, cfg, generator, device, state)
+    loop = _Loop(model, data, cfg, generator, device, state, init_scale)
     ck_dir = Path(checkpoint_dir) if checkpoint_dir is not None else None
     if resume and ck_dir is not None:
         loop.try_resume(ck_dir)

@@ -25,7 +25,6 @@ from typing import Any, Self
 import numpy as np
 import torch
 
-_STATE: dict[str, Any] = {}
 _LOADED: dict[bytes, Any] = {}  # a Workers worker's states, by pickled (loader, root)
 
 
@@ -51,15 +50,6 @@ class SnapshotRecorder:
         draw = make_tracer(self.T_W_C)
         for step, H, alive in self.snapshots:
             draw(step, H, alive)
-
-
-def _init(loader: Callable[[Path], Any], root: str, threads: int) -> None:
-    torch.set_num_threads(threads)
-    _STATE["state"] = loader(Path(root))
-
-
-def _call(fn: Callable[[Any, Any], Any], job: Any) -> Any:
-    return fn(_STATE["state"], job)
 
 
 def _set_threads(threads: int) -> None:
@@ -115,16 +105,14 @@ def map_jobs(
     spawned workers (``threads`` torch threads each) or, for ``processes`` <= 1, here.
     ``workers``: run on that pool instead (its processes and threads), each worker loading
     the state once. ``fn`` and ``loader`` must be module-level functions (they are pickled)."""
+    call = partial(_call_loaded, fn, loader, str(root))
     if workers is not None and workers.processes > 1 and len(jobs) > 1:
-        return workers.map(partial(_call_loaded, fn, loader, str(root)), jobs)
+        return workers.map(call, jobs)
     if processes <= 1 or len(jobs) <= 1:
         state = loader(Path(root))
         return [fn(state, j) for j in jobs]
-    ctx = mp.get_context("spawn")  # forking a process that holds torch/open3d threads is unsafe
-    with ctx.Pool(
-        min(processes, len(jobs)), initializer=_init, initargs=(loader, str(root), threads)
-    ) as pool:
-        return pool.map(partial(_call, fn), jobs, chunksize=1)
+    with Workers(min(processes, len(jobs)), threads) as own:  # a pool for this map alone
+        return own.map(call, jobs)
 
 
 def batches(jobs: Sequence[Any], size: int, key: Callable[[Any], Hashable] | None = None) -> list[list[int]]:

@@ -296,3 +296,49 @@ def test_many_seeds_valid(family):
         o = generate_object(family, seed)
         assert mesh_problems(o.mesh) == []
         assert all(closes_across_material(o.mesh, g) for g in o.grasps.values())
+
+
+def test_handle_paths_meet_the_bar_at_mid_height_and_the_ear_leans_out_above_it():
+    """Known answers of the centreline: every shape runs from the top attach to the bottom one
+    through (x0 + a, zc), where the grasp pinches the bar; the round and straight shapes are
+    mirror-symmetric about zc, the ear reaches farther above it than below it."""
+    from surfgrasp.objects.mug import EAR_LEAN, HANDLE_SHAPES, handle_path
+
+    x0, a, zc, hb = 0.04, 0.03, 0.05, 0.028
+    for shape in HANDLE_SHAPES:
+        P = handle_path(shape, x0, a, zc, hb)
+        assert np.allclose(P[0], [x0, zc + hb]) and np.allclose(P[-1], [x0, zc - hb])
+        at_mid = np.interp(zc, P[::-1, 1], P[::-1, 0]) if shape in ("round", "ear") else P[:, 0].max()
+        assert at_mid == pytest.approx(x0 + a, abs=1e-4)
+        above, below = P[P[:, 1] > zc, 0].max(), P[P[:, 1] < zc, 0].max()
+        if shape == "ear":
+            assert above > x0 + a * (1 + 0.4 * EAR_LEAN**2) > x0 + a > below  # max ~ 1 + e^2 / 2
+        else:
+            assert above == pytest.approx(below, abs=1e-6)
+    with pytest.raises(ValueError, match="handle shape 'loop'; allowed: round, d, square, ear"):
+        handle_path("loop", x0, a, zc, hb)
+
+
+@pytest.mark.parametrize("family", MUG_LIKE)
+def test_ear_handles_are_valid_solids_with_an_open_hole_and_the_radial_grasp(family):
+    import dataclasses
+
+    p = FamilyParams()
+    p = dataclasses.replace(p, **{family: dataclasses.replace(getattr(p, family), handle_shapes=["ear"])})
+    for seed in SEEDS:
+        o = generate_object(family, seed, p)
+        assert mesh_problems(o.mesh) == [] and o.mesh.body_count == 1
+        s, g = o.size, o.grasps["handle"]
+        origin = g.T_obj_grasp[:3, 3]
+        assert o.mesh.contains(origin[None])[0] and closes_across_material(o.mesh, g)
+        inner_x = origin[0] - 0.5 * s["handle_thickness_m"] - s["handle_gap_m"]
+        hole = np.array(
+            [
+                [inner_x + f * s["handle_gap_m"], y, s["handle_center_z_m"]]
+                for f in (0.3, 0.5, 0.7)
+                for y in (-0.003, 0, 0.003)
+            ]
+        )
+        assert not o.mesh.contains(hole).any() and not points_in_parts(o.collision_parts, hole).any()
+        a, b = finger_points(g)
+        assert not o.mesh.contains(np.stack([a, b])).any()

@@ -27,6 +27,7 @@ mug:
   - round
   - d
   - square
+  - ear
   handle_span_m:
   - 0.045
   - 0.068
@@ -180,8 +181,8 @@ prim_cuboid:
   height_m:
   - 0.08
   - 0.25
-# Cups and pitchers: the mug generator at sizes outside the training mugs' range (val and
-# test objects only; surfgrasp/objects/params.py _cup_params, _pitcher_params).
+# Cups and pitchers: the mug generator at about half and twice a mug's size
+# (surfgrasp/objects/params.py _cup_params, _pitcher_params).
 cup:
   height_m:
   - 0.055
@@ -209,6 +210,7 @@ cup:
   - round
   - d
   - square
+  - ear
   handle_span_m:
   - 0.026
   - 0.04
@@ -253,6 +255,7 @@ pitcher:
   - round
   - d
   - square
+  - ear
   handle_span_m:
   - 0.09
   - 0.15
