@@ -195,7 +195,7 @@ def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
     choices = Choices(
         patterns={"headphones-rim": "location"},
         surfaces={"rim": {"scale_prior": "measured", "sphere_radius": 0.25, "prune_keep": 6}},
-        max_fit_error=0.1,
+        max_fit_error={"rim": 0.1},
         cloud_opening_surfaces=["cylinder", "rim"],
         nocs_cloud_opening_surfaces=["handle"],
     )
@@ -208,8 +208,9 @@ def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
     auto = surface_config(cfg, choices, "rim")  # --surface auto: the ring, the surface's own choices
     assert (auto.candidates.pattern, auto.fit.sphere_radius, auto.fit.prune_keep) == ("ring", 0.25, 6)
     assert auto.max_fit_error == 0.1 and auto.opening.surfaces == ["cylinder", "rim"]
-    handle = surface_config(cfg, choices, "handle")  # no choice for it: transfer.fit
+    handle = surface_config(cfg, choices, "handle")  # no choice for it: transfer.fit and its threshold
     assert (handle.fit.sphere_radius, handle.fit.prune_keep) == (0.5, 2)
+    assert handle.max_fit_error == cfg.max_fit_error == 0.05
     bowl = chosen_config(
         cfg, choices, "bowls-rim", "rim", "ring"
     )  # the surface's fit, the row's (ring) pattern
@@ -234,6 +235,14 @@ def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
     ):
         read_choices(tmp_path / "bad_prior.json")
     assert read_choices(tmp_path / "older.json").row_fit == {}  # before rows could keep their own
+    # format /1: one threshold, read as every chosen surface's
+    io.write_json(tmp_path / "v1.json", {**older, "format": "surfgrasp.tune.choices/1", "max_fit_error": 0.2})
+    assert read_choices(tmp_path / "v1.json").max_fit_error == {"rim": 0.2}
+    io.write_json(tmp_path / "bad_err.json", {**older, "max_fit_error": {"rim": -1}})
+    with pytest.raises(
+        ChoicesError, match=r"bad_err.json: max_fit_error \{'rim': -1\}; expected surface -> a positive"
+    ):
+        read_choices(tmp_path / "bad_err.json")
     bad = {**choices.to_json(), "patterns": {"bags-handle": "top"}}
     io.write_json(tmp_path / "bad.json", bad)
     with pytest.raises(

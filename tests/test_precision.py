@@ -123,7 +123,7 @@ def test_table2_uses_the_val_choices_of_the_mug_handle_row(tmp_path):
             "format": FORMAT,
             "patterns": {"mugs-handle": "ring"},
             "surfaces": {"handle": {"sphere_radius": 0.25, "prune_keep": 4}, "rim": {"prune_keep": 6}},
-            "max_fit_error": 0.1,
+            "max_fit_error": {"handle": 0.1, "rim": 0.03},
             "cloud_opening_surfaces": ["cylinder", "handle"],
         },
     )

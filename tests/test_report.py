@@ -68,7 +68,7 @@ def write_metrics(ws: Workspace, cloud_surfaces=("cylinder",)) -> None:
             "chosen": {
                 "patterns": {"mugs-handle": "ring"},
                 "surfaces": {"handle": {"sphere_radius": 0.5, "prune_keep": 4}},
-                "max_fit_error": 0.05,
+                "max_fit_error": {"handle": 0.05, "rim": 0.1},
                 "cloud_opening_surfaces": cloud_surfaces,
             },
         },
@@ -152,7 +152,9 @@ def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
     assert "mugs-handle nocs-40: 0% (n=4) below the paper's 12% (within our 95% interval)" in text
     ablations = text.split("## Ablations")[1]
     assert "| mugs-handle | 2 | 100 [10, 100] / 0.20 | 50 [10, 100] / 0.40 | 0 [10, 100] / - |" in ablations
-    assert "Tuned on val" in text and "mugs-handle ring" in text and "max_fit_error 0.05" in text
+    assert (
+        "Tuned on val" in text and "mugs-handle ring" in text and "max_fit_error handle 0.05, rim 0.1" in text
+    )
     assert "test objects from their own stream, seed 1000" in text and "val: mug 6" in text
     auto = text.split("## Choosing the surface")[1].split("## Ablations")[0]
     assert "rule in force `calibrated_feasible`, the configured rule" in auto

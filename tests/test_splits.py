@@ -338,7 +338,8 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
             ok = st.sphere_radius == 0.25 or i < 2
         if row == "mugs-handle":  # the measured scale prior lifts 4/4, the anchor's 3/4; rims tie
             ok = st.scale_prior == "measured" or i != 2
-        err = 0.07 if i == 3 else 0.01  # one fit per row between the two thresholds
+        # one fit per handle row between the two thresholds; the rim's is above both
+        err = (0.2 if row == "bowls-rim" else 0.07) if i == 3 else 0.01
         return err, {"own": ok, "cloud": ok and i > 0}, {"own": 0.2, "cloud": 0.2}
 
     runner = FakeRunner(
@@ -360,7 +361,11 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
     assert metrics["evidence"]["scale_prior_by_row"]["mugs-handle"]["anchor"]["success_rate"] == 0.5
     # mugs-handle's 3/4 vs 2/4 under the anchor's prior is one trial: below tune.row_margin (2)
     assert cfg.tune.row_margin == 2 and choices.row_fit == {}
-    assert choices.max_fit_error == 0.1 and choices.cloud_opening_surfaces == []  # own opening holds more
+    # per surface: the handle's i = 3 fits lift under 0.1; the rim's do not count at either, a
+    # tie that keeps the configured 0.05
+    assert choices.max_fit_error == {"handle": 0.1, "rim": 0.05}
+    assert metrics["evidence"]["max_fit_error"]["rim"]["0.1"]["success_rate"] == 0.75
+    assert choices.cloud_opening_surfaces == []  # own opening holds more
     # NOCS's rule from its own trials: the cloud on handles (8/8 vs 4/8); rims tie, so the
     # configured rule (transfer.opening.nocs_surfaces) stays
     assert "rim" not in cfg.transfer.opening.nocs_surfaces
@@ -372,7 +377,9 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
     }
     assert metrics["evidence"]["pattern"]["bags-handle"]["ring"]["success_rate"] == 0.25
     assert metrics["evidence"]["sphere_radius_by_row"]["bowls-rim"]["0.5"]["success_rate"] == 0.5
-    assert metrics["rows"]["bowls-rim"]["n"] == 4 and metrics["rows"]["bowls-rim"]["success_rate"] == 1.0
+    # the final rows under their surface's threshold: the rim's 0.05 rejects its i = 3 fit
+    assert metrics["rows"]["bowls-rim"]["n"] == 4 and metrics["rows"]["bowls-rim"]["success_rate"] == 0.75
+    assert metrics["rows"]["mugs-handle"]["success_rate"] == 1.0
     assert trials and {"row", "setting", "fit_error", "success_own_opening"} <= set(trials[0])
 
 

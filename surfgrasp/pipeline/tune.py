@@ -16,7 +16,8 @@ the other, each keeping the ones before it (a small coordinate-wise search, size
    surface's pooled choice (then it takes its best; the later steps fit it at that value);
 4. per surface, ``prune_keep`` from ``tune.prune_keep``;
 5. per surface, the opening rule: the method's own opening or the one read off the cloud;
-6. ``max_fit_error`` from ``tune.max_fit_error`` (a threshold on the same fits);
+6. per surface, ``max_fit_error`` from ``tune.max_fit_error`` (a threshold on the same fits:
+   the surface models' fit errors are not comparable, so each gets its own);
 7. per surface, NOCS's own opening rule, on NOCS's val trials: each row's val objects at
    their first ``transfer.nocs.scan_yaws`` yaws, every configured yaw error, the family's
    representative (as stage `transfer` runs NOCS), each grasp lifted with both openings.
@@ -442,14 +443,13 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
         evidence["opening"][s] = ev
         rules[s] = pick(ev, rule0[s])
 
-    # 6. the acceptance threshold, over every row
-    outs = [(o, rules[tc.rows[r].surface]) for r in rows for o in vr.outcomes(r, final(r))]
-    ev = {}
-    for t in tu.max_fit_error:
-        ok = [o.success[rule] and o.fit_error <= t for o, rule in outs]
-        ev[t] = success_summary(ok, [o.motion_cm[rule] for o, rule in outs])
-    evidence["max_fit_error"] = {f"{t:g}": v for t, v in ev.items()}
-    max_err = pick(ev, tc.max_fit_error)
+    # 6. the acceptance threshold per surface, over its rows
+    max_err = {}
+    for s in surfaces:
+        outs_s = [o for r in srows[s] for o in vr.outcomes(r, final(r))]
+        ev = {t: summary(outs_s, rules[s], t) for t in tu.max_fit_error}
+        evidence["max_fit_error"][s] = {f"{t:g}": v for t, v in ev.items()}
+        max_err[s] = float(pick(ev, tc.max_fit_error))
 
     # 7. NOCS's opening rule per surface, on NOCS's own val trials (pooled over yaw errors)
     nocs = vr.nocs_outcomes(rows)
@@ -481,13 +481,13 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
             for s in surfaces
         },
         row_fit=row_fit,
-        max_fit_error=float(max_err),
+        max_fit_error=max_err,
         cloud_opening_surfaces=[s for s in surfaces if rules[s] == "cloud"],
         nocs_cloud_opening_surfaces=[s for s in surfaces if nocs_rules[s] == "cloud"],
     )
     per_row = {
         r: {
-            **summary(vr.outcomes(r, final(r)), rules[tc.rows[r].surface], max_err),
+            **summary(vr.outcomes(r, final(r)), rules[tc.rows[r].surface], max_err[tc.rows[r].surface]),
             "setting": final(r).label(),
         }
         for r in rows

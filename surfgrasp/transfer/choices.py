@@ -12,7 +12,9 @@ choice below is made on val objects and none on test objects:
 - ``row_fit``: per row, the fitting settings (``scale_prior``, ``sphere_radius``) in which the
   row differs from its surface, where val showed it needs its own (``tune.row_margin``;
   absent from older files: none);
-- ``max_fit_error``: the fit error above which ours gives no grasp;
+- ``max_fit_error``: per surface model, the fit error above which ours gives no grasp (a
+  surface absent from it: ``transfer.max_fit_error``; the models' errors are not comparable,
+  so each has its own; a file of format /1 holds one number, read as every surface's);
 - ``cloud_opening_surfaces``: the surfaces whose grasps open as wide as the cloud's material
   needs (transfer/opening.py), for every method but NOCS; the others keep each method's own
   opening (chosen on ours' val trials);
@@ -29,7 +31,8 @@ from surfgrasp.training.config import ScalePrior
 from surfgrasp.transfer.candidates import PATTERNS
 from surfgrasp.transfer.config import TransferConfig
 
-FORMAT = "surfgrasp.tune.choices/1"
+FORMAT = "surfgrasp.tune.choices/2"
+FORMAT_1 = "surfgrasp.tune.choices/1"  # one max_fit_error for every surface; still read
 ROW_PATTERNS = ("ring", "location")
 FIT_KEYS = ("scale_prior", "sphere_radius", "prune_keep")
 ROW_FIT_KEYS = ("scale_prior", "sphere_radius")  # what a row may set apart from its surface
@@ -45,7 +48,8 @@ class Choices:
     patterns: dict[str, str] = field(default_factory=dict)  # row -> "ring" | "location"
     # surface -> {scale_prior, sphere_radius, prune_keep}
     surfaces: dict[str, dict] = field(default_factory=dict)
-    max_fit_error: float | None = None  # None: transfer.max_fit_error
+    # surface -> acceptance threshold (model units); a surface absent: transfer.max_fit_error
+    max_fit_error: dict[str, float] = field(default_factory=dict)
     cloud_opening_surfaces: list[str] | None = None  # None: transfer.opening.surfaces
     nocs_cloud_opening_surfaces: list[str] | None = None  # None: transfer.opening.nocs_surfaces
     # row -> {scale_prior and/or sphere_radius} where the row differs from its surface
@@ -56,12 +60,16 @@ class Choices:
         the surface's, with the row's own where it has them."""
         return {**self.surfaces.get(surface, {}), **(self.row_fit.get(row, {}) if row else {})}
 
+    def threshold(self, surface: str) -> float | None:
+        """The val-chosen ``max_fit_error`` of ``surface`` (None: transfer.max_fit_error)."""
+        return self.max_fit_error.get(surface)
+
     def to_json(self) -> dict:
         return {
             "format": FORMAT,
             "patterns": dict(self.patterns),
             "surfaces": {s: dict(v) for s, v in self.surfaces.items()},
-            "max_fit_error": self.max_fit_error,
+            "max_fit_error": dict(self.max_fit_error),
             "cloud_opening_surfaces": _list_or_none(self.cloud_opening_surfaces),
             "nocs_cloud_opening_surfaces": _list_or_none(self.nocs_cloud_opening_surfaces),
             "row_fit": {r: dict(v) for r, v in self.row_fit.items()},
@@ -75,7 +83,7 @@ def _list_or_none(xs: list[str] | None) -> list[str] | None:
 def read_choices(path: Path) -> Choices:
     """Load and check choices.json (a ChoicesError names the file and the bad value)."""
     d = io.read_json(path)
-    if d.get("format") != FORMAT:
+    if d.get("format") not in (FORMAT, FORMAT_1):
         raise ChoicesError(f"{path}: format {d.get('format')!r}, expected {FORMAT!r}")
     for row, p in d.get("patterns", {}).items():
         if p not in ROW_PATTERNS:
@@ -85,8 +93,14 @@ def read_choices(path: Path) -> Choices:
     for row, fit in d.get("row_fit", {}).items():
         _check_fit(path, f"row {row!r}", fit, ROW_FIT_KEYS)
     m = d.get("max_fit_error")
-    if m is not None and not (isinstance(m, (int, float)) and m > 0):
-        raise ChoicesError(f"{path}: max_fit_error {m!r}; expected a positive number or null")
+    if d["format"] == FORMAT_1 and m is not None:
+        m = {s: m for s in d.get("surfaces", {})}
+    if m is None:
+        m = {}
+    if not isinstance(m, dict) or not all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in m.values()
+    ):
+        raise ChoicesError(f"{path}: max_fit_error {m!r}; expected surface -> a positive number")
     openings = {}
     for key in ("cloud_opening_surfaces", "nocs_cloud_opening_surfaces"):
         v = d.get(key)
@@ -96,7 +110,7 @@ def read_choices(path: Path) -> Choices:
     return Choices(
         dict(d.get("patterns", {})),
         {s: dict(v) for s, v in d.get("surfaces", {}).items()},
-        None if m is None else float(m),
+        {str(k): float(v) for k, v in m.items()},
         **openings,
         row_fit={r: dict(v) for r, v in d.get("row_fit", {}).items()},
     )
@@ -162,7 +176,7 @@ def chosen_config(
         cfg,
         pattern,
         choices.fit(row, surface),
-        choices.max_fit_error,
+        choices.threshold(surface),
         choices.cloud_opening_surfaces,
         choices.nocs_cloud_opening_surfaces,
     )
@@ -178,5 +192,5 @@ def surface_config(cfg: TransferConfig, choices: Choices, surface: str) -> Trans
     `auto`): the ring, and the surface's fitting settings, threshold and opening rule as
     chosen on val (all per surface, none per row)."""
     return object_config(
-        cfg, "ring", choices.fit(None, surface), choices.max_fit_error, choices.cloud_opening_surfaces
+        cfg, "ring", choices.fit(None, surface), choices.threshold(surface), choices.cloud_opening_surfaces
     )
