@@ -426,8 +426,6 @@ train:
         progress_bar: true
       families:
       - mug
-      - cup
-      - pitcher
       anchor: mug_train_000
       T_obj_grasp: null
       pre_aligned: false

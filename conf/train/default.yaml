@@ -16,8 +16,10 @@ torch_threads: 1
 
 surfaces:
   handle:
-    # mugs, and cups and pitchers (about half and twice a mug's handle), each placed by size
-    families: [mug, cup, pitcher]
+    # Mugs only. With the train cups and pitchers too (placed by size), every mug's alignment
+    # drifted 1-1.7 cm from the anchor's, toward the body (measured: docs/method.md#training),
+    # which would put the transferred grasp in the hole; the rim model trains on all three.
+    families: [mug]
     anchor: mug_train_000
     T_obj_grasp: null  # the anchor's expert handle grasp (data/meshes/<anchor>/meta.json)
     pre_aligned: false
@@ -29,7 +31,7 @@ surfaces:
     loop:
       checkpoint_every: 500
   rim:
-    families: [mug, cup, pitcher]
+    families: [mug, cup, pitcher]  # mugs, cups and pitchers (about half and twice a mug's size)
     anchor: mug_train_000
     T_obj_grasp: null
     pre_aligned: false
