@@ -1,8 +1,8 @@
 # Stage `tune`: the transfer settings are chosen on the val split (surfgrasp/pipeline/tune.py),
 # one after the other: each row's candidate pattern (ring or the type's grasp location), then
 # per surface the scale prior and sphere_radius (a row keeps its own where val shows it needs
-# it: row_margin), prune_keep and the opening rule, then max_fit_error. A tie keeps transfer's configured value. Small grids: every setting is fitted
-# and lifted on val.
+# it: row_margin), prune_keep, the opening rule and max_fit_error. A tie keeps transfer's
+# configured value. Small grids: every setting is fitted and lifted on val.
 yaws: 0  # all sim.scan_yaws
 scale_prior: [anchor, measured]  # the anchor's size (paper) or the cloud's measured size
 sphere_radius: [0.25, 0.5]
