@@ -426,7 +426,9 @@ train:
         progress_bar: true
       families:
       - mug
-      anchor: mug_train_000
+      - cup
+      - pitcher
+      anchor: mug_train_007
       T_obj_grasp: null
       pre_aligned: false
       place_by_size: true

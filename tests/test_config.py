@@ -24,9 +24,9 @@ def test_every_experiment_composes_and_validates(root, experiment):
 
 
 @pytest.mark.parametrize("experiment", ["demo", "smoke", "paper"])
-def test_cups_and_pitchers_train_the_rim_model_and_have_their_own_handle_rows(root, experiment):
-    """Training cups and pitchers (the demo and paper runs) widen the rim model, placed by
-    size; the handle model and the NDF baseline keep to mugs. A val object for each (tune
+def test_cups_and_pitchers_train_the_handle_and_rim_models_and_have_their_own_handle_rows(root, experiment):
+    """Training cups and pitchers (the demo and paper runs) widen the handle and rim models,
+    placed by size; the NDF baseline keeps to mugs, as its paper. A val object for each (tune
     and the NOCS representative need one) and test objects; one handle row each."""
     cfg = compose_config([f"experiment={experiment}"], root / "conf")
     for family, row in (("cup", "cups-handle"), ("pitcher", "pitchers-handle")):
@@ -34,12 +34,13 @@ def test_cups_and_pitchers_train_the_rim_model_and_have_their_own_handle_rows(ro
         assert (count.train > 0) == (experiment != "smoke") and count.val >= 1 and count.test >= 1
         assert cfg.data.prepare.grasp_locations[family] == "ring"
         assert dict(cfg.transfer.rows[row]) == {"families": [family], "surface": "handle"}
-        rim, handle = cfg.train.surfaces.rim, cfg.train.surfaces.handle
-        assert family in rim.families and rim.place_by_size and not rim.pre_aligned
-        # the handle model keeps to mugs (placed by size, as the rim's objects): with cups and
-        # pitchers its alignment drifted off the anchor's (docs/method.md#training)
-        assert handle.families == ["mug"] and handle.place_by_size
+        for surface in ("handle", "rim"):
+            spec = cfg.train.surfaces[surface]
+            assert family in spec.families and spec.place_by_size and not spec.pre_aligned
         assert family not in cfg.ndf.train.families
+    # the handle's anchor: a train mug of the experiment (docs/method.md#training)
+    anchor = cfg.train.surfaces.handle.anchor
+    assert anchor.startswith("mug_train_") and int(anchor[-3:]) < cfg.data.prepare.counts.mug.train
     assert cfg.train.surfaces.handle.size_quantile == cfg.transfer.candidates.size_quantile
     if experiment != "smoke":
         assert (cfg.data.prepare.counts.cup.val, cfg.data.prepare.counts.cup.test) == (6, 12)

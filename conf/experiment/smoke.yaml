@@ -29,6 +29,7 @@ train:
   log_every: 5
   surfaces:
     handle:
+      anchor: mug_train_000  # 3 train mugs here
       max_samples_per_shape: 3000
       loop: {total_steps: 20, batch_shapes: 3, samples_per_shape: 200, checkpoint_every: 10, progress_bar: false}
     rim:

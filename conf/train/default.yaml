@@ -16,11 +16,12 @@ torch_threads: 1
 
 surfaces:
   handle:
-    # Mugs only. With the train cups and pitchers too (placed by size), every mug's alignment
-    # drifted 1-1.7 cm from the anchor's, toward the body (measured: docs/method.md#training),
-    # which would put the transferred grasp in the hole; the rim model trains on all three.
-    families: [mug]
-    anchor: mug_train_000
+    # Mugs, cups and pitchers (about half and twice a mug's size), each placed by size. The
+    # anchor is the first train mug with a D-shaped handle: with mug_train_000's square handle
+    # as the anchor, the cups and pitchers drew every mug's alignment 1.6-1.9 cm off it, with
+    # this one they do not (measured on the train split: docs/method.md#training).
+    families: [mug, cup, pitcher]
+    anchor: mug_train_007
     T_obj_grasp: null  # the anchor's expert handle grasp (data/meshes/<anchor>/meta.json)
     pre_aligned: false
     place_by_size: true

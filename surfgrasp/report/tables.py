@@ -157,11 +157,11 @@ NOT_IN_PAPER = {
     "cans-cylinder": "not in the paper: a row added to its six, the cylinder model on cans",
     "cups-handle": (
         "not in the paper: sizes below the mugs' (espresso to tea cups, handles about half a "
-        "mug's): how the handle model, trained on mugs only, generalises to smaller handles"
+        "mug's): the handle model, trained on mugs and 3 train cups and pitchers, on new cups"
     ),
     "pitchers-handle": (
-        "not in the paper: sizes above the mugs' (jugs, handles about twice a mug's): how the "
-        "handle model, trained on mugs only, generalises to larger handles"
+        "not in the paper: sizes above the mugs' (jugs, handles about twice a mug's): the handle "
+        "model, trained on mugs and 3 train cups and pitchers, on new pitchers"
     ),
 }
 
