@@ -12,6 +12,8 @@ stages:
       - surfgrasp/objects
       - surfgrasp/transfer/pool.py
       - surfgrasp/pipeline/prepare.py
+      - data/real  # the real development set's grasp annotations
+      - requirements-assets.txt  # the versions of the packages its meshes come from
     params:
       - data.prepare
     outs:

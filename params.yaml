@@ -290,7 +290,7 @@ data:
       mug:
         train: 12
         val: 6
-        test: 15
+        test: 16
       bowl:
         train: 0
         val: 6
@@ -346,12 +346,51 @@ data:
     external:
     - path: pybullet_data:objects/mug.obj
       family: mug
-      split: test
-      name: external_pybullet_mug
-      scale: null
+      group: real
+      name: real_pybullet_mug
       target_height_m: 0.1
-      y_up: false
       yaw_deg: -90.0
+      grasps: data/real/real_pybullet_mug.yaml
+    - path: metaworld:assets/objects/meshes/coffeemachine/mug.stl
+      family: mug
+      group: real
+      name: real_metaworld_mug
+      parts:
+      - path: metaworld:assets/objects/meshes/coffeemachine/handle.stl
+        xyz:
+        - 0.039
+        - 0.0
+        - 0.013
+        rpy_deg:
+        - 90.0
+        - 0.0
+        - 0.0
+      grasps: data/real/real_metaworld_mug.yaml
+    - path: metaworld:assets/objects/meshes/coffeemachine/cup.stl
+      family: cup
+      group: real
+      name: real_metaworld_cup
+      grasps: data/real/real_metaworld_cup.yaml
+    - path: robosuite:models/assets/objects/meshes/bottle.stl
+      family: bottle
+      group: real
+      name: real_robosuite_bottle
+      grasps: data/real/real_robosuite_bottle.yaml
+    - path: robosuite:models/assets/objects/meshes/can.stl
+      family: can
+      group: real
+      name: real_robosuite_can
+      grasps: data/real/real_robosuite_can.yaml
+    - path: robosuite:models/assets/objects/meshes/milk.stl
+      family: box
+      group: real
+      name: real_robosuite_milk
+      grasps: data/real/real_robosuite_milk.yaml
+    - path: robosuite:models/assets/objects/meshes/cereal.stl
+      family: box
+      group: real
+      name: real_robosuite_cereal
+      grasps: data/real/real_robosuite_cereal.yaml
     mesh_import:
       repair:
         max_faces: 20000
@@ -623,42 +662,83 @@ transfer:
       families:
       - mug
       surface: handle
+      group: ''
+      expert: false
     mugs-rim:
       families:
       - mug
       surface: rim
+      group: ''
+      expert: false
     bags-handle:
       families:
       - bag
       surface: handle
+      group: ''
+      expert: false
     bowls-rim:
       families:
       - bowl
       surface: rim
+      group: ''
+      expert: false
     headphones-rim:
       families:
       - headphones
       surface: rim
+      group: ''
+      expert: false
     bottles-cylinder:
       families:
       - bottle
       surface: cylinder
+      group: ''
+      expert: false
     boxes-cylinder:
       families:
       - box
       surface: cylinder
+      group: ''
+      expert: false
     cans-cylinder:
       families:
       - can
       surface: cylinder
+      group: ''
+      expert: false
     cups-handle:
       families:
       - cup
       surface: handle
+      group: ''
+      expert: false
     pitchers-handle:
       families:
       - pitcher
       surface: handle
+      group: ''
+      expert: false
+    real-handle:
+      families:
+      - mug
+      surface: handle
+      group: real
+      expert: true
+    real-rim:
+      families:
+      - mug
+      - cup
+      surface: rim
+      group: real
+      expert: true
+    real-cylinder:
+      families:
+      - bottle
+      - can
+      - box
+      surface: cylinder
+      group: real
+      expert: true
   opening:
     surfaces:
     - cylinder

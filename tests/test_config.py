@@ -33,7 +33,12 @@ def test_cups_and_pitchers_train_the_handle_and_rim_models_and_have_their_own_ha
         count = cfg.data.prepare.counts[family]
         assert (count.train > 0) == (experiment != "smoke") and count.val >= 1 and count.test >= 1
         assert cfg.data.prepare.grasp_locations[family] == "ring"
-        assert dict(cfg.transfer.rows[row]) == {"families": [family], "surface": "handle"}
+        assert dict(cfg.transfer.rows[row]) == {
+            "families": [family],
+            "surface": "handle",
+            "group": "",
+            "expert": False,
+        }
         for surface in ("handle", "rim"):
             spec = cfg.train.surfaces[surface]
             assert family in spec.families and spec.place_by_size and not spec.pre_aligned

@@ -59,7 +59,7 @@ def test_stages_write_their_outputs(repro):
     assert "Running stage 'prepare'" in log and "Running stage 'sample'" in log
     index = io.read_json(project / "data/meshes/index.json")["objects"]
     names = {entry["name"] for entry in index}
-    assert "external_pybullet_mug" in names and "mug_train_000" in names
+    assert "real_pybullet_mug" in names and "mug_train_000" in names
     for entry in index:
         meta = io.read_json(project / "data/meshes" / entry["name"] / "meta.json")
         assert meta["family"] == entry["family"]
@@ -107,9 +107,15 @@ def test_val_metrics_splits_yaws_and_ablations(repro):
     assert io.read_json(project / "artifacts/tune/choices.json") == tune["chosen"]
     evaluate = io.read_json(project / "metrics/evaluate.json")
     yaws = 3  # conf/sim: sim.scan_yaws
-    mugs = sum(e["family"] == "mug" and e["split"] == "test" for e in index)
+    mugs = sum(e["family"] == "mug" and e["split"] == "test" and not e["group"] for e in index)
     handle = evaluate["mugs-handle"]
     assert handle["ours"]["n"] == mugs * yaws and handle["naive"]["n"] == mugs * yaws
+    # the real development set's rows (smoke: its pybullet mug and robosuite can) see only
+    # their group, with the annotated grasp (`expert`) beside ours; tune has no val object of them
+    for row in ("real-handle", "real-rim", "real-cylinder"):
+        assert evaluate[row]["ours"]["n"] == evaluate[row]["expert"]["n"] == yaws, row
+        assert row not in tune["rows"]
+    assert "expert" not in evaluate["mugs-handle"] and "expert" not in evaluate["cans-cylinder"]
     # NOCS on each object's first scanned yaw (transfer.nocs.scan_yaws: 1): n = objects
     assert all(handle[f"nocs-{e}"]["n"] == mugs for e in (0, 40))
     for method in (

@@ -33,15 +33,51 @@ prepare:
     cup: ring  # the mug's handle and rim at other sizes
     pitcher: ring
   external:
-    # pybullet_data's mug, imported as an unseen real-world-style test object.
+    # The real development set (group `real`: only the real-* rows of Table 3 see it): meshes
+    # that no one here made, from pybullet_data and the asset packages of
+    # requirements-assets.txt, with expert grasps annotated in data/real/<name>.yaml.
+    # Nothing is chosen on it (no val part); data/real/README.md.
     - path: pybullet_data:objects/mug.obj
       family: mug
-      split: test
-      name: external_pybullet_mug
-      scale: null
+      group: real
+      name: real_pybullet_mug
       target_height_m: 0.1
-      y_up: false
       yaw_deg: -90.0  # its handle points to +y
+      grasps: data/real/real_pybullet_mug.yaml
+    - path: metaworld:assets/objects/meshes/coffeemachine/mug.stl  # Meta-World's mug: body ...
+      family: mug
+      group: real
+      name: real_metaworld_mug
+      parts:  # ... and handle, a file of its own, placed as its MuJoCo model (mug.xml) places it
+        - path: metaworld:assets/objects/meshes/coffeemachine/handle.stl
+          xyz: [0.039, 0.0, 0.013]
+          rpy_deg: [90.0, 0.0, 0.0]
+      grasps: data/real/real_metaworld_mug.yaml
+    - path: metaworld:assets/objects/meshes/coffeemachine/cup.stl
+      family: cup
+      group: real
+      name: real_metaworld_cup
+      grasps: data/real/real_metaworld_cup.yaml
+    - path: robosuite:models/assets/objects/meshes/bottle.stl
+      family: bottle
+      group: real
+      name: real_robosuite_bottle
+      grasps: data/real/real_robosuite_bottle.yaml
+    - path: robosuite:models/assets/objects/meshes/can.stl
+      family: can
+      group: real
+      name: real_robosuite_can
+      grasps: data/real/real_robosuite_can.yaml
+    - path: robosuite:models/assets/objects/meshes/milk.stl  # a milk carton
+      family: box
+      group: real
+      name: real_robosuite_milk
+      grasps: data/real/real_robosuite_milk.yaml
+    - path: robosuite:models/assets/objects/meshes/cereal.stl  # a cereal box
+      family: box
+      group: real
+      name: real_robosuite_cereal
+      grasps: data/real/real_robosuite_cereal.yaml
   # External meshes: per-body repair, then convex collision parts (surfgrasp/objects/repair.py,
   # collision.py); benchmarks/import_mesh.py measured these choices.
   mesh_import:

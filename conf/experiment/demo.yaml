@@ -2,10 +2,10 @@
 # The default run: CPU-sized, the whole pipeline finishes on 2 cores.
 data:
   prepare:
-    # Table 2/3 test sets at the paper's sizes (mugs: 15 procedural + pybullet's mug = 16);
+    # Table 2/3 test sets at the paper's sizes (16 mugs);
     # val: 6 per family, where the transfer settings are chosen (stage `tune`).
     counts:
-      mug: {train: 12, val: 6, test: 15}
+      mug: {train: 12, val: 6, test: 16}
       bowl: {train: 0, val: 6, test: 65}
       bottle: {train: 0, val: 6, test: 35}
       can: {train: 0, val: 6, test: 16}

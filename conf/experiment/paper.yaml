@@ -3,7 +3,7 @@
 data:
   prepare:
     counts:
-      mug: {train: 64, val: 6, test: 15}  # 64 training shapes; Table 2/3: 16 test mugs (15 + pybullet's mug)
+      mug: {train: 64, val: 6, test: 16}  # 64 training shapes; Table 2/3: 16 test mugs
       bowl: {train: 0, val: 6, test: 65}
       bottle: {train: 0, val: 6, test: 35}
       can: {train: 0, val: 6, test: 16}

@@ -15,6 +15,11 @@ data:
       cup: {train: 0, val: 1, test: 1}  # a val object: a family with test objects needs its NOCS representative
       pitcher: {train: 0, val: 1, test: 1}
     trace_objects: 1
+    external:  # two of the real development set (conf/data/default.yaml): every real-* row has one
+      - {path: "pybullet_data:objects/mug.obj", family: mug, group: real, name: real_pybullet_mug,
+         target_height_m: 0.1, yaw_deg: -90.0, grasps: data/real/real_pybullet_mug.yaml}
+      - {path: "robosuite:models/assets/objects/meshes/can.stl", family: can, group: real,
+         name: real_robosuite_can, grasps: data/real/real_robosuite_can.yaml}
   sdf:
     num_samples: 8000
     num_surface_points: 2000

@@ -44,17 +44,23 @@ trace_surface_points: 600
 # location: data.prepare.grasp_locations) and each surface's sphere_radius / prune_keep are
 # chosen on the val split by stage `tune` (conf/tune/, artifacts/tune/choices.json).
 rows:
-  mugs-handle: {families: [mug], surface: handle}
-  mugs-rim: {families: [mug], surface: rim}
-  bags-handle: {families: [bag], surface: handle}
-  bowls-rim: {families: [bowl], surface: rim}
-  headphones-rim: {families: [headphones], surface: rim}
-  bottles-cylinder: {families: [bottle], surface: cylinder}
-  boxes-cylinder: {families: [box], surface: cylinder}
-  cans-cylinder: {families: [can], surface: cylinder}
+  mugs-handle: {families: [mug], surface: handle, group: "", expert: false}
+  mugs-rim: {families: [mug], surface: rim, group: "", expert: false}
+  bags-handle: {families: [bag], surface: handle, group: "", expert: false}
+  bowls-rim: {families: [bowl], surface: rim, group: "", expert: false}
+  headphones-rim: {families: [headphones], surface: rim, group: "", expert: false}
+  bottles-cylinder: {families: [bottle], surface: cylinder, group: "", expert: false}
+  boxes-cylinder: {families: [box], surface: cylinder, group: "", expert: false}
+  cans-cylinder: {families: [can], surface: cylinder, group: "", expert: false}
   # not in the paper: the handle model on sizes below and above the mugs' (new instances)
-  cups-handle: {families: [cup], surface: handle}
-  pitchers-handle: {families: [pitcher], surface: handle}
+  cups-handle: {families: [cup], surface: handle, group: "", expert: false}
+  pitchers-handle: {families: [pitcher], surface: handle, group: "", expert: false}
+  # not in the paper: the real development set (group real, data/real/README.md), with each
+  # surface's val choices and none of a row's own (no val objects: nothing is chosen on them);
+  # `expert` also lifts each object's annotated grasp
+  real-handle: {families: [mug], surface: handle, group: real, expert: true}
+  real-rim: {families: [mug, cup], surface: rim, group: real, expert: true}
+  real-cylinder: {families: [bottle, can, box], surface: cylinder, group: real, expert: true}
 opening:  # each method's own opening, except on these surfaces: read off the cloud (transfer/opening.py)
   surfaces: [cylinder]       # every method but NOCS; `tune` chooses it on ours' val trials
   nocs_surfaces: [cylinder]  # NOCS's own rule; `tune` chooses it on NOCS's val trials

@@ -50,12 +50,30 @@ class SplitCounts:
 
 
 @dataclass
+class MeshPart:
+    """A further mesh file of one object (a handle stored apart from its mug's body), placed
+    in the frame of the source's file before the import joins and repairs them."""
+
+    path: str = MISSING  # as ExternalSource.path
+    xyz: list[float] = finite(factory=lambda: [0.0, 0.0, 0.0])  # offset, file units
+    rpy_deg: list[float] = finite(factory=lambda: [0.0, 0.0, 0.0])  # about x, y, z (fixed axes), in turn
+
+
+@dataclass
 class ExternalSource:
     """A mesh file or a folder of meshes (OBJ/STL/PLY/GLB, or the ShapeNet layout)."""
 
-    path: str = MISSING  # relative to the project root, or "pybullet_data:<relative path>"
+    # relative to the project root, or "<package>:<path inside the installed package>"
+    # (pybullet_data, or the asset packages of requirements-assets.txt)
+    path: str = MISSING
     family: str = MISSING  # the family the objects stand in for (selects Table 3 rows)
     split: str = "test"  # "train", "val" or "test"
+    # "" joins the family's rows; any other name keeps the object to the rows of that group
+    # (transfer.rows.<row>.group), as the real development set's `real`
+    group: str = ""
+    # expert grasps annotated in the canonical frame: a YAML file (data/real/README.md)
+    grasps: str | None = None
+    parts: list[MeshPart] = field(default_factory=list)  # further files of a one-file source
     name: str | None = None  # object name; a folder source appends the file stem
     scale: float | None = positive(None)  # metres per mesh unit; exclusive with target_height_m
     target_height_m: float | None = positive(None)  # rescale so the upright height is this

@@ -8,6 +8,7 @@ file and what is wrong with it.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import fields
 from pathlib import Path
 
@@ -90,6 +91,7 @@ def load_external(
     yaw_rad: float = 0.0,
     name: str | None = None,
     cfg: ImportConfig | None = None,
+    parts: Sequence[tuple[Path, np.ndarray]] = (),
 ) -> ObjectModel:
     """Load a mesh file into an ObjectModel in O (family 'external', seed -1, no grasps).
 
@@ -98,6 +100,8 @@ def load_external(
     turns it about +z (e.g. -pi/2 puts pybullet_data's +y mug handle at +x). The mesh is
     repaired per body (surfgrasp/objects/repair.py) and decomposed into convex collision
     parts; ``ObjectModel.import_report`` holds the repairs and the seconds of each step.
+    ``parts`` are further files of the same object, each with the (4, 4) transform that
+    places it in ``path``'s frame (file units); they are joined before the repair.
     Raises FileNotFoundError / ValueError naming the file.
     """
     cfg = cfg or ImportConfig()
@@ -106,6 +110,9 @@ def load_external(
     file = resolve_path(path)
     with report.timed("read"):
         raw = read_mesh(file)
+        if parts:
+            placed = [read_mesh(resolve_path(p)).apply_transform(T) for p, T in parts]
+            raw = trimesh.util.concatenate([raw, *placed])
     mesh = repair_mesh(raw, str(file), cfg.repair, report)
     with report.timed("canonical"):
         mesh = to_canonical(mesh, scale, target_height_m, y_up, yaw_rad)

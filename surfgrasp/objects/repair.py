@@ -31,6 +31,8 @@ from .import_config import RepairConfig
 from .meshing import MIN_FACE_AREA_M2, mesh_problems
 
 FLAT_RATIO = 1e-6  # thinner than this fraction of its size a mesh encloses no volume
+NONMANIFOLD_MAX_FRACTION = 0.05  # faces on edges of more than two faces dropped (and capped), at most
+MESHFIX_MIN_AREA_KEPT = 0.5  # a MeshFix result with less of the body's area is rejected (remesh instead)
 
 
 @dataclass
@@ -167,13 +169,26 @@ def close_body(
         return None
     if body.is_watertight and body.is_winding_consistent:
         return _orient(body, index, report)
-    if _is_manifold(body) and body.is_winding_consistent:
-        capped, loops = cap_boundary_loops(body)
+    open_body, dropped = body, 0
+    if not _is_manifold(body):
+        # a few faces on an edge shared by more than two (a fin, a doubled seam): drop them and
+        # cap the holes they leave, as for any open body
+        open_body, dropped = drop_nonmanifold_faces(body)
+    if _is_manifold(open_body) and open_body.is_winding_consistent:
+        capped, loops = cap_boundary_loops(open_body)
         # A slit (a loop enclosing no area) caps into zero-area faces: MeshFix zips those.
         if capped.is_watertight and capped.is_winding_consistent and not _has_degenerate(capped):
+            if dropped:
+                report.repairs.append(f"drop_nonmanifold_faces(body {index}: {dropped})")
             report.repairs.append(f"cap_boundary_loops(body {index}: {loops} loops)")
             return _orient(capped, index, report)
     fixed = meshfix(body)
+    if fixed is not None and fixed.area < MESHFIX_MIN_AREA_KEPT * body.area:
+        # MeshFix closes by keeping what it can close: most of a body lost is no repair
+        report.repairs.append(
+            f"meshfix_rejected(body {index}: kept {fixed.area / body.area:.0%} of the area)"
+        )
+        fixed = None
     if fixed is not None:
         report.repairs.append(f"meshfix(body {index}: {len(body.faces)}->{len(fixed.faces)} faces)")
         return _orient(fixed, index, report)
@@ -204,6 +219,23 @@ def _is_manifold(mesh: trimesh.Trimesh) -> bool:
     """Every edge has at most two faces (boundary edges have one)."""
     _, counts = np.unique(mesh.edges_sorted, axis=0, return_counts=True)
     return bool(np.all(counts <= 2))
+
+
+def drop_nonmanifold_faces(
+    mesh: trimesh.Trimesh, max_fraction: float = NONMANIFOLD_MAX_FRACTION
+) -> tuple[trimesh.Trimesh, int]:
+    """The mesh without the faces on edges shared by more than two faces, and how many were
+    dropped; the mesh itself (0) when that would be more than ``max_fraction`` of its faces."""
+    edges = mesh.edges_sorted
+    _, inverse, counts = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
+    bad = np.zeros(len(mesh.faces), dtype=bool)
+    bad[mesh.edges_face[counts[inverse] > 2]] = True
+    if not bad.any() or bad.sum() > max_fraction * len(mesh.faces):
+        return mesh, 0
+    out = mesh.copy()
+    out.update_faces(~bad)
+    out.remove_unreferenced_vertices()
+    return out, int(bad.sum())
 
 
 def cap_boundary_loops(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, int]:

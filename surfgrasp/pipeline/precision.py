@@ -226,7 +226,10 @@ def precision_objects(ws: Workspace, families: list[str], surface: str) -> list[
     return [
         e["name"]
         for e in read_index(ws)
-        if e["split"] == "test" and e["family"] in families and surface in e["grasps"]
+        if e["split"] == "test"
+        and e["family"] in families
+        and surface in e["grasps"]
+        and not e.get("group", "")  # Table 2 is on the family's own objects (no external group)
     ]
 
 

@@ -2,21 +2,26 @@
 
 from __future__ import annotations
 
+import importlib.util
 import logging
+import re
 import zlib
 from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 from tqdm import tqdm
 
 from surfgrasp import io
 from surfgrasp.artifacts import Workspace, write_index
-from surfgrasp.config.schema import ExternalSource, PrepareConfig
+from surfgrasp.config.schema import ExternalSource, MeshPart, PrepareConfig
+from surfgrasp.objects.annotations import check_annotations, read_annotations
 from surfgrasp.objects.external import load_external
 from surfgrasp.objects.import_config import ImportConfig
 from surfgrasp.objects.io import write_object
+from surfgrasp.objects.params import GraspParams
 from surfgrasp.objects.registry import generate_object
 from surfgrasp.objects.spec import ObjectModel
 from surfgrasp.tracking.trace import TRACE_SPACING_M, Trace
@@ -26,7 +31,8 @@ log = logging.getLogger(__name__)
 
 SPLITS = ("train", "val", "test")
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".glb")
-PYBULLET_PREFIX = "pybullet_data:"
+# "<package>:<path inside it>" (not a drive letter or a URL: the package is a Python name)
+PACKAGE_SOURCE = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*):(?!//)(.+)$")
 
 
 @dataclass(frozen=True)
@@ -38,6 +44,7 @@ class ObjectEntry:
     split: str
     seed: int
     source: str  # "procedural" or the external file's path
+    group: str = ""  # an external source's group (rows of another group leave it out)
 
 
 def object_seed(base_seed: int, family: str, split: str, index: int) -> int:
@@ -78,14 +85,35 @@ def check_disjoint(entries: list[ObjectEntry]) -> None:
 
 
 def resolve_source(path: str, root: Path) -> Path:
-    if path.startswith(PYBULLET_PREFIX):
-        import pybullet_data
-
-        return Path(pybullet_data.getDataPath()) / path[len(PYBULLET_PREFIX) :]
-    resolved = Path(path) if Path(path).is_absolute() else root / path
+    """The file or folder of a source path: relative to ``root``, absolute, or
+    ``<package>:<path>`` inside an installed package (found without importing it)."""
+    package = PACKAGE_SOURCE.match(path)
+    if package:
+        name, inside = package.groups()
+        spec = importlib.util.find_spec(name)
+        if spec is None or not spec.submodule_search_locations:
+            raise FileNotFoundError(
+                f"external mesh source {path!r}: package {name!r} is not installed "
+                "(tools/setup.sh installs the asset packages of requirements-assets.txt)"
+            )
+        resolved = Path(next(iter(spec.submodule_search_locations))) / inside
+    else:
+        resolved = Path(path) if Path(path).is_absolute() else root / path
     if not resolved.exists():
         raise FileNotFoundError(f"external mesh source {path!r}: {resolved} does not exist")
     return resolved
+
+
+def part_transform(part: MeshPart) -> np.ndarray:
+    """(4, 4) placement of a part in its source's file frame."""
+    for key in ("xyz", "rpy_deg"):
+        v = list(getattr(part, key))
+        if len(v) != 3 or not np.isfinite(np.asarray(v, dtype=np.float64)).all():
+            raise ValueError(f"external mesh part {part.path!r}: {key} must be 3 finite numbers, got {v}")
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_euler("xyz", list(part.rpy_deg), degrees=True).as_matrix()
+    T[:3, 3] = list(part.xyz)
+    return T
 
 
 def external_files(source: ExternalSource, root: Path) -> list[Path]:
@@ -120,6 +148,16 @@ def load_externals(
                 f"external source {source.path!r}: split must be one of {SPLITS}, got {source.split!r}"
             )
         files = external_files(source, root)
+        if (source.parts or source.grasps) and len(files) > 1:
+            raise ValueError(
+                f"external source {source.path!r}: parts and grasps belong to one object, "
+                f"but the folder holds {len(files)} meshes"
+            )
+        parts = [(resolve_source(p.path, root), part_transform(p)) for p in source.parts]
+        grasps = {}
+        if source.grasps:
+            grasps_file = resolve_source(source.grasps, root)
+            grasps = read_annotations(grasps_file, GraspParams().max_opening_m)
         for file in files:
             name = _external_name(source, file, many=len(files) > 1)
             obj = load_external(
@@ -130,11 +168,16 @@ def load_externals(
                 yaw_rad=float(np.deg2rad(source.yaw_deg)),
                 name=name,
                 cfg=mesh_import,
+                parts=parts,
             )
             obj.family = source.family
+            if grasps:
+                check_annotations(obj.mesh, grasps, grasps_file)
+                obj.grasps = dict(grasps)
             if obj.repairs:
                 log.warning("%s: repaired (%s)", file, "; ".join(obj.repairs))
-            loaded.append((ObjectEntry(name, source.family, source.split, 0, str(source.path)), obj))
+            entry = ObjectEntry(name, source.family, source.split, 0, str(source.path), source.group)
+            loaded.append((entry, obj))
     return loaded
 
 
@@ -205,8 +248,10 @@ def prepare_objects(cfg: PrepareConfig, ws: Workspace, trace: Trace, progress: b
     trace_objects(trace, written, cfg.trace_objects)
     counts: dict[str, dict[str, int]] = {}
     for entry in index:
-        counts.setdefault(entry["split"], {}).setdefault(entry["family"], 0)
-        counts[entry["split"]][entry["family"]] += 1
+        # a group's objects apart from the family's own: "real:mug"
+        key = f"{entry['group']}:{entry['family']}" if entry["group"] else entry["family"]
+        counts.setdefault(entry["split"], {}).setdefault(key, 0)
+        counts[entry["split"]][key] += 1
     return {
         "objects": len(index),
         "objects_per_split": counts,

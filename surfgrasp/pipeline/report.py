@@ -25,7 +25,7 @@ def _methods(evaluate: dict) -> list[str]:
     """Table 3's methods (the ablations have their own table)."""
     found = {m for per_method in evaluate.values() for m in per_method}
     nocs = sorted((m for m in found if m.startswith("nocs-")), key=lambda m: int(m.split("-")[1]))
-    return [m for m in ("ours", "naive", "ndf", "ndf-cad") if m in found] + nocs
+    return [m for m in ("ours", "naive", "ndf", "ndf-cad", "expert") if m in found] + nocs
 
 
 def ndf_training_line(ws: Workspace) -> str:
@@ -121,6 +121,21 @@ def nocs_yaws(evaluate: dict) -> list[int]:
     )
 
 
+def expert_rows_text(evaluate: dict) -> str:
+    """What the rows with an ``expert`` column are (the real development set's)."""
+    rows = [r for r, m in evaluate.items() if "expert" in m]
+    if not rows:
+        return ""
+    return (
+        f"Rows {', '.join(rows)}: meshes no one on this project made (the real development set, "
+        "data/real/README.md), fitted with the same models and each surface's val choices as an "
+        "object of unknown type, on the ring candidates (no val objects: nothing is chosen on "
+        "them). A development set: too few objects for a val and a test part, and not held out "
+        "from development. `expert` lifts each object's annotated grasp at the scanned pose: "
+        "what a perfect transfer would reach."
+    )
+
+
 def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note: str, seeds: dict) -> dict:
     """Write report.md and the PNG plots into ``out``; returns a few headline figures.
     ``seeds``: data.prepare.seed, test_seed, sim.scan_seed, scan_yaws (stated with the splits)."""
@@ -142,7 +157,8 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
     commit = git_commit(ws.root) or "unknown (not a git checkout)"
     text = (
         "\n\n".join(
-            [
+            part
+            for part in [
                 "# surfgrasp report",
                 (
                     f"Commit `{commit}`, {experiment_note}; Python {platform.python_version()} on "
@@ -222,6 +238,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                     **sim_thresholds,
                 ),
                 tables.table3(evaluate, methods),
+                expert_rows_text(evaluate),
                 "The paper's Table 3 (success % / motion cm; 0 deg to 80 deg yaw error for NOCS):",
                 tables.table3_paper(evaluate),  # and our rows the paper has not, with "—"
                 paper.TABLE3_NOCS_NOTE,
@@ -238,6 +255,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                 tables.ablation_table(evaluate),
                 f"![success]({PLOTS[0]})",
             ]
+            if part  # a section with nothing to say (no expert rows) is left out
         )
         + "\n"
     )

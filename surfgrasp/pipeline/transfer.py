@@ -11,7 +11,8 @@ on ``ablation.rows``, ``ours-<ablation.hyper_mode>`` (ours with the model of sta
 train_ablation, trained with that Hyper-Net mode). On ``ndf.transfer.rows``,
 ``ndf`` / ``ndf-cad``: Neural Descriptor Fields on the scan / on mesh points at the
 true pose (transfer/ndf_runner.py; the model is loaded once per worker), on each object's
-first ``ndf.transfer.scan_yaws`` yaws.
+first ``ndf.transfer.scan_yaws`` yaws. On rows with ``expert: true`` (the real development
+set's), ``expert``: each object's annotated grasp at the scanned pose, the row's upper bound.
 Output artifacts/transfer/grasps.json (README: format).
 """
 
@@ -26,9 +27,11 @@ import numpy as np
 import torch
 
 from surfgrasp.artifacts import (
+    GraspSpec,
     ScanRecord,
     Workspace,
     load_scan,
+    read_grasp,
     read_index,
     write_grasps,
 )
@@ -49,7 +52,7 @@ from surfgrasp.transfer.ndf_runner import NdfRunner
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.ours import OursRequest, transfer_ours_many
 from surfgrasp.transfer.pool import SnapshotRecorder, map_batches
-from surfgrasp.transfer.result import GraspResult
+from surfgrasp.transfer.result import GraspResult, pregrasp
 from surfgrasp.transfer.rows import fit_seed, load_models, row_objects
 from surfgrasp.transfer.surface_model import (
     SurfaceModel,
@@ -98,6 +101,7 @@ class TransferJob:
     hyper_method: str = ""  # also ours with the train_ablation model under this method name ("": no)
     nocs_rep: NocsRepresentative | None = None  # the NOCS representative of the object's family
     ndf: bool = False  # also ndf and ndf-cad (a row of ndf.transfer.rows, with a trained NDF)
+    expert: GraspSpec | None = None  # also the object's annotated grasp (a row with expert: true)
 
 
 def load_state(
@@ -132,6 +136,15 @@ def ndf_methods(state: dict, sm: SurfaceModel, job: TransferJob, rec: ScanRecord
     cloud = rec.scan.points.astype(np.float64)
     results = ndf.transfer(state["ws"], sm, job.name, cloud, rec.scan.T_W_O, job.seed, job.offset_m)
     return [with_cloud_opening(r, cloud, job.chosen.opening, job.chosen.max_opening_m) for r in results]
+
+
+def expert_result(grasp: GraspSpec, surface: str, T_W_O: np.ndarray, offset_m: float) -> GraspResult:
+    """``expert``: the object's annotated grasp at the scanned pose (the pose a perfect
+    transfer would find), with its annotated opening: the row's upper bound."""
+    T_W_G = np.asarray(T_W_O, float) @ grasp.T_obj_grasp
+    return GraspResult(
+        "expert", surface, T_W_G, pregrasp(T_W_G, offset_m), grasp.opening_m, float("nan"), True, 0.0
+    )
 
 
 def run_jobs(state: dict, jobs: list[TransferJob]) -> list[tuple[list[GraspResult], SnapshotRecorder | None]]:
@@ -203,6 +216,8 @@ def run_jobs(state: dict, jobs: list[TransferJob]) -> list[tuple[list[GraspResul
             results.append(hyper[i])
         if job.ndf:
             results += ndf_methods(state, sm, job, rec)
+        if job.expert is not None:
+            results.append(expert_result(job.expert, job.surface, rec.scan.T_W_O, job.offset_m))
         out.append((results, recorders[i]))
     return out
 
@@ -290,6 +305,11 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
             continue
         for i, e in enumerate(row_objects(index, spec)):
             chosen = chosen_config(tc, choices, row, spec.surface, e["grasp_location"])
+            expert = (
+                read_grasp(ws, e["name"], spec.surface)
+                if spec.expert and spec.surface in e["grasps"]
+                else None
+            )
             for k in range(cfg.sim.scan_yaws):
                 jobs.append(
                     TransferJob(
@@ -307,6 +327,7 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
                         hyper_method=hyper_method if k < ABLATION_YAWS and row in ab.rows else "",
                         nocs_rep=reps[(e["family"], spec.surface)],
                         ndf=row in ndf_rows and (ndf_yaws == 0 or k < ndf_yaws),
+                        expert=expert,
                     )
                 )
     log.info("transfer: %d scans on %d processes", len(jobs), tc.processes)

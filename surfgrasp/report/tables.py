@@ -163,6 +163,18 @@ NOT_IN_PAPER = {
         "not in the paper: sizes above the mugs' (jugs, handles about twice a mug's): the handle "
         "model, trained on mugs and 3 train cups and pitchers, on new pitchers"
     ),
+    "real-handle": (
+        "not in the paper: the real development set's mugs (pybullet_data's and Meta-World's "
+        "meshes, data/real/README.md); a development set, not held out"
+    ),
+    "real-rim": (
+        "not in the paper: the real development set's mugs and cup (pybullet_data's and "
+        "Meta-World's meshes); a development set, not held out"
+    ),
+    "real-cylinder": (
+        "not in the paper: the real development set's bottle, can, milk carton and cereal box "
+        "(robosuite's meshes); a development set, not held out"
+    ),
 }
 
 

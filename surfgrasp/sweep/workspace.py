@@ -17,9 +17,11 @@ from surfgrasp import io
 
 # What a workspace needs to run the stages: the pipeline, its config and entry points, and
 # the package sources (stages import this copy, so the code that ran is the code hashed);
-# hydra_plugins lets DVC's own composition in the copy validate (config/compose.py).
-PROJECT_FILES = ("dvc.yaml", "pyproject.toml", ".dvc/config", ".dvcignore")
-PROJECT_DIRS = ("conf", "stages", "surfgrasp", "hydra_plugins")
+# hydra_plugins lets DVC's own composition in the copy validate (config/compose.py); data/real
+# and requirements-assets.txt are stage prepare's inputs (the real set's annotations and the
+# versions of the packages its meshes come from).
+PROJECT_FILES = ("dvc.yaml", "pyproject.toml", ".dvc/config", ".dvcignore", "requirements-assets.txt")
+PROJECT_DIRS = ("conf", "stages", "surfgrasp", "hydra_plugins", "data/real")
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", ".*.tmp")
 
 

@@ -74,6 +74,8 @@ class RowSpec:
 
     families: list[str] = MISSING
     surface: str = MISSING  # handle, rim or cylinder
+    group: str = ""  # objects of this group only (data.prepare.external's group; "": the others)
+    expert: bool = False  # also method `expert`: each object's annotated grasp (an upper bound)
 
 
 @dataclass

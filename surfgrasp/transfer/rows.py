@@ -44,8 +44,12 @@ def load_models_at(root: Path, surfaces: tuple[str, ...], quantile: float) -> di
 
 
 def row_objects(index: list[dict], row: RowSpec, split: str = "test") -> list[dict]:
-    """Index entries of one split's objects of the row's families."""
-    return [e for e in index if e["split"] == split and e["family"] in row.families]
+    """Index entries of one split's objects of the row's families and group."""
+    return [
+        e
+        for e in index
+        if e["split"] == split and e["family"] in row.families and e.get("group", "") == row.group
+    ]
 
 
 def fit_seed(base_seed: int, row: str, name: str, yaw_index: int) -> int:
