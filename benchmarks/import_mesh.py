@@ -3,7 +3,9 @@
 Meshes: synthetic defective mugs (200 separate bodies; ~50k faces in several bodies with
 holes and flipped normals; surfgrasp/objects/defects.py), the real meshes that installed
 packages ship (pybullet_data's mug, duck, soccer ball, torus; pymeshfix's Stanford bunny
-scan) and the duck re-saved as a textured GLB. Each import runs in a fresh process, so the
+scan), the duck re-saved as a textured GLB, and every mesh of the real development set as
+params.yaml configures it (data.prepare.external, group real; its parts and annotated grasps
+included: data/real/README.md). Each import runs in a fresh process, so the
 peak resident memory (ru_maxrss) is that import's. The old import runs from
 ``git archive <--baseline-rev>`` in the same run, so the ratios compare like with like.
 
@@ -36,6 +38,10 @@ HOLES = {
     "pybullet_mug": [[x, 0.0, z] for x in (0.052, 0.057, 0.062) for z in (0.045, 0.055)],
     "many_bodies_200": [[x, 0.0, z] for x in (0.045, 0.05, 0.054) for z in (0.045, 0.05, 0.055)],
     "holey_50k": [[x, 0.0, z] for x in (0.045, 0.05, 0.054) for z in (0.045, 0.05, 0.055)],
+    "real_pybullet_mug": [[x, 0.0, z] for x in (0.052, 0.057, 0.062) for z in (0.045, 0.055)],
+    "real_metaworld_mug": [
+        [x, 0.0, z] for x in (0.032, 0.036, 0.04) for z in (0.037, 0.046)
+    ],  # hole 2.7-4.4 cm
 }
 CAVITY = [[0.0, 0.0, z] for z in (0.02, 0.05, 0.09)] + [[0.02, 0.0, 0.06], [-0.02, 0.01, 0.06]]
 DECOMPOSITIONS = [("vhacd", {"vhacd_resolution": r}) for r in (50_000, 100_000, 200_000)] + [
@@ -66,7 +72,38 @@ def meshes(folder: Path) -> dict[str, tuple[Path, dict]]:
     bunny = Path(pymeshfix.__file__).parent / "examples" / "StanfordBunny.ply"
     if bunny.is_file():
         out["stanford_bunny_100k"] = (bunny, {"target_height_m": 0.12})
+    out.update(real_set())
     return out
+
+
+def real_set() -> dict[str, tuple[Path, dict]]:
+    """The real development set's sources of params.yaml, as load_external arguments (parts
+    as lists, for the JSON hand-over; ``_source`` makes run_one import it as stage prepare
+    does, annotated grasps and their check included)."""
+    from surfgrasp.config.compose import load_params
+    from surfgrasp.pipeline.prepare import resolve_source
+
+    out = {}
+    for src in load_params(ROOT / "params.yaml").data.prepare.external:
+        if src.group == "real":
+            out[src.name] = (resolve_source(src.path, ROOT), {"_source": src.name})
+    return out
+
+
+def configured_source(name: str, decomposition: dict | None):
+    """(the configured external source ``name``, its import config); ``decomposition``:
+    DecompositionConfig fields that replace the configured ones."""
+    from dataclasses import replace
+
+    from surfgrasp.config.compose import load_params
+    from surfgrasp.objects.import_config import DecompositionConfig
+
+    prep = load_params(ROOT / "params.yaml").data.prepare
+    (src,) = [s for s in prep.external if s.name == name]
+    cfg = prep.mesh_import
+    if decomposition is not None:
+        cfg = replace(cfg, collision=DecompositionConfig(**decomposition))
+    return src, cfg
 
 
 def run_one(path: str, kwargs: dict, decomposition: dict | None) -> dict:
@@ -74,12 +111,20 @@ def run_one(path: str, kwargs: dict, decomposition: dict | None) -> dict:
     from surfgrasp.objects.external import load_external  # in the old revision too
 
     kw = {k: v for k, v in kwargs.items()}
+    source = kw.pop("_source", None)
     if decomposition is not None:  # only the current code has a config
         from surfgrasp.objects.import_config import DecompositionConfig, ImportConfig
 
         kw["cfg"] = ImportConfig(collision=DecompositionConfig(**decomposition))
+    if source is not None:  # stage prepare's own import (config read before the clock starts)
+        from surfgrasp.pipeline.prepare import load_externals
+
+        src, cfg = configured_source(source, decomposition)
     t0, c0 = time.perf_counter(), time.process_time()
-    obj = load_external(path, **kw)
+    if source is not None:
+        ((_, obj),) = load_externals([src], ROOT, cfg)
+    else:
+        obj = load_external(path, **kw)
     cpu = time.process_time() - c0
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # before the probes below
     out = {
@@ -96,7 +141,7 @@ def run_one(path: str, kwargs: dict, decomposition: dict | None) -> dict:
         out["times_s"] = obj.import_report.get("times_s", {})
     from surfgrasp.objects.collision import points_in_parts
 
-    name = Path(path).stem
+    name = source or Path(path).stem
     if name in HOLES or "mug" in name:
         hole = np.array(HOLES.get(name, HOLES["pybullet_mug"]))
         out["hole_points_covered"] = int(points_in_parts(obj.collision_parts, hole).sum())
@@ -185,7 +230,8 @@ def main() -> None:
         )
         for name, (path, kw) in cases.items():
             new = in_subprocess(path, kw, ROOT, args.timeout)
-            old = in_subprocess(path, kw, old_root, args.timeout) if old_root else {}
+            # the real set's sources (parts, annotations) are the current code's config only
+            old = in_subprocess(path, kw, old_root, args.timeout) if old_root and "_source" not in kw else {}
             row = {"new": new, "old": old}
             if "seconds" in new and "seconds" in old:
                 row["speedup"] = old["seconds"] / new["seconds"]

@@ -172,7 +172,7 @@ def _open_can(with_fin: bool) -> trimesh.Trimesh:
 
 
 def test_faces_on_a_non_manifold_edge_are_dropped_and_the_holes_capped():
-    import surfgrasp.objects.repair as repair
+    from surfgrasp.objects import repair
 
     mesh = _open_can(with_fin=True)
     dropped, n = drop_nonmanifold_faces(mesh)
@@ -190,7 +190,7 @@ def test_faces_on_a_non_manifold_edge_are_dropped_and_the_holes_capped():
 
 
 def test_a_meshfix_result_that_lost_most_of_the_body_is_rejected(monkeypatch):
-    import surfgrasp.objects.repair as repair
+    from surfgrasp.objects import repair
 
     tiny = trimesh.creation.box(extents=(0.004, 0.004, 0.008))
     monkeypatch.setattr(repair, "meshfix", lambda body: tiny)  # MeshFix "closing" by keeping a sliver
