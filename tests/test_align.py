@@ -3,6 +3,7 @@ known-perturbed synthetic set, and the library run end to end on the smoke confi
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -137,6 +138,8 @@ def test_align_runs_on_the_smoke_config(tmp_path: Path):
 
     root = Path(__file__).resolve().parents[1]
     cfg = validate(compose_config(["experiment=smoke"], root / "conf"), "smoke")
+    # The smoke config imports two of the real set, whose annotations are workspace files.
+    shutil.copytree(root / "data" / "real", tmp_path / "data" / "real")
     ws = Workspace(tmp_path)
     with Trace(tmp_path / "data.rrd", "test", False) as trace:
         prepare_objects(cfg.data.prepare, ws, trace)

@@ -199,3 +199,68 @@ def test_an_unknown_split_to_sample_names_the_allowed_ones(root):
     assert str(err.value).endswith(
         "bad value for 'data.sdf.splits[1]': Invalid value 'tset', expected one of [train, val, test]"
     )
+
+
+# A handle grasp whose origin has two coordinates.
+BAD_ORIGIN = (
+    "handle:\n  origin_m: [0.0, 0.0]\n  approach: [-1, 0, 0]\n  closing: [0, 1, 0]\n  opening_m: 0.02\n"
+)
+
+
+def _params_with_external(root: Path, external: dict) -> str:
+    """params.yaml with no procedural objects, no MLflow and one external source."""
+    cfg = OmegaConf.load(root / "params.yaml")
+    for family in cfg.data.prepare.counts:
+        for split in ("train", "val", "test"):
+            cfg.data.prepare.counts[family][split] = 0
+    cfg.data.prepare.external = [external]
+    cfg.tracking.mlflow = False
+    return OmegaConf.to_yaml(cfg)
+
+
+@pytest.mark.parametrize(
+    "external, annotation, needle",
+    [
+        (
+            {"path": "nosuchpackage:mug.obj", "family": "mug", "split": "test"},
+            None,
+            "package 'nosuchpackage' is not installed (tools/setup.sh installs",
+        ),
+        (  # read before the mesh is imported
+            {"path": "pybullet_data:objects/mug.obj", "family": "mug", "split": "test", "grasps": "mug.yaml"},
+            BAD_ORIGIN,
+            "mug.yaml: handle.origin_m must be a list of 3 finite numbers",
+        ),
+    ],
+    ids=["missing-package", "malformed-annotation"],
+)
+def test_stage_prepare_given_a_bad_external_source_exits_2_with_one_line(
+    root, tmp_path, external, annotation, needle
+):
+    """A source the config names but prepare cannot use: one line that names it, exit 2, no
+    data/meshes; SURFGRASP_TRACEBACK=1 shows the traceback instead."""
+    ws = _stage_workspace(root, tmp_path / "ws", _params_with_external(root, external))
+    if annotation is not None:
+        (ws / "mug.yaml").write_text(annotation)
+    env = {**os.environ, "PYTHONPATH": str(root), "RERUN": "off"}
+    env.pop("DVC_ROOT", None)
+    env.pop("SURFGRASP_TRACEBACK", None)
+
+    def run(extra: dict) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            [sys.executable, str(root / "stages" / "prepare.py")],
+            cwd=ws,
+            env={**env, **extra},
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+
+    out = run({})
+    assert out.returncode == 2, out.stderr
+    lines = [line for line in out.stderr.splitlines() if line.strip()]
+    assert lines[-1].startswith("stage prepare: error: data.prepare.external: "), lines[-1]
+    assert needle in lines[-1] and "Traceback" not in out.stderr
+    assert not (ws / "data" / "meshes").exists()
+    shown = run({"SURFGRASP_TRACEBACK": "1"})
+    assert shown.returncode == 1 and "Traceback" in shown.stderr and needle in shown.stderr

@@ -16,6 +16,7 @@ from tqdm import tqdm
 
 from surfgrasp import io
 from surfgrasp.artifacts import Workspace, write_index
+from surfgrasp.config.compose import ConfigError
 from surfgrasp.config.schema import ExternalSource, MeshPart, PrepareConfig
 from surfgrasp.objects.annotations import check_annotations, read_annotations
 from surfgrasp.objects.external import load_external
@@ -218,7 +219,10 @@ def prepare_objects(cfg: PrepareConfig, ws: Workspace, trace: Trace, progress: b
     leaves no partial data/meshes behind.
     """
     entries = procedural_entries(cfg)
-    externals = load_externals(cfg.external, ws.root, cfg.mesh_import)
+    try:
+        externals = load_externals(cfg.external, ws.root, cfg.mesh_import)
+    except (ValueError, FileNotFoundError) as err:  # the stage prints it as one line, exit 2
+        raise ConfigError(f"data.prepare.external: {err}") from err
     index, repairs, faces, written = [], 0, [], []
     with io.atomic_dir(ws.meshes_dir) as out:
         jobs = [(entry, cfg.families, out) for entry in entries]

@@ -29,6 +29,9 @@ from surfgrasp.tracking.trace import Trace
 
 log = logging.getLogger(__name__)
 
+# Set (to anything) to see the traceback of a stage's bad-config error, not one line.
+TRACEBACK_ENV = "SURFGRASP_TRACEBACK"
+
 # Larger traces stay in artifacts/traces only, so the MLflow store does not balloon.
 _MAX_TRACE_ARTIFACT_BYTES = 50_000_000
 
@@ -120,5 +123,10 @@ def stage_session(
             if trace is not None:
                 trace.close(ok=False)
             run.end(hygiene.end_status(exc))
+            if isinstance(exc, ConfigError) and not os.environ.get(TRACEBACK_ENV):
+                # A config value the stage cannot use (a missing or malformed input it names):
+                # one line and exit 2, as a bad params.yaml; SURFGRASP_TRACEBACK=1 keeps it.
+                print(f"stage {stage}: error: {exc}", file=sys.stderr)
+                raise SystemExit(EXIT_BAD_CONFIG) from None
             raise
         run.end()
