@@ -381,6 +381,8 @@ stages:
       - metrics/train_rim.json
       - metrics/train_cylinder.json
       - metrics/train_ndf.json
+      - artifacts/transfer  # grasps.json and
+      - artifacts/evaluate  # trials.json: where ours fails
       - surfgrasp/report
       - surfgrasp/pipeline/report.py
     params:

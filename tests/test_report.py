@@ -1,8 +1,9 @@
 """Stage `report` on small hand-made metrics: tables with the paper's numbers, PNG plots."""
 
 from surfgrasp import io
-from surfgrasp.artifacts import Workspace
+from surfgrasp.artifacts import Workspace, write_grasps, write_trials
 from surfgrasp.pipeline.report import PLOTS, build_report
+from surfgrasp.report.tables import failure_table
 
 SIM = {"lift_height_m": 0.2, "hold_s": 0.5, "success_lift_fraction": 0.8, "success_contact_dist_m": 0.002}
 
@@ -12,6 +13,30 @@ def cell(rate, motion, n=4):
 
 
 SEEDS = {"seed": 0, "test_seed": 1000, "scan_seed": 0, "scan_yaws": 3}
+
+
+def grasp(row, obj, yaw, fit_error, accepted=True, method="ours"):
+    """A record of artifacts/transfer/grasps.json, with the fields the report reads."""
+    return {
+        "row": row,
+        "object": obj,
+        "yaw_index": yaw,
+        "method": method,
+        "fit_error": fit_error,
+        "accepted": accepted,
+    }
+
+
+def trial(row, obj, yaw, success, failure="", method="ours"):
+    """A record of artifacts/evaluate/trials.json, with the fields the report reads."""
+    return {
+        "row": row,
+        "object": obj,
+        "yaw_index": yaw,
+        "method": method,
+        "success": success,
+        "failure": failure,
+    }
 
 
 def write_metrics(ws: Workspace, cloud_surfaces=("cylinder",)) -> None:
@@ -108,6 +133,9 @@ def write_metrics(ws: Workspace, cloud_surfaces=("cylinder",)) -> None:
             },
         },
     )
+    # ours' 4 mugs-handle trials of metrics/evaluate.json, all lifted
+    write_grasps(ws, [grasp("mugs-handle", f"mug_test_{i:03d}", 0, 0.01 + 0.002 * i) for i in range(4)])
+    write_trials(ws, [trial("mugs-handle", f"mug_test_{i:03d}", 0, True) for i in range(4)])
     for s in ("handle", "rim", "cylinder"):
         io.write_json(
             ws.metrics_file(f"train_{s}"),
@@ -172,6 +200,8 @@ def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
     assert "IoU 0.61" in text  # the NDF baseline's training line
     assert "paper ndf (CAD points)" in text and "0.29 ± 0.2 / 100" in text  # the paper's NDF column
     assert "NDF: not run" in text  # this precision file has no ndf timings
+    fails = text.split("### Where ours fails")[1].split("## Choosing the surface")[0]
+    assert "| mugs-handle | 4 | 0 | - | 0.013 | - |" in fails  # median of 0.010..0.016
     write_metrics(ws, ("handle", "cylinder"))  # the opening rule chosen on val
     build_report(ws, out, SIM, "experiment test", SEEDS)
     assert "except for handle, cylinder grasps" in (out / "report.md").read_text()
@@ -240,3 +270,32 @@ def test_below_the_paper_shows_a_decimal_where_the_rounded_rate_equals_the_paper
         "- headphones-rim ours: 90.9% (n=66) below the paper's 91% (within our 95% interval)",
         "- mugs-rim ours: 75% (n=4) below the paper's 100% (outside our 95% interval)",
     ]
+
+
+def test_failure_table_counts_ours_failures_by_cause_with_the_fit_errors_apart():
+    """Known answer: 2 lifts (fit errors 0.01, 0.02), 2 closed on air (0.03, 0.05), 1 rejected
+    fit (no grasp, so no fit error in the failed median); other methods are left out."""
+    g = [
+        grasp("cups-handle", "a", 0, 0.01),
+        grasp("cups-handle", "a", 1, 0.03),
+        grasp("cups-handle", "b", 0, 0.02),
+        grasp("cups-handle", "b", 1, 0.05),
+        grasp("cups-handle", "c", 0, 0.09, accepted=False),
+        grasp("cups-handle", "a", 0, 0.5, method="naive"),
+    ]
+    t = [
+        trial("cups-handle", "a", 0, True),
+        trial("cups-handle", "a", 1, False, "closed_on_air"),
+        trial("cups-handle", "b", 0, True),
+        trial("cups-handle", "b", 1, False, "closed_on_air"),
+        trial("cups-handle", "c", 0, False, "no_grasp"),
+        trial("cups-handle", "a", 0, False, "dropped", method="naive"),
+        trial("mugs-rim", "m", 0, True),
+    ]
+    lines = failure_table(t, g).splitlines()
+    assert lines[0] == (
+        "| row | trials | failed | failures by cause | fit error: lifted | fit error: failed |"
+    )
+    assert lines[2] == "| cups-handle | 5 | 3 | closed_on_air 2, no_grasp 1 | 0.015 | 0.040 |"
+    assert lines[3] == "| mugs-rim | 1 | 0 | - | - | - |"  # a trial without its grasp record
+    assert len(lines) == 4

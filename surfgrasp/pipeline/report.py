@@ -7,7 +7,7 @@ import platform
 from pathlib import Path
 
 from surfgrasp import io
-from surfgrasp.artifacts import REPORT_FILE, SURFACES, Workspace
+from surfgrasp.artifacts import REPORT_FILE, SURFACES, Workspace, read_grasps
 from surfgrasp.report import paper, plots, tables
 from surfgrasp.tracking.mlflow_run import git_commit
 
@@ -18,6 +18,18 @@ PLOTS = (
     "precision_vs_yaw.png",
     "time_vs_candidates.png",
     "auto_calibration.png",
+)
+
+
+FAILURES_TEXT = (
+    "Ours' trials that did not lift, per row, by the lift test's label: `closed_on_air` (the "
+    "fingers closed without material between them: the grasp was not on the part), `dropped` "
+    "and `not_lifted` (closed on material, but the object rose less than half of, or less than, "
+    "the lift it must reach), `lost_contact` (lifted with a finger off the object), `no_grasp` "
+    "(the fit was rejected: fit error above "
+    "`max_fit_error`). The fit errors are medians over the accepted grasps (artifacts/transfer/"
+    "grasps.json, artifacts/evaluate/trials.json): failures well above the lifts' median are "
+    "fits that settled on another part of the object."
 )
 
 
@@ -247,6 +259,9 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                     "\n".join(tables.below_paper(evaluate))
                     or "- none (every row and method at or above the paper's success)"
                 ),
+                "### Where ours fails",
+                FAILURES_TEXT,
+                tables.failure_table(io.read_json(ws.trials_file)["trials"], read_grasps(ws)),
                 "## Choosing the surface (`--surface auto`)",
                 auto_text(auto),
                 tables.auto_table(auto),

@@ -299,3 +299,53 @@ def auto_table(auto: Mapping[str, Any]) -> str:
         + "; ".join(feas)
         + "."
     )
+
+
+def _median(values: list[float]) -> float | None:
+    if not values:
+        return None
+    s = sorted(values)
+    mid = len(s) // 2
+    return s[mid] if len(s) % 2 else 0.5 * (s[mid - 1] + s[mid])
+
+
+def failure_table(trials: Iterable[Mapping[str, Any]], grasps: Iterable[Mapping[str, Any]]) -> str:
+    """Where ours fails, per row: the trials that did not lift by cause (the lift test's
+    label; ``no_grasp``: the fit was rejected), and the median fit error of the accepted
+    grasps that lifted and of those that did not. A row whose failures have a clearly
+    larger fit error than its lifts is one where fits converged on the wrong part."""
+    fit = {
+        (g["row"], g["object"], int(g.get("yaw_index", 0))): float(g["fit_error"])
+        for g in grasps
+        if g["method"] == "ours" and g.get("accepted") and g.get("fit_error") is not None
+    }
+    per_row: dict[str, list[Mapping[str, Any]]] = {}
+    for t in trials:
+        if t["method"] == "ours":
+            per_row.setdefault(t["row"], []).append(t)
+    rows = []
+    for row, ts in sorted(per_row.items()):
+        causes: dict[str, int] = {}
+        lifted_err, failed_err = [], []
+        for t in ts:
+            err = fit.get((row, t["object"], int(t["yaw_index"])))
+            if t["success"]:
+                lifted_err += [err] if err is not None else []
+                continue
+            causes[t["failure"]] = causes.get(t["failure"], 0) + 1
+            failed_err += [err] if err is not None else []
+        failed = sum(causes.values())
+        rows.append(
+            [
+                row,
+                len(ts),
+                failed,
+                ", ".join(f"{c} {n}" for c, n in sorted(causes.items(), key=lambda kv: (-kv[1], kv[0])))
+                or "-",
+                _fmt(_median(lifted_err), 3),
+                _fmt(_median(failed_err), 3),
+            ]
+        )
+    return markdown_table(
+        ["row", "trials", "failed", "failures by cause", "fit error: lifted", "fit error: failed"], rows
+    )
