@@ -875,6 +875,8 @@ auto:
   ridge: 1.0
   val_objects: 0
   test_objects: 8
+  groups:
+  - real
   processes: 2
   trace_objects: 3
 ablation:

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from surfgrasp.pipeline.auto import ObjectFits, calibrate, chosen_objects, rule_summary
+from surfgrasp.pipeline.auto import ObjectFits, calibrate, chosen_objects, group_objects, rule_summary
 from surfgrasp.transfer.auto import (
     Calibration,
     CalibrationError,
@@ -171,6 +171,30 @@ def test_objects_per_family_keep_index_order():
     got = chosen_objects(index, ["a", "b"], "test", 2)
     assert [e["name"] for e in got] == ["a0", "a1", "b0", "b1"]
     assert len(chosen_objects(index, ["a"], "val", 0)) == 3
+
+
+def test_grouped_objects_are_scored_apart_and_in_no_split():
+    """A group's objects (data.prepare.external's ``group``) are in neither val nor test, even
+    with every object of a split asked for, and a group takes all of its own in index order."""
+    index = [{"name": f"a{i}", "family": "a", "split": "test"} for i in range(2)]
+    index.insert(1, {"name": "r0", "family": "a", "split": "test", "group": "real"})
+    index.append({"name": "r1", "family": "b", "split": "val", "group": "real"})
+    assert [e["name"] for e in chosen_objects(index, ["a", "b"], "test", 0)] == ["a0", "a1"]
+    assert chosen_objects(index, ["a", "b"], "val", 0) == []
+    assert [e["name"] for e in group_objects(index, "real")] == ["r0", "r1"]
+    assert group_objects(index, "other") == []
+
+
+@pytest.mark.parametrize("group", ["val", "test", "train", ""])
+def test_a_split_name_is_refused_as_a_group(group, root, tmp_path):
+    from surfgrasp.artifacts import Workspace
+    from surfgrasp.config.compose import ConfigError, compose_config, validate
+    from surfgrasp.pipeline.auto import run_fits
+
+    cfg = validate(compose_config(["experiment=smoke"], root / "conf"), "smoke")
+    cfg.auto.groups = ["real", group]
+    with pytest.raises(ConfigError, match=f"auto.groups: '{group}' is not a group name"):
+        run_fits(cfg, Workspace(tmp_path), None)
 
 
 def test_calibration_and_rule_scores_on_known_outcomes():

@@ -270,7 +270,12 @@ def test_auto_calibrates_on_val_reports_every_rule_and_the_cli_uses_it(repro, tm
         own = {f for r in rows.values() if r["surface"] == s for f in r["families"]}
         assert c["n"] == len(fitted), s
         assert any(o["family"] not in own for o in fitted), s
-    assert len(fits) == auto["val"]["objects"] + auto["test"]["objects"]
+    # auto.groups: the real set scored apart, every one of its objects, none in val or test
+    real = [e["name"] for e in index if e.get("group") == "real"]
+    assert real and auto["groups"]["real"]["objects"] == len(real)
+    assert {o["object"] for o in fits if o["split"] == "real"} == set(real)
+    assert not {o["object"] for o in fits if o["split"] in ("val", "test")} & set(real)
+    assert len(fits) == auto["val"]["objects"] + auto["test"]["objects"] + len(real)
     assert all(set(o["surfaces"]) == set(auto["surfaces"]) for o in fits)
     entities = read_entities(project / "artifacts/traces/auto.rrd")
     assert any(e.startswith("/world/val/") and e.endswith("/grasps/handle") for e in entities)

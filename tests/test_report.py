@@ -299,3 +299,30 @@ def test_failure_table_counts_ours_failures_by_cause_with_the_fit_errors_apart()
     assert lines[2] == "| cups-handle | 5 | 3 | closed_on_air 2, no_grasp 1 | 0.015 | 0.040 |"
     assert lines[3] == "| mugs-rim | 1 | 0 | - | - | - |"  # a trial without its grasp record
     assert len(lines) == 4
+
+
+def test_auto_table_scores_each_group_apart_with_its_picks(tmp_path):
+    from surfgrasp.pipeline.report import auto_text
+    from surfgrasp.report.tables import auto_table
+
+    ws = Workspace(tmp_path)
+    write_metrics(ws)
+    auto = io.read_json(ws.metrics_file("auto"))
+    assert "group" not in auto_table(auto) and "Group" not in auto_text(auto)  # none configured
+    real = {
+        **auto["test"],
+        "objects": 3,
+        "rules": {r: {**m, "n": 3} for r, m in auto["test"]["rules"].items()},
+        "families": {"box": {**auto["test"]["families"]["box"], "n": 2, "picked": {"cylinder": 2}}},
+    }
+    auto["groups"] = {"real": real}
+    table = auto_table(auto)
+    assert table.splitlines()[0] == "| rule | val (n) | test (n) | group real (n) |"
+    assert (
+        "| `raw`: lowest raw fit error (the previous `--surface auto`) | 50 [10, 90] (10) | "
+        "50 [10, 90] (10) | 50 [10, 90] (3) |" in table
+    )
+    picks = table.split("Objects of group `real` per family")[1]
+    assert "| box | 2 | 80 | 100 | cylinder 2 |" in picks
+    assert "group real: 1 of 7 grasps that lift" in table
+    assert "Group `real` (3 objects, `auto.groups`)" in auto_text(auto)

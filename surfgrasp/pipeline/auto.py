@@ -14,6 +14,9 @@ the cloud (transfer/feasibility.py) and lift-tested in PyBullet whatever its fit
    accepted and lifts. ``auto.rule`` stays unless another rule has more val successes.
 3. **Report (val and test).** Every rule's success rate with its Wilson interval, beside the
    oracle (some surface's grasp lifts) and, per family on test, the picks of the rule in force.
+   Each group of ``auto.groups`` (objects of ``data.prepare.external`` with that ``group``,
+   such as the real development set) is scored the same way, apart: every one of its objects
+   at its first yaw. Grouped objects enter neither the val calibration nor the test set.
 
 Outputs: artifacts/auto/calibration.json (read by the CLI), artifacts/auto/fits.json (every
 fit and lift), metrics/auto.json.
@@ -31,6 +34,7 @@ import numpy as np
 import torch
 
 from surfgrasp.artifacts import Workspace, load_scan, read_index
+from surfgrasp.config.compose import ConfigError
 from surfgrasp.config.schema import Config
 from surfgrasp.eval.attempts import Attempt, run_attempts
 from surfgrasp.eval.stats import most_successes, success_summary
@@ -95,15 +99,21 @@ def auto_fits(models: dict, jobs: list[AutoJob]) -> list[tuple[GraspResult, Feas
 
 
 def chosen_objects(index: list[dict], families: list[str], split: str, per_family: int) -> list[dict]:
-    """The first ``per_family`` objects (0: all) of each family in ``split``, in index order."""
+    """The first ``per_family`` objects (0: all) of each family in ``split``, in index order;
+    objects of a group (data.prepare.external's ``group``) are not among them."""
     out, count = [], Counter()
     for e in index:
-        if e["split"] == split and e["family"] in families:
+        if e["split"] == split and e["family"] in families and not e.get("group", ""):
             if per_family and count[e["family"]] >= per_family:
                 continue
             count[e["family"]] += 1
             out.append(e)
     return out
+
+
+def group_objects(index: list[dict], group: str) -> list[dict]:
+    """Every object of ``group``, whatever its split and family, in index order."""
+    return [e for e in index if e.get("group", "") == group]
 
 
 def calibrate(objects: list[ObjectFits], surfaces: list[str], ridge: float) -> dict[str, Logistic]:
@@ -168,6 +178,12 @@ def family_picks(objects: list[ObjectFits], rule: AutoRule) -> dict:
 def run_fits(cfg: Config, ws: Workspace, choices: Choices) -> tuple[list[ObjectFits], list[str]]:
     """Every surface on every chosen val and test object: fits, checks and lifts."""
     tc, au = cfg.transfer, cfg.auto
+    for group in au.groups:
+        if group in (*SPLITS, "train", ""):
+            raise ConfigError(
+                f"auto.groups: {group!r} is not a group name; a group is one of data.prepare.external's "
+                "`group` values (for example 'real'), not a split"
+            )
     surfaces = sorted({r.surface for r in tc.rows.values()})
     models = load_models(ws, set(surfaces), tc.candidates.size_quantile)
     surfaces = [s for s in surfaces if s in models]
@@ -179,10 +195,14 @@ def run_fits(cfg: Config, ws: Workspace, choices: Choices) -> tuple[list[ObjectF
         "val": chosen_objects(index, families, "val", au.val_objects),
         "test": chosen_objects(index, families, "test", au.test_objects),
     }
+    for group in au.groups:  # scored apart under the group's name (ObjectFits.split)
+        entries[group] = group_objects(index, group)
+        if not entries[group]:
+            log.warning("auto: group %r has no objects in data/meshes/index.json; not scored", group)
     configs = {s: surface_config(tc, choices, s) for s in surfaces}
     jobs, owners = [], []
-    for split in SPLITS:
-        for e in entries[split]:
+    for split, split_entries in entries.items():
+        for e in split_entries:
             seed = fit_seed(tc.seed, "auto", e["name"], 0)
             for s in surfaces:
                 jobs.append(
@@ -198,11 +218,10 @@ def run_fits(cfg: Config, ws: Workspace, choices: Choices) -> tuple[list[ObjectF
                 )
                 owners.append((split, e))
     log.info(
-        "auto: %d fits (%d surfaces x %d val + %d test objects) on %d processes",
+        "auto: %d fits (%d surfaces x %s objects) on %d processes",
         len(jobs),
         len(surfaces),
-        len(entries["val"]),
-        len(entries["test"]),
+        " + ".join(f"{len(v)} {k}" for k, v in entries.items()),
         au.processes,
     )
     loader = partial(load_models_at, surfaces=tuple(surfaces), quantile=tc.candidates.size_quantile)
@@ -245,7 +264,7 @@ def run_auto(cfg: Config, ws: Workspace, trace=None) -> tuple[Calibration, dict,
         raise ValueError("stage auto: no val object of a Table 3 family to calibrate on")
     models = calibrate(val, surfaces, au.ridge)
     with_calibration(objects, models)
-    by_split = {split: [o for o in objects if o.split == split] for split in SPLITS}
+    by_split = {split: [o for o in objects if o.split == split] for split in (*SPLITS, *au.groups)}
     evidence = {r.value: rule_summary(val, r) for r in AutoRule}
     chosen = AutoRule(most_successes(evidence, au.rule.value))
     calibration = Calibration(models, chosen)
@@ -271,13 +290,17 @@ def run_auto(cfg: Config, ws: Workspace, trace=None) -> tuple[Calibration, dict,
     for split, objs in by_split.items():
         if not objs:
             continue
-        metrics[split] = {
+        scores = {
             "objects": len(objs),
             "rules": {r.value: rule_summary(objs, r) for r in AutoRule},
             "oracle": oracle_summary(objs),
             "feasibility": feasibility_summary(objs),
             "families": family_picks(objs, chosen),
         }
+        if split in SPLITS:
+            metrics[split] = scores
+        else:  # a group: under "groups", so that no group name can stand for a split
+            metrics.setdefault("groups", {})[split] = scores
     log.info(
         "auto: rule %s; val %s, test %s of objects lifted by the pick",
         chosen.value,
@@ -303,8 +326,8 @@ def trace_objects(trace, ws: Workspace, by_split: dict, rule: AutoRule, per_spli
     """The first objects of each split: the cloud and every surface's grasp, the pick named."""
     from surfgrasp.tracking.trace import TRACE_SPACING_M
 
-    for row, split in enumerate(SPLITS):
-        for col, o in enumerate(by_split.get(split, [])[:per_split]):
+    for row, split in enumerate(by_split):
+        for col, o in enumerate(by_split[split][:per_split]):
             base = f"world/{split}/{o.name}"
             shift = np.eye(4)
             shift[:2, 3] = (col * TRACE_SPACING_M, row * TRACE_SPACING_M)

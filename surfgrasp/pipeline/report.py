@@ -110,6 +110,12 @@ def auto_text(auto: dict) -> str:
         if auto["rule"] == auto["configured_rule"]
         else f"`{auto['rule']}` (configured: `{auto['configured_rule']}`; val showed more lifts)"
     )
+    groups = "".join(
+        f" Group `{g}` ({m['objects']} objects, `auto.groups`): every object of that group of "
+        "data.prepare.external, scored apart; none of them is in val or test, and nothing is "
+        "calibrated or chosen on them."
+        for g, m in auto.get("groups", {}).items()
+    )
     return (
         "Stage `auto` fits every surface model to each object's first scanned yaw, as "
         "`--surface auto` does for an object of unknown type (ring candidates, each surface's "
@@ -118,7 +124,7 @@ def auto_text(auto: dict) -> str:
         "family; per surface a logistic model of the lift, sigmoid(a + b ln(fit error) + c "
         f"feasible): {cal}); rule in force "
         f"{chosen}. A pick succeeds when its grasp is accepted and lifts; test: the first "
-        "`auto.test_objects` test objects of each family."
+        "`auto.test_objects` test objects of each family." + groups
     )
 
 

@@ -260,41 +260,51 @@ AUTO_RULE_NOTES = {
 
 
 def auto_table(auto: Mapping[str, Any]) -> str:
-    """`--surface auto` per rule on val and test: % of objects whose pick lifts [CI], n."""
-    splits = [s for s in ("val", "test") if s in auto]
-    header = ["rule"] + [f"{s} (n)" for s in splits]
+    """`--surface auto` per rule on val, test and each scored group (``auto.groups``): % of
+    objects whose pick lifts [CI], n; the picks per family on test and on each group."""
+    cols = [(s, auto[s]) for s in ("val", "test") if s in auto]
+    cols += [(f"group {g}", m) for g, m in auto.get("groups", {}).items()]
+    header = ["rule"] + [f"{name} (n)" for name, _ in cols]
 
     def cell(m: Mapping[str, Any]) -> str:
         return f"{100 * m['success_rate']:.0f} [{100 * m['ci_low']:.0f}, {100 * m['ci_high']:.0f}] ({m['n']})"
 
     rows = [
         [f"`{r}`{' (in force)' if r == auto['rule'] else ''}: {note}"]
-        + [cell(auto[s]["rules"][r]) for s in splits]
+        + [cell(m["rules"][r]) for _, m in cols]
         for r, note in AUTO_RULE_NOTES.items()
-        if all(r in auto[s]["rules"] for s in splits)
+        if all(r in m["rules"] for _, m in cols)
     ]
-    rows.append(["oracle: some surface's grasp lifts"] + [cell(auto[s]["oracle"]) for s in splits])
-    fam = auto.get("test", {}).get("families", {})
-    fam_rows = [
-        [
-            f,
-            m["n"],
-            f"{100 * m['success_rate']:.0f}",
-            f"{100 * m['oracle']:.0f}",
-            ", ".join(f"{s} {k}" for s, k in sorted(m["picked"].items())),
+    rows.append(["oracle: some surface's grasp lifts"] + [cell(m["oracle"]) for _, m in cols])
+
+    def family_table(fam: Mapping[str, Any]) -> str:
+        fam_rows = [
+            [
+                f,
+                m["n"],
+                f"{100 * m['success_rate']:.0f}",
+                f"{100 * m['oracle']:.0f}",
+                ", ".join(f"{s} {k}" for s, k in sorted(m["picked"].items())),
+            ]
+            for f, m in fam.items()
         ]
-        for f, m in fam.items()
-    ]
+        return markdown_table(["family", "n", "picked lifts %", "oracle %", "picked"], fam_rows)
+
+    per_family = [("Test objects", auto.get("test", {}).get("families", {}))]
+    per_family += [(f"Objects of group `{g}`", m["families"]) for g, m in auto.get("groups", {}).items()]
     feas = [
-        f"{s}: {auto[s]['feasibility']['working_not_feasible']} of {auto[s]['feasibility']['working']} "
-        f"grasps that lift and {auto[s]['feasibility']['failing_not_feasible']} of "
-        f"{auto[s]['feasibility']['failing']} that do not were judged not feasible"
-        for s in splits
+        f"{name}: {m['feasibility']['working_not_feasible']} of {m['feasibility']['working']} "
+        f"grasps that lift and {m['feasibility']['failing_not_feasible']} of "
+        f"{m['feasibility']['failing']} that do not were judged not feasible"
+        for name, m in cols
     ]
     return (
         markdown_table(header, rows)
-        + "\n\nTest objects per family under the rule in force (% lifted, oracle %, surfaces picked):\n\n"
-        + markdown_table(["family", "n", "picked lifts %", "oracle %", "picked"], fam_rows)
+        + "".join(
+            f"\n\n{what} per family under the rule in force (% lifted, oracle %, surfaces picked):\n\n"
+            + family_table(fam)
+            for what, fam in per_family
+        )
         + "\n\nFeasibility check: "
         + "; ".join(feas)
         + "."

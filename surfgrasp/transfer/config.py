@@ -62,6 +62,9 @@ class AutoConfig:
     ridge: float = nonneg(1.0)  # L2 penalty on each logistic calibration's two slopes
     val_objects: int = nonneg(0)  # val objects per family (0: all)
     test_objects: int = nonneg(8)  # test objects per family (0: all), each at its first scanned yaw
+    # groups of data.prepare.external (e.g. the real development set) scored apart from val and
+    # test: every object of the group at its first scanned yaw; grouped objects are in no split's set
+    groups: list[str] = field(default_factory=list)
     processes: int = at_least(1, 2)  # fit and lift-trial worker processes; results do not depend on it
     trace_objects: int = nonneg(3)  # objects per split drawn into the trace with every surface's grasp
 
