@@ -135,6 +135,22 @@ def _stage_workspace(root: Path, dest: Path, params_text: str) -> Path:
     return dest
 
 
+def _run_prepare(root: Path, ws: Path, **env: str) -> subprocess.CompletedProcess:
+    """stages/prepare.py run in ``ws`` as DVC would, no trace, ``env`` added to the environment."""
+    full = {**os.environ, "PYTHONPATH": str(root), "RERUN": "off", **env}
+    full.pop("DVC_ROOT", None)
+    if "SURFGRASP_TRACEBACK" not in env:
+        full.pop("SURFGRASP_TRACEBACK", None)
+    return subprocess.run(
+        [sys.executable, str(root / "stages" / "prepare.py")],
+        cwd=ws,
+        env=full,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
 def _bad_params(root: Path, kind: str) -> str:
     cfg = OmegaConf.load(root / "params.yaml")
     if kind == "range":
@@ -160,16 +176,7 @@ def _bad_params(root: Path, kind: str) -> str:
 def test_a_stage_given_a_bad_params_yaml_exits_2_with_one_line(root, tmp_path, kind, needle):
     ws = _stage_workspace(root, tmp_path / "ws", _bad_params(root, kind))
     before = sorted(p.name for p in ws.iterdir())
-    env = {**os.environ, "PYTHONPATH": str(root), "RERUN": "off"}
-    env.pop("DVC_ROOT", None)
-    out = subprocess.run(
-        [sys.executable, str(root / "stages" / "prepare.py")],
-        cwd=ws,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    out = _run_prepare(root, ws)
     assert out.returncode == 2, out.stderr
     lines = [line for line in out.stderr.splitlines() if line.strip()]
     assert lines[-1].startswith("stage prepare: error: ") and needle in lines[-1]
@@ -242,25 +249,11 @@ def test_stage_prepare_given_a_bad_external_source_exits_2_with_one_line(
     ws = _stage_workspace(root, tmp_path / "ws", _params_with_external(root, external))
     if annotation is not None:
         (ws / "mug.yaml").write_text(annotation)
-    env = {**os.environ, "PYTHONPATH": str(root), "RERUN": "off"}
-    env.pop("DVC_ROOT", None)
-    env.pop("SURFGRASP_TRACEBACK", None)
-
-    def run(extra: dict) -> subprocess.CompletedProcess:
-        return subprocess.run(
-            [sys.executable, str(root / "stages" / "prepare.py")],
-            cwd=ws,
-            env={**env, **extra},
-            capture_output=True,
-            text=True,
-            timeout=300,
-        )
-
-    out = run({})
+    out = _run_prepare(root, ws)
     assert out.returncode == 2, out.stderr
     lines = [line for line in out.stderr.splitlines() if line.strip()]
     assert lines[-1].startswith("stage prepare: error: data.prepare.external: "), lines[-1]
     assert needle in lines[-1] and "Traceback" not in out.stderr
     assert not (ws / "data" / "meshes").exists()
-    shown = run({"SURFGRASP_TRACEBACK": "1"})
+    shown = _run_prepare(root, ws, SURFGRASP_TRACEBACK="1")
     assert shown.returncode == 1 and "Traceback" in shown.stderr and needle in shown.stderr

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
+from statistics import median
 from typing import Any
 
 from surfgrasp.report import paper
@@ -311,14 +312,6 @@ def auto_table(auto: Mapping[str, Any]) -> str:
     )
 
 
-def _median(values: list[float]) -> float | None:
-    if not values:
-        return None
-    s = sorted(values)
-    mid = len(s) // 2
-    return s[mid] if len(s) % 2 else 0.5 * (s[mid - 1] + s[mid])
-
-
 def failure_table(trials: Iterable[Mapping[str, Any]], grasps: Iterable[Mapping[str, Any]]) -> str:
     """Where ours fails, per row: the trials that did not lift by cause (the lift test's
     label; ``no_grasp``: the fit was rejected), and the median fit error of the accepted
@@ -352,8 +345,8 @@ def failure_table(trials: Iterable[Mapping[str, Any]], grasps: Iterable[Mapping[
                 failed,
                 ", ".join(f"{c} {n}" for c, n in sorted(causes.items(), key=lambda kv: (-kv[1], kv[0])))
                 or "-",
-                _fmt(_median(lifted_err), 3),
-                _fmt(_median(failed_err), 3),
+                _fmt(median(lifted_err), 3) if lifted_err else "-",
+                _fmt(median(failed_err), 3) if failed_err else "-",
             ]
         )
     return markdown_table(
