@@ -864,6 +864,7 @@ tune:
   max_fit_error:
   - 0.05
   - 0.1
+  min_gain: 2
   row_margin: 2
   processes: 2
 auto:

@@ -89,6 +89,7 @@ def write_metrics(ws: Workspace, cloud_surfaces=("cylinder",)) -> None:
         {
             "objects": {"mugs-handle": 6},
             "yaws": 3,
+            "min_gain": 2,
             "settings_tried": 5,
             "chosen": {
                 "patterns": {"mugs-handle": "ring"},
@@ -182,6 +183,10 @@ def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
     assert "| mugs-handle | 2 | 100 [10, 100] / 0.20 | 50 [10, 100] / 0.40 | 0 [10, 100] / - |" in ablations
     assert (
         "Tuned on val" in text and "mugs-handle ring" in text and "max_fit_error handle 0.05, rim 0.1" in text
+    )
+    assert (
+        "max_fit_error handle 0.05, rim 0.1. A step moved off the value in force only on at least 2 more"
+        in text
     )
     assert "test objects from their own stream, seed 1000" in text and "val: mug 6" in text
     auto = text.split("## Choosing the surface")[1].split("## Ablations")[0]

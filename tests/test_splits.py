@@ -334,10 +334,10 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
         ok = True
         if row == "bags-handle":  # the bag's declared location (top) lifts 4/4, the ring 1/4
             ok = st.pattern == "location" or i == 0
-        if row == "bowls-rim":  # the smaller sphere lifts 4/4, the default 2/4; prune_keep ties
-            ok = st.sphere_radius == 0.25 or i < 2
-        if row == "mugs-handle":  # the measured scale prior lifts 4/4, the anchor's 3/4; rims tie
-            ok = st.scale_prior == "measured" or i != 2
+        if row == "bowls-rim":  # the smaller sphere lifts 4/4, the default 1/4; prune_keep ties
+            ok = st.sphere_radius == 0.25 or i < 1
+        if row == "mugs-handle":  # the measured scale prior lifts 4/4, the anchor's 2/4; rims tie
+            ok = st.scale_prior == "measured" or i in (0, 3)
         # one fit per handle row between the two thresholds; the rim's is above both
         err = (0.2 if row == "bowls-rim" else 0.07) if i == 3 else 0.01
         return err, {"own": ok, "cloud": ok and i > 0}, {"own": 0.2, "cloud": 0.2}
@@ -355,11 +355,13 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
         "rim": {"scale_prior": "anchor", "sphere_radius": 0.25, "prune_keep": keep},
     }
     prior = metrics["evidence"]["scale_prior"]
-    # pooled over the handle rows at the configured max_fit_error (0.05 rejects each row's i = 3)
+    # pooled over the handle rows at the configured max_fit_error (0.05 rejects each row's i = 3):
+    # 6 against 4 of 8, the gain of tune.min_gain (2) that moves a surface off its configured value
+    assert cfg.tune.min_gain == 2
     assert prior["handle"]["measured"]["success_rate"] == 0.75 and prior["handle"]["anchor"]["n"] == 8
-    assert prior["handle"]["anchor"]["success_rate"] == 0.625
-    assert metrics["evidence"]["scale_prior_by_row"]["mugs-handle"]["anchor"]["success_rate"] == 0.5
-    # mugs-handle's 3/4 vs 2/4 under the anchor's prior is one trial: below tune.row_margin (2)
+    assert prior["handle"]["anchor"]["success_rate"] == 0.5
+    assert metrics["evidence"]["scale_prior_by_row"]["mugs-handle"]["anchor"]["success_rate"] == 0.25
+    # bags lift 3/4 under both priors: no row needs its own value (tune.row_margin)
     assert cfg.tune.row_margin == 2 and choices.row_fit == {}
     # per surface: the handle's i = 3 fits lift under 0.1; the rim's do not count at either, a
     # tie that keeps the configured 0.05
@@ -376,30 +378,61 @@ def test_tune_changes_a_setting_only_where_val_shows_it_helps():
         f"{e:g}": (1.0 if e == 0 else 0.0 if e == 20 else None) for e in cfg.transfer.nocs.yaw_errors_deg
     }
     assert metrics["evidence"]["pattern"]["bags-handle"]["ring"]["success_rate"] == 0.25
-    assert metrics["evidence"]["sphere_radius_by_row"]["bowls-rim"]["0.5"]["success_rate"] == 0.5
+    assert metrics["evidence"]["sphere_radius_by_row"]["bowls-rim"]["0.5"]["success_rate"] == 0.25
     # the final rows under their surface's threshold: the rim's 0.05 rejects its i = 3 fit
     assert metrics["rows"]["bowls-rim"]["n"] == 4 and metrics["rows"]["bowls-rim"]["success_rate"] == 0.75
     assert metrics["rows"]["mugs-handle"]["success_rate"] == 1.0
     assert trials and {"row", "setting", "fit_error", "success_own_opening"} <= set(trials[0])
 
 
-def test_row_value_needs_the_margin():
-    from surfgrasp.pipeline.tune import row_value
-
+def test_val_pick_moves_off_the_current_value_only_on_the_margin():
     def ev(**k):
         return {v: {"success_rate": n / 6, "n": 6} for v, n in k.items()}
 
-    assert row_value(ev(anchor=6, measured=4), "measured", 2) == "anchor"
-    assert row_value(ev(anchor=5, measured=4), "measured", 2) == "measured"
-    assert row_value(ev(anchor=5, measured=4), "measured", 1) == "anchor"
-    assert row_value(ev(anchor=4, measured=4), "anchor", 1) == "anchor"
+    assert pick(ev(anchor=6, measured=4), "measured", 2) == "anchor"
+    assert pick(ev(anchor=5, measured=4), "measured", 2) == "measured"
+    assert pick(ev(anchor=5, measured=4), "measured", 1) == "anchor"
+    assert pick(ev(anchor=4, measured=4), "anchor", 1) == "anchor"
+    assert pick(ev(anchor=4, measured=4), "cloud", 3) == "anchor"  # current not tried: the best
+    with pytest.raises(ValueError, match="margin must be at least 1, got 0"):
+        pick(ev(anchor=4), "anchor", 0)
+
+
+def test_tune_keeps_the_configured_value_on_a_one_trial_gain():
+    """The handle's pooled val trials: sphere 0.25 lifts 8 of 8 and the configured 0.5 lifts 7
+    of 8. One trial is below tune.min_gain (2): 0.5 stays; with min_gain 1 the gain moves it."""
+    from omegaconf import OmegaConf
+
+    from surfgrasp.config.compose import compose_config
+    from surfgrasp.config.schema import Config
+    from surfgrasp.pipeline.tune import run_tune
+
+    cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(Config), compose_config([])))
+    assert cfg.transfer.fit.sphere_radius == 0.5 and cfg.tune.min_gain == 2
+    rows = {"mugs-handle": "handle", "cups-handle": "handle"}
+
+    def outcome(row, st, i):
+        ok = st.sphere_radius == 0.25 or not (row == "cups-handle" and i == 1)
+        return 0.01, {"own": ok, "cloud": ok}, {"own": 0.2, "cloud": 0.2}
+
+    def radius(min_gain):
+        cfg.tune.min_gain = min_gain
+        runner = FakeRunner(rows, {r: {"ring"} for r in rows}, outcome)
+        choices, metrics, _ = run_tune(cfg, None, runner)
+        ev = metrics["evidence"]["sphere_radius"]["handle"]
+        assert (ev["0.25"]["success_rate"], ev["0.5"]["success_rate"]) == (1.0, 0.875)
+        return choices.surfaces["handle"]["sphere_radius"]
+
+    assert radius(2) == 0.5
+    assert radius(1) == 0.25
 
 
 def test_tune_lets_a_row_keep_its_own_value_only_where_val_shows_it_needs_one():
     """Pooled over the handle rows the measured prior wins (6 vs 5 of 12), but bags lift 4/4
     with the anchor's and 1/4 with it: bags keep the anchor's prior, and the sphere radius is
     then chosen with bags fitted at it. The radii tie pooled (9 vs 9: the configured 0.5
-    stays), but mugs lift 4/4 at 0.25 and 1/4 at 0.5: mugs keep 0.25."""
+    stays), but mugs lift 4/4 at 0.25 and 1/4 at 0.5: mugs keep 0.25. tune.min_gain is 1 here,
+    so that the pooled one-trial gain moves the surface (the row rule under test)."""
     from omegaconf import OmegaConf
 
     from surfgrasp.config.compose import compose_config
@@ -408,6 +441,7 @@ def test_tune_lets_a_row_keep_its_own_value_only_where_val_shows_it_needs_one():
 
     cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(Config), compose_config([])))
     assert cfg.transfer.fit.sphere_radius == 0.5 and cfg.tune.row_margin == 2
+    cfg.tune.min_gain = 1
     rows = {"mugs-handle": "handle", "bags-handle": "handle", "cups-handle": "handle"}
 
     def outcome(row, st, i):

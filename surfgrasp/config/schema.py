@@ -273,6 +273,9 @@ class TuneConfig:
     sphere_radius: list[float] = positive()  # per surface; model units (transfer.fit.sphere_radius)
     prune_keep: list[int] = at_least(1)  # per surface; candidates kept after pruning
     max_fit_error: list[float] = positive()  # acceptance thresholds, model units
+    # every step moves off the value in force (the configured one, or the step before's)
+    # only when another value has at least this many more successful val trials (1: any gain)
+    min_gain: int = at_least(1, 2)
     # a row keeps its own scale_prior / sphere_radius only when its val trials succeed at
     # least this many more times with it than with its surface's pooled choice
     row_margin: int = at_least(1, 2)

@@ -45,11 +45,14 @@ def success_count(summary: Mapping[str, Any]) -> int:
     return round(summary["success_rate"] * summary["n"])
 
 
-def most_successes(evidence: Mapping[Any, Mapping[str, Any]], current: Any) -> Any:
+def most_successes(evidence: Mapping[Any, Mapping[str, Any]], current: Any, margin: int = 1) -> Any:
     """The option whose success summary (``success_rate``, ``n``) has the most successes; a
-    tie keeps ``current`` (else the first listed). How stages `tune` and `auto` choose on val."""
+    tie keeps ``current`` (else the first listed), and so does any gain below ``margin``
+    successes (1: only a tie). How stages `tune` and `auto` choose on val."""
+    if margin < 1:
+        raise ValueError(f"margin must be at least 1, got {margin}")
     scores = {k: success_count(v) for k, v in evidence.items()}
     best = max(scores.values())
-    if current in scores and scores[current] == best:
+    if current in scores and best - scores[current] < margin:
         return current
     return next(k for k, v in scores.items() if v == best)

@@ -90,13 +90,19 @@ def tune_text(tune: dict) -> str:
     nocs = ", ".join(c.get("nocs_cloud_opening_surfaces") or []) or "no surface"
     m = c["max_fit_error"]  # surface -> threshold (a number in files of format /1)
     max_errors = ", ".join(f"{s} {v:g}" for s, v in sorted(m.items())) if isinstance(m, dict) else f"{m:g}"
+    gain = (
+        f" A step moved off the value in force only on at least {tune['min_gain']} more val successes"
+        " (tune.min_gain)."
+        if "min_gain" in tune
+        else ""
+    )
     return (
         f"Tuned on val (stage `tune`; val objects per row: {per_row}; {tune['yaws']} yaw(s) each; "
         f"{tune['settings_tried']} row settings "
         f"tried; metrics/tune.json holds every setting's val success): each row's candidate pattern "
         f"(`location` = the object type's declared grasp location) - {pats}; per surface - {fits}; "
         f"opening read off the cloud on: {cloud} (NOCS, on its own val trials: {nocs}); "
-        f"max_fit_error {max_errors}. No setting was chosen on test objects."
+        f"max_fit_error {max_errors}.{gain} No setting was chosen on test objects."
     )
 
 

@@ -23,9 +23,11 @@ the other, each keeping the ones before it (a small coordinate-wise search, size
    representative (as stage `transfer` runs NOCS), each grasp lifted with both openings.
    A baseline gets its best setting on val, as ours does.
 
-The score is the number of successful val trials; a tie keeps the value in force before the
-step (``transfer``'s configured value, the ring, the configured opening rule), so a setting
-changes only when val shows it helps. Outputs: artifacts/tune/choices.json (read by stage
+The score is the number of successful val trials. A step keeps the value in force before it
+(``transfer``'s configured value, the ring, the configured opening rule) unless another value
+has at least ``tune.min_gain`` more successful val trials, so a setting changes only when val
+shows it helps, and not on one trial (a val pass of 6 objects per row at one yaw moves by one
+trial on float noise: another machine's retrained model). Outputs: artifacts/tune/choices.json (read by stage
 `transfer`), artifacts/tune/trials.json and metrics/tune.json (row -> setting -> success_rate,
 ci_low, ci_high, post_grasp_motion_cm, n; plus the choices).
 """
@@ -44,7 +46,7 @@ from surfgrasp.artifacts import Workspace, load_scan, read_index
 from surfgrasp.config.schema import Config
 from surfgrasp.eval.attempts import Attempt, run_attempts
 from surfgrasp.eval.stats import most_successes as pick
-from surfgrasp.eval.stats import success_count, success_summary
+from surfgrasp.eval.stats import success_summary
 from surfgrasp.geometry.transforms import yaw_of
 from surfgrasp.training.config import ScalePrior
 from surfgrasp.transfer.baselines import nocs_representatives, transfer_nocs
@@ -302,16 +304,6 @@ def _rate(ok: list[bool]) -> float | None:
     return float(np.mean(ok)) if ok else None
 
 
-def row_value(by_value: dict, pooled_choice, margin: int):
-    """A row's value of a per-surface setting: its own best (most val successes) where that
-    beats the surface's pooled choice by at least ``margin`` successes, else the pooled
-    choice. ``by_value``: value -> the row's success summary."""
-    own = pick(by_value, pooled_choice)
-    if success_count(by_value[own]) - success_count(by_value[pooled_choice]) >= margin:
-        return own
-    return pooled_choice
-
-
 def run_tune(cfg: Config, ws: Workspace, runner: ValRunner | None = None) -> tuple[Choices, dict, list[dict]]:
     """The val search of the module docstring -> (choices, metrics, trial rows);
     ``runner``: the ValRunner (tests pass one with known outcomes). Every round runs on one
@@ -360,7 +352,7 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
         rule = rule0[tc.rows[r].surface]
         ev = {p: summary(vr.outcomes(r, setting(r, p)), rule, tc.max_fit_error) for p in options[r]}
         evidence["pattern"][r] = ev
-        patterns[r] = pick(ev, "ring")
+        patterns[r] = pick(ev, "ring", tu.min_gain)
 
     def pooled(surface: str, make, rule: str, max_err: float) -> dict:
         outs = [o for r in rows if tc.rows[r].surface == surface for o in vr.outcomes(r, make(r))]
@@ -378,14 +370,14 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
             for p in priors_tried
         }
         evidence["scale_prior"][s] = ev
-        prior[s] = pick(ev, fit0[s][0])
+        prior[s] = pick(ev, fit0[s][0], tu.min_gain)
         for r in srows[s]:
             by_row = {
                 p: summary(vr.outcomes(r, setting(r, patterns[r], prior=p)), rule0[s], tc.max_fit_error)
                 for p in priors_tried
             }
             evidence["scale_prior_by_row"][r] = by_row
-            row_prior[r] = row_value(by_row, prior[s], tu.row_margin)
+            row_prior[r] = pick(by_row, prior[s], tu.row_margin)
 
     def at_prior(r: str, **kw) -> Setting:
         return setting(r, patterns[r], prior=row_prior[r], **kw)
@@ -398,14 +390,14 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
             for x in tu.sphere_radius
         }
         evidence["sphere_radius"][s] = {f"{x:g}": v for x, v in ev.items()}
-        radius[s] = pick(ev, fit0[s][1])
+        radius[s] = pick(ev, fit0[s][1], tu.min_gain)
         for r in srows[s]:
             by_row = {
                 x: summary(vr.outcomes(r, at_prior(r, radius=x)), rule0[s], tc.max_fit_error)
                 for x in tu.sphere_radius
             }
             evidence["sphere_radius_by_row"][r] = {f"{x:g}": v for x, v in by_row.items()}
-            row_radius[r] = row_value(by_row, radius[s], tu.row_margin)
+            row_radius[r] = pick(by_row, radius[s], tu.row_margin)
     vr.run(
         [
             (r, at_prior(r, radius=row_radius[r], keep=k))
@@ -421,7 +413,7 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
             for k in tu.prune_keep
         }
         evidence["prune_keep"][s] = {str(k): v for k, v in ev.items()}
-        keep[s] = pick(ev, fit0[s][2])
+        keep[s] = pick(ev, fit0[s][2], tu.min_gain)
 
     def final(r: str) -> Setting:
         return setting(r, patterns[r], row_prior[r], row_radius[r], keep[tc.rows[r].surface])
@@ -441,7 +433,7 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
     for s in surfaces:
         ev = {rule: pooled(s, final, rule, tc.max_fit_error) for rule in ("own", "cloud")}
         evidence["opening"][s] = ev
-        rules[s] = pick(ev, rule0[s])
+        rules[s] = pick(ev, rule0[s], tu.min_gain)
 
     # 6. the acceptance threshold per surface, over its rows
     max_err = {}
@@ -449,7 +441,7 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
         outs_s = [o for r in srows[s] for o in vr.outcomes(r, final(r))]
         ev = {t: summary(outs_s, rules[s], t) for t in tu.max_fit_error}
         evidence["max_fit_error"][s] = {f"{t:g}": v for t, v in ev.items()}
-        max_err[s] = float(pick(ev, tc.max_fit_error))
+        max_err[s] = float(pick(ev, tc.max_fit_error, tu.min_gain))
 
     # 7. NOCS's opening rule per surface, on NOCS's own val trials (pooled over yaw errors)
     nocs = vr.nocs_outcomes(rows)
@@ -468,7 +460,7 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
             }
             for rule in ("own", "cloud")
         }
-        nocs_rules[s] = pick(ev, "cloud" if s in tc.opening.nocs_surfaces else "own")
+        nocs_rules[s] = pick(ev, "cloud" if s in tc.opening.nocs_surfaces else "own", tu.min_gain)
 
     choices = Choices(
         patterns=patterns,
@@ -496,6 +488,7 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
         "split": "val",
         "objects": {r: vr.objects(r) for r in rows},
         "yaws": vr.yaws,
+        "min_gain": tu.min_gain,
         "settings_tried": len(vr.cache),
         "chosen": choices.to_json(),
         "rows": per_row,
