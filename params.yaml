@@ -869,6 +869,7 @@ tune:
   processes: 2
 auto:
   rule: calibrated_feasible
+  min_gain: 2
   feasibility:
     min_pad_points: 3
     max_contact_points: 2

@@ -1,9 +1,10 @@
 # `--surface auto` and stage `auto` (surfgrasp/transfer/auto.py, surfgrasp/pipeline/auto.py).
 # Stage `auto` fits every surface model to every val object (ring candidates, each surface's
 # val-chosen fitting settings), lift-tests each best grasp, and fits per surface the chance
-# that a grasp with a given fit error and feasibility lifts. It keeps `rule` unless another rule lifts more
-# val objects, and reports every rule on test objects of every family.
+# that a grasp with a given fit error and feasibility lifts. It keeps `rule` unless another rule lifts
+# min_gain more val objects, and reports every rule on test objects of every family.
 rule: calibrated_feasible  # calibrated_feasible, calibrated, raw_feasible or raw
+min_gain: 2  # as tune.min_gain: a one-object gain on val is noise
 feasibility:
   min_pad_points: 3  # cloud points between the open pads, at least (fewer: closing on air)
   max_contact_points: 2  # cloud points in the open hand's swept volume, at most (scan noise)

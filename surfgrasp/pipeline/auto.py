@@ -266,11 +266,12 @@ def run_auto(cfg: Config, ws: Workspace, trace=None) -> tuple[Calibration, dict,
     with_calibration(objects, models)
     by_split = {split: [o for o in objects if o.split == split] for split in (*SPLITS, *au.groups)}
     evidence = {r.value: rule_summary(val, r) for r in AutoRule}
-    chosen = AutoRule(most_successes(evidence, au.rule.value))
+    chosen = AutoRule(most_successes(evidence, au.rule.value, au.min_gain))
     calibration = Calibration(models, chosen)
     metrics: dict = {
         "rule": chosen.value,
         "configured_rule": au.rule.value,
+        "min_gain": au.min_gain,
         "surfaces": surfaces,
         "calibration": {s: m.to_json() for s, m in calibration.surfaces.items()},
         # the val evidence of each calibration: [fit error, lifted, feasible] per val object (the plot)

@@ -111,10 +111,11 @@ def auto_text(auto: dict) -> str:
         f"{s} {m['successes']}/{m['n']} lifted, b {m['b']:.2f}, c {m['c']:.2f}"
         for s, m in sorted(auto["calibration"].items())
     )
+    gain = f"at least {auto['min_gain']} " if "min_gain" in auto else ""
     chosen = (
         f"`{auto['rule']}`, the configured rule"
         if auto["rule"] == auto["configured_rule"]
-        else f"`{auto['rule']}` (configured: `{auto['configured_rule']}`; val showed more lifts)"
+        else f"`{auto['rule']}` (configured: `{auto['configured_rule']}`; val showed {gain}more lifts)"
     )
     groups = "".join(
         f" Group `{g}` ({m['objects']} objects, `auto.groups`): every object of that group of "

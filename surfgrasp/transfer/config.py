@@ -56,8 +56,10 @@ class AutoConfig:
     """Group `auto`: ``--surface auto`` and stage `auto`, which calibrates each surface
     model's fit error on val and measures how often the pick lifts (pipeline/auto.py)."""
 
-    # The rule in force; stage `auto` keeps it unless another rule lifts more val objects.
+    # The rule in force; stage `auto` keeps it unless another rule lifts at least ``min_gain``
+    # more val objects (as stage tune's tune.min_gain: a one-object gain is noise)
     rule: AutoRule = AutoRule.calibrated_feasible
+    min_gain: int = at_least(1, 2)
     feasibility: FeasibilityConfig = field(default_factory=FeasibilityConfig)
     ridge: float = nonneg(1.0)  # L2 penalty on each logistic calibration's two slopes
     val_objects: int = nonneg(0)  # val objects per family (0: all)
