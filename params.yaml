@@ -851,7 +851,7 @@ evaluate:
   record_every_steps: 24
   trace_points: 400
 tune:
-  yaws: 1
+  yaws: 0
   scale_prior:
   - anchor
   - measured

@@ -20,8 +20,9 @@ data:
       pitcher: {train: 3, val: 6, test: 12}
   sdf:
     num_samples: 100000
-tune:  # the val pass on each val object's first yaw: its grid costs about as much as transfer itself
-  yaws: 1
+tune:  # the val pass at every scanned yaw, as test is scored: 18 trials per row, not 6. At one yaw
+  # a choice moved on a trial or two (the handle's sphere radius); the grid costs about 500 s
+  yaws: 0
 align:  # Table 1 on 2 cores: 3 categories x 1 repetition, about 1 minute each
   shapes_per_category: 6
   repeats: 1
