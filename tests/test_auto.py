@@ -208,3 +208,32 @@ def test_calibration_and_rule_scores_on_known_outcomes():
     assert rule_summary(objs, AutoRule.raw)["success_rate"] == pytest.approx(2 / 6)
     assert rule_summary(objs, AutoRule.raw_feasible)["success_rate"] == 1.0
     assert rule_summary(objs, AutoRule.raw_feasible)["n"] == 6
+
+
+def test_stage_auto_keeps_the_configured_rule_on_a_one_object_gain(tmp_path, monkeypatch):
+    """Val: on one of 6 mugs the handle fits best but is not feasible and does not lift, the
+    rim lifts. `raw` (configured here) lifts 5, the feasible rules 6: one object, below
+    auto.min_gain (2), so `raw` stays; with min_gain 1 the first listed best rule wins."""
+    from omegaconf import OmegaConf
+
+    import surfgrasp.pipeline.auto as stage
+    from surfgrasp.artifacts import Workspace
+    from surfgrasp.config.compose import compose_config
+    from surfgrasp.config.schema import Config
+
+    objs = []
+    for k in range(6):
+        fits = [fit("handle", 0.01, None, feasible=k > 0), fit("rim", 0.03, None)]
+        objs.append(ObjectFits(f"o{k}", "mug", "val", fits, [k > 0, True], [0.1, 0.2]))
+    monkeypatch.setattr(stage, "read_choices", lambda path: None)
+    monkeypatch.setattr(stage, "run_fits", lambda cfg, ws, choices: (objs, ["handle", "rim"]))
+    cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(Config), compose_config([])))
+    assert cfg.auto.min_gain == 2
+    cfg.auto.rule = AutoRule.raw
+    calibration, metrics, _ = stage.run_auto(cfg, Workspace(tmp_path))
+    val = metrics["val"]["rules"]
+    assert val["raw"]["success_rate"] == pytest.approx(5 / 6) and val["raw_feasible"]["success_rate"] == 1.0
+    assert calibration.rule is AutoRule.raw and metrics["rule"] == "raw" and metrics["min_gain"] == 2
+    cfg.auto.min_gain = 1
+    calibration, metrics, _ = stage.run_auto(cfg, Workspace(tmp_path))
+    assert metrics["rule"] == "calibrated_feasible" and calibration.rule is AutoRule.calibrated_feasible
