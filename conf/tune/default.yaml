@@ -9,8 +9,8 @@ scale_prior: [anchor, measured]  # the anchor's size (paper) or the cloud's meas
 sphere_radius: [0.25, 0.5]
 prune_keep: [2, 4]  # the configured 2 stays unless val shows 4 (twice the fitting after pruning) helps
 max_fit_error: [0.05, 0.1]
-# a one-trial gain is noise on a val pass of 6 objects per row (another machine's retrained
-# model moves it): a step needs 2 more successes to move off the value in force
+# a one-trial gain is noise (another machine's retrained model moved one of a row's val trials):
+# a step needs 2 more successes to move off the value in force (docs/method.md)
 min_gain: 2
 # a row gets its own scale_prior / sphere_radius only where val shows it: at least this many
 # more successful val trials than with the surface's pooled choice (2 = a third of 6 objects)
