@@ -55,11 +55,11 @@ rows:
   # not in the paper: the handle model on sizes below and above the mugs' (new instances)
   cups-handle: {families: [cup], surface: handle, group: "", expert: false}
   pitchers-handle: {families: [pitcher], surface: handle, group: "", expert: false}
-  # not in the paper: the real development set (group real, data/real/README.md), with each
-  # surface's val choices and none of a row's own (no val objects: nothing is chosen on them);
+  # not in the paper: the real development set (group real, data/real/README.md): its val
+  # objects join stage tune's evidence like any row's, its test objects are reported;
   # `expert` also lifts each object's annotated grasp
-  real-handle: {families: [mug], surface: handle, group: real, expert: true}
-  real-rim: {families: [mug, cup], surface: rim, group: real, expert: true}
+  real-handle: {families: [mug, pitcher], surface: handle, group: real, expert: true}
+  real-rim: {families: [mug, cup, bowl], surface: rim, group: real, expert: true}
   real-cylinder: {families: [bottle, can, box], surface: cylinder, group: real, expert: true}
 opening:  # each method's own opening, except on these surfaces: read off the cloud (transfer/opening.py)
   surfaces: [cylinder]       # every method but NOCS; `tune` chooses it on ours' val trials

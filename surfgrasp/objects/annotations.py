@@ -31,6 +31,8 @@ SURFACES = ("handle", "rim", "cylinder")
 FRAME_KEYS = {"origin_m", "approach", "closing", "opening_m"}
 MATRIX_KEYS = {"T_obj_grasp", "opening_m"}
 ORTHONORMAL_TOL = 1e-6
+# material the closing segment must cross: scanned cups and bowls have 1 mm walls
+MIN_MATERIAL_M = 0.0005
 
 
 def _vector(value, what: str) -> np.ndarray:
@@ -102,7 +104,7 @@ def read_annotations(path: Path, max_opening_m: float) -> dict[str, GraspSpec]:
 def check_annotations(mesh: trimesh.Trimesh, grasps: dict[str, GraspSpec], path: Path) -> None:
     """ValueError unless every grasp closes across material of ``mesh`` (the imported one)."""
     for surface, grasp in grasps.items():
-        if not closes_across_material(mesh, grasp):
+        if not closes_across_material(mesh, grasp, MIN_MATERIAL_M):
             raise ValueError(
                 f"{path}: {surface} grasp does not close across material of the imported mesh "
                 "(a pad starts inside it, or nothing lies between the pads)"

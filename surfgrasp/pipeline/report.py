@@ -146,18 +146,25 @@ def nocs_yaws(evaluate: dict) -> list[int]:
     )
 
 
-def expert_rows_text(evaluate: dict) -> str:
-    """What the rows with an ``expert`` column are (the real development set's)."""
+def expert_rows_text(evaluate: dict, tune: dict) -> str:
+    """What the rows with an ``expert`` column are (the real development set's), and whether
+    stage tune saw val objects of them (``tune``: metrics/tune.json)."""
     rows = [r for r, m in evaluate.items() if "expert" in m]
     if not rows:
         return ""
+    tuned = ", ".join(f"{r}: {tune['objects'][r]}" for r in rows if r in tune.get("rows", {}))
+    val = (
+        f"Their val objects ({tuned}) join stage "
+        "tune's evidence as every row's do; the figures here are the test objects'."
+        if tuned
+        else "They have no val objects: nothing is chosen on them."
+    )
     return (
         f"Rows {', '.join(rows)}: meshes no one on this project made (the real development set, "
-        "data/real/README.md), fitted with the same models and each surface's val choices as an "
-        "object of unknown type, on the ring candidates (no val objects: nothing is chosen on "
-        "them). A development set: too few objects for a val and a test part, and not held out "
-        "from development. `expert` lifts each object's annotated grasp at the scanned pose: "
-        "what a perfect transfer would reach."
+        "data/real/README.md), fitted with the same models and each surface's val choices. "
+        f"{val} A development set: its figures were watched while the method changed, so they "
+        "are not held out as the procedural test rows are. `expert` lifts each object's "
+        "annotated grasp at the scanned pose: what a perfect transfer would reach."
     )
 
 
@@ -263,7 +270,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                     **sim_thresholds,
                 ),
                 tables.table3(evaluate, methods),
-                expert_rows_text(evaluate),
+                expert_rows_text(evaluate, tune),
                 "The paper's Table 3 (success % / motion cm; 0 deg to 80 deg yaw error for NOCS):",
                 tables.table3_paper(evaluate),  # and our rows the paper has not, with "—"
                 paper.TABLE3_NOCS_NOTE,

@@ -165,16 +165,16 @@ NOT_IN_PAPER = {
         "model, trained on mugs and 3 train cups and pitchers, on new pitchers"
     ),
     "real-handle": (
-        "not in the paper: the real development set's mugs (pybullet_data's and Meta-World's "
-        "meshes, data/real/README.md); a development set, not held out"
+        "not in the paper: the real development set's mugs and pitcher (pybullet_data's, "
+        "Meta-World's and YCB's meshes, data/real/README.md); a development set"
     ),
     "real-rim": (
-        "not in the paper: the real development set's mugs and cup (pybullet_data's and "
-        "Meta-World's meshes); a development set, not held out"
+        "not in the paper: the real development set's mugs, cups and bowl (pybullet_data's, "
+        "Meta-World's and YCB's meshes); a development set"
     ),
     "real-cylinder": (
-        "not in the paper: the real development set's bottle, can, milk carton and cereal box "
-        "(robosuite's meshes); a development set, not held out"
+        "not in the paper: the real development set's bottles, cans and boxes (robosuite's and "
+        "YCB's meshes); a development set"
     ),
 }
 

@@ -230,10 +230,16 @@ def test_expert_is_the_annotated_grasp_at_the_scanned_pose():
 def test_the_default_real_set_is_its_own_rows_with_an_annotation_per_surface():
     cfg = load_params(ROOT / "params.yaml")
     sources = [s for s in cfg.data.prepare.external if s.group == "real"]
-    assert len(sources) == 7
+    assert len(sources) == 25 and len({s.name for s in sources}) == 25
     rows = {r: s for r, s in cfg.transfer.rows.items() if s.group == "real"}
     assert set(rows) == {"real-handle", "real-rim", "real-cylinder"}
     assert all(s.expert for s in rows.values())
+    # a val part and a test part in every row; the first seven (the set before YCB's) are test
+    assert {s.split for s in sources} == {"val", "test"}
+    assert all(s.split == "test" for s in sources[:7])
+    for row, spec in rows.items():
+        splits = {s.split for s in sources if s.family in spec.families}
+        assert splits == {"val", "test"}, row
     for src in sources:
         grasps = read_annotations(ROOT / src.grasps, MAX_OPENING)
         # every row that takes the object's family has the object's annotation of its surface
