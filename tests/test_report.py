@@ -331,3 +331,19 @@ def test_auto_table_scores_each_group_apart_with_its_picks(tmp_path):
     assert "| box | 2 | 80 | 100 | cylinder 2 |" in picks
     assert "group real: 1 of 7 grasps that lift" in table
     assert "Group `real` (3 objects, `auto.groups`)" in auto_text(auto)
+
+
+def test_the_real_rows_say_whether_tune_saw_their_val_objects():
+    from surfgrasp.pipeline.report import expert_rows_text
+
+    evaluate = {
+        "mugs-handle": {"ours": {}},
+        "real-rim": {"ours": {}, "expert": {}},
+        "real-handle": {"expert": {}},
+    }
+    assert expert_rows_text({"mugs-handle": {"ours": {}}}, {}) == ""  # no expert rows, no text
+    text = expert_rows_text(evaluate, {"rows": {"real-rim": {}}, "objects": {"real-rim": 6}})
+    assert text.startswith("Rows real-rim, real-handle: meshes no one on this project made")
+    assert "Their val objects (real-rim: 6) join stage tune's evidence" in text
+    assert "no val objects" not in text
+    assert "They have no val objects: nothing is chosen on them." in expert_rows_text(evaluate, {"rows": {}})

@@ -54,7 +54,7 @@ def handle_region(mesh: trimesh.Trimesh) -> np.ndarray:
 def find_yaw_deg(mesh: trimesh.Trimesh) -> float:
     v = mesh.vertices
     r = np.linalg.norm(v[:, :2], axis=1)
-    far = v[r > np.quantile(r, 0.97)]
+    far = v[r >= np.quantile(r, 0.97)]
     return -float(np.degrees(np.arctan2(far[:, 1].mean(), far[:, 0].mean())))
 
 
