@@ -8,7 +8,14 @@ import json
 import numpy as np
 import pytest
 
-from surfgrasp.pipeline.auto import ObjectFits, calibrate, chosen_objects, group_objects, rule_summary
+from surfgrasp.pipeline.auto import (
+    ObjectFits,
+    auto_entries,
+    calibrate,
+    chosen_objects,
+    group_objects,
+    rule_summary,
+)
 from surfgrasp.transfer.auto import (
     Calibration,
     CalibrationError,
@@ -173,16 +180,22 @@ def test_objects_per_family_keep_index_order():
     assert len(chosen_objects(index, ["a"], "val", 0)) == 3
 
 
-def test_grouped_objects_are_scored_apart_and_in_no_split():
-    """A group's objects (data.prepare.external's ``group``) are in neither val nor test, even
-    with every object of a split asked for, and a group takes all of its own in index order."""
+def test_grouped_objects_are_scored_apart_and_their_val_part_joins_val():
+    """A group's objects (data.prepare.external's ``group``) are not chosen as a split's, even
+    with every object of a split asked for; a group takes all of its own in index order. In
+    the stage, its val objects join val and its test objects are scored under its name."""
     index = [{"name": f"a{i}", "family": "a", "split": "test"} for i in range(2)]
     index.insert(1, {"name": "r0", "family": "a", "split": "test", "group": "real"})
     index.append({"name": "r1", "family": "b", "split": "val", "group": "real"})
+    index.append({"name": "v0", "family": "a", "split": "val"})
     assert [e["name"] for e in chosen_objects(index, ["a", "b"], "test", 0)] == ["a0", "a1"]
-    assert chosen_objects(index, ["a", "b"], "val", 0) == []
+    assert [e["name"] for e in chosen_objects(index, ["a", "b"], "val", 0)] == ["v0"]
     assert [e["name"] for e in group_objects(index, "real")] == ["r0", "r1"]
     assert group_objects(index, "other") == []
+    entries = auto_entries(index, ["a", "b"], 0, 0, ["real", "other"])
+    names = {k: [e["name"] for e in v] for k, v in entries.items()}
+    assert names == {"val": ["v0", "r1"], "test": ["a0", "a1"], "real": ["r0"], "other": []}
+    assert auto_entries(index, ["a", "b"], 0, 0, []).keys() == {"val", "test"}
 
 
 @pytest.mark.parametrize("group", ["val", "test", "train", ""])

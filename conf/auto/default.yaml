@@ -12,6 +12,7 @@ feasibility:
 ridge: 1.0  # L2 penalty on each calibration's slopes (standardised log fit error, feasibility)
 val_objects: 0  # val objects per family (0: all)
 test_objects: 8  # test objects per family (0: all), each at its first scanned yaw
-groups: [real]  # scored apart, every object at its first yaw: the real development set (data/real/README.md)
+# the real development set (data/real/README.md): its test objects scored apart, its val ones join val
+groups: [real]
 processes: 2  # one per core of the 2-core default machine
 trace_objects: 3  # objects per split drawn into the trace with every surface's grasp

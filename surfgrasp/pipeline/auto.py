@@ -15,8 +15,9 @@ the cloud (transfer/feasibility.py) and lift-tested in PyBullet whatever its fit
 3. **Report (val and test).** Every rule's success rate with its Wilson interval, beside the
    oracle (some surface's grasp lifts) and, per family on test, the picks of the rule in force.
    Each group of ``auto.groups`` (objects of ``data.prepare.external`` with that ``group``,
-   such as the real development set) is scored the same way, apart: every one of its objects
-   at its first yaw. Grouped objects enter neither the val calibration nor the test set.
+   such as the real development set) is scored the same way, apart: its test objects at
+   their first yaw. Its val objects join val (calibration and rule), as they join stage
+   tune's evidence; its test objects never enter the test set's figure.
 
 Outputs: artifacts/auto/calibration.json (read by the CLI), artifacts/auto/fits.json (every
 fit and lift), metrics/auto.json.
@@ -116,6 +117,26 @@ def group_objects(index: list[dict], group: str) -> list[dict]:
     return [e for e in index if e.get("group", "") == group]
 
 
+def auto_entries(
+    index: list[dict], families: list[str], val_objects: int, test_objects: int, groups: list[str]
+) -> dict[str, list[dict]]:
+    """split or group -> the objects it scores. Val and test as :func:`chosen_objects` picks
+    them; a group's val objects join val (they take part in the calibration and the rule, as
+    stage tune's evidence takes them), and its test objects are scored apart under the
+    group's name (``ObjectFits.split``)."""
+    entries = {
+        "val": chosen_objects(index, families, "val", val_objects),
+        "test": chosen_objects(index, families, "test", test_objects),
+    }
+    for group in groups:
+        grouped = group_objects(index, group)
+        entries["val"] += [e for e in grouped if e["split"] == "val"]
+        entries[group] = [e for e in grouped if e["split"] == "test"]
+        if not entries[group]:
+            log.warning("auto: group %r has no test objects in data/meshes/index.json; not scored", group)
+    return entries
+
+
 def calibrate(objects: list[ObjectFits], surfaces: list[str], ridge: float) -> dict[str, Logistic]:
     """surface -> Logistic on the val objects' lift outcomes."""
     out = {}
@@ -190,15 +211,7 @@ def run_fits(cfg: Config, ws: Workspace, choices: Choices) -> tuple[list[ObjectF
     if not surfaces:
         raise FileNotFoundError(f"{ws.models_dir}: no trained surface model (run `dvc repro train`)")
     families = list(dict.fromkeys(f for r in tc.rows.values() for f in r.families))
-    index = read_index(ws)
-    entries = {
-        "val": chosen_objects(index, families, "val", au.val_objects),
-        "test": chosen_objects(index, families, "test", au.test_objects),
-    }
-    for group in au.groups:  # scored apart under the group's name (ObjectFits.split)
-        entries[group] = group_objects(index, group)
-        if not entries[group]:
-            log.warning("auto: group %r has no objects in data/meshes/index.json; not scored", group)
+    entries = auto_entries(read_index(ws), families, au.val_objects, au.test_objects, au.groups)
     configs = {s: surface_config(tc, choices, s) for s in surfaces}
     jobs, owners = [], []
     for split, split_entries in entries.items():

@@ -118,9 +118,9 @@ def auto_text(auto: dict) -> str:
         else f"`{auto['rule']}` (configured: `{auto['configured_rule']}`; val showed {gain}more lifts)"
     )
     groups = "".join(
-        f" Group `{g}` ({m['objects']} objects, `auto.groups`): every object of that group of "
-        "data.prepare.external, scored apart; none of them is in val or test, and nothing is "
-        "calibrated or chosen on them."
+        f" Group `{g}` ({m['objects']} objects, `auto.groups`): the test objects of that group "
+        "of data.prepare.external, scored apart from test; the group's val objects are among "
+        "the val objects, calibrated and chosen on as they are."
         for g, m in auto.get("groups", {}).items()
     )
     return (

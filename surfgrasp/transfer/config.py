@@ -64,8 +64,8 @@ class AutoConfig:
     ridge: float = nonneg(1.0)  # L2 penalty on each logistic calibration's two slopes
     val_objects: int = nonneg(0)  # val objects per family (0: all)
     test_objects: int = nonneg(8)  # test objects per family (0: all), each at its first scanned yaw
-    # groups of data.prepare.external (e.g. the real development set) scored apart from val and
-    # test: every object of the group at its first scanned yaw; grouped objects are in no split's set
+    # groups of data.prepare.external (e.g. the real development set): each group's test objects
+    # are scored apart from test, at their first scanned yaw; its val objects join val
     groups: list[str] = field(default_factory=list)
     processes: int = at_least(1, 2)  # fit and lift-trial worker processes; results do not depend on it
     trace_objects: int = nonneg(3)  # objects per split drawn into the trace with every surface's grasp
