@@ -110,9 +110,14 @@ def main() -> None:
     p.add_argument("--surfaces", nargs="+", default=["handle", "rim"])
     p.add_argument("--find-yaw", action="store_true")
     a = p.parse_args()
-    obj = load_external(
-        resolve_source(a.path, ROOT), target_height_m=a.target_height_m, yaw_rad=float(np.deg2rad(a.yaw_deg))
-    )
+    try:
+        obj = load_external(
+            resolve_source(a.path, ROOT),
+            target_height_m=a.target_height_m,
+            yaw_rad=float(np.deg2rad(a.yaw_deg)),
+        )
+    except (ValueError, FileNotFoundError) as err:
+        raise SystemExit(f"measure_grasps: {err}") from None
     mesh = obj.mesh
     if a.find_yaw:
         print(f"{a.path}: yaw_deg {a.yaw_deg + find_yaw_deg(mesh):.0f} puts the farthest material at +x")

@@ -295,10 +295,11 @@ def _quiet_stderr():
         os.close(saved)
 
 
-def voxel_remesh(
+def voxel_remesh_pieces(
     body: trimesh.Trimesh, voxels_per_extent: int, index: int, report: ImportReport
-) -> trimesh.Trimesh | None:
-    """Filled voxel grid + marching cubes (moves the surface by up to one voxel); largest piece."""
+) -> list[trimesh.Trimesh]:
+    """Filled voxel grid + marching cubes (moves the surface by up to one voxel): its closed
+    pieces of non-zero volume, largest first."""
     pitch = float(body.extents.max()) / voxels_per_extent
     grid = body.voxelized(pitch).fill()
     remeshed = grid.marching_cubes
@@ -306,7 +307,15 @@ def voxel_remesh(
     what = f"body {index}" if index >= 0 else "touching solids"
     report.repairs.append(f"voxel_remesh({what}: pitch={pitch:.6f} m)")
     pieces = [p for p in remeshed.split(only_watertight=True) if abs(p.volume) > 0]
-    return max(pieces, key=lambda p: abs(p.volume)) if pieces else None
+    return sorted(pieces, key=lambda p: -abs(p.volume))
+
+
+def voxel_remesh(
+    body: trimesh.Trimesh, voxels_per_extent: int, index: int, report: ImportReport
+) -> trimesh.Trimesh | None:
+    """The largest piece of :func:`voxel_remesh_pieces` (one body's remesh)."""
+    pieces = voxel_remesh_pieces(body, voxels_per_extent, index, report)
+    return pieces[0] if pieces else None
 
 
 def union_bodies(bodies: list[trimesh.Trimesh], report: ImportReport) -> trimesh.Trimesh:
@@ -344,12 +353,16 @@ def keep_main_solid(
     keep = volumes >= cfg.min_body_fraction * volumes.max()
     dropped = float(volumes[~keep].sum() / volumes.sum())
     if keep.sum() > 1 and cfg.allow_remesh:
-        joined = voxel_remesh(
+        remeshed = voxel_remesh_pieces(
             trimesh.util.concatenate([p for p, k in zip(pieces, keep) if k]),
             cfg.voxels_per_extent,
             -1,
             report,
         )
+        # joined only if one solid comes out: solids a voxel does not bridge (a part that
+        # floats apart from the rest) stay several objects, never silently dropped
+        large = [p for p in remeshed if abs(p.volume) >= cfg.min_body_fraction * abs(remeshed[0].volume)]
+        joined = remeshed[0] if len(large) == 1 else None
         if (
             joined is not None
             and joined.is_watertight

@@ -143,6 +143,16 @@ def test_touching_solids_need_the_last_resort_remesh():
     assert solid.is_watertight and solid.body_count == 1 and solid.volume > 0
 
 
+def test_solids_apart_are_not_joined_by_the_remesh_nor_dropped():
+    """A part that floats 1.6 cm above the body (YCB's Windex scan: its spray head, 12% of the
+    volume, the neck not scanned): no voxel bridges it, so the mesh is several objects and is
+    rejected, where the remesh's largest piece used to pass for the whole object."""
+    body = trimesh.creation.box((0.06, 0.06, 0.19)).apply_translation([0.0, 0.0, 0.095])
+    head = trimesh.creation.box((0.03, 0.03, 0.064)).apply_translation([0.0, 0.0, 0.237])
+    with pytest.raises(ValueError, match="2 separate solids after repair"):
+        _report_of(trimesh.util.concatenate([body, head]))
+
+
 def test_decimation_respects_the_face_limit():
     sphere = trimesh.creation.icosphere(subdivisions=5, radius=0.05)  # 20480 faces
     solid, report = _report_of(sphere, RepairConfig(max_faces=2000))
