@@ -47,7 +47,7 @@ def test_a_handle_bar_is_pinched_at_its_mid_height_across_its_width(tool):
     body = trimesh.creation.cylinder(radius=0.04, height=0.1)
     body.apply_translation((0, 0, 0.05))
     bar = _box((0.01, 0.012, 0.04), (0.06, 0.0, 0.05))
-    g, note = tool.measure(trimesh.util.concatenate([body, bar]), "handle")
+    g, _ = tool.measure(trimesh.util.concatenate([body, bar]), "handle")
     np.testing.assert_allclose(g["origin_m"], [0.06, 0.0, 0.05], atol=1e-4)
     assert g["approach"] == [-1, 0, 0] and g["opening_m"] == pytest.approx(0.026, abs=1e-4)
     # the handle at -45 deg: --find-yaw turns it back to +x
