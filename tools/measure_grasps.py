@@ -19,13 +19,15 @@ import numpy as np
 import trimesh
 
 from surfgrasp.artifacts import GraspSpec
-from surfgrasp.objects.annotations import MIN_MATERIAL_M
+from surfgrasp.objects.annotations import check_annotations
 from surfgrasp.objects.external import load_external
-from surfgrasp.objects.grasps import closes_across_material, grasp_frame
+from surfgrasp.objects.grasps import grasp_frame
+from surfgrasp.objects.params import GraspParams
 from surfgrasp.pipeline.prepare import resolve_source
 
 ROOT = Path(__file__).resolve().parents[1]
-MAX_OPENING_M = 0.08  # the Panda's
+GP = GraspParams()  # the procedural families' grasp convention: clearances, heights, the Panda's opening
+MAX_OPENING_M = GP.max_opening_m
 FAR_M = 1.0  # ray origins this far out
 
 
@@ -67,10 +69,15 @@ def measure(mesh: trimesh.Trimesh, surface: str) -> tuple[dict, str]:
         x_out, x_in = FAR_M - d[0], FAR_M - d[1]
         x = 0.5 * (x_out + x_in)
         y, w = width_across_y(mesh, x, z)
-        g = {"origin_m": [x, y, z], "approach": [-1, 0, 0], "closing": [0, 1, 0], "opening_m": w + 0.014}
-        note = f"the bar's {w * 100:.2f} cm width + 7 mm each side"
+        g = {
+            "origin_m": [x, y, z],
+            "approach": [-1, 0, 0],
+            "closing": [0, 1, 0],
+            "opening_m": w + 2 * GP.handle_clearance_m,
+        }
+        note = f"the bar's {w * 100:.2f} cm width + {GP.handle_clearance_m * 1000:g} mm each side"
     elif surface == "rim":
-        z = top - 0.01
+        z = top - GP.rim_depth_m
         d = hits(mesh, [-FAR_M, 0, z], [1, 0, 0])
         x_out, x_in = -FAR_M + d[0], -FAR_M + d[1]
         t = x_in - x_out
@@ -78,22 +85,22 @@ def measure(mesh: trimesh.Trimesh, surface: str) -> tuple[dict, str]:
             "origin_m": [0.5 * (x_out + x_in), 0, z],
             "approach": [0, 0, -1],
             "closing": [1, 0, 0],
-            "opening_m": t + 0.024,
+            "opening_m": t + 2 * GP.rim_clearance_m,
         }
-        note = f"the {t * 1000:.1f} mm wall + 12 mm each side"
+        note = f"the {t * 1000:.1f} mm wall + {GP.rim_clearance_m * 1000:g} mm each side"
     elif surface == "cylinder":
-        z = 0.4 * top
+        z = GP.cylinder_height_frac * top
         x_near = -FAR_M + hits(mesh, [-FAR_M, 0, z], [1, 0, 0])[0]
-        x = min(0.0, x_near + 0.03)
+        x = min(0.0, x_near + GP.side_reach_m)
         y, w = width_across_y(mesh, x, z)
         g = {
             "origin_m": [x, y, z],
             "approach": [1, 0, 0],
             "closing": [0, 1, 0],
-            "opening_m": min(w + 0.014, MAX_OPENING_M),
+            "opening_m": min(w + 2 * GP.cylinder_clearance_m, MAX_OPENING_M),
         }
-        note = f"the {w * 100:.2f} cm width + 7 mm each side" + (
-            ", at most the Panda's 8 cm" if w + 0.014 > MAX_OPENING_M else ""
+        note = f"the {w * 100:.2f} cm width + {GP.cylinder_clearance_m * 1000:g} mm each side" + (
+            ", at most the Panda's 8 cm" if w + 2 * GP.cylinder_clearance_m > MAX_OPENING_M else ""
         )
     else:
         raise SystemExit(f"unknown surface {surface!r}; allowed: handle, rim, cylinder")
@@ -129,8 +136,10 @@ def main() -> None:
         T = grasp_frame(
             np.array(g["origin_m"]), np.array(g["approach"], float), np.array(g["closing"], float)
         )
-        if not closes_across_material(mesh, GraspSpec(T, g["opening_m"]), MIN_MATERIAL_M):
-            raise SystemExit(f"{a.path}: the measured {s} grasp does not close across material")
+        try:  # the import's own check of an annotation file
+            check_annotations(mesh, {s: GraspSpec(T, g["opening_m"])}, Path(a.path))
+        except ValueError as err:
+            raise SystemExit(f"measure_grasps: {err}") from None
         print(f"{s}:")
         print(f"  origin_m: {g['origin_m']}")
         print(f"  approach: {g['approach']}")
