@@ -762,6 +762,11 @@ transfer:
     prune_after: 10
     prune_keep: 2
   max_fit_error: 0.05
+  select: best
+  feasibility:
+    min_pad_points: 3
+    max_contact_points: 2
+    margin_m: 0.002
   max_opening_m: 0.08
   max_points: 200000
   processes: 2
@@ -983,10 +988,6 @@ tune:
 auto:
   rule: calibrated_feasible
   min_gain: 2
-  feasibility:
-    min_pad_points: 3
-    max_contact_points: 2
-    margin_m: 0.002
   ridge: 1.0
   val_objects: 0
   test_objects: 8

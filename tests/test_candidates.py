@@ -23,7 +23,7 @@ from surfgrasp.transfer.choices import (
     surface_config,
 )
 from surfgrasp.transfer.cloud import cloud_features
-from surfgrasp.transfer.config import CandidateConfig, TransferConfig
+from surfgrasp.transfer.config import CandidateConfig, Select, TransferConfig
 
 # The mug-handle demo of conf (artifacts/models/handle/demo.json): the hand approaches along
 # -x of O onto a vertical bar 7.6 cm out, closing along y.
@@ -198,8 +198,10 @@ def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
         max_fit_error={"rim": 0.1},
         cloud_opening_surfaces=["cylinder", "rim"],
         nocs_cloud_opening_surfaces=["handle"],
+        select={"rim": "feasible"},
     )
     rc = chosen_config(cfg, choices, "headphones-rim", "rim", "radial")
+    assert rc.select == Select.feasible and cfg.select == Select.best
     assert (rc.candidates.pattern, rc.fit.sphere_radius, rc.fit.prune_keep) == ("radial", 0.25, 6)
     assert rc.fit.scale_prior == ScalePrior.measured and cfg.fit.scale_prior == ScalePrior.anchor
     assert rc.max_fit_error == 0.1 and rc.opening.surfaces == ["cylinder", "rim"]
@@ -211,6 +213,7 @@ def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
     handle = surface_config(cfg, choices, "handle")  # no choice for it: transfer.fit and its threshold
     assert (handle.fit.sphere_radius, handle.fit.prune_keep) == (0.5, 2)
     assert handle.max_fit_error == cfg.max_fit_error == 0.05
+    assert handle.select == Select.best and surface_config(cfg, choices, "rim").select == Select.feasible
     bowl = chosen_config(
         cfg, choices, "bowls-rim", "rim", "ring"
     )  # the surface's fit, the row's (ring) pattern
@@ -235,6 +238,19 @@ def test_val_choices_set_fitting_per_surface_and_round_trip(tmp_path):
     ):
         read_choices(tmp_path / "bad_prior.json")
     assert read_choices(tmp_path / "older.json").row_fit == {}  # before rows could keep their own
+    no_select = {k: v for k, v in older.items() if k != "select"}  # before the read-out was chosen
+    io.write_json(tmp_path / "no_select.json", no_select)
+    assert read_choices(tmp_path / "no_select.json").select == {}
+    assert (
+        chosen_config(cfg, read_choices(tmp_path / "no_select.json"), "bowls-rim", "rim", "ring").select
+        == cfg.select
+    )
+    io.write_json(tmp_path / "bad_select.json", {**older, "select": {"rim": "lowest"}})
+    with pytest.raises(
+        ChoicesError,
+        match=r"bad_select.json: select \{'rim': 'lowest'\}; expected surface -> one of best, feasible",
+    ):
+        read_choices(tmp_path / "bad_select.json")
     # format /1: one threshold, read as every chosen surface's
     io.write_json(tmp_path / "v1.json", {**older, "format": "surfgrasp.tune.choices/1", "max_fit_error": 0.2})
     assert read_choices(tmp_path / "v1.json").max_fit_error == {"rim": 0.2}

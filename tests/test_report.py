@@ -96,6 +96,7 @@ def write_metrics(ws: Workspace, cloud_surfaces=("cylinder",)) -> None:
                 "surfaces": {"handle": {"sphere_radius": 0.5, "prune_keep": 4}},
                 "max_fit_error": {"handle": 0.05, "rim": 0.1},
                 "cloud_opening_surfaces": cloud_surfaces,
+                "select": {"handle": "best", "rim": "feasible"},
             },
         },
     )
@@ -184,6 +185,7 @@ def test_report_has_the_three_tables_with_paper_numbers_and_plots(tmp_path):
     assert (
         "Tuned on val" in text and "mugs-handle ring" in text and "max_fit_error handle 0.05, rim 0.1" in text
     )
+    assert "passes the feasibility checks (transfer.select feasible) on: rim; max_fit_error" in text
     assert (
         "max_fit_error handle 0.05, rim 0.1. A step moved off the value in force only on at least 2 more"
         in text

@@ -489,3 +489,53 @@ def test_tune_skips_rows_without_a_model_or_val_objects():
         {"name": "bowl_val_000", "family": "bowl", "split": "val"},
     ]
     assert vr.rows() == ["mugs-handle", "mugs-rim", "bowls-rim"]
+
+
+def test_tune_reads_out_the_feasible_candidate_only_where_val_shows_it_lifts_more():
+    """Both read-outs of the same fits (Outcome.feasible: the select: feasible grasp where it is
+    another candidate's). Rims: the best fit's grasp lifts 1 of 4, the feasible candidate's 4 of
+    4 (its fit error 0.03, under the threshold): feasible. Handles: one trial more (below
+    tune.min_gain): best stays."""
+    from omegaconf import OmegaConf
+
+    from surfgrasp.config.compose import compose_config
+    from surfgrasp.config.schema import Config
+    from surfgrasp.pipeline.tune import run_tune
+
+    cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(Config), compose_config([])))
+    assert cfg.transfer.select.value == "best" and cfg.tune.min_gain == 2
+    rows = {"mugs-handle": "handle", "bowls-rim": "rim"}
+
+    def outcome(row, st, i):
+        if row == "bowls-rim":
+            best = i == 0
+            feasible = {rule: (0.03, True, 0.1) for rule in ("own", "cloud")} if i > 0 else {}
+        else:
+            best = i != 1
+            feasible = {rule: (0.02, True, 0.1) for rule in ("own", "cloud")} if i == 1 else {}
+        return 0.01, {"own": best, "cloud": best}, {"own": 0.2, "cloud": 0.2}, feasible
+
+    runner = FakeRunner(rows, {r: {"ring"} for r in rows}, outcome)
+    choices, metrics, trials = run_tune(cfg, None, runner)
+    assert choices.select == {"handle": "best", "rim": "feasible"}
+    # chosen with prune_keep (the feasible read-out looks among the kept candidates); the fake
+    # outcomes do not depend on it, so the configured prune_keep stays
+    ev, keep = metrics["evidence"]["select"], cfg.transfer.fit.prune_keep
+    assert set(ev["rim"]) == {f"keep{k}/{x}" for k in cfg.tune.prune_keep for x in ("best", "feasible")}
+    assert (
+        ev["rim"][f"keep{keep}/best"]["success_rate"],
+        ev["rim"][f"keep{keep}/feasible"]["success_rate"],
+    ) == (
+        0.25,
+        1.0,
+    )
+    assert ev["handle"][f"keep{keep}/feasible"]["success_rate"] == 1.0
+    assert metrics["evidence"]["prune_keep"]["handle"][str(keep)]["success_rate"] == 0.75  # best read-out
+    assert choices.surfaces["rim"]["prune_keep"] == keep
+    assert metrics["rows"]["bowls-rim"]["select"] == "feasible"
+    assert metrics["rows"]["bowls-rim"]["success_rate"] == 1.0
+    # the threshold step, after it, scores the feasible read-out
+    assert metrics["evidence"]["max_fit_error"]["rim"]["0.05"]["success_rate"] == 1.0
+    rim = next(t for t in trials if t["row"] == "bowls-rim" and t["object"] == "o1")
+    assert rim["feasible_own_opening"] == {"fit_error": 0.03, "success": True}
+    assert "feasible_own_opening" not in next(t for t in trials if t["object"] == "o0")

@@ -288,3 +288,51 @@ def test_ours_ring_is_ours_itself_where_val_chose_only_for_nocs(monkeypatch):
     fits.clear()
     own, ring_res = run(chosen)
     assert fits == [[chosen], [ring]] and "same_as" not in ring_res.extra
+
+
+def _fit_of(frames_m: list[np.ndarray], errors: list[float]):
+    """A finished fit (training/fitting.py FitResult) of candidates at the given frames (metres,
+    model units MPU) with the given errors and unit scale."""
+    from surfgrasp.training.fitting import FitResult
+
+    K = len(frames_m)
+    T = torch.tensor(np.stack(frames_m), dtype=torch.float32)
+    T[:, :3, 3] /= MPU
+    err = torch.tensor(errors, dtype=torch.float32)
+    eye = torch.eye(4).repeat(K, 1, 1)
+    return FitResult(
+        err, torch.full((K,), 64), torch.full((K,), 32), eye, T, eye, torch.zeros(K, 8), torch.zeros(K, 6),
+        torch.ones(K, 3), int(torch.argmin(err)), 0.0, torch.isfinite(err),
+    )  # fmt: skip
+
+
+def test_select_feasible_takes_the_lowest_error_candidate_whose_grasp_passes_the_cloud_checks():
+    """A bar along x of G at the origin. Candidate 0 (the lowest error) sits 6 cm beside it and
+    would close on air; candidate 1 holds it between the pads; candidate 2 was pruned."""
+    from dataclasses import replace
+
+    from surfgrasp.transfer.config import Select
+    from surfgrasp.transfer.ours import candidate_order, select_grasp
+
+    rng = np.random.default_rng(0)
+    t, a = rng.uniform(-0.03, 0.03, 600), rng.uniform(0, 2 * np.pi, 600)
+    cloud = np.stack([t, 0.006 * np.cos(a), 0.006 * np.sin(a)], axis=1)
+    beside = np.eye(4)
+    beside[1, 3] = 0.06
+    fit = _fit_of([beside, np.eye(4), np.eye(4)], [0.01, 0.02, float("inf")])
+    assert candidate_order(fit) == [0, 1]
+    sm = SurfaceModel("handle", None, "anchor", np.eye(4), np.eye(4), 0.03, MPU, None, None)
+    cfg = TransferConfig()
+    assert cfg.select == Select.best
+    best = select_grasp(sm, cloud, cfg, fit, 0.05)
+    assert best.extra["candidate"] == 0 and best.fit_error == pytest.approx(0.01)
+    np.testing.assert_allclose(best.T_world_grasp[:3, 3], [0, 0.06, 0], atol=1e-6)
+    feas = select_grasp(sm, cloud, replace(cfg, select=Select.feasible), fit, 0.05)
+    extra = feas.extra
+    assert (extra["candidate"], extra["best_candidate"], extra["select_feasible"]) == (1, 0, True)
+    assert feas.fit_error == pytest.approx(0.02) and feas.accepted and feas.opening_m == pytest.approx(0.03)
+    np.testing.assert_allclose(feas.T_world_grasp, np.eye(4), atol=1e-6)
+    np.testing.assert_allclose(feas.T_world_pregrasp[:3, 3], [0, 0, -0.05], atol=1e-6)
+    # no candidate passes (the bar moved away from both): the best candidate's grasp, said so
+    far = select_grasp(sm, cloud + [0.0, 0.0, 0.3], replace(cfg, select=Select.feasible), fit, 0.05)
+    assert (far.extra["candidate"], far.extra["select_feasible"]) == (0, False)

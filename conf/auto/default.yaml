@@ -5,10 +5,6 @@
 # min_gain more val objects, and reports every rule on test objects of every family.
 rule: calibrated_feasible  # calibrated_feasible, calibrated, raw_feasible or raw
 min_gain: 2  # as tune.min_gain: a one-object gain on val is noise
-feasibility:
-  min_pad_points: 3  # cloud points between the open pads, at least (fewer: closing on air)
-  max_contact_points: 2  # cloud points in the open hand's swept volume, at most (scan noise)
-  margin_m: 0.002  # the hand's boxes shrunk by this on every side (its meshes are rounder)
 ridge: 1.0  # L2 penalty on each calibration's slopes (standardised log fit error, feasibility)
 val_objects: 0  # val objects per family (0: all)
 test_objects: 8  # test objects per family (0: all), each at its first scanned yaw

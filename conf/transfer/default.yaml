@@ -34,6 +34,14 @@ fit:
   prune_after: 10      # successive halving: 10 steps with all candidates ...
   prune_keep: 2        # ... then only the best 2 (cost nearly flat in the candidate count; tune tries 4)
 max_fit_error: 0.05
+# which kept candidate gives our grasp: best (the lowest fit error, as the paper) or feasible (the
+# lowest among those that pass the checks below; none passes: the best); `tune` chooses per surface
+select: best
+# a grasp on the cloud (surfgrasp/transfer/feasibility.py): for select: feasible, --surface auto, the CLI
+feasibility:
+  min_pad_points: 3  # cloud points between the open pads, at least (fewer: closing on air)
+  max_contact_points: 2  # cloud points in the open hand's swept volume, at most (scan noise)
+  margin_m: 0.002  # the hand's boxes shrunk by this on every side (its meshes are rounder)
 max_opening_m: 0.08
 max_points: 200000
 processes: 2  # stage transfer: one single-threaded worker per core (transfer/pool.py); results do not depend on it

@@ -1,7 +1,8 @@
 # Stage `tune`: the transfer settings are chosen on the val split (surfgrasp/pipeline/tune.py),
 # one after the other: each row's candidate pattern (ring or the type's grasp location), then
 # per surface the scale prior and sphere_radius (a row keeps its own where val shows it needs
-# it: row_margin), prune_keep, the opening rule and max_fit_error. A step keeps the value in
+# it: row_margin), prune_keep with the candidate read-out (transfer.select: best or feasible,
+# both read off the same fits), the opening rule and max_fit_error. A step keeps the value in
 # force (transfer's configured one) unless another has min_gain more successful val trials.
 # Small grids: every setting is fitted and lifted on val.
 yaws: 0  # all sim.scan_yaws

@@ -338,7 +338,7 @@ def best_grasp(
         seed,
         project.sim.pregrasp_offset_m,
         project.auto.rule,
-        project.auto.feasibility,
+        project.transfer.feasibility,
         load_calibration(surface, row, project.root),
         device=device,
     )

@@ -226,7 +226,7 @@ def run_fits(cfg: Config, ws: Workspace, choices: Choices) -> tuple[list[ObjectF
                         configs[s],
                         seed,
                         cfg.sim.pregrasp_offset_m,
-                        au.feasibility,
+                        tc.feasibility,
                     )
                 )
                 owners.append((split, e))

@@ -88,6 +88,8 @@ def tune_text(tune: dict) -> str:
     per_row = ", ".join(f"{r} {k}" for r, k in sorted(tune["objects"].items()))
     cloud = ", ".join(c["cloud_opening_surfaces"] or []) or "no surface"
     nocs = ", ".join(c.get("nocs_cloud_opening_surfaces") or []) or "no surface"
+    select = c.get("select") or {}  # absent from files written before the read-out was chosen
+    feasible = ", ".join(x for x, v in sorted(select.items()) if v == "feasible") or "no surface"
     m = c["max_fit_error"]  # surface -> threshold (a number in files of format /1)
     max_errors = ", ".join(f"{s} {v:g}" for s, v in sorted(m.items())) if isinstance(m, dict) else f"{m:g}"
     gain = (
@@ -102,6 +104,8 @@ def tune_text(tune: dict) -> str:
         f"tried; metrics/tune.json holds every setting's val success): each row's candidate pattern "
         f"(`location` = the object type's declared grasp location) - {pats}; per surface - {fits}; "
         f"opening read off the cloud on: {cloud} (NOCS, on its own val trials: {nocs}); "
+        f"grasp from the lowest-error candidate that passes the feasibility checks (transfer.select "
+        f"feasible) on: {feasible}; "
         f"max_fit_error {max_errors}.{gain} No setting was chosen on test objects."
     )
 

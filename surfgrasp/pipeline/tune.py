@@ -14,7 +14,11 @@ the other, each keeping the ones before it (a small coordinate-wise search, size
    in steps 2 and 3 a row keeps its own value where val shows it needs one: where its own
    trials succeed at least ``tune.row_margin`` more times with another value than with the
    surface's pooled choice (then it takes its best; the later steps fit it at that value);
-4. per surface, ``prune_keep`` from ``tune.prune_keep``;
+4. per surface, ``prune_keep`` from ``tune.prune_keep`` together with the candidate read-out
+   ``transfer.select``: the best fit's grasp, or the lowest-error kept candidate whose grasp
+   passes the cloud checks (transfer/feasibility.py). Together, because the feasible read-out
+   looks among the kept candidates; both read-outs come off the same fits, so the read-out
+   costs only the lift trials of the grasps that differ;
 5. per surface, the opening rule: the method's own opening or the one read off the cloud;
 6. per surface, ``max_fit_error`` from ``tune.max_fit_error`` (a threshold on the same fits:
    the surface models' fit errors are not comparable, so each gets its own);
@@ -24,7 +28,7 @@ the other, each keeping the ones before it (a small coordinate-wise search, size
    A baseline gets its best setting on val, as ours does.
 
 The score is the number of successful val trials. A step keeps the value in force before it
-(``transfer``'s configured value, the ring, the configured opening rule) unless another value
+(``transfer``'s configured value, the ring, the configured opening rule and read-out) unless another value
 has at least ``tune.min_gain`` more successful val trials, so a setting changes only when val
 shows it helps, and not on one trial (a val pass of 6 objects per row at one yaw moves by one
 trial on float noise: another machine's retrained model). Outputs: artifacts/tune/choices.json (read by stage
@@ -35,7 +39,7 @@ ci_low, ci_high, post_grasp_motion_cm, n; plus the choices).
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 
@@ -51,11 +55,10 @@ from surfgrasp.geometry.transforms import yaw_of
 from surfgrasp.training.config import ScalePrior
 from surfgrasp.transfer.baselines import nocs_representatives, transfer_nocs
 from surfgrasp.transfer.choices import Choices, object_config, resolve_pattern
-from surfgrasp.transfer.config import TransferConfig
+from surfgrasp.transfer.config import Select, TransferConfig
 from surfgrasp.transfer.opening import with_cloud_opening
-from surfgrasp.transfer.ours import OursRequest, transfer_ours_many
+from surfgrasp.transfer.ours import OursRequest, select_grasp, transfer_ours_many
 from surfgrasp.transfer.pool import Workers, map_batches
-from surfgrasp.transfer.result import GraspResult
 from surfgrasp.transfer.rows import fit_seed, load_models, load_models_at, row_objects
 
 log = logging.getLogger(__name__)
@@ -84,13 +87,23 @@ class Setting:
 
 @dataclass
 class Outcome:
-    """One val trial of one setting: the fit and both openings' lift results."""
+    """One val trial of one setting: the fit and both openings' lift results, for the best
+    candidate's grasp and (``feasible``) for the ``transfer.select: feasible`` read-out."""
 
     obj: str
     yaw_index: int
     fit_error: float
     success: dict  # opening rule ("own", "cloud") -> bool
     motion_cm: dict  # opening rule -> cm (0 on failure)
+    # opening rule -> (fit error, success, motion cm) of the lowest-error feasible candidate's
+    # grasp where it is not the best candidate's (a rule absent: the same grasp)
+    feasible: dict = field(default_factory=dict)
+
+    def under(self, rule: str, select: str) -> tuple[float, bool, float]:
+        """(fit error, success, motion cm) of the grasp that ``select`` reads out."""
+        if select == Select.feasible.value and rule in self.feasible:
+            return self.feasible[rule]
+        return self.fit_error, self.success[rule], self.motion_cm[rule]
 
 
 @dataclass
@@ -119,17 +132,17 @@ class TuneJob:
     offset_m: float
 
 
-def tune_fits(models: dict, jobs: list[TuneJob]) -> list[tuple[GraspResult, GraspResult, np.ndarray, float]]:
-    """Ours on each val scan: (result with our own opening, the same grasp with the cloud's
-    opening, the scan's T_W_O, its yaw); fits of one surface and setting in batches of
-    ``batch_objects`` (transfer_ours_many)."""
+def tune_fits(models: dict, jobs: list[TuneJob]) -> list[tuple[dict, np.ndarray, float]]:
+    """Ours on each val scan: ({(select, opening rule): its grasp}, the scan's T_W_O, its yaw)
+    for both read-outs of ``transfer.select`` and both openings (our own, the cloud's); fits
+    of one surface and setting in batches of ``batch_objects`` (transfer_ours_many)."""
     recs = [load_scan(Path(j.scan_file)) for j in jobs]
     clouds = [r.scan.points.astype(np.float64) for r in recs]
     requests = [
         OursRequest(
             models[j.surface],
             c,
-            replace(j.cfg, opening=replace(j.cfg.opening, surfaces=[])),
+            replace(j.cfg, opening=replace(j.cfg.opening, surfaces=[]), select=Select.best),
             torch.Generator().manual_seed(j.seed),
             j.offset_m,
         )
@@ -137,10 +150,14 @@ def tune_fits(models: dict, jobs: list[TuneJob]) -> list[tuple[GraspResult, Gras
     ]
     done = transfer_ours_many(requests, batch=jobs[0].cfg.batch_objects) if jobs else []
     out = []
-    for j, c, rec, (own, _) in zip(jobs, clouds, recs, done):
+    for j, r, c, rec, (own, fit) in zip(jobs, requests, clouds, recs, done):
         oc = j.cfg
         cloud_open = with_cloud_opening(own, c, replace(oc.opening, surfaces=[j.surface]), oc.max_opening_m)
-        out.append((own, cloud_open, rec.scan.T_W_O, rec.yaw))
+        grasps = {(Select.best.value, "own"): own, (Select.best.value, "cloud"): cloud_open}
+        for rule, opening in (("own", []), ("cloud", [j.surface])):
+            fc = replace(oc, opening=replace(oc.opening, surfaces=opening), select=Select.feasible)
+            grasps[(Select.feasible.value, rule)] = select_grasp(r.sm, c, fc, fit, j.offset_m)
+        out.append((grasps, rec.scan.T_W_O, rec.yaw))
     return out
 
 
@@ -212,33 +229,41 @@ class ValRunner:
             key=lambda j: (j.surface, repr(j.cfg.fit)),
             workers=self.workers,
         )
-        attempts = []
-        for job, (own, cloud_open, T_W_O, yaw) in zip(fits, done):
-            for rule, r in (("own", own), ("cloud", cloud_open)):
-                attempts.append(
-                    Attempt(
-                        job.row,
-                        job.name,
-                        f"tune/{rule}",
-                        r.T_world_grasp,
-                        r.opening_m,
-                        T_W_O,
-                        yaw,
-                        job.yaw_index,
-                    )
-                )
-        results = run_attempts(attempts, self.ws, self.cfg.sim, self.cfg.tune.processes, workers=self.workers)
-        for i, (job, (own_fit, _, _, _)) in enumerate(zip(fits, done)):
-            own, cl = results[2 * i], results[2 * i + 1]
+        # the same grasp under both read-outs is lifted once (run_attempts simulates a repeated
+        # grasp once)
+        attempts = [
+            Attempt(
+                job.row,
+                job.name,
+                f"tune/{sel}/{rule}",
+                g.T_world_grasp,
+                g.opening_m,
+                T_W_O,
+                yaw,
+                job.yaw_index,
+            )
+            for job, (grasps, T_W_O, yaw) in zip(fits, done)
+            for (sel, rule), g in grasps.items()
+        ]
+        results = iter(
+            run_attempts(attempts, self.ws, self.cfg.sim, self.cfg.tune.processes, workers=self.workers)
+        )
+        for job, (grasps, _, _) in zip(fits, done):
+            lifted = {key: next(results) for key in grasps}
+            ok = {key: bool(x and x.success) for key, x in lifted.items()}
+            motion = {key: x.post_grasp_motion_cm if ok[key] and x else 0.0 for key, x in lifted.items()}
+            best, feas = Select.best.value, Select.feasible.value
             self.cache.setdefault((job.row, job.setting), []).append(
                 Outcome(
                     job.name,
                     job.yaw_index,
-                    own_fit.fit_error,
-                    {"own": bool(own and own.success), "cloud": bool(cl and cl.success)},
+                    grasps[(best, "own")].fit_error,
+                    {rule: ok[(best, rule)] for rule in ("own", "cloud")},
+                    {rule: motion[(best, rule)] for rule in ("own", "cloud")},
                     {
-                        "own": own.post_grasp_motion_cm if own and own.success else 0.0,
-                        "cloud": cl.post_grasp_motion_cm if cl and cl.success else 0.0,
+                        rule: (grasps[(feas, rule)].fit_error, ok[(feas, rule)], motion[(feas, rule)])
+                        for rule in ("own", "cloud")
+                        if grasps[(feas, rule)].extra["candidate"] != grasps[(best, rule)].extra["candidate"]
                     },
                 )
             )
@@ -290,14 +315,15 @@ class ValRunner:
         return out
 
 
-def successes(outcomes: list[Outcome], rule: str, max_fit_error: float) -> list[bool]:
-    """Per trial: held by ``rule``'s opening and accepted under the threshold."""
-    return [o.success[rule] and o.fit_error <= max_fit_error for o in outcomes]
+def successes(outcomes: list[Outcome], rule: str, max_fit_error: float, select: str = "best") -> list[bool]:
+    """Per trial: the grasp ``select`` reads out, held by ``rule``'s opening and accepted
+    under the threshold."""
+    return [ok and err <= max_fit_error for err, ok, _ in (o.under(rule, select) for o in outcomes)]
 
 
-def summary(outcomes: list[Outcome], rule: str, max_fit_error: float) -> dict:
-    ok = successes(outcomes, rule, max_fit_error)
-    return success_summary(ok, [o.motion_cm[rule] for o in outcomes])
+def summary(outcomes: list[Outcome], rule: str, max_fit_error: float, select: str = "best") -> dict:
+    ok = successes(outcomes, rule, max_fit_error, select)
+    return success_summary(ok, [o.under(rule, select)[2] for o in outcomes])
 
 
 def _rate(ok: list[bool]) -> float | None:
@@ -319,6 +345,7 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
     rows = vr.rows()
     surfaces = sorted({tc.rows[r].surface for r in rows})
     rule0 = {s: "cloud" if s in tc.opening.surfaces else "own" for s in surfaces}
+    sel = {s: Select(tc.select).value for s in surfaces}  # the read-out in force (step 4 may change it)
     fit0 = {
         s: (ScalePrior(tc.fit.scale_prior).value, tc.fit.sphere_radius, tc.fit.prune_keep) for s in surfaces
     }
@@ -330,6 +357,7 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
         "sphere_radius_by_row": {},
         "prune_keep": {},
         "opening": {},
+        "select": {},
         "max_fit_error": {},
         "nocs_opening": {},
         "nocs_opening_by_yaw_error": {},
@@ -349,14 +377,16 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
     vr.run([(r, setting(r, p)) for r in rows for p in options[r]])
     patterns = {}
     for r in rows:
-        rule = rule0[tc.rows[r].surface]
-        ev = {p: summary(vr.outcomes(r, setting(r, p)), rule, tc.max_fit_error) for p in options[r]}
+        s = tc.rows[r].surface
+        ev = {
+            p: summary(vr.outcomes(r, setting(r, p)), rule0[s], tc.max_fit_error, sel[s]) for p in options[r]
+        }
         evidence["pattern"][r] = ev
         patterns[r] = pick(ev, "ring", tu.min_gain)
 
-    def pooled(surface: str, make, rule: str, max_err: float) -> dict:
+    def pooled(surface: str, make, rule: str, max_err: float, select: str | None = None) -> dict:
         outs = [o for r in rows if tc.rows[r].surface == surface for o in vr.outcomes(r, make(r))]
-        return summary(outs, rule, max_err)
+        return summary(outs, rule, max_err, sel[surface] if select is None else select)
 
     # 2. scale prior per surface; 3. sphere radius per surface; 4. prune_keep per surface
     # (each step's fits in one batch)
@@ -373,7 +403,9 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
         prior[s] = pick(ev, fit0[s][0], tu.min_gain)
         for r in srows[s]:
             by_row = {
-                p: summary(vr.outcomes(r, setting(r, patterns[r], prior=p)), rule0[s], tc.max_fit_error)
+                p: summary(
+                    vr.outcomes(r, setting(r, patterns[r], prior=p)), rule0[s], tc.max_fit_error, sel[s]
+                )
                 for p in priors_tried
             }
             evidence["scale_prior_by_row"][r] = by_row
@@ -393,7 +425,7 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
         radius[s] = pick(ev, fit0[s][1], tu.min_gain)
         for r in srows[s]:
             by_row = {
-                x: summary(vr.outcomes(r, at_prior(r, radius=x)), rule0[s], tc.max_fit_error)
+                x: summary(vr.outcomes(r, at_prior(r, radius=x)), rule0[s], tc.max_fit_error, sel[s])
                 for x in tu.sphere_radius
             }
             evidence["sphere_radius_by_row"][r] = {f"{x:g}": v for x, v in by_row.items()}
@@ -406,14 +438,23 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
             for k in tu.prune_keep
         ]
     )
+    # prune_keep and the read-out together: the feasible read-out looks among the kept candidates
     keep = {}
     for s in surfaces:
         ev = {
-            k: pooled(s, lambda r, k=k: at_prior(r, radius=row_radius[r], keep=k), rule0[s], tc.max_fit_error)
+            (k, x.value): pooled(
+                s,
+                lambda r, k=k: at_prior(r, radius=row_radius[r], keep=k),
+                rule0[s],
+                tc.max_fit_error,
+                x.value,
+            )
             for k in tu.prune_keep
+            for x in Select
         }
-        evidence["prune_keep"][s] = {str(k): v for k, v in ev.items()}
-        keep[s] = pick(ev, fit0[s][2], tu.min_gain)
+        evidence["prune_keep"][s] = {str(k): v for (k, x), v in ev.items() if x == sel[s]}
+        evidence["select"][s] = {f"keep{k}/{x}": v for (k, x), v in ev.items()}
+        keep[s], sel[s] = pick(ev, (fit0[s][2], sel[s]), tu.min_gain)
 
     def final(r: str) -> Setting:
         return setting(r, patterns[r], row_prior[r], row_radius[r], keep[tc.rows[r].surface])
@@ -439,7 +480,7 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
     max_err = {}
     for s in surfaces:
         outs_s = [o for r in srows[s] for o in vr.outcomes(r, final(r))]
-        ev = {t: summary(outs_s, rules[s], t) for t in tu.max_fit_error}
+        ev = {t: summary(outs_s, rules[s], t, sel[s]) for t in tu.max_fit_error}
         evidence["max_fit_error"][s] = {f"{t:g}": v for t, v in ev.items()}
         max_err[s] = float(pick(ev, tc.max_fit_error, tu.min_gain))
 
@@ -476,11 +517,18 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
         max_fit_error=max_err,
         cloud_opening_surfaces=[s for s in surfaces if rules[s] == "cloud"],
         nocs_cloud_opening_surfaces=[s for s in surfaces if nocs_rules[s] == "cloud"],
+        select=dict(sel),
     )
     per_row = {
         r: {
-            **summary(vr.outcomes(r, final(r)), rules[tc.rows[r].surface], max_err[tc.rows[r].surface]),
+            **summary(
+                vr.outcomes(r, final(r)),
+                rules[tc.rows[r].surface],
+                max_err[tc.rows[r].surface],
+                sel[tc.rows[r].surface],
+            ),
             "setting": final(r).label(),
+            "select": sel[tc.rows[r].surface],
         }
         for r in rows
     }
@@ -503,6 +551,14 @@ def _search(cfg: Config, vr: ValRunner) -> tuple[Choices, dict, list[dict]]:
             "fit_error": o.fit_error if np.isfinite(o.fit_error) else None,
             "success_own_opening": o.success["own"],
             "success_cloud_opening": o.success["cloud"],
+            # the select: feasible read-out where it is another candidate's grasp
+            **{
+                f"feasible_{rule}_opening": {
+                    "fit_error": err if np.isfinite(err) else None,
+                    "success": ok,
+                }
+                for rule, (err, ok, _) in o.feasible.items()
+            },
         }
         for (r, st), outs_ in vr.cache.items()
         for o in outs_

@@ -12,6 +12,9 @@ choice below is made on val objects and none on test objects:
 - ``row_fit``: per row, the fitting settings (``scale_prior``, ``sphere_radius``) in which the
   row differs from its surface, where val showed it needs its own (``tune.row_margin``;
   absent from older files: none);
+- ``select``: per surface model, which kept candidate gives the grasp: ``best`` (the lowest
+  fit error) or ``feasible`` (the lowest among those whose grasp passes transfer/feasibility.py;
+  a surface absent, as in files written before it existed: ``transfer.select``);
 - ``max_fit_error``: per surface model, the fit error above which ours gives no grasp (a
   surface absent from it: ``transfer.max_fit_error``; the models' errors are not comparable,
   so each has its own; a file of format /1 holds one number, read as every surface's);
@@ -29,7 +32,7 @@ from pathlib import Path
 from surfgrasp import io
 from surfgrasp.training.config import ScalePrior
 from surfgrasp.transfer.candidates import PATTERNS
-from surfgrasp.transfer.config import TransferConfig
+from surfgrasp.transfer.config import Select, TransferConfig
 
 FORMAT = "surfgrasp.tune.choices/2"
 FORMAT_1 = "surfgrasp.tune.choices/1"  # one max_fit_error for every surface; still read
@@ -37,6 +40,7 @@ ROW_PATTERNS = ("ring", "location")
 FIT_KEYS = ("scale_prior", "sphere_radius", "prune_keep")
 ROW_FIT_KEYS = ("scale_prior", "sphere_radius")  # what a row may set apart from its surface
 SCALE_PRIORS = tuple(p.value for p in ScalePrior)
+SELECTS = tuple(x.value for x in Select)
 
 
 class ChoicesError(ValueError):
@@ -54,6 +58,8 @@ class Choices:
     nocs_cloud_opening_surfaces: list[str] | None = None  # None: transfer.opening.nocs_surfaces
     # row -> {scale_prior and/or sphere_radius} where the row differs from its surface
     row_fit: dict[str, dict] = field(default_factory=dict)
+    # surface -> "best" | "feasible"; a surface absent: transfer.select
+    select: dict[str, str] = field(default_factory=dict)
 
     def fit(self, row: str | None, surface: str) -> dict:
         """The fitting settings of ``row`` (None: an object of unknown type) on ``surface``:
@@ -73,6 +79,7 @@ class Choices:
             "cloud_opening_surfaces": _list_or_none(self.cloud_opening_surfaces),
             "nocs_cloud_opening_surfaces": _list_or_none(self.nocs_cloud_opening_surfaces),
             "row_fit": {r: dict(v) for r, v in self.row_fit.items()},
+            "select": dict(self.select),
         }
 
 
@@ -101,6 +108,9 @@ def read_choices(path: Path) -> Choices:
         isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in m.values()
     ):
         raise ChoicesError(f"{path}: max_fit_error {m!r}; expected surface -> a positive number")
+    select = d.get("select", {})
+    if not isinstance(select, dict) or not all(v in SELECTS for v in select.values()):
+        raise ChoicesError(f"{path}: select {select!r}; expected surface -> one of {', '.join(SELECTS)}")
     openings = {}
     for key in ("cloud_opening_surfaces", "nocs_cloud_opening_surfaces"):
         v = d.get(key)
@@ -113,6 +123,7 @@ def read_choices(path: Path) -> Choices:
         {str(k): float(v) for k, v in m.items()},
         **openings,
         row_fit={r: dict(v) for r, v in d.get("row_fit", {}).items()},
+        select={str(k): str(v) for k, v in select.items()},
     )
 
 
@@ -149,9 +160,10 @@ def object_config(
     max_fit_error: float | None,
     cloud_opening_surfaces: list[str] | None = None,
     nocs_cloud_opening_surfaces: list[str] | None = None,
+    select: str | None = None,
 ) -> TransferConfig:
-    """``cfg`` with one candidate pattern, fitting overrides, threshold and opening rules
-    applied (None: as configured)."""
+    """``cfg`` with one candidate pattern, fitting overrides, threshold, opening rules and
+    candidate read-out applied (None: as configured)."""
     fit = {k: ScalePrior(v) if k == "scale_prior" else v for k, v in fit.items() if v is not None}
     opening = cfg.opening
     if cloud_opening_surfaces is not None:
@@ -164,6 +176,7 @@ def object_config(
         fit=replace(cfg.fit, **fit),
         max_fit_error=cfg.max_fit_error if max_fit_error is None else max_fit_error,
         opening=opening,
+        select=cfg.select if select is None else Select(select),
     )
 
 
@@ -179,11 +192,13 @@ def chosen_config(
         choices.threshold(surface),
         choices.cloud_opening_surfaces,
         choices.nocs_cloud_opening_surfaces,
+        choices.select.get(surface),
     )
 
 
 def ring_config(cfg: TransferConfig) -> TransferConfig:
-    """Ablation ``ours-ring``: the ring for every row and ``transfer.fit`` as configured."""
+    """Ablation ``ours-ring``: the ring for every row and ``transfer.fit`` and
+    ``transfer.select`` as configured."""
     return object_config(cfg, "ring", {}, None)
 
 
@@ -192,5 +207,10 @@ def surface_config(cfg: TransferConfig, choices: Choices, surface: str) -> Trans
     `auto`): the ring, and the surface's fitting settings, threshold and opening rule as
     chosen on val (all per surface, none per row)."""
     return object_config(
-        cfg, "ring", choices.fit(None, surface), choices.threshold(surface), choices.cloud_opening_surfaces
+        cfg,
+        "ring",
+        choices.fit(None, surface),
+        choices.threshold(surface),
+        choices.cloud_opening_surfaces,
+        select=choices.select.get(surface),
     )

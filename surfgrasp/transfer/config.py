@@ -42,6 +42,13 @@ class FeasibilityConfig:
     margin_m: float = nonneg(0.002)  # the hand's boxes shrunk by this on every side
 
 
+class Select(str, Enum):
+    """Which kept candidate gives our grasp (transfer/ours.py ``select_grasp``)."""
+
+    best = "best"  # the lowest fit error (the paper)
+    feasible = "feasible"  # the lowest fit error among those that pass transfer/feasibility.py
+
+
 class AutoRule(str, Enum):
     """How ``--surface auto`` picks among the surfaces' best grasps (transfer/auto.py)."""
 
@@ -60,7 +67,6 @@ class AutoConfig:
     # more val objects (as stage tune's tune.min_gain: a one-object gain is noise)
     rule: AutoRule = AutoRule.calibrated_feasible
     min_gain: int = at_least(1, 2)
-    feasibility: FeasibilityConfig = field(default_factory=FeasibilityConfig)
     ridge: float = nonneg(1.0)  # L2 penalty on each logistic calibration's two slopes
     val_objects: int = nonneg(0)  # val objects per family (0: all)
     test_objects: int = nonneg(8)  # test objects per family (0: all), each at its first scanned yaw
@@ -143,6 +149,10 @@ class TransferConfig:
     candidates: CandidateConfig = field(default_factory=CandidateConfig)
     fit: FitConfig = field(default_factory=FitConfig)
     max_fit_error: float = positive(0.05)  # best candidate's fit error (model units) above this: no grasp
+    # which kept candidate gives the grasp; stage `tune` chooses per surface on val
+    select: Select = Select.best
+    # the checks of a grasp on the cloud: transfer.select's "feasible", --surface auto, the CLI's output
+    feasibility: FeasibilityConfig = field(default_factory=FeasibilityConfig)
     max_opening_m: float = positive(0.08)  # the Panda hand opens at most 8 cm
     max_points: int = at_least(10, 200_000)  # clouds larger than this are rejected (the CLI's --max-points)
     processes: int = at_least(

@@ -19,7 +19,8 @@ as stage `scan` and the lift trials use them) give the boxes below, measured in 
 
 A grasp that fails either check would not lift its object however low its fit error is.
 Used by ``--surface auto`` (transfer/auto.py) to drop surfaces whose best grasp is not
-executable, and reported with every CLI grasp.
+executable, by ``transfer.select: feasible`` (transfer/ours.py) to pass over candidates whose
+grasp is not, and reported with every CLI grasp. Thresholds: ``transfer.feasibility``.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""Our transfer: fit the frozen surface model from candidate frames, keep the best fit.
+"""Our transfer: fit the frozen surface model from candidate frames, keep the best fit
+(or, under ``transfer.select: feasible``, the best whose grasp passes the cloud checks).
 
 i T_W_G = i T_W_Cj i T_Cj_A T_A_G, with the similarity T_Cj_A = inv(H_A_Cj) reduced to its
 rigid part so the gripper's axes stay orthonormal; the fitted scale sets the opening.
@@ -10,7 +11,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
@@ -20,7 +21,8 @@ from surfgrasp.training.config import ScalePrior
 from surfgrasp.training.fitting import FitProblem, FitResult, SnapshotFn, fit_many
 from surfgrasp.transfer.candidates import candidate_frames, metres_to_units, relative_size
 from surfgrasp.transfer.cloud import cloud_features
-from surfgrasp.transfer.config import TransferConfig
+from surfgrasp.transfer.config import Select, TransferConfig
+from surfgrasp.transfer.feasibility import grasp_feasibility
 from surfgrasp.transfer.opening import with_cloud_opening
 from surfgrasp.transfer.result import GraspResult, pregrasp
 from surfgrasp.transfer.surface_model import SurfaceModel
@@ -131,7 +133,7 @@ def transfer_ours_many(
         for i, fit in zip(g, fits):
             r = requests[i]
             t0 = time.perf_counter() - started[i] - fit.wall_time_s
-            out[i] = _grasp(r.sm, r.cloud_W, r.cfg, fit, prepared[i][1], r.pregrasp_offset_m, t0), fit
+            out[i] = select_grasp(r.sm, r.cloud_W, r.cfg, fit, r.pregrasp_offset_m, prepared[i][1], t0), fit
     return out  # type: ignore[return-value]
 
 
@@ -155,7 +157,7 @@ def fit_grasp(
     t0 = time.perf_counter() if t0 is None else t0
     problem, code = _problem(sm, cloud_W, T_W_C_units, cfg, generator, scale0, on_snapshot)
     fit = fit_many(sm.net, [problem], cfg.fit, device, snapshot_every)[0]
-    return _grasp(sm, cloud_W, cfg, fit, code, pregrasp_offset_m, t0), fit
+    return select_grasp(sm, cloud_W, cfg, fit, pregrasp_offset_m, code, t0), fit
 
 
 def _problem(
@@ -179,18 +181,57 @@ def _problem(
     return FitProblem(cloud_W / sm.metres_per_unit, T_units, generator, scale0, prior, on_snapshot), code
 
 
-def _grasp(
+def candidate_order(fit: FitResult) -> list[int]:
+    """The candidates with a finite fit error, lowest first (none: the best alone)."""
+    err = fit.errors.double().numpy()
+    order = [int(j) for j in np.argsort(err, kind="stable") if np.isfinite(err[j])]
+    return order or [int(fit.best)]
+
+
+def select_grasp(
     sm: SurfaceModel,
     cloud_W: np.ndarray,
     cfg: TransferConfig,
     fit: FitResult,
+    pregrasp_offset_m: float,
+    code: float | None = None,
+    t0: float | None = None,
+) -> GraspResult:
+    """Our grasp from a finished fit under ``cfg.select``: the best candidate's (``best``), or
+    the lowest-error candidate whose grasp passes transfer/feasibility.py on the cloud with its
+    opening and the pre-grasp approach (``feasible``; none passes: the best's). ``code``: the
+    measured scale code (:func:`measured_scale_code`, for the result's ``extra``); ``t0``: when
+    the timed work began (now)."""
+    t0 = time.perf_counter() if t0 is None else t0
+    picked = _grasp_at(sm, cloud_W, cfg, fit, int(fit.best), code, pregrasp_offset_m)
+    feasible = None
+    if cfg.select == Select.feasible:
+        for j in candidate_order(fit):
+            res = picked if j == fit.best else _grasp_at(sm, cloud_W, cfg, fit, j, code, pregrasp_offset_m)
+            check = grasp_feasibility(
+                cloud_W, res.T_world_grasp, res.opening_m, pregrasp_offset_m, cfg.feasibility
+            )
+            if check.feasible:
+                picked, feasible = res, True
+                break
+        else:
+            feasible = False
+    extra = {**picked.extra, "select": cfg.select.value}
+    if feasible is not None:
+        extra["select_feasible"] = feasible  # False: no candidate passed, the best's grasp
+    return replace(picked, time_s=time.perf_counter() - t0, extra=extra)
+
+
+def _grasp_at(
+    sm: SurfaceModel,
+    cloud_W: np.ndarray,
+    cfg: TransferConfig,
+    fit: FitResult,
+    j: int,
     code: float | None,
     pregrasp_offset_m: float,
-    t0: float,
 ) -> GraspResult:
-    """Our grasp from a finished fit: its best candidate's frame, opening and acceptance;
-    ``t0``: when the timed work began."""
-    j = fit.best
+    """Candidate j's grasp: its frame, opening and acceptance (``time_s`` set by the caller)."""
     T_W_G = grasp_from_fit(sm, fit, j)
     err = float(fit.errors[j])
     s = fitted_scale(fit, j)
@@ -202,9 +243,10 @@ def _grasp(
         min(sm.opening_m * s, cfg.max_opening_m),
         err,
         bool(err <= cfg.max_fit_error),
-        time.perf_counter() - t0,
+        0.0,
         {
             "candidate": j,
+            "best_candidate": int(fit.best),
             "candidates": len(fit.errors),
             "scale": s,
             "prior_size": 1.0 if code is None else 1.0 / code,
