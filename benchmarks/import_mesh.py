@@ -11,8 +11,15 @@ peak resident memory (ru_maxrss) is that import's. The old import runs from
 
 ``--decomposition`` also measures the convex decomposition choices on the mugs whose
 handle hole and cavity are known: seconds, parts, and how many probe points in the hole
-and the cavity the parts cover (0 = open). Prints a table, then one JSON line.
-Targets: every mesh under 10 s and 2 GB on 2 cores.
+and the cavity the parts cover (0 = open).
+
+``--try NAMES`` also runs ``surfgrasp try --mesh <file>`` (``--surface auto``: every surface
+model fitted, the longest path) on those meshes, each in a fresh process from the project
+root, which must hold trained models (``dvc repro``): the user's whole call, import, scan,
+transfer and lift, timed end to end with its peak memory and the CLI's own stage times.
+
+Prints a table, then one JSON line. Targets: every import under 10 s and 2 GB, every ``try``
+under 30 s, on 2 cores; ``target_ratio`` is the seconds over the target.
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ import pymeshfix
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE_REV = "1d5e909"  # the last revision with the union + voxel remesh + V-HACD import
 TARGET_S, TARGET_MB = 10.0, 2048.0
+TRY_TARGET_S = 30.0
 # Probe points (canonical frame O, metres) in each mug's handle hole and in its cavity.
 HOLES = {
     "pybullet_mug": [[x, 0.0, z] for x in (0.052, 0.057, 0.062) for z in (0.045, 0.055)],
@@ -186,6 +194,61 @@ def in_subprocess(
     return json.loads(lines[-1])
 
 
+def try_one(path: str, extra: list[str]) -> dict:
+    """``surfgrasp try --mesh path`` in this process: seconds from before the CLI's import to
+    its end, peak memory, its exit code and JSON fields."""
+    import contextlib
+    import io
+
+    t0 = time.perf_counter()
+    from surfgrasp.cli.app import main as cli
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = cli(["try", "--mesh", path, *extra])
+    seconds = time.perf_counter() - t0
+    d = json.loads(out.getvalue()) if out.getvalue().strip().startswith("{") else {}
+    return {
+        "seconds": seconds,
+        "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        "exit_code": code,
+        "surface": d.get("surface"),
+        "success": d.get("success"),
+        "cli_time_s": d.get("time_s", {}),
+    }
+
+
+def try_in_subprocess(path: Path, extra: list[str], timeout_s: float) -> dict:
+    """try_one in a fresh interpreter run from the project root; {"error": ...} on failure."""
+    args = [
+        sys.executable,
+        str(Path(__file__).resolve()),
+        "--try-one",
+        str(path),
+        "--try-args",
+        json.dumps(extra),
+    ]
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run(args, capture_output=True, text=True, timeout=timeout_s, cwd=ROOT, check=False)
+    except subprocess.TimeoutExpired:
+        return {"error": f"timeout after {timeout_s:.0f} s"}
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    if proc.returncode != 0 or not lines:
+        return {"error": (proc.stderr.strip().splitlines() or ["no output"])[-1][:300]}
+    return {**json.loads(lines[-1]), "process_s": time.perf_counter() - t0}
+
+
+def try_args(kw: dict) -> list[str]:
+    """The CLI options of a case's import arguments (a real-set source: its configured scale)."""
+    if "_source" in kw:
+        src, _ = configured_source(kw["_source"], None)
+        if src.parts:
+            raise SystemExit(f"--try {src.name}: a source with parts is not one mesh file")
+        return ["--scale", f"{src.scale:g}"] if src.scale else []
+    return ["--scale", f"{kw['scale']:g}"] if "scale" in kw else []
+
+
 def baseline_tree(rev: str, dest: Path) -> Path:
     """The package at an older revision, extracted from git into ``dest``."""
     dest.mkdir(parents=True, exist_ok=True)
@@ -208,10 +271,21 @@ def main() -> None:
     ap.add_argument(
         "--decomposition-timeout", type=float, default=120.0, help="seconds per decomposition run"
     )
+    ap.add_argument(
+        "--try", dest="try_", default="", help="comma-separated mesh names to run `surfgrasp try` on"
+    )
+    ap.add_argument(
+        "--try-timeout", type=float, default=300.0, help="seconds per `try` before it counts as failed"
+    )
     ap.add_argument("--one", help=argparse.SUPPRESS)
+    ap.add_argument("--try-one", help=argparse.SUPPRESS)
+    ap.add_argument("--try-args", default="[]", help=argparse.SUPPRESS)
     ap.add_argument("--kwargs", default="{}", help=argparse.SUPPRESS)
     ap.add_argument("--decomposition-cfg", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.try_one:
+        print(json.dumps(try_one(args.try_one, json.loads(args.try_args))))
+        return
     if args.one:
         dec = json.loads(args.decomposition_cfg) if args.decomposition_cfg else None
         print(json.dumps(run_one(args.one, json.loads(args.kwargs), dec)))
@@ -219,6 +293,13 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="surfgrasp_bench_import_") as tmp:
         tmp = Path(tmp)
         cases = meshes(tmp)
+        tried = [n for n in args.try_.split(",") if n]
+        unknown = [n for n in tried if n not in cases]
+        if unknown:
+            raise SystemExit(
+                f"--try {','.join(unknown)}: not a mesh of this benchmark; one of {', '.join(cases)}"
+            )
+        try_cases = {n: cases[n] for n in tried}
         if args.only:
             cases = {k: v for k, v in cases.items() if k in args.only.split(",")}
         old_root = baseline_tree(args.baseline_rev, tmp / "baseline") if args.baseline_rev else None
@@ -286,16 +367,33 @@ def main() -> None:
                         f"{r.get('concave_space_filled', np.nan):.1%} {r.get('error', '')}",
                         flush=True,
                     )
+        tries = {}
+        for name, (path, kw) in try_cases.items():
+            r = try_in_subprocess(path, try_args(kw), args.try_timeout)
+            r["target_ratio"] = r.get("seconds", np.inf) / TRY_TARGET_S
+            r["meets_target"] = bool(r.get("seconds", np.inf) < TRY_TARGET_S and r.get("exit_code") in (0, 1))
+            tries[name] = r
+            cli_s = r.get("cli_time_s", {})
+            print(
+                f"try {name:18s} {r.get('seconds', np.nan):6.2f} s end to end "
+                f"({r.get('process_s', np.nan):.2f} s with the interpreter's start), "
+                f"{r.get('peak_mb', np.nan):.0f} MB; CLI: "
+                + ", ".join(f"{k} {v:.2f} s" for k, v in cli_s.items())
+                + f"; surface {r.get('surface')}, lifted {r.get('success')} {r.get('error', '')}",
+                flush=True,
+            )
     print(
         json.dumps(
             {
                 "cores": os.cpu_count(),
+                "try_target_s": TRY_TARGET_S,
+                "try": tries,
                 "baseline_rev": args.baseline_rev,
                 "target_s": TARGET_S,
                 "target_mb": TARGET_MB,
                 "meshes": results,
                 "decomposition": decomposition,
-                "all_meet_target": all(r["meets_target"] for r in results.values()),
+                "all_meet_target": all(r["meets_target"] for r in (*results.values(), *tries.values())),
             }
         )
     )
