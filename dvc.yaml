@@ -164,6 +164,8 @@ stages:
       - surfgrasp/sim
       - surfgrasp/geometry/transforms.py
       - surfgrasp/objects
+      - surfgrasp/perception/scene.py  # the scene segmentation of sim.scan.segmentation = scene
+      - surfgrasp/transfer/cloud.py  # reached through scene.py
       - surfgrasp/pipeline/scan.py
     params:
       - sim
@@ -195,6 +197,7 @@ stages:
       - surfgrasp/objects/spec.py
       - surfgrasp/eval/stats.py
       - surfgrasp/eval/attempts.py
+      - surfgrasp/eval/parts.py
       - surfgrasp/pipeline/tune.py
     params:
       - tune
@@ -230,6 +233,7 @@ stages:
       - surfgrasp/objects/spec.py
       - surfgrasp/eval/stats.py
       - surfgrasp/eval/attempts.py
+      - surfgrasp/eval/parts.py
       - surfgrasp/pipeline/auto.py
     params:
       - auto
@@ -288,6 +292,8 @@ stages:
       - surfgrasp/geometry
       - surfgrasp/models
       - surfgrasp/sim  # the lift trials
+      - surfgrasp/eval/attempts.py  # and their part check
+      - surfgrasp/eval/parts.py
       - surfgrasp/objects/io.py
       - surfgrasp/objects/spec.py
       - surfgrasp/eval/stats.py
@@ -353,6 +359,7 @@ stages:
       - surfgrasp/objects/io.py
       - surfgrasp/objects/spec.py
       - surfgrasp/eval/attempts.py
+      - surfgrasp/eval/parts.py
       - surfgrasp/eval/stats.py
       - surfgrasp/pipeline/evaluate.py
     params:

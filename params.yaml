@@ -678,21 +678,61 @@ sim:
   solver_iterations: 30
   gravity_mps2: 9.81
   object_mass_kg: 0.25
-  object_lateral_friction: 0.5
+  materials:
+    mug:
+      density_kg_m3:
+      - 2000.0
+      - 2500.0
+    cup:
+      density_kg_m3:
+      - 2000.0
+      - 2500.0
+    pitcher:
+      density_kg_m3:
+      - 900.0
+      - 1400.0
+    bowl:
+      density_kg_m3:
+      - 2000.0
+      - 2500.0
+    bottle:
+      density_kg_m3:
+      - 300.0
+      - 1000.0
+    can:
+      density_kg_m3:
+      - 500.0
+      - 1050.0
+    box:
+      density_kg_m3:
+      - 100.0
+      - 500.0
+    bag:
+      density_kg_m3:
+      - 50.0
+      - 150.0
+    headphones:
+      density_kg_m3:
+      - 1100.0
+      - 1600.0
+  weigh_by_material: true
+  object_friction:
+  - 0.3
+  - 0.7
   object_spinning_friction: 0.003
   object_rolling_friction: 0.0001
   object_linear_damping: 0.1
   object_angular_damping: 0.1
   table_lateral_friction: 0.5
   finger_lateral_friction: 1.0
-  finger_spinning_friction: 0.1
+  finger_spinning_friction: 0.005
   drop_height_m: 0.003
   placement_jitter_m: 0.0
   settle_max_steps: 240
   settle_lin_vel_mps: 0.002
   settle_ang_vel_rps: 0.02
   hand_max_force_n: 300.0
-  gripper_force_n: 40.0
+  gripper_force_n: 35.0
   finger_speed_mps: 0.1
   finger_open_margin_m: 0.0
   pregrasp_offset_m: 0.08
@@ -702,6 +742,28 @@ sim:
   squeeze_s: 0.15
   lift_height_m: 0.2
   hold_s: 0.5
+  transport_distance_m: 0.3
+  transport_time_s: 0.6
+  transport_settle_s: 0.3
+  max_slip_m: 0.05
+  max_swing_deg: 45.0
+  trial_seed: 0
+  check_parts: true
+  parts:
+    handle:
+      kind: pose
+      position_tol_m: 0.03
+      angle_tol_deg: 45.0
+    rim:
+      kind: rim
+      position_tol_m: 0.03
+      angle_tol_deg: 45.0
+    cylinder:
+      kind: side
+      angle_tol_deg: 45.0
+      height_fracs:
+      - 0.1
+      - 0.9
   success_lift_fraction: 0.8
   success_contact_dist_m: 0.002
   closed_gap_m: 0.002
@@ -718,14 +780,172 @@ sim:
     fov_y_rad: 0.785398
     near_m: 0.05
     far_m: 2.0
-    noise_std_m: 0.0
-    noise_std_min_m: 0.0
+    depth_noise: true
+    axial_std_m: 0.0012
+    axial_std_quad_per_m: 0.0019
+    axial_std_z0_m: 0.4
+    lateral_std_per_m: 0.0013675213675213675
+    quant_step_per_m: 0.00285
+    edge_jump_m: 0.02
+    edge_dropout: 0.5
+    segmentation: scene
+    segment:
+      voxel_m: 0.003
+      plane_distance_m: 0.004
+      plane_iterations: 500
+      max_tilt_deg: 30.0
+      min_height_m: 0.006
+      base_height_m: 0.002
+      cluster_eps_m: 0.012
+      cluster_min_points: 10
+      min_object_points: 50
+      seed: 0
     outlier_neighbors: 16
     outlier_std_ratio: 2.0
     voxel_size_m: 0.003
   scan_seed: 0
   scan_yaws: 3
   scan_processes: 2
+evaluate:
+  lenient:
+    table_height_m: 0.0
+    table_half_extent_m: 0.5
+    table_thickness_m: 0.05
+    time_step_s: 0.004166666666666667
+    solver_iterations: 30
+    gravity_mps2: 9.81
+    object_mass_kg: 0.25
+    materials:
+      mug:
+        density_kg_m3:
+        - 2000.0
+        - 2500.0
+      cup:
+        density_kg_m3:
+        - 2000.0
+        - 2500.0
+      pitcher:
+        density_kg_m3:
+        - 900.0
+        - 1400.0
+      bowl:
+        density_kg_m3:
+        - 2000.0
+        - 2500.0
+      bottle:
+        density_kg_m3:
+        - 300.0
+        - 1000.0
+      can:
+        density_kg_m3:
+        - 500.0
+        - 1050.0
+      box:
+        density_kg_m3:
+        - 100.0
+        - 500.0
+      bag:
+        density_kg_m3:
+        - 50.0
+        - 150.0
+      headphones:
+        density_kg_m3:
+        - 1100.0
+        - 1600.0
+    weigh_by_material: false
+    object_friction:
+    - 0.5
+    - 0.5
+    object_spinning_friction: 0.003
+    object_rolling_friction: 0.0001
+    object_linear_damping: 0.1
+    object_angular_damping: 0.1
+    table_lateral_friction: 0.5
+    finger_lateral_friction: 1.0
+    finger_spinning_friction: 0.1
+    drop_height_m: 0.003
+    placement_jitter_m: 0.0
+    settle_max_steps: 240
+    settle_lin_vel_mps: 0.002
+    settle_ang_vel_rps: 0.02
+    hand_max_force_n: 300.0
+    gripper_force_n: 40.0
+    finger_speed_mps: 0.1
+    finger_open_margin_m: 0.0
+    pregrasp_offset_m: 0.08
+    approach_speed_mps: 0.2
+    approach_collisions: true
+    close_max_s: 0.8
+    squeeze_s: 0.15
+    lift_height_m: 0.2
+    hold_s: 0.5
+    transport_distance_m: 0.0
+    transport_time_s: 0.6
+    transport_settle_s: 0.3
+    max_slip_m: 0.05
+    max_swing_deg: 45.0
+    trial_seed: 0
+    check_parts: false
+    parts:
+      handle:
+        kind: pose
+        position_tol_m: 0.03
+        angle_tol_deg: 45.0
+      rim:
+        kind: rim
+        position_tol_m: 0.03
+        angle_tol_deg: 45.0
+      cylinder:
+        kind: side
+        angle_tol_deg: 45.0
+        height_fracs:
+        - 0.1
+        - 0.9
+    success_lift_fraction: 0.8
+    success_contact_dist_m: 0.002
+    closed_gap_m: 0.002
+    scan:
+      num_views: 6
+      ring_radius_m: 0.45
+      elevation_rad: 0.6
+      azimuth_offset_rad: 0.0
+      top_view: true
+      top_height_m: 0.45
+      look_at_height_m: 0.06
+      width_px: 160
+      height_px: 120
+      fov_y_rad: 0.785398
+      near_m: 0.05
+      far_m: 2.0
+      depth_noise: false
+      axial_std_m: 0.0012
+      axial_std_quad_per_m: 0.0019
+      axial_std_z0_m: 0.4
+      lateral_std_per_m: 0.0013675213675213675
+      quant_step_per_m: 0.00285
+      edge_jump_m: 0.02
+      edge_dropout: 0.5
+      segmentation: mask
+      segment:
+        voxel_m: 0.003
+        plane_distance_m: 0.004
+        plane_iterations: 500
+        max_tilt_deg: 30.0
+        min_height_m: 0.006
+        base_height_m: 0.002
+        cluster_eps_m: 0.012
+        cluster_min_points: 10
+        min_object_points: 50
+        seed: 0
+      outlier_neighbors: 16
+      outlier_std_ratio: 2.0
+      voxel_size_m: 0.003
+    scan_seed: 0
+    scan_yaws: 3
+    scan_processes: 2
+  processes: 2
+  record_every_steps: 24
+  trace_points: 400
 transfer:
   seed: 0
   candidates:
@@ -964,10 +1184,6 @@ align:
   saved_meshes: 3
   snapshots: 6
   log_every: 10
-evaluate:
-  processes: 2
-  record_every_steps: 24
-  trace_points: 400
 tune:
   yaws: 0
   scale_prior:

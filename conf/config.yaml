@@ -5,6 +5,7 @@ defaults:
   - model: default
   - train: default
   - sim: default
+  - sim@evaluate.lenient: lenient  # stage evaluate's lenient column
   - transfer: default
   - align: default
   - evaluate: default

@@ -12,9 +12,10 @@ def main() -> None:
         attempts = load_attempts(s.ws)
         # The `sim` group is a SimConfig (plus the scan camera, unused here).
         results = run_attempts(attempts, s.ws, s.cfg.sim, e.processes, e.record_every_steps)
-        write_trials(s.ws, trial_rows(attempts, results))
+        lenient = run_attempts(attempts, s.ws, e.lenient, e.processes)  # the same grasps, sim=lenient
+        write_trials(s.ws, trial_rows(attempts, results, lenient))
         trace_trials(s.trace, attempts, results, s.ws, e.trace_points)
-        metrics = summarise(attempts, results)
+        metrics = summarise(attempts, results, lenient)
         s.run.log_metrics(numeric_leaves(metrics))
         s.finish(metrics)
 

@@ -289,28 +289,42 @@ class GraspSpec:
 
     ``T_obj_grasp`` (4, 4) float64 maps gripper-frame points (G: +z approach, +y closing
     axis, origin midway between the pads) into O. ``opening_m`` is the finger gap in metres.
+    ``rim_axes_xy`` ([[x, y], ...] in O, metres): a rim grasp's rim axes, the vertical lines
+    about which the grasp may turn and stay on the rim, the grasp's own rim first (the
+    headphones' two ear cups); None reads as the footprint centre's, [[0, 0]].
     """
 
     T_obj_grasp: np.ndarray
     opening_m: float
+    rim_axes_xy: list[list[float]] | None = None
 
     def __post_init__(self) -> None:
         self.T_obj_grasp = np.asarray(self.T_obj_grasp, dtype=np.float64).reshape(4, 4)
         self.opening_m = float(self.opening_m)
+        if self.rim_axes_xy is not None:
+            axes = np.asarray(self.rim_axes_xy, dtype=np.float64)
+            if axes.ndim != 2 or axes.shape[1] != 2 or len(axes) == 0 or not np.isfinite(axes).all():
+                raise ValueError(
+                    f"rim_axes_xy must be a list of finite [x, y] pairs, got {self.rim_axes_xy!r}"
+                )
+            self.rim_axes_xy = axes.tolist()
 
     def to_json(self) -> dict:
         """JSON-ready dict; the matrix as row-major nested lists."""
-        return {
+        out = {
             "T_obj_grasp": [[clean_number(v) for v in row] for row in self.T_obj_grasp],
             "opening_m": clean_number(self.opening_m),
         }
+        if self.rim_axes_xy is not None:
+            out["rim_axes_xy_m"] = [[clean_number(v) for v in xy] for xy in self.rim_axes_xy]
+        return out
 
     @classmethod
     def from_json(cls, data: dict) -> GraspSpec:
         T = np.asarray(data["T_obj_grasp"], dtype=np.float64)
         if T.shape != (4, 4):
             raise ValueError(f"T_obj_grasp must be 4x4, got shape {T.shape}")
-        return cls(T_obj_grasp=T, opening_m=float(data["opening_m"]))
+        return cls(T_obj_grasp=T, opening_m=float(data["opening_m"]), rim_axes_xy=data.get("rim_axes_xy_m"))
 
 
 def read_grasp(ws: Workspace, name: str, surface: str) -> GraspSpec:

@@ -29,6 +29,9 @@ EXEMPT = {
     # turns SIGTERM into an exception; and the owner (pid, host) that temporaries' names carry.
     "surfgrasp/hygiene.py": "stage set-up: a killed run's leftovers, signals",
     "surfgrasp/owner.py": "names the owner of temporaries and runs; no output holds it",
+    # Thread counts from the machine's cores (issue 39), set by the session and the pools: as
+    # torch's default was before, untracked; a count a result depends on is a config param.
+    "surfgrasp/threads.py": "stage set-up: torch and BLAS thread counts from the cores",
     # The typed view of params.yaml. A stage's values come from params.yaml, which DVC
     # tracks per key (the stage's `params`); no schema default reaches a stage
     # (test_params_yaml_spells_out_every_schema_field), so editing a schema changes no result.

@@ -37,6 +37,7 @@ def test_parallel_scans_match_serial_ones(tmp_path):
     from surfgrasp.artifacts import Workspace
     from surfgrasp.objects.io import write_object
     from surfgrasp.objects.registry import generate_object
+    from surfgrasp.perception.config import SceneConfig
     from surfgrasp.pipeline.scan import scan_objects
     from surfgrasp.sim.config import ScanConfig, SimConfig
     from surfgrasp.tracking.trace import Trace
@@ -50,7 +51,13 @@ def test_parallel_scans_match_serial_ones(tmp_path):
             write_object(obj, ws.object_dir(obj.name))
             entries.append({"name": obj.name, "family": family, "split": split, "seed": seed})
         io.write_json(ws.index_file, {"objects": entries})
-        cam = ScanConfig(num_views=2, width_px=64, height_px=48)
+        # small views sample a surface every ~8 mm: cluster wider, as the smoke experiment does
+        cam = ScanConfig(
+            num_views=2,
+            width_px=64,
+            height_px=48,
+            segment=SceneConfig(cluster_eps_m=0.02, cluster_min_points=4, min_object_points=20),
+        )
         trace = Trace(tmp_path / f"p{processes}.rrd", "scan_test", enabled=False)
         m = scan_objects(SimConfig(), cam, 0, ws, trace, yaws=2, progress=False, processes=processes)
         assert m["scans"] == 4 and m["objects"] == 2  # the train can is not scanned
@@ -58,6 +65,7 @@ def test_parallel_scans_match_serial_ones(tmp_path):
     assert list(results[1]) == list(results[2]) and len(results[1]) == 4
     for name, a in results[1].items():
         b = results[2][name]
+        assert len(a.scan.points) > 50  # the segmented object, not an empty cloud
         np.testing.assert_array_equal(a.scan.points, b.scan.points)
         np.testing.assert_array_equal(a.scan.T_W_O, b.scan.T_W_O)
         assert a.yaw == b.yaw

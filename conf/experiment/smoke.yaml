@@ -63,7 +63,10 @@ evaluate:
 report:
   experiment_note: "experiment smoke (a handful of objects, a few steps: checks the plumbing, not the method)"
 sim:
-  scan: {num_views: 3, width_px: 80, height_px: 60}
+  # 80x60 views sample a surface every ~7 mm: the default DBSCAN radius (12 mm) splits the
+  # objects into fragments, so cluster wider and accept smaller objects
+  scan: {num_views: 3, width_px: 80, height_px: 60,
+         segment: {cluster_eps_m: 0.02, cluster_min_points: 4, min_object_points: 20}}
 transfer:
   processes: 1
   candidates: {count: 4, yaw_step_deg: 90.0}

@@ -36,6 +36,7 @@ from surfgrasp.cli.common import (
     with_row,
 )
 from surfgrasp.cli.inputs import check_mesh, check_scan, load_mesh_file, read_grasp
+from surfgrasp.threads import limit_threads
 
 
 def _lift_json(result: Any) -> dict:
@@ -44,6 +45,11 @@ def _lift_json(result: Any) -> dict:
         "post_grasp_motion_cm": float(result.post_grasp_motion_cm),
         "failure": result.failure,
         "lifted_height_m": float(result.lifted_height_m),
+        # the trial's drawn physics and the transport (sim.materials, object_friction, transport_*)
+        "mass_kg": float(result.mass_kg),
+        "friction": float(result.lateral_friction),
+        "transport_slip_cm": result.transport_slip_cm,
+        "transport_swing_deg": result.transport_swing_deg,
     }
 
 
@@ -124,6 +130,7 @@ def run_try_cmd(args: argparse.Namespace) -> int:
     check_output(args.trace, "--trace", (args.mesh,))
     models_dir = args.models or project.models_dir
     check_models_dir(models_dir)
+    limit_threads()  # one torch/BLAS thread: the fit gains nothing from more (surfgrasp/threads.py)
     mesh = check_mesh(args.mesh, args.scale, project.inputs)
     models = load_models(models_dir, surfaces, project.root, surface == "auto", tcfg.candidates.size_quantile)
     obj = load_mesh_file(mesh, args.scale)

@@ -34,6 +34,7 @@ from surfgrasp.cli.common import (
     with_row,
 )
 from surfgrasp.cli.inputs import check_mesh, check_scan, load_mesh_file, read_user_cloud
+from surfgrasp.threads import limit_threads
 
 
 def add_transfer(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -155,6 +156,7 @@ def run_transfer_cmd(args: argparse.Namespace) -> int:
     check_output(args.trace, "--trace", inputs)
     models_dir = args.models or project.models_dir
     check_models_dir(models_dir)  # before scanning a mesh, which takes seconds
+    limit_threads()  # one torch/BLAS thread: the fit gains nothing from more (surfgrasp/threads.py)
     max_points = args.max_points or tcfg.max_points
     mesh, scene = None, None
     if args.cloud is not None:

@@ -261,6 +261,9 @@ class EvaluateConfig:
     processes: int = at_least(1)  # worker processes; results do not depend on it
     record_every_steps: int = nonneg()  # trajectory sampling of each trial for the trace (0: none)
     trace_points: int = at_least(1)  # surface points drawing each object in the trace
+    # the report's lenient column: every grasp lifted again under these settings
+    # (conf/sim/lenient.yaml: no part check, fixed mass and friction, no transport)
+    lenient: SimSection = MISSING
 
 
 @dataclass

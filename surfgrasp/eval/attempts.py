@@ -4,17 +4,21 @@ Each trial places the object exactly as it was scanned (same yaw, same settling)
 executes the grasp given in the object's frame, ``T_O_G = inv(T_W_O_scan) T_W_G``. An
 attempt without a grasp is not simulated. Trials run in worker processes; each is
 self-contained and deterministic, so results do not depend on the number of processes.
+Every method's trial on one object and yaw draws the same mass and friction (the trial's
+seed comes from the object and yaw), and an attempt that names the part its row asks for
+(``surface``) succeeds only when the grasp is on it (eval/parts.py).
 """
 
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from surfgrasp.artifacts import Workspace
+from surfgrasp.artifacts import Workspace, object_seed
+from surfgrasp.eval.parts import object_on_part
 from surfgrasp.geometry.transforms import invert_T
 from surfgrasp.objects.io import read_object
 from surfgrasp.sim.config import SimConfig
@@ -36,6 +40,12 @@ class Attempt:
     T_W_O: np.ndarray  # the object's pose when it was scanned
     yaw_rad: float  # the yaw it was placed at
     yaw_index: int = 0  # which of the object's scanned yaws
+    surface: str | None = None  # the part the row asks for (None: any part counts)
+
+
+def trial_seed(sim_cfg: SimConfig, obj: str, yaw_index: int) -> int:
+    """Seed of the trials on one object's ``yaw_index``-th scan: its mass and friction."""
+    return object_seed(sim_cfg.trial_seed, f"{obj}/lift{yaw_index}")
 
 
 def trial_specs(
@@ -57,6 +67,7 @@ def trial_specs(
                 a.opening_m,
                 T_O_G=T_O_G,
                 yaw_rad=a.yaw_rad,
+                seed=trial_seed(sim_cfg, a.obj, a.yaw_index),
                 sim_cfg=sim_cfg,
                 record_every=record_every if a.yaw_index == 0 else 0,
             )
@@ -104,4 +115,22 @@ def run_attempts(
         processes,
     )
     by_key = dict(zip(unique, run_trials(list(unique.values()), processes=processes, workers=workers)))
-    return [None if k is None else by_key[k] for k in keys]
+    results = [None if k is None else by_key[k] for k in keys]
+    return [
+        r if r is None or a.surface is None or s is None else judge_part(r, a.surface, s, sim_cfg)
+        for a, s, r in zip(attempts, specs, results)
+    ]
+
+
+def judge_part(result: LiftResult, surface: str, spec: TrialSpec, sim_cfg: SimConfig) -> LiftResult:
+    """``result`` with its part check (SimConfig.check_parts, parts): a grasp that lifted
+    off the ``surface`` part fails as ``off_part``."""
+    if not sim_cfg.check_parts:
+        return result
+    on = object_on_part(sim_cfg.parts, surface, np.asarray(spec.T_O_G), spec.obj)
+    return replace(
+        result,
+        on_part=on,
+        success=result.lifted and on,
+        failure="off_part" if result.lifted and not on else result.failure,
+    )

@@ -67,7 +67,7 @@ class NdfTrainConfig:
     log_every: int = at_least(1, 50)
     val_every: int = at_least(1, 250)  # steps between val IoU evaluations (and trace snapshots)
     val_rotations: int = at_least(1, 2)  # random rotations per val shape
-    torch_threads: int = nonneg(0)  # torch CPU threads (0: torch's default)
+    torch_threads: int = nonneg(0)  # torch CPU threads (0: the cores available, surfgrasp/threads.py)
 
 
 @dataclass

@@ -30,6 +30,9 @@ from .grasps import closes_across_material, grasp_frame
 SURFACES = ("handle", "rim", "cylinder")
 FRAME_KEYS = {"origin_m", "approach", "closing", "opening_m"}
 MATRIX_KEYS = {"T_obj_grasp", "opening_m"}
+# optional, a rim grasp's: the vertical axes its rims turn about (GraspSpec.rim_axes_xy;
+# default the footprint centre's); the part check of the lift test reads it (eval/parts.py)
+RIM_AXES_KEY = "rim_axes_xy_m"
 ORTHONORMAL_TOL = 1e-6
 # material the closing segment must cross: scanned cups and bowls have 1 mm walls
 MIN_MATERIAL_M = 0.0005
@@ -49,7 +52,7 @@ def parse_grasp(entry, what: str, max_opening_m: float) -> GraspSpec:
         raise ValueError(  # noqa: TRY004
             f"{what}: expected a mapping with {sorted(FRAME_KEYS)} or {sorted(MATRIX_KEYS)}"
         )
-    keys = set(entry)
+    keys = set(entry) - {RIM_AXES_KEY}
     if keys == FRAME_KEYS:
         origin = _vector(entry["origin_m"], f"{what}.origin_m")
         approach = _vector(entry["approach"], f"{what}.approach")
@@ -82,6 +85,14 @@ def parse_grasp(entry, what: str, max_opening_m: float) -> GraspSpec:
     opening = entry["opening_m"]
     if isinstance(opening, bool) or not isinstance(opening, (int, float)) or not 0 < opening <= max_opening_m:
         raise ValueError(f"{what}.opening_m must be in (0, {max_opening_m}] m (the Panda's), got {opening!r}")
+    axes = entry.get(RIM_AXES_KEY)
+    if axes is not None:
+        try:
+            return GraspSpec(T, float(opening), axes)
+        except (ValueError, TypeError):
+            raise ValueError(
+                f"{what}.{RIM_AXES_KEY} must be a list of [x, y] pairs in metres, got {axes!r}"
+            ) from None
     return GraspSpec(T, float(opening))
 
 

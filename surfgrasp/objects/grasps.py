@@ -49,18 +49,29 @@ def side_grasp(width_x_m: float, width_y_m: float, height_m: float, gp: GraspPar
 
 
 def rim_grasp(
-    rim_x_m: float, rim_z_m: float, wall_m: float, gp: GraspParams, centre_xy=(0.0, 0.0), slope: float = 0.0
+    rim_x_m: float,
+    rim_z_m: float,
+    wall_m: float,
+    gp: GraspParams,
+    centre_xy=(0.0, 0.0),
+    slope: float = 0.0,
+    axes_xy=None,
 ) -> GraspSpec:
     """Rim grasp from above (approach -z of O), closing radially along x at a wall point.
 
     ``slope`` is dr/dz of the wall at the grasp height: the approach then runs down along
     the wall and the pads lie parallel to it. Vertical pads on a sloped (barrel) wall
     touch it at one pad's bottom corner and the other's top, and the squeeze tips the mug.
+    ``axes_xy``: the rims' axes (GraspSpec.rim_axes_xy), default the one at ``centre_xy``.
     """
     origin = (centre_xy[0] + rim_x_m, centre_xy[1], rim_z_m)
     side = 1.0 if rim_x_m >= 0 else -1.0
     approach, closing = (-side * slope, 0.0, -1.0), (1.0, 0.0, side * slope)
-    return make_grasp(origin, approach, closing, wall_m, gp.rim_clearance_m, gp)
+    grasp = make_grasp(origin, approach, closing, wall_m, gp.rim_clearance_m, gp)
+    axes = [list(centre_xy)] if axes_xy is None else [list(a) for a in axes_xy]
+    if axes != [[0.0, 0.0]]:  # the footprint centre's is the default (GraspSpec)
+        grasp.rim_axes_xy = [[float(v) for v in a] for a in axes]
+    return grasp
 
 
 def finger_points(grasp: GraspSpec) -> tuple[np.ndarray, np.ndarray]:

@@ -45,7 +45,11 @@ def make_headphones(rng, p: HeadphonesParams, gp: GraspParams, cp: CollisionPara
 
     parts = cup_parts(cup, cp, (d, 0.0)) + cup_parts(cup, cp, (-d, 0.0)) + col.tube_segments(rings, cp)
     rim_z = hc - gp.rim_depth_m
-    grasps = {"rim": rim_grasp(rc - 0.5 * cup.wall, rim_z, cup.wall, gp, centre_xy=(d, 0.0))}
+    # both ear cups' rims are the part; the grasp sits on the +x one
+    grasp = rim_grasp(
+        rc - 0.5 * cup.wall, rim_z, cup.wall, gp, centre_xy=(d, 0.0), axes_xy=[(d, 0.0), (-d, 0.0)]
+    )
+    grasps = {"rim": grasp}
     size = {
         "cup_radius_m": rc,
         "cup_height_m": hc,

@@ -35,6 +35,7 @@ def load_attempts(ws: Workspace) -> list[Attempt]:
             np.asarray(g["T_world_object"], float),
             float(g["yaw_rad"]),
             int(g.get("yaw_index", 0)),
+            g["surface"],  # the row's surface type: the part a trial must hold
         )
         for g in read_grasps(ws)
     ]
@@ -51,37 +52,63 @@ def method_key(method: str) -> str:
 OURS_ABLATION_KEY = "ours-yaw0"
 
 
-def summarise(attempts: list[Attempt], results: list[LiftResult | None]) -> dict:
-    """metrics/evaluate.json: per row, per method: success rate, Wilson CI, motion, n
-    (n = trials = objects x yaws; the ablations and ``ours-yaw0``: objects x 1)."""
-    groups: dict[tuple[str, str], list[tuple[bool, float]]] = defaultdict(list)
-    for a, r in zip(attempts, results):
-        value = (bool(r and r.success), r.post_grasp_motion_cm if r else 0.0)
-        groups[(a.row, method_key(a.method))].append(value)
+def summarise(
+    attempts: list[Attempt], results: list[LiftResult | None], lenient: list[LiftResult | None] | None = None
+) -> dict:
+    """metrics/evaluate.json: per row, per method: success (lifted, carried and on the
+    row's part) rate, Wilson CI, motion, n (n = trials = objects x yaws; the ablations and
+    ``ours-yaw0``: objects x 1), and beside it ``lift_rate`` (lifted and carried, any part)
+    and ``on_part_rate`` (the grasp on the part, lifted or not); with ``lenient`` (the same
+    attempts under ``sim=lenient``) also ``lenient``: its success summary."""
+    groups: dict[tuple[str, str], list[int]] = defaultdict(list)
+    for i, a in enumerate(attempts):
+        groups[(a.row, method_key(a.method))].append(i)
         if a.method == "ours" and a.yaw_index == 0:
-            groups[(a.row, OURS_ABLATION_KEY)].append(value)
+            groups[(a.row, OURS_ABLATION_KEY)].append(i)
+
+    def summary(rs: list[LiftResult | None], idx: list[int]) -> dict:
+        ok = [bool(rs[i] and rs[i].success) for i in idx]
+        return success_summary(ok, [rs[i].post_grasp_motion_cm if rs[i] else 0.0 for i in idx])
+
     out: dict[str, dict] = {}
-    for (row, method), values in sorted(groups.items()):
-        out.setdefault(row, {})[method] = success_summary([v[0] for v in values], [v[1] for v in values])
+    for (row, method), idx in sorted(groups.items()):
+        cell = summary(results, idx)
+        n = max(1, len(idx))
+        cell["lift_rate"] = sum(bool(results[i] and results[i].lifted) for i in idx) / n
+        cell["on_part_rate"] = sum(bool(results[i] and results[i].on_part is not False) for i in idx) / n
+        if lenient is not None:
+            cell["lenient"] = summary(lenient, idx)
+        out.setdefault(row, {})[method] = cell
     return out
 
 
-def trial_rows(attempts: list[Attempt], results: list[LiftResult | None]) -> list[dict]:
-    """Per-trial outcomes for artifacts/evaluate/trials.json."""
+def trial_rows(
+    attempts: list[Attempt], results: list[LiftResult | None], lenient: list[LiftResult | None] | None = None
+) -> list[dict]:
+    """Per-trial outcomes for artifacts/evaluate/trials.json: success and its parts (lifted
+    and carried, on the part), the trial's drawn mass and friction, the transport's slip and
+    swing, and with ``lenient`` the success under ``sim=lenient``."""
     rows = []
-    for a, r in zip(attempts, results):
-        rows.append(
-            {
-                "row": a.row,
-                "object": a.obj,
-                "yaw_index": a.yaw_index,
-                "method": method_key(a.method),
-                "success": bool(r and r.success),
-                "failure": r.failure if r else "no_grasp",
-                "post_grasp_motion_cm": r.post_grasp_motion_cm if r else None,
-                "lifted_height_m": r.lifted_height_m if r else None,
-            }
-        )
+    for i, (a, r) in enumerate(zip(attempts, results)):
+        row = {
+            "row": a.row,
+            "object": a.obj,
+            "yaw_index": a.yaw_index,
+            "method": method_key(a.method),
+            "success": bool(r and r.success),
+            "failure": r.failure if r else "no_grasp",
+            "lifted": bool(r and r.lifted),
+            "on_part": r.on_part if r else None,
+            "post_grasp_motion_cm": r.post_grasp_motion_cm if r else None,
+            "lifted_height_m": r.lifted_height_m if r else None,
+            "mass_kg": r.mass_kg if r else None,
+            "friction": r.lateral_friction if r else None,
+            "transport_slip_cm": r.transport_slip_cm if r else None,
+            "transport_swing_deg": r.transport_swing_deg if r else None,
+        }
+        if lenient is not None:
+            row["lenient_success"] = bool(lenient[i] and lenient[i].success)
+        rows.append(row)
     return rows
 
 

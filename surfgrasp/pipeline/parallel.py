@@ -21,6 +21,8 @@ import multiprocessing as mp
 from collections.abc import Callable, Sequence
 from multiprocessing.connection import wait
 
+from surfgrasp.threads import set_workers
+
 log = logging.getLogger(__name__)
 
 JOIN_TIMEOUT_S = 30.0  # after SIGTERM, how long a piece may take to unwind before SIGKILL
@@ -45,6 +47,13 @@ def _stop(procs: list) -> None:
             p.join()
 
 
+def _run_piece(target: Callable[[str], None], side_by_side: int, item: str) -> None:
+    """A spawned piece: one of ``side_by_side`` processes, so its stage session divides the
+    cores by that (surfgrasp/threads.py; a config's fixed thread count still wins)."""
+    set_workers(side_by_side)
+    target(item)
+
+
 def run_concurrently(target: Callable[[str], None], items: Sequence[str], processes: int) -> None:
     """``target(item)`` for every item, at most ``processes`` at a time in spawned processes
     (``processes`` <= 1 or a single item: one after the other in this process).
@@ -63,7 +72,9 @@ def run_concurrently(target: Callable[[str], None], items: Sequence[str], proces
         while todo or running:
             while todo and len(running) < processes:
                 item = todo.pop(0)
-                p = ctx.Process(target=target, args=(item,), name=f"piece-{item}")
+                p = ctx.Process(
+                    target=_run_piece, args=(target, min(processes, len(items)), item), name=f"piece-{item}"
+                )
                 p.start()
                 running[p.sentinel] = (item, p)
             for sentinel in wait(list(running)):

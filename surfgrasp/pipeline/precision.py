@@ -43,6 +43,7 @@ import torch
 from surfgrasp import io
 from surfgrasp.artifacts import Workspace, load_scan, object_seed, read_grasp, read_index
 from surfgrasp.config.schema import Config
+from surfgrasp.eval.attempts import judge_part, trial_seed
 from surfgrasp.eval.stats import success_summary
 from surfgrasp.geometry.grasp import grasp_errors
 from surfgrasp.geometry.transforms import invert_T, transform_points, yaw_of, yaw_T
@@ -367,6 +368,7 @@ def lift_outcomes(
                     r.opening_m,
                     T_O_G=invert_T(c.T_W_O) @ r.T_world_grasp,
                     yaw_rad=yaw_of(c.T_W_O),
+                    seed=trial_seed(cfg.sim, c.name, 0),
                     sim_cfg=cfg.sim,
                 )
                 if r.accepted
@@ -381,8 +383,9 @@ def lift_outcomes(
     )
     done = iter(run_trials(todo, processes=cfg.evaluate.processes, workers=workers))
     out: dict[str, list[bool]] = {m: [] for m in grasps}
-    for m, s in zip(keys, specs):
-        out[m].append(bool(next(done).success) if s is not None else False)
+    surface = cfg.transfer.precision.surface
+    for m, s in zip(keys, specs):  # on the handle, as every Table 3 trial is judged on its part
+        out[m].append(bool(judge_part(next(done), surface, s, cfg.sim).success) if s is not None else False)
     return out
 
 

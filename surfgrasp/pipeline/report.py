@@ -21,11 +21,22 @@ PLOTS = (
 )
 
 
+LIFT_TEST_TEXT = (
+    "Each cell: success % [95% interval] under the default lift test; `lift`, the trials "
+    "lifted and carried on any part; `part`, the grasps on the row's part, lifted or not; and "
+    "`lenient`, the same grasps lifted under `sim=lenient` (fixed 0.25 kg, friction 0.5, 40 N a "
+    "finger, panda.urdf's torsional pad friction, no transport, any part counts) with its "
+    "interval. The grasps come from the noisy, segmented scans in both."
+)
+
+
 FAILURES_TEXT = (
     "Ours' trials that did not lift, per row, by the lift test's label: `closed_on_air` (the "
     "fingers closed without material between them: the grasp was not on the part), `dropped` "
     "and `not_lifted` (closed on material, but the object rose less than half of, or less than, "
-    "the lift it must reach), `lost_contact` (lifted with a finger off the object), `no_grasp` "
+    "the lift it must reach), `lost_contact` (lifted with a finger off the object), "
+    "`dropped_in_transport`, `slipped`, `swung` (lost, slid or turned in the hand while carried), "
+    "`off_part` (held, but not on the row's part), `no_grasp` "
     "(the fit was rejected: fit error above "
     "`max_fit_error`). The fit errors are medians over the accepted grasps (artifacts/transfer/"
     "grasps.json, artifacts/evaluate/trials.json): failures well above the lifts' median are "
@@ -185,6 +196,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
     # Rows only: the metrics file also holds the stage's wall time.
     evaluate = {row: m for row, m in io.read_json(ws.metrics_file("evaluate")).items() if isinstance(m, dict)}
     train = {s: io.read_json(ws.metrics_file(f"train_{s}")) for s in SURFACES}
+    trials = io.read_json(ws.trials_file)["trials"]
     methods = _methods(evaluate)
     plots.success_vs_nocs_yaw(evaluate, nocs_yaws(evaluate), out / PLOTS[0])
     plots.precision_vs_yaw(precision, out / PLOTS[1])
@@ -262,7 +274,11 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                 "Success: after closing, lifting by {lift_height_m} m and holding {hold_s} s, the "
                 "object rose by at least "
                 "{success_lift_fraction:.0%} of the lift and both fingers are within "
-                "{success_contact_dist_m} m of it. "
+                "{success_contact_dist_m} m of it; it stayed held, without slipping or swinging past "
+                "the limits, while carried sideways and stopped; and the grasp is on the part its row "
+                "asks for. Each trial's mass and friction are drawn from the object's family, the "
+                "scans have depth noise and the object is segmented from the scene by the project's "
+                "own pipeline (docs/method.md, 'The lift test as a robot meets it'). "
                 "Post-grasp motion: the object's displacement between before the approach and after closing, "
                 "averaged over the successful trials. Gripper opening: each method's own (the "
                 "anchor's, scaled by the "
@@ -283,9 +299,15 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                     "\n".join(tables.below_paper(evaluate))
                     or "- none (every row and method at or above the paper's success)"
                 ),
+                "### The lift test: success, its parts and the lenient test",
+                LIFT_TEST_TEXT,
+                tables.lift_test_table(evaluate),
+                "### Where ours loses",
+                "\n".join(tables.where_ours_loses(evaluate, trials, precision))
+                or "- nowhere: no baseline above ours, no row below the paper",
                 "### Where ours fails",
                 FAILURES_TEXT,
-                tables.failure_table(io.read_json(ws.trials_file)["trials"], read_grasps(ws)),
+                tables.failure_table(trials, read_grasps(ws)),
                 "## Choosing the surface (`--surface auto`)",
                 auto_text(auto),
                 tables.auto_table(auto),

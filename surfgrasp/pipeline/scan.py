@@ -26,7 +26,7 @@ from surfgrasp.artifacts import (
     save_scan,
 )
 from surfgrasp.objects.io import read_object
-from surfgrasp.sim.camera import scan_object
+from surfgrasp.sim.camera import ScanSegmentationError, scan_object
 from surfgrasp.sim.config import ScanConfig, SimConfig
 from surfgrasp.tracking.trace import TRACE_SPACING_M
 
@@ -48,11 +48,18 @@ def yaw_seed(base_seed: int, name: str, yaw_index: int) -> int:
 def scan_one(
     ws: Workspace, name: str, sim_cfg: SimConfig, scan_cfg: ScanConfig, seed: int, yaw_index: int = 0
 ) -> ScanRecord:
-    """Scan one object at a yaw drawn from its seed and yaw index (uniform in [0, 2 pi))."""
+    """Scan one object at a yaw drawn from its seed and yaw index (uniform in [0, 2 pi)).
+    A scan whose scene segmentation finds no object is logged and kept with an empty cloud
+    (the views and true pose recorded), as a scan that sees nothing: one object's failure
+    does not stop the stage."""
     s = yaw_seed(seed, name, yaw_index)
     yaw = float(np.random.default_rng(s).uniform(0.0, 2 * np.pi))
     obj = read_object(ws.object_dir(name))
-    return ScanRecord(scan_object(obj, yaw, sim_cfg, scan_cfg, seed=s), yaw)
+    try:
+        return ScanRecord(scan_object(obj, yaw, sim_cfg, scan_cfg, seed=s), yaw)
+    except ScanSegmentationError as err:
+        log.warning("scan: %s at yaw %d: %s", name, yaw_index, err)
+        return ScanRecord(err.scan, yaw)
 
 
 def trace_scan(trace, ws: Workspace, name: str, rec: ScanRecord, i: int) -> None:

@@ -20,7 +20,7 @@ from typing import Any
 
 from omegaconf import OmegaConf
 
-from surfgrasp import hygiene, io
+from surfgrasp import hygiene, io, threads
 from surfgrasp.artifacts import Workspace, find_root
 from surfgrasp.config.compose import EXIT_BAD_CONFIG, ConfigError, load_params
 from surfgrasp.config.schema import Config
@@ -34,6 +34,12 @@ TRACEBACK_ENV = "SURFGRASP_TRACEBACK"
 
 # Larger traces stay in artifacts/traces only, so the MLflow store does not balloon.
 _MAX_TRACE_ARTIFACT_BYTES = 50_000_000
+
+# Stages whose work is the batched fit (many small tensors, threads do not pay): at most
+# threads.FIT_THREADS torch and BLAS threads; every other stage gets the cores available
+# (divided among a stage's pieces). A config's fixed count (train.torch_threads, ...) is set
+# by the stage afterwards; SURFGRASP_THREADS or OMP_NUM_THREADS wins (surfgrasp/threads.py).
+FIT_STAGES = frozenset({"transfer", "tune", "auto", "precision"})
 
 
 def select(cfg: Config, keys: Sequence[str]) -> dict[str, Any]:
@@ -101,6 +107,7 @@ def stage_session(
     ``dvc_stage``: the dvc.yaml stage this session is a piece of, where its name differs
     (``train_handle`` is a piece of ``train``); its outputs are the ones cleaned at start."""
     setup_logging()
+    threads.limit_threads(cap=threads.FIT_THREADS if stage in FIT_STAGES else None)
     ws = Workspace.here()
     # Crash hygiene (surfgrasp/hygiene.py): SIGTERM unwinds like Ctrl-C, and what a killed
     # earlier run of this stage left beside its outputs goes before anything else happens.

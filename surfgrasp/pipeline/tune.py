@@ -241,6 +241,7 @@ class ValRunner:
                 T_W_O,
                 yaw,
                 job.yaw_index,
+                job.surface,
             )
             for job, (grasps, T_W_O, yaw) in zip(fits, done)
             for (sel, rule), g in grasps.items()
@@ -299,6 +300,7 @@ class ValRunner:
                                 rec.scan.T_W_O,
                                 rec.yaw,
                                 k,
+                                spec.surface,
                             )
                             for rule, r in (("own", own), ("cloud", wide))
                         ]

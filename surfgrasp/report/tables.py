@@ -352,3 +352,98 @@ def failure_table(trials: Iterable[Mapping[str, Any]], grasps: Iterable[Mapping[
     return markdown_table(
         ["row", "trials", "failed", "failures by cause", "fit error: lifted", "fit error: failed"], rows
     )
+
+
+LIFT_TEST_METHODS = ("ours", "naive", "nocs-0", "ndf", "expert")
+
+
+def lift_test_table(evaluate: Mapping[str, Any], methods: Iterable[str] = LIFT_TEST_METHODS) -> str:
+    """Per row and method: success % [95% interval] under the default lift test, its two
+    parts (lifted and carried on any part; the grasp on the row's part) and the success of
+    the same grasps under ``sim=lenient`` with its interval."""
+    present = [m for m in methods if any(m in pm for _, pm in _rows(evaluate))]
+    rows = []
+    for row, per_method in _rows(evaluate):
+        cells = []
+        for m in present:
+            c = per_method.get(m)
+            if c is None:
+                cells.append("-")
+                continue
+            text = (
+                f"{100 * c['success_rate']:.0f} [{100 * c['ci_low']:.0f}, {100 * c['ci_high']:.0f}]"
+                f" · lift {100 * c.get('lift_rate', c['success_rate']):.0f}"
+                f" · part {100 * c.get('on_part_rate', 1.0):.0f}"
+            )
+            lenient = c.get("lenient")
+            if lenient:
+                text += (
+                    f" · lenient {100 * lenient['success_rate']:.0f} "
+                    f"[{100 * lenient['ci_low']:.0f}, {100 * lenient['ci_high']:.0f}]"
+                )
+            cells.append(text)
+        first = per_method.get("ours") or next(iter(per_method.values()), {})
+        rows.append([row, first.get("n", 0)] + cells)
+    return markdown_table(["row", "n"] + present, rows)
+
+
+def _failure_causes(trials: Iterable[Mapping[str, Any]], method: str = "ours") -> dict[str, dict[str, int]]:
+    out: dict[str, dict[str, int]] = {}
+    for t in trials:
+        if t["method"] == method and not t["success"]:
+            causes = out.setdefault(t["row"], {})
+            causes[t["failure"]] = causes.get(t["failure"], 0) + 1
+    return out
+
+
+def where_ours_loses(
+    evaluate: Mapping[str, Any],
+    trials: Iterable[Mapping[str, Any]],
+    precision: Mapping[str, Any] | None = None,
+) -> list[str]:
+    """One line per cell where a baseline's success is above ours (saying whether the two
+    95% intervals overlap) and per cell where ours is below the paper, each with ours' failure
+    causes in that row (the lift test's labels); then each Table 2 yaw where a method's
+    normalised error is below ours'."""
+    causes = _failure_causes(trials)
+
+    def cause(row: str) -> str:
+        c = causes.get(row)
+        if not c:
+            return ""
+        top = sorted(c.items(), key=lambda kv: (-kv[1], kv[0]))
+        return "; ours' failures: " + ", ".join(f"{k} {n}" for k, n in top)
+
+    lines = []
+    for row, per_method in _rows(evaluate):
+        ours = per_method.get("ours")
+        if ours is None:
+            continue
+        for method, c in per_method.items():
+            if method in ("ours", "expert", *ABLATIONS) or c["success_rate"] <= ours["success_rate"]:
+                continue
+            overlap = c["ci_low"] <= ours["ci_high"]
+            lines.append(
+                f"- {row}: {method} {100 * c['success_rate']:.0f}% (n={c['n']}) above ours "
+                f"{100 * ours['success_rate']:.0f}% (n={ours['n']})"
+                + (" (the intervals overlap)" if overlap else " (the intervals do not overlap)")
+                + cause(row)
+            )
+    for line in below_paper(evaluate):
+        row = line[2:].split(" ", 1)[0]
+        if " ours:" in line:
+            lines.append(line + cause(row))
+    if precision:
+        for y, cell in (precision.get("ours") or {}).items():
+            if not isinstance(cell, Mapping) or "normalized_err_mean" not in cell:
+                continue
+            for m, per_yaw in precision.items():
+                other = per_yaw.get(y) if isinstance(per_yaw, Mapping) else None
+                if m == "ours" or not isinstance(other, Mapping) or "normalized_err_mean" not in other:
+                    continue
+                if other["normalized_err_mean"] < cell["normalized_err_mean"]:
+                    lines.append(
+                        f"- Table 2 at {y} deg: {m} normalised error {other['normalised_error_mean']:.2f} "
+                        f"below ours {cell['normalised_error_mean']:.2f}"
+                    )
+    return lines

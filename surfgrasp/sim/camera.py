@@ -1,5 +1,8 @@
-"""Scanning camera: fixed viewpoints around the table, ER_TINY_RENDERER depth + segmentation,
-back-projection to a merged, cleaned world-frame point cloud of the object.
+"""Scanning camera: fixed viewpoints around the table, ER_TINY_RENDERER depth, an RGB-D sensor
+model (axial and lateral noise, quantisation, edge dropouts: ScanConfig), back-projection to a
+merged world-frame cloud, the object's points taken out of it as a robot would (the project's
+scene segmentation, surfgrasp/perception/scene.py) or, with segmentation = mask, by the
+simulator's segmentation mask; then outlier removal and voxel downsampling.
 
 Camera frame Cam (OpenCV convention): +z along the optical axis (the viewing direction),
 +x to the right of the image, +y down the image; pixel (u, v) = (column, row) with its centre
@@ -10,10 +13,12 @@ along -z) is T_Cam_GL = diag(1, -1, -1); it is used only to build PyBullet's vie
 import numpy as np
 import open3d as o3d
 import pybullet as p
+from scipy.ndimage import maximum_filter, minimum_filter
 
 from surfgrasp.artifacts import Scan
 from surfgrasp.geometry.transforms import transform_points
-from surfgrasp.sim.config import ScanConfig, SimConfig
+from surfgrasp.perception.scene import SceneError, segment_scene
+from surfgrasp.sim.config import ScanConfig, Segmentation, SimConfig
 from surfgrasp.sim.poses import inv
 from surfgrasp.sim.scene import Scene
 
@@ -97,10 +102,45 @@ def backproject(depth: np.ndarray, mask: np.ndarray, K: np.ndarray) -> np.ndarra
     return np.stack([x, y, z], axis=1)
 
 
-def add_depth_noise(depth: np.ndarray, c: ScanConfig, rng: np.random.Generator) -> np.ndarray:
-    """Gaussian depth noise with std noise_std_min_m + noise_std_m * depth^2 (metres)."""
-    std = c.noise_std_min_m + c.noise_std_m * depth**2
-    return depth + rng.standard_normal(depth.shape) * std
+def axial_std(z: np.ndarray, c: ScanConfig) -> np.ndarray:
+    """Axial (depth) noise std a + b (z - z0)^2 at depth z (Nguyen, Izadi and Lovell 2012)."""
+    return c.axial_std_m + c.axial_std_quad_per_m * (z - c.axial_std_z0_m) ** 2
+
+
+def quantise_depth(z: np.ndarray, c: ScanConfig) -> np.ndarray:
+    """Depth rounded in disparity onto z = 1 / (c m), m whole: steps of c z^2 (Khoshelham and
+    Elberink 2012). c = 0 leaves z as it is."""
+    if c.quant_step_per_m <= 0:
+        return z
+    m = np.maximum(np.rint(1.0 / (c.quant_step_per_m * np.maximum(z, 1e-6))), 1.0)
+    return 1.0 / (c.quant_step_per_m * m)
+
+
+def depth_edges(depth: np.ndarray, c: ScanConfig) -> np.ndarray:
+    """(H, W) bool: pixels whose 3x3 neighbourhood spans a depth jump above edge_jump_m."""
+    span = maximum_filter(depth, size=3, mode="nearest") - minimum_filter(depth, size=3, mode="nearest")
+    return span > c.edge_jump_m
+
+
+def sense(
+    depth: np.ndarray, valid: np.ndarray, K: np.ndarray, c: ScanConfig, rng: np.random.Generator | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """What the RGB-D sensor returns of the ``valid`` pixels of an exact depth image: (M, 3)
+    Cam-frame points and the (H, W) mask of the pixels kept. With ``c.depth_noise``: pixels
+    at depth edges drop out with probability edge_dropout, the depth gets Gaussian axial
+    noise (axial_std) and is quantised (quantise_depth), and each back-projected point gets a
+    Gaussian offset of std lateral_std_per_m * z along x and y of Cam. Without: the exact
+    back-projection of every valid pixel. rng is needed only for the noise."""
+    if not c.depth_noise:
+        return backproject(depth, valid, K), valid
+    if rng is None:
+        raise ValueError("the depth noise model is on (sim.scan.depth_noise): pass a seeded numpy Generator")
+    drop = depth_edges(depth, c) & (rng.random(depth.shape) < c.edge_dropout)
+    keep = valid & ~drop
+    z = quantise_depth(depth + rng.standard_normal(depth.shape) * axial_std(depth, c), c)
+    pts = backproject(z, keep, K)
+    pts[:, :2] += rng.standard_normal((len(pts), 2)) * (c.lateral_std_per_m * pts[:, 2:3])
+    return pts, keep
 
 
 def clean_cloud(points: np.ndarray, c: ScanConfig) -> np.ndarray:
@@ -113,22 +153,48 @@ def clean_cloud(points: np.ndarray, c: ScanConfig) -> np.ndarray:
     return np.asarray(pcd.points, dtype=np.float32)
 
 
+class ScanSegmentationError(SceneError):
+    """segmentation = scene found no object in the scan's views; ``scan`` is that scan with an
+    empty cloud (views and true pose kept), for a caller that records the failure."""
+
+    def __init__(self, message: str, scan: Scan):
+        super().__init__(message)
+        self.scan = scan
+
+
 def scan_body(scene: Scene, body: int, c: ScanConfig, rng: np.random.Generator | None = None) -> Scan:
-    """Scan one body of a scene from the fixed viewpoints; rng is needed only for noise."""
-    noisy = c.noise_std_m > 0 or c.noise_std_min_m > 0
-    if noisy and rng is None:
-        raise ValueError("depth noise is configured: pass a seeded numpy Generator")
+    """Scan one body of a scene from the fixed viewpoints; rng is needed only for depth noise.
+
+    segmentation = mask: the body's pixels of the simulator's segmentation mask.
+    segmentation = scene: every pixel that hit something (table included) is merged, and the
+    body's points are the largest cluster above the table plane (segment_scene with
+    ``c.segment``); the body's id is used only for the true pose. No pixel seen at all gives
+    an empty cloud (as with the mask); pixels seen but no object found raise
+    ScanSegmentationError naming the cause."""
     K = intrinsics(c)
     poses = view_poses(c, scene.cfg.table_height_m)
+    by_mask = Segmentation(c.segmentation) == Segmentation.mask
     clouds = []
     for T_W_Cam in poses:
         depth, seg = render(scene.cid, T_W_Cam, c)
-        if noisy:
-            depth = add_depth_noise(depth, c, rng)
-        pts = backproject(depth, seg == body, K)
+        valid = seg == body if by_mask else depth < FAR_FRACTION * c.far_m
+        pts, _ = sense(depth, valid, K, c, rng)
         clouds.append(transform_points(T_W_Cam, pts))
-    points = clean_cloud(np.concatenate(clouds), c)
-    return Scan(points, np.repeat(K[None], len(poses), 0), poses, (c.width_px, c.height_px), scene.pose(body))
+    merged = np.concatenate(clouds)
+    scan = Scan(
+        np.zeros((0, 3), np.float32),
+        np.repeat(K[None], len(poses), 0),
+        poses,
+        (c.width_px, c.height_px),
+        scene.pose(body),
+    )
+    if not by_mask and len(merged) > 0:
+        try:
+            merged = segment_scene(merged, c.segment).points_W
+        except SceneError as err:
+            raise ScanSegmentationError(f"scan segmentation (sim.scan.segment): {err}", scan) from err
+    scan.points = clean_cloud(merged, c)
+    return scan
 
 
 def scan_object(
@@ -139,7 +205,8 @@ def scan_object(
     seed: int = 0,
 ) -> Scan:
     """Place an object upright at yaw_rad (as run_lift_trial does, same settled pose for
-    the same inputs) and scan it. seed drives placement jitter and depth noise."""
+    the same inputs) and scan it. seed drives placement jitter and depth noise. With
+    segmentation = scene, ScanSegmentationError when no object is found in the views."""
     sim_cfg, scan_cfg = sim_cfg or SimConfig(), scan_cfg or ScanConfig()
     rng = np.random.default_rng(seed)
     with Scene(sim_cfg) as scene:
@@ -152,18 +219,14 @@ def scan_scene(
 ) -> tuple[np.ndarray, np.ndarray]:
     """A raw scene cloud from the fixed viewpoints: every pixel that hit something (table
     and all objects), no segmentation used. Returns (points (N, 3) float32 in W, body id
-    per point (N,)); the ids are ground truth for evaluation, not an input of the method."""
-    noisy = c.noise_std_m > 0 or c.noise_std_min_m > 0
-    if noisy and rng is None:
-        raise ValueError("depth noise is configured: pass a seeded numpy Generator")
+    per point (N,)); the ids are ground truth for evaluation, not an input of the method.
+    With ``c.depth_noise`` (the default) the sensor model applies and rng is needed."""
     K = intrinsics(c)
     clouds, ids = [], []
     for T_W_Cam in view_poses(c, scene.cfg.table_height_m):
         depth, seg = render(scene.cid, T_W_Cam, c)
         hit = depth < FAR_FRACTION * c.far_m  # pixels that hit nothing lie at the far plane
-        if noisy:
-            depth = add_depth_noise(depth, c, rng)
-        pts = backproject(depth, hit, K)
+        pts, kept = sense(depth, hit, K, c, rng)
         clouds.append(pts @ T_W_Cam[:3, :3].T + T_W_Cam[:3, 3])
-        ids.append(seg[hit])
+        ids.append(seg[kept])
     return np.concatenate(clouds).astype(np.float32), np.concatenate(ids)

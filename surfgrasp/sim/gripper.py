@@ -131,6 +131,18 @@ class Hand:
         self.T_W_G = np.array(T_W_G_goal, dtype=float)
         return n
 
+    def follow(self, path: list[np.ndarray]) -> int:
+        """Move the target through the grasp poses of ``path`` (T_W_G each), one per step.
+        Returns the steps taken."""
+        force = self.scene.cfg.hand_max_force_n
+        for T_W_G in path:
+            pos, orn = to_pb(T_W_G @ inv(T_H_G))
+            p.changeConstraint(self.constraint, pos, orn, maxForce=force, physicsClientId=self.cid)
+            self.scene.step()
+        if path:
+            self.T_W_G = np.array(path[-1], dtype=float)
+        return len(path)
+
     def hold_fingers(self, opening_m: float) -> None:
         """Position-control both fingers to a gap of opening_m (metres)."""
         q = min(opening_m, MAX_OPENING_M) / 2

@@ -7,12 +7,13 @@ same inputs give bit-identical results in any process.
 from dataclasses import dataclass, field
 
 import numpy as np
+import pybullet as p
 from scipy.spatial.transform import Rotation
 
 from surfgrasp.sim.config import SimConfig
-from surfgrasp.sim.gripper import MAX_OPENING_M, Hand
-from surfgrasp.sim.poses import trans
-from surfgrasp.sim.scene import Scene
+from surfgrasp.sim.gripper import MAX_OPENING_M, T_H_G, Hand
+from surfgrasp.sim.poses import inv, trans
+from surfgrasp.sim.scene import Scene, draw_dynamics
 
 
 @dataclass
@@ -31,8 +32,22 @@ class LiftResult:
     fingers_near: tuple[bool, bool]
     """Whether the +y / -y finger is within success_contact_dist_m of the object at the end."""
     failure: str
-    """'' on success, else the first reason: closed_on_air, dropped, not_lifted, lost_contact."""
+    """'' on success, else the first reason: closed_on_air, dropped, not_lifted,
+    lost_contact, then over the transport: dropped_in_transport, slipped, swung; off_part
+    when the object was held but the grasp is not on the row's part (eval/parts.py)."""
     sim_steps: int
+    mass_kg: float = 0.0
+    """The object's mass in this trial (SimConfig.materials)."""
+    lateral_friction: float = 0.0
+    """The object's friction coefficient in this trial (SimConfig.object_friction)."""
+    transport_slip_cm: float | None = None
+    """The object's displacement relative to the hand over the transport (None: none run)."""
+    transport_swing_deg: float | None = None
+    """The object's rotation relative to the hand over the transport."""
+    lifted: bool = False
+    """Lifted, held and carried: success before the part check."""
+    on_part: bool | None = None
+    """Whether the grasp is on the part its row asks for (None: not checked)."""
     T_W_O_settled: list = field(default_factory=list)
     T_W_G: list = field(default_factory=list)
     trajectory: list = field(default_factory=list)
@@ -74,6 +89,47 @@ def _lift_until_lost(scene: Scene, hand: Hand, body: int) -> int:
         if lost(i + 1):
             return steps + i + 1
     return steps + int(cfg.hold_s / cfg.time_step_s)
+
+
+def minimum_jerk(s: np.ndarray) -> np.ndarray:
+    """The minimum-jerk position profile 10 s^3 - 15 s^4 + 6 s^5 at phase s in [0, 1]."""
+    return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+
+
+def _transport(
+    scene: Scene, hand: Hand, body: int, T_H_O_closed: np.ndarray
+) -> tuple[int, float, float, str]:
+    """Carry the held object ``transport_distance_m`` along +x of W on a minimum-jerk
+    profile, stop and wait ``transport_settle_s``. Returns the steps, the object's slip (cm:
+    how far its point that sat at the grasp centre moved in the hand) and swing (deg: its
+    rotation in the hand) since the fingers closed (``T_H_O_closed``: over the lift and the
+    carry), and the failure ('' if it stayed held)."""
+    cfg = scene.cfg
+    n = max(1, round(cfg.transport_time_s / cfg.time_step_s))
+    start = hand.T_W_G.copy()
+    path = []
+    for x in cfg.transport_distance_m * minimum_jerk(np.arange(1, n + 1) / n):
+        T = start.copy()
+        T[0, 3] += x
+        path.append(T)
+    steps = hand.follow(path)
+    settle = int(cfg.transport_settle_s / cfg.time_step_s)
+    scene.step(settle)
+    T_H_O = inv(scene.pose(hand.body)) @ scene.pose(body)
+    # slip: how far the object's point that was at the grasp centre has moved in the hand
+    p_H = T_H_G[:3, 3]
+    p_O = inv(T_H_O_closed)[:3, :3] @ p_H + inv(T_H_O_closed)[:3, 3]
+    slip_cm = float(np.linalg.norm(T_H_O[:3, :3] @ p_O + T_H_O[:3, 3] - p_H)) * 100.0
+    swing_deg = _motion(T_H_O_closed, T_H_O)[1]
+    if not all(hand.fingers_near(body, cfg.success_contact_dist_m)):
+        failure = "dropped_in_transport"
+    elif slip_cm > 100.0 * cfg.max_slip_m:
+        failure = "slipped"
+    elif swing_deg > cfg.max_swing_deg:
+        failure = "swung"
+    else:
+        failure = ""
+    return steps + settle, slip_cm, swing_deg, failure
 
 
 def _judge(scene: Scene, hand: Hand, body: int, T_settled: np.ndarray) -> tuple[bool, str]:
@@ -132,24 +188,31 @@ def run_lift_trial(
 
     The grasp is T_O_G (object frame, applied to the settled pose) or T_W_G (world frame);
     opening_m is the finger gap (metres) to open to before the approach, clearance
-    included. The object is placed upright at yaw_rad
-    about +z; seed drives only the placement jitter (SimConfig.placement_jitter_m).
+    included. The object is placed upright at yaw_rad about +z; seed drives the placement
+    jitter (SimConfig.placement_jitter_m) and, on a stream of its own, the trial's mass and
+    friction (:func:`surfgrasp.sim.scene.draw_dynamics`).
     With ``record_every`` > 0 the object and hand poses are recorded every that many steps.
     """
     cfg = sim_cfg or SimConfig()
     if (T_O_G is None) == (T_W_G is None):
         raise ValueError("give exactly one of T_O_G and T_W_G")
+    dynamics = draw_dynamics(cfg, obj, np.random.default_rng([seed, DYNAMICS_STREAM]))
     with Scene(cfg) as scene:
-        body = scene.place_upright(obj, yaw_rad, np.random.default_rng(seed))
+        body = scene.place_upright(obj, yaw_rad, np.random.default_rng(seed), dynamics)
         T_settled = scene.pose(body)
         T_W_G = T_settled @ T_O_G if T_W_G is None else np.asarray(T_W_G, dtype=float)
         return lift_body(scene, body, T_W_G, opening_m, record_every)
 
 
+DYNAMICS_STREAM = 1
+"""The seed stream of a trial's mass and friction, apart from its placement jitter's."""
+
+
 def lift_body(
     scene: Scene, body: int, T_W_G: np.ndarray, opening_m: float, record_every: int = 0
 ) -> LiftResult:
-    """Grasp, lift and judge one settled body of a scene (other bodies may stand around it)."""
+    """Grasp, lift, carry and judge one settled body of a scene (other bodies may stand
+    around it); the body's mass and friction are recorded in the result."""
     cfg = scene.cfg
     T_settled = scene.pose(body)
     T_W_G = np.asarray(T_W_G, dtype=float)
@@ -157,12 +220,19 @@ def lift_body(
     hand, steps = _grasp(scene, body, T_W_G, opening_m, record_every, trajectory)
     scene.step(int(cfg.squeeze_s / cfg.time_step_s))
     motion_cm, motion_deg = _motion(T_settled, scene.pose(body))
+    T_H_O_closed = inv(scene.pose(hand.body)) @ scene.pose(body)
     gap, _ = hand.finger_state()
+    slip_cm = swing_deg = None
+    info = p.getDynamicsInfo(body, -1, physicsClientId=scene.cid)  # (mass, lateral friction, ...)
     if gap < cfg.closed_gap_m:
         success, failure = False, "closed_on_air"
     else:
         steps += _lift_until_lost(scene, hand, body)
         success, failure = _judge(scene, hand, body, T_settled)
+        if success and cfg.transport_distance_m > 0:
+            n, slip_cm, swing_deg, failure = _transport(scene, hand, body, T_H_O_closed)
+            steps += n
+            success = not failure
     return LiftResult(
         success=success,
         post_grasp_motion_cm=motion_cm,
@@ -175,6 +245,11 @@ def lift_body(
         T_W_O_settled=T_settled.tolist(),
         T_W_G=T_W_G.tolist(),
         trajectory=trajectory,
+        mass_kg=float(info[0]),
+        lateral_friction=float(info[1]),
+        transport_slip_cm=slip_cm,
+        transport_swing_deg=swing_deg,
+        lifted=success,
     )
 
 

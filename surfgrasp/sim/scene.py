@@ -36,6 +36,8 @@ class SimObject:
     mesh: trimesh.Trimesh
     collision_parts: list[trimesh.Trimesh]
     name: str = "object"
+    family: str = ""
+    """Object family: its material (SimConfig.materials); "" for none."""
 
 
 def as_sim_object(obj) -> SimObject:
@@ -45,7 +47,39 @@ def as_sim_object(obj) -> SimObject:
         return obj
     if isinstance(obj, tuple):
         return SimObject(obj[0], list(obj[1]))
-    return SimObject(obj.mesh, list(obj.collision_parts), getattr(obj, "name", "object"))
+    return SimObject(
+        obj.mesh, list(obj.collision_parts), getattr(obj, "name", "object"), getattr(obj, "family", "")
+    )
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """An object's mass and friction in one trial (drawn by :func:`draw_dynamics`)."""
+
+    mass_kg: float
+    lateral_friction: float
+    density_kg_m3: float | None = None
+    """The drawn density; None where the family has no material (fixed mass)."""
+
+
+def draw_dynamics(cfg: SimConfig, obj, rng: np.random.Generator | None = None) -> Dynamics:
+    """Mass (mesh volume x a density drawn from the family's range, or the fixed
+    ``object_mass_kg``) and friction (uniform in ``object_friction``) of one trial.
+    ``rng`` None takes each range's midpoint (the scan, which no grasp touches)."""
+    o = as_sim_object(obj)
+
+    def draw(lo: float, hi: float) -> float:
+        return float(0.5 * (lo + hi) if rng is None else rng.uniform(lo, hi))
+
+    friction = draw(*cfg.object_friction)
+    material = cfg.materials.get(o.family) if cfg.weigh_by_material else None
+    if material is None:
+        return Dynamics(float(cfg.object_mass_kg), friction)
+    density = draw(*material.density_kg_m3)
+    volume = abs(float(o.mesh.volume))
+    if not np.isfinite(volume) or volume <= 0:
+        raise ValueError(f"object {o.name}: mesh volume {volume!r} m^3, cannot weigh it")
+    return Dynamics(volume * density, friction, density)
 
 
 def mass_properties(parts: list[trimesh.Trimesh], mass_kg: float) -> tuple[np.ndarray, np.ndarray]:
@@ -95,40 +129,54 @@ def obj_text(mesh: trimesh.Trimesh) -> str:
     return v + f
 
 
-def object_files(obj: SimObject, mass_kg: float) -> dict[str, str]:
-    """The files of the object's URDF: ``visual.obj``, ``part_<i>.obj`` and ``object.urdf``
-    (one-link, one collision element per convex part; the link frame is O)."""
+def _mesh_files(obj: SimObject) -> tuple[dict[str, str], np.ndarray, np.ndarray]:
+    """The object's OBJ texts (``visual.obj``, ``part_<i>.obj``), centre of mass and
+    inertia per kilogram: everything of its URDF but the mass."""
     files = {"visual.obj": obj_text(obj.mesh)}
-    cols = []
     for i, part in enumerate(obj.collision_parts):
         files[f"part_{i}.obj"] = obj_text(part)
-        cols.append(f'<collision><geometry><mesh filename="part_{i}.obj"/></geometry></collision>')
-    com, inertia = mass_properties(obj.collision_parts, mass_kg)
+    com, inertia = mass_properties(obj.collision_parts, 1.0)
+    return files, com, inertia
+
+
+def _urdf_text(obj: SimObject, com: np.ndarray, inertia_per_kg: np.ndarray, mass_kg: float) -> str:
+    """One-link URDF, one collision element per convex part; the link frame is O."""
+    cols = [
+        f'<collision><geometry><mesh filename="part_{i}.obj"/></geometry></collision>'
+        for i in range(len(obj.collision_parts))
+    ]
     # One element per line: Bullet's URDF reader splits lines longer than its ~8 kB line
     # buffer, so a one-line URDF with >~120 collision parts fails to parse
     # (XML_ERROR_PARSING_ATTRIBUTE), e.g. headphones with 142 parts.
-    files["object.urdf"] = "\n".join(
+    inertial = _inertial_xml(com, inertia_per_kg * mass_kg, mass_kg)
+    return "\n".join(
         [
-            f'<robot name="{obj.name}"><link name="base">{_inertial_xml(com, inertia, mass_kg)}',
+            f'<robot name="{obj.name}"><link name="base">{inertial}',
             '<visual><geometry><mesh filename="visual.obj"/></geometry></visual>',
             *cols,
             "</link></robot>",
             "",
         ]
     )
-    return files
 
 
-# Per process: the URDF files of the objects loaded last, keyed by their geometry and mass.
-# Every lift trial starts a fresh client and loads its object again; formatting the OBJ
-# text and the mass properties was about a third of a trial's time.
-_FILES_CACHE: dict[bytes, dict[str, str]] = {}
+def object_files(obj: SimObject, mass_kg: float) -> dict[str, str]:
+    """The files of the object's URDF: ``visual.obj``, ``part_<i>.obj`` and ``object.urdf``."""
+    files, com, inertia = _mesh_files(obj)
+    return {**files, "object.urdf": _urdf_text(obj, com, inertia, mass_kg)}
+
+
+# Per process: the OBJ texts and mass properties of the objects loaded last, keyed by their
+# geometry (the mass is drawn per trial and scales the inertia only). Every lift trial starts
+# a fresh client and loads its object again; formatting the OBJ text and the mass
+# properties was about a third of a trial's time.
+_FILES_CACHE: dict[bytes, tuple[dict[str, str], np.ndarray, np.ndarray]] = {}
 _FILES_CACHE_SIZE = 32
 
 
-def _geometry_key(obj: SimObject, mass_kg: float) -> bytes:
+def _geometry_key(obj: SimObject) -> bytes:
     h = hashlib.blake2b(digest_size=16)
-    h.update(f"{obj.name}|{mass_kg!r}|{len(obj.collision_parts)}".encode())
+    h.update(f"{obj.name}|{len(obj.collision_parts)}".encode())
     for m in [obj.mesh, *obj.collision_parts]:
         for a in (m.vertices, m.faces):
             arr = np.ascontiguousarray(a)
@@ -138,17 +186,19 @@ def _geometry_key(obj: SimObject, mass_kg: float) -> bytes:
 
 
 def write_object_urdf(obj: SimObject, mass_kg: float, folder: Path) -> Path:
-    """Write the object's OBJ files and URDF (:func:`object_files`, cached per process by
-    geometry) into ``folder``; returns the URDF path."""
-    key = _geometry_key(obj, mass_kg)
-    files = _FILES_CACHE.get(key)
-    if files is None:
-        files = object_files(obj, mass_kg)
+    """Write the object's OBJ files and URDF into ``folder`` (the OBJ texts and mass
+    properties cached per process by geometry); returns the URDF path."""
+    key = _geometry_key(obj)
+    cached = _FILES_CACHE.get(key)
+    if cached is None:
+        cached = _mesh_files(obj)
         if len(_FILES_CACHE) >= _FILES_CACHE_SIZE:
             _FILES_CACHE.pop(next(iter(_FILES_CACHE)))
-        _FILES_CACHE[key] = files
+        _FILES_CACHE[key] = cached
+    files, com, inertia = cached
     for name, text in files.items():
         (folder / name).write_text(text)
+    (folder / "object.urdf").write_text(_urdf_text(obj, com, inertia, mass_kg))
     return folder / "object.urdf"
 
 
@@ -206,19 +256,21 @@ class Scene:
             if self.on_step is not None:
                 self.on_step(self.steps_done)
 
-    def load_object(self, obj, T_W_O: np.ndarray) -> int:
+    def load_object(self, obj, T_W_O: np.ndarray, dynamics: Dynamics | None = None) -> int:
         """Load an object (see as_sim_object) with its link frame O at T_W_O; returns the
-        body id. Dynamics (mass, friction, damping) come from the config."""
+        body id. Mass and friction from ``dynamics`` (default: :func:`draw_dynamics`'s
+        midpoints), damping from the config."""
         obj = as_sim_object(obj)
+        dyn = dynamics or draw_dynamics(self.cfg, obj)
         folder = self.folder / f"obj_{len(os.listdir(self.folder))}"
         folder.mkdir()
-        urdf = write_object_urdf(obj, self.cfg.object_mass_kg, folder)
+        urdf = write_object_urdf(obj, dyn.mass_kg, folder)
         body = p.loadURDF(str(urdf), flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=self.cid)
         c = self.cfg
         p.changeDynamics(
             body,
             -1,
-            lateralFriction=c.object_lateral_friction,
+            lateralFriction=dyn.lateral_friction,
             spinningFriction=c.object_spinning_friction,
             rollingFriction=c.object_rolling_friction,
             linearDamping=c.object_linear_damping,
@@ -244,7 +296,9 @@ class Scene:
         p.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=self.cid)
         p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=self.cid)
 
-    def place_upright(self, obj, yaw_rad: float, rng: np.random.Generator | None = None) -> int:
+    def place_upright(
+        self, obj, yaw_rad: float, rng: np.random.Generator | None = None, dynamics: Dynamics | None = None
+    ) -> int:
         """Load the object upright at a yaw about +z at the table centre (plus a seeded
         jitter, see SimConfig.placement_jitter_m), drop it from drop_height_m and settle."""
         c = self.cfg
@@ -252,7 +306,7 @@ class Scene:
         if c.placement_jitter_m > 0 and rng is not None:
             xy = rng.normal(0.0, c.placement_jitter_m, 2)
         T = trans(xy[0], xy[1], c.table_height_m + c.drop_height_m) @ yaw_T(yaw_rad)
-        body = self.load_object(obj, T)
+        body = self.load_object(obj, T, dynamics)
         self.settle(body)
         return body
 

@@ -25,6 +25,8 @@ from typing import Any, Self
 import numpy as np
 import torch
 
+from surfgrasp.threads import limit_threads, set_workers
+
 _LOADED: dict[bytes, Any] = {}  # a Workers worker's states, by pickled (loader, root)
 
 
@@ -52,8 +54,11 @@ class SnapshotRecorder:
             draw(step, H, alive)
 
 
-def _set_threads(threads: int) -> None:
-    torch.set_num_threads(threads)
+def _set_threads(threads: int, processes: int) -> None:
+    """A worker's initialiser: ``threads`` torch and BLAS threads (surfgrasp/threads.py: an
+    explicit SURFGRASP_THREADS or OMP_NUM_THREADS wins), one of ``processes`` side by side."""
+    set_workers(processes)
+    limit_threads(threads=threads)
 
 
 def _call_loaded(fn: Callable[[Any, Any], Any], loader: Callable[[Path], Any], root: str, job: Any) -> Any:
@@ -88,7 +93,9 @@ class Workers:
             return [fn(x) for x in items]
         if self._pool is None:
             ctx = mp.get_context("spawn")  # forking a process that holds torch/open3d threads is unsafe
-            self._pool = ctx.Pool(self.processes, initializer=_set_threads, initargs=(self.threads,))
+            self._pool = ctx.Pool(
+                self.processes, initializer=_set_threads, initargs=(self.threads, self.processes)
+            )
         return self._pool.map(fn, items, chunksize=1)
 
 

@@ -50,7 +50,7 @@ def _purity_and_recall(
 def test_scene_segmentation_picks_the_named_object(name):
     with Scene(SimConfig()) as scene:
         bodies = _three_object_scene(scene)
-        cloud, ids = scan_scene(scene, ScanConfig())
+        cloud, ids = scan_scene(scene, ScanConfig(), np.random.default_rng(0))
         near = scene.pose(bodies[name])[:3, 3] + np.array([0.0, 0.0, 0.05])
     seg = segment_scene(cloud, SceneConfig(), near_W=near)
     assert len(seg.cluster_sizes) == 3
@@ -64,7 +64,7 @@ def test_scene_segmentation_picks_the_named_object(name):
 def test_largest_cluster_is_chosen_without_a_near_point():
     with Scene(SimConfig()) as scene:
         bodies = _three_object_scene(scene)
-        cloud, ids = scan_scene(scene, ScanConfig())
+        cloud, ids = scan_scene(scene, ScanConfig(), np.random.default_rng(0))
     seg = segment_scene(cloud, SceneConfig())
     counts = {f: int(np.sum(ids == b)) for f, b in bodies.items()}
     largest = max(counts, key=counts.get)
@@ -125,7 +125,7 @@ def test_grasp_transferred_on_the_segmented_mug_lifts_it_among_the_others(tmp_pa
     sm = load_surface_model(ws, "handle", quantile=params.transfer.candidates.size_quantile)
     with Scene(params.sim) as scene:
         bodies = _three_object_scene(scene)
-        cloud, _ = scan_scene(scene, params.sim.scan)
+        cloud, _ = scan_scene(scene, params.sim.scan, np.random.default_rng(0))
         seg = segment_scene(cloud, params.transfer.scene, near_W=scene.pose(bodies["mug"])[:3, 3])
         res, _ = transfer_ours(
             sm, seg.points_P, params.transfer, torch.Generator().manual_seed(0), params.sim.pregrasp_offset_m
