@@ -246,7 +246,7 @@ def test_rows_not_in_the_paper_show_dashes_in_its_columns_and_say_why(tmp_path):
     assert "| mugs-handle | 16 | 100 / 0.20 |" in paper_part  # the paper's rows as before
     assert "- cups-handle: not in the paper: sizes below the mugs'" in paper_part
     assert "- pitchers-handle: not in the paper: sizes above the mugs'" in paper_part
-    below = section.split("Below the paper:")[1]
+    below = section.split("Below the paper:")[1].split("### The lift test")[0]
     assert "cups-handle" not in below and "pitchers-handle" not in below  # nothing to compare with
 
 
@@ -349,3 +349,41 @@ def test_the_real_rows_say_whether_tune_saw_their_val_objects():
     assert "Their val objects (real-rim: 6) join stage tune's evidence" in text
     assert "no val objects" not in text
     assert "They have no val objects: nothing is chosen on them." in expert_rows_text(evaluate, {"rows": {}})
+
+
+def test_lift_test_table_and_where_ours_loses():
+    from surfgrasp.report.tables import lift_test_table, where_ours_loses
+
+    def c(rate, n=10, low=None, high=None, **extra):
+        return {
+            "success_rate": rate,
+            "ci_low": rate - 0.1 if low is None else low,
+            "ci_high": min(1.0, rate + 0.1) if high is None else high,
+            "n": n,
+            "post_grasp_motion_cm": 0.1,
+            **extra,
+        }
+
+    evaluate = {
+        "mugs-handle": {
+            "ours": c(0.6, lift_rate=0.9, on_part_rate=0.7, lenient=c(0.9, low=0.6, high=0.98)),
+            "naive": c(0.9, low=0.75, high=0.97),
+            "expert": c(1.0),
+        },
+        "bottles-cylinder": {"ours": c(0.97), "nocs-0": c(0.5)},
+    }
+    table = lift_test_table(evaluate)
+    assert "| mugs-handle | 10 | 60 [50, 70] · lift 90 · part 70 · lenient 90 [60, 98] |" in table
+    trials = [
+        {"row": "mugs-handle", "method": "ours", "success": False, "failure": f}
+        for f in ("off_part", "off_part", "swung")
+    ]
+    lines = where_ours_loses(evaluate, trials)
+    naive = [ln for ln in lines if "naive" in ln]
+    assert len(naive) == 1 and "above ours 60%" in naive[0] and "do not overlap" in naive[0]
+    assert "ours' failures: off_part 2, swung 1" in naive[0]
+    assert not any("expert" in ln or "bottles" in ln for ln in lines)  # the expert is no baseline
+    below = [ln for ln in lines if "below the paper" in ln]
+    assert below and below[0].startswith("- mugs-handle ours: 60%")
+    precision = {"ours": {"0": {"normalized_err_mean": 0.3}}, "naive": {"0": {"normalized_err_mean": 0.1}}}
+    assert any("Table 2 at 0 deg: naive" in ln for ln in where_ours_loses(evaluate, trials, precision))

@@ -443,7 +443,7 @@ def where_ours_loses(
                     continue
                 if other["normalized_err_mean"] < cell["normalized_err_mean"]:
                     lines.append(
-                        f"- Table 2 at {y} deg: {m} normalised error {other['normalised_error_mean']:.2f} "
-                        f"below ours {cell['normalised_error_mean']:.2f}"
+                        f"- Table 2 at {y} deg: {m} normalised error {other['normalized_err_mean']:.2f} "
+                        f"below ours {cell['normalized_err_mean']:.2f}"
                     )
     return lines
