@@ -16,7 +16,8 @@ Layout (below the project root):
 - ``artifacts/models/ndf/{model.safetensors, config.json, train.json}`` (train_ndf; its
   resume scratch in ``artifacts/checkpoints/ndf/``)
 - ``artifacts/ablation_models/<surface>/`` (train_ablation: the hyper-mode ablation)
-- ``artifacts/scans/<object>__yaw<k>.npz`` (scan): :class:`ScanRecord`
+- ``artifacts/scans/<object>__yaw<k>.npz`` (scan): :class:`ScanRecord`; a test object's
+  ``<object>__yaw0__ideal.npz``, its first yaw sensed ideally (the sensing ablation)
 - ``artifacts/tune/{choices.json, trials.json}`` (tune: the settings chosen on val)
 - ``artifacts/transfer/grasps.json`` (transfer), ``artifacts/precision/table2.md``
 - ``artifacts/align/{table1.md, results.json, meshes/<family>/<object>.obj}`` (align)
@@ -195,6 +196,11 @@ class Workspace:
     def scan_file(self, name: str, yaw_index: int = 0) -> Path:
         """The scan of object ``name`` at its ``yaw_index``-th seeded yaw."""
         return self.scans_dir / f"{name}__yaw{yaw_index}.npz"
+
+    def ideal_scan_file(self, name: str) -> Path:
+        """A test object's first-yaw scan with ideal sensing (the simulator's mask, exact
+        depth): the input of the ablation ``ours-ideal-sensing``."""
+        return self.scans_dir / f"{name}__yaw0__ideal.npz"
 
     @property
     def tune_dir(self) -> Path:

@@ -123,8 +123,18 @@ def test_val_metrics_splits_yaws_and_ablations(repro):
         "candidates-only",
         "ours-yaw0",
         "ours-full",
+        "ours-ideal-sensing",
     ):  # conf/ablation: hyper_mode full
         assert handle[method]["n"] == mugs
+    # every row's cell: the lift test's parts and the lenient column beside success
+    assert {"lift_rate", "on_part_rate", "lenient"} <= set(handle["ours"])
+    assert handle["ours"]["success_rate"] <= min(handle["ours"]["lift_rate"], handle["ours"]["on_part_rate"])
+    trials = io.read_json(project / "artifacts/evaluate/trials.json")["trials"]
+    held = [t for t in trials if t["lifted"]]
+    assert held and all(t["mass_kg"] > 0 and 0.3 <= t["friction"] <= 0.7 for t in held)
+    # the sensing ablation's scans: test objects' first yaw, mask and exact depth
+    tests = [e["name"] for e in index if e["split"] == "test"]
+    assert all((project / f"artifacts/scans/{n}__yaw0__ideal.npz").is_file() for n in tests)
     assert "ours-full" in evaluate["mugs-rim"] and "ours-full" not in evaluate["bags-handle"]
     full = io.read_json(project / "artifacts/ablation_models/handle/config.json")
     assert full["hyper"]["mode"] == "full"

@@ -61,8 +61,13 @@ def test_parallel_scans_match_serial_ones(tmp_path):
         trace = Trace(tmp_path / f"p{processes}.rrd", "scan_test", enabled=False)
         m = scan_objects(SimConfig(), cam, 0, ws, trace, yaws=2, progress=False, processes=processes)
         assert m["scans"] == 4 and m["objects"] == 2  # the train can is not scanned
+        assert m["ideal_sensing_scans"] == 1  # the test mug's first yaw, for the sensing ablation
         results[processes] = {f.name: load_scan(f) for f in sorted(ws.scans_dir.glob("*.npz"))}
-    assert list(results[1]) == list(results[2]) and len(results[1]) == 4
+    assert list(results[1]) == list(results[2]) and len(results[1]) == 5
+    ideal, sensed = results[1]["mug_test_0__yaw0__ideal.npz"], results[1]["mug_test_0__yaw0.npz"]
+    # the same placement, sensed with the mask and exact depth: the same object, other points
+    np.testing.assert_array_equal(ideal.scan.T_W_O, sensed.scan.T_W_O)
+    assert ideal.yaw == sensed.yaw and not np.array_equal(ideal.scan.points, sensed.scan.points)
     for name, a in results[1].items():
         b = results[2][name]
         assert len(a.scan.points) > 50  # the segmented object, not an empty cloud

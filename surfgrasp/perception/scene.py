@@ -165,16 +165,37 @@ def parse_near(text: str) -> np.ndarray:
     return np.array(values)
 
 
+def ransac_plane(points: np.ndarray, distance_m: float, iterations: int, seed: int) -> np.ndarray:
+    """(4,) plane a, b, c, d (unit normal) of the most points within ``distance_m``: RANSAC
+    over ``iterations`` seeded 3-point samples, refined by least squares on its inliers.
+    Open3D's ``segment_plane`` is not reproducible run to run even with its seed set (its
+    samples are drawn in parallel), so a scan's cloud would change between runs."""
+    rng = np.random.default_rng(seed)
+    best, best_count = None, -1
+    for _ in range(iterations):
+        a, b, c = points[rng.choice(len(points), 3, replace=False)]
+        n = np.cross(b - a, c - a)
+        norm = np.linalg.norm(n)
+        if norm < 1e-12:
+            continue
+        n /= norm
+        count = int(np.count_nonzero(np.abs((points - a) @ n) <= distance_m))
+        if count > best_count:
+            best, best_count = np.append(n, -n @ a), count
+    if best is None:
+        raise SceneError("scene cloud: its points are collinear, no plane through them")
+    inliers = points[np.abs(points @ best[:3] + best[3]) <= distance_m]
+    centre = inliers.mean(axis=0)
+    n = np.linalg.svd(inliers - centre, full_matrices=False)[2][-1]  # least-squares normal
+    return np.append(n, -n @ centre)
+
+
 def table_plane(pcd, cfg: SceneConfig) -> np.ndarray:
     """(4,) plane a, b, c, d (unit normal pointing up, +z side) of the dominant near-horizontal plane."""
-    import open3d as o3d
-
-    o3d.utility.random.seed(cfg.seed)
-    if len(pcd.points) < 3:
+    pts = np.asarray(pcd.points, dtype=np.float64)
+    if len(pts) < 3:
         raise SceneError("scene cloud: fewer than 3 points after downsampling")
-    model, _inliers = pcd.segment_plane(cfg.plane_distance_m, 3, cfg.plane_iterations)
-    plane = np.asarray(model, dtype=np.float64)
-    plane /= np.linalg.norm(plane[:3])
+    plane = ransac_plane(pts, cfg.plane_distance_m, cfg.plane_iterations, cfg.seed)
     if plane[2] < 0:
         plane = -plane
     tilt = np.degrees(np.arccos(np.clip(plane[2], -1.0, 1.0)))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import multiprocessing as mp
 import shutil
+from dataclasses import replace
 from functools import partial
 from pathlib import Path
 
@@ -27,7 +28,7 @@ from surfgrasp.artifacts import (
 )
 from surfgrasp.objects.io import read_object
 from surfgrasp.sim.camera import ScanSegmentationError, scan_object
-from surfgrasp.sim.config import ScanConfig, SimConfig
+from surfgrasp.sim.config import ScanConfig, Segmentation, SimConfig
 from surfgrasp.tracking.trace import TRACE_SPACING_M
 
 log = logging.getLogger(__name__)
@@ -35,9 +36,9 @@ log = logging.getLogger(__name__)
 SCANNED_SPLITS = ("val", "test")
 
 
-def scanned_names(ws: Workspace) -> list[str]:
+def scanned_names(ws: Workspace, splits: tuple[str, ...] = SCANNED_SPLITS) -> list[str]:
     """The objects the scan stage scans: val (stage `tune`) and test (Tables 2, 3)."""
-    return [e["name"] for e in read_index(ws) if e["split"] in SCANNED_SPLITS]
+    return [e["name"] for e in read_index(ws) if e["split"] in splits]
 
 
 def yaw_seed(base_seed: int, name: str, yaw_index: int) -> int:
@@ -78,11 +79,19 @@ def trace_scan(trace, ws: Workspace, name: str, rec: ScanRecord, i: int) -> None
     trace.points(f"{root}/cloud", rec.scan.points, radius=0.0012, static=True)
 
 
+def ideal_sensing(scan_cfg: ScanConfig) -> ScanConfig:
+    """The sensing ablation's camera: the simulator's segmentation mask, exact depth."""
+    return replace(scan_cfg, segmentation=Segmentation.mask, depth_noise=False)
+
+
 def _scan_job(
-    root: str, sim_cfg: SimConfig, scan_cfg: ScanConfig, seed: int, job: tuple[str, int]
+    root: str, sim_cfg: SimConfig, scan_cfg: ScanConfig, seed: int, job: tuple[str, int, bool]
 ) -> ScanRecord:
-    """One scan in a worker process (module-level: pickled by the pool)."""
-    return scan_one(Workspace(Path(root)), job[0], sim_cfg, scan_cfg, seed, job[1])
+    """One scan in a worker process (module-level: pickled by the pool); ``job``: the
+    object, the yaw index and whether it is the ideal-sensing scan."""
+    name, k, ideal = job
+    cam = ideal_sensing(scan_cfg) if ideal else scan_cfg
+    return scan_one(Workspace(Path(root)), name, sim_cfg, cam, seed, k)
 
 
 def scan_objects(
@@ -96,8 +105,10 @@ def scan_objects(
     processes: int = 1,
 ) -> dict:
     """Scan every val and test object at ``yaws`` yaws into artifacts/scans (rewritten
-    completely; the first yaw of each object goes into the trace). ``processes`` > 1 scans
-    on that many spawned workers; each scan is seeded on its own, so the files are the same."""
+    completely; the first yaw of each object goes into the trace), and every test object's
+    first yaw once more with ideal sensing (:func:`ideal_sensing`: the ablation
+    ``ours-ideal-sensing`` of stage transfer). ``processes`` > 1 scans on that many spawned
+    workers; each scan is seeded on its own, so the files are the same."""
     if yaws < 1:
         raise ValueError(f"sim.scan_yaws must be at least 1, got {yaws}")
     names = scanned_names(ws)
@@ -105,14 +116,21 @@ def scan_objects(
         shutil.rmtree(ws.scans_dir)
     ws.scans_dir.mkdir(parents=True)
     counts = {}
-    jobs = [(name, k) for name in names for k in range(yaws)]
+    tests = set(scanned_names(ws, ("test",)))
+    jobs = [(name, k, False) for name in names for k in range(yaws)]
+    jobs += [(name, 0, True) for name in names if name in tests]
     run = partial(_scan_job, str(ws.root), sim_cfg, scan_cfg, seed)
     pool = (
         mp.get_context("spawn").Pool(min(processes, len(jobs))) if processes > 1 and len(jobs) > 1 else None
     )
     try:
         records = pool.imap(run, jobs, chunksize=4) if pool is not None else map(run, jobs)
-        for (name, k), rec in tqdm(zip(jobs, records), total=len(jobs), desc="scan", disable=not progress):
+        for (name, k, ideal), rec in tqdm(
+            zip(jobs, records), total=len(jobs), desc="scan", disable=not progress
+        ):
+            if ideal:
+                save_scan(ws.ideal_scan_file(name), rec)
+                continue
             save_scan(ws.scan_file(name, k), rec)
             if k == 0:
                 trace_scan(trace, ws, name, rec, len(counts))
@@ -127,7 +145,8 @@ def scan_objects(
     return {
         "objects": len(names),
         "yaws_per_object": yaws,
-        "scans": len(jobs),
+        "scans": len(counts),
+        "ideal_sensing_scans": len(jobs) - len(counts),
         "points_mean": float(n.mean()),
         "points_min": int(n.min()),
         "points_per_scan": counts,

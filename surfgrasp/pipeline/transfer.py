@@ -8,7 +8,8 @@ candidate fitting with the settings chosen on val, artifacts/tune/choices.json),
 yaw of each object: ``ours-ring`` (the ring and ``transfer.fit`` for every row, none of
 the val choices), ``candidates-only`` (the chosen candidates, unfitted; ablations.py) and,
 on ``ablation.rows``, ``ours-<ablation.hyper_mode>`` (ours with the model of stage
-train_ablation, trained with that Hyper-Net mode). On ``ndf.transfer.rows``,
+train_ablation, trained with that Hyper-Net mode), and ``ours-ideal-sensing`` (ours on the
+same yaw's scan sensed ideally: the simulator's mask, exact depth). On ``ndf.transfer.rows``,
 ``ndf`` / ``ndf-cad``: Neural Descriptor Fields on the scan / on mesh points at the
 true pose (transfer/ndf_runner.py; the model is loaded once per worker), on each object's
 first ``ndf.transfer.scan_yaws`` yaws. On rows with ``expert: true`` (the real development
@@ -62,6 +63,9 @@ from surfgrasp.transfer.tracing import FitTracer, model_surface_points
 log = logging.getLogger(__name__)
 
 ABLATION_YAWS = 1  # ablations run on each object's first yaw only (the issue: one yaw is enough)
+# ours, as chosen on val, on the scan of the same yaw sensed ideally: the simulator's mask and
+# exact depth (stage scan's ideal_sensing), what the evaluation gave before sensing got real
+IDEAL_METHOD = "ours-ideal-sensing"
 TRACED_PER_ROW = 4  # objects per row whose fits go into the trace (all 200 would make it ~100 MB)
 
 
@@ -99,6 +103,7 @@ class TransferJob:
     ablate: bool  # also the ablations (first yaw)
     trace: bool  # record the fit's snapshots
     hyper_method: str = ""  # also ours with the train_ablation model under this method name ("": no)
+    ideal_scan_file: str = ""  # also ours on this ideally sensed scan (IDEAL_METHOD; "": no)
     nocs_rep: NocsRepresentative | None = None  # the NOCS representative of the object's family
     ndf: bool = False  # also ndf and ndf-cad (a row of ndf.transfer.rows, with a trained NDF)
     expert: GraspSpec | None = None  # also the object's annotated grasp (a row with expert: true)
@@ -158,14 +163,17 @@ def run_jobs(state: dict, jobs: list[TransferJob]) -> list[tuple[list[GraspResul
     batch = jobs[0].chosen.batch_objects
     every = max(1, jobs[0].chosen.fit.steps // max(1, jobs[0].chosen.trace_snapshots))
 
-    def ours_of(picked: list[int], model, cfg_of, traced: bool = False) -> dict[int, GraspResult]:
-        """Ours with ``model(job)`` and ``cfg_of(job)`` on the jobs ``picked``, in batches."""
+    def ours_of(
+        picked: list[int], model, cfg_of, traced: bool = False, cloud_of=None
+    ) -> dict[int, GraspResult]:
+        """Ours with ``model(job)`` and ``cfg_of(job)`` on the jobs ``picked``, in batches,
+        on each job's scan (``cloud_of(i)``: another cloud of it)."""
         if not picked:
             return {}
         requests = [
             OursRequest(
                 model(jobs[i]),
-                clouds[i],
+                clouds[i] if cloud_of is None else cloud_of(i),
                 cfg_of(jobs[i]),
                 torch.Generator().manual_seed(jobs[i].seed),
                 jobs[i].offset_m,
@@ -191,6 +199,16 @@ def run_jobs(state: dict, jobs: list[TransferJob]) -> list[tuple[list[GraspResul
         lambda j: state["hyper"][j.surface],
         lambda j: j.chosen,
     )
+    ideal_picked = [i for i, j in enumerate(jobs) if j.ideal_scan_file]
+    ideal_clouds = {
+        i: load_scan(Path(jobs[i].ideal_scan_file)).scan.points.astype(np.float64) for i in ideal_picked
+    }
+    ideal = ours_of(
+        ideal_picked,
+        lambda j: state["models"][j.surface],
+        lambda j: j.chosen,
+        cloud_of=ideal_clouds.__getitem__,
+    )
     out = []
     for i, job in enumerate(jobs):
         sm, rec = state["models"][job.surface], recs[i]
@@ -214,6 +232,9 @@ def run_jobs(state: dict, jobs: list[TransferJob]) -> list[tuple[list[GraspResul
         if i in hyper:
             hyper[i].method = job.hyper_method
             results.append(hyper[i])
+        if i in ideal:
+            ideal[i].method = IDEAL_METHOD
+            results.append(ideal[i])
         if job.ndf:
             results += ndf_methods(state, sm, job, rec)
         if job.expert is not None:
@@ -325,6 +346,7 @@ def run_transfer(cfg: Config, ws: Workspace, trace) -> dict:
                         ablate=k < ABLATION_YAWS,
                         trace=k == 0 and i < TRACED_PER_ROW,
                         hyper_method=hyper_method if k < ABLATION_YAWS and row in ab.rows else "",
+                        ideal_scan_file=str(ws.ideal_scan_file(e["name"])) if k < ABLATION_YAWS else "",
                         nocs_rep=reps[(e["family"], spec.surface)],
                         ndf=row in ndf_rows and (ndf_yaws == 0 or k < ndf_yaws),
                         expert=expert,

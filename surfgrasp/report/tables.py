@@ -229,11 +229,23 @@ def below_paper(evaluate: Mapping[str, Any]) -> list[str]:
     return lines
 
 
-ABLATIONS = ("ours-yaw0", "ours-ring", "candidates-only", "ours-full", "ours-film", "ours-lowrank")
+ABLATIONS = (
+    "ours-yaw0",
+    "ours-ring",
+    "candidates-only",
+    "ours-ideal-sensing",
+    "ours-full",
+    "ours-film",
+    "ours-lowrank",
+)
 ABLATION_NOTES = {
     "ours-yaw0": "ours (the settings chosen on val), on the same trials as the ablations",
     "ours-ring": "ours with the ring for every row and transfer.fit as configured: none of the val choices",
     "candidates-only": "the chosen candidate frames without any fitting (best by distance to the cloud)",
+    "ours-ideal-sensing": (
+        "ours on the same yaw scanned with the simulator's segmentation mask and exact depth "
+        "(the sensing before issue 36): what noise and segmentation cost"
+    ),
     "ours-full": "ours with a surface model trained with model.hyper.mode full (ours: film)",
     "ours-film": "ours with a surface model trained with model.hyper.mode film",
     "ours-lowrank": "ours with a surface model trained with model.hyper.mode lowrank",
