@@ -56,8 +56,9 @@ def summarise(
     attempts: list[Attempt], results: list[LiftResult | None], lenient: list[LiftResult | None] | None = None
 ) -> dict:
     """metrics/evaluate.json: per row, per method: success (lifted, carried and on the
-    row's part) rate, Wilson CI, motion, n (n = trials = objects x yaws; the ablations and
-    ``ours-yaw0``: objects x 1), and beside it ``lift_rate`` (lifted and carried, any part)
+    row's part) rate, Wilson CI over trials, motion, n (n = trials = objects x yaws; the
+    ablations and ``ours-yaw0``: objects x 1), the object-level rate and interval
+    (``object_*``, ``n_objects``: eval/stats.py object_interval), and beside it ``lift_rate`` (lifted and carried, any part)
     and ``on_part_rate`` (the grasp on the part, lifted or not); with ``lenient`` (the same
     attempts under ``sim=lenient``) also ``lenient``: its success summary."""
     groups: dict[tuple[str, str], list[int]] = defaultdict(list)
@@ -68,7 +69,8 @@ def summarise(
 
     def summary(rs: list[LiftResult | None], idx: list[int]) -> dict:
         ok = [bool(rs[i] and rs[i].success) for i in idx]
-        return success_summary(ok, [rs[i].post_grasp_motion_cm if rs[i] else 0.0 for i in idx])
+        motion = [rs[i].post_grasp_motion_cm if rs[i] else 0.0 for i in idx]
+        return success_summary(ok, motion, [attempts[i].obj for i in idx])
 
     out: dict[str, dict] = {}
     for (row, method), idx in sorted(groups.items()):

@@ -263,10 +263,11 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                 + " (paper: 4.62 s for 8 on a GPU).",
                 tables.ndf_timing(precision),
                 f"![precision]({PLOTS[1]})  ![time]({PLOTS[2]})",
-                "## Table 3: grasp success % [95% Wilson interval] / post-grasp motion (cm)",
+                "## Table 3: grasp success % [95% interval over objects] / post-grasp motion (cm)",
                 (
                     "Test split; n = trials = test objects x yaws per row (ours, naive, NDF); the "
-                    "interval is over those trials. NOCS runs on each object's first "
+                    "interval is over the objects (their yaws are not independent trials: Wilson's "
+                    "at the design-effect sample size, docs/method.md). NOCS runs on each object's first "
                     "`transfer.nocs.scan_yaws` scanned yaw(s) (column n NOCS): its variable is the yaw "
                     "error of the pose it is given, and the paper's n is the objects. "
                     "Settings: those chosen on val (above)."

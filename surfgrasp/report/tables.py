@@ -104,11 +104,20 @@ def table2(precision: Mapping[str, Any]) -> str:
     )
 
 
+def interval(m: Mapping[str, Any]) -> tuple[float, float]:
+    """A success summary's 95% interval: over objects where it has one (eval/stats.py
+    object_interval: yaws of one object are not independent), else Wilson's over trials."""
+    if "object_ci_low" in m:
+        return m["object_ci_low"], m["object_ci_high"]
+    return m["ci_low"], m["ci_high"]
+
+
 def _cell(m: Mapping[str, Any] | None) -> str:
     if m is None:
         return "-"
+    low, high = interval(m)
     return (
-        f"{100 * m['success_rate']:.0f} [{100 * m['ci_low']:.0f}, {100 * m['ci_high']:.0f}] / "
+        f"{100 * m['success_rate']:.0f} [{100 * low:.0f}, {100 * high:.0f}] / "
         f"{_fmt(m['post_grasp_motion_cm'])}"
     )
 
@@ -206,7 +215,7 @@ def table3_paper(rows: Iterable[str] = ()) -> str:
 
 def below_paper(evaluate: Mapping[str, Any]) -> list[str]:
     """One line per row and method (ours, NOCS-e) whose success is below the paper's, naming
-    whether the paper's figure lies outside our 95% interval."""
+    whether the paper's figure lies outside our 95% interval (:func:`interval`)."""
     lines = []
     for row, per_method in _rows(evaluate):
         ref = paper.TABLE3.get(row)
@@ -219,7 +228,7 @@ def below_paper(evaluate: Mapping[str, Any]) -> list[str]:
             m = per_method.get(method)
             if m is None or 100 * m["success_rate"] >= pct:
                 continue
-            outside = 100 * m["ci_high"] < pct
+            outside = 100 * interval(m)[1] < pct
             ours = 100 * m["success_rate"]
             shown = f"{ours:.0f}" if round(ours) < pct else f"{ours:.1f}"  # 90.9, not "91 below 91"
             lines.append(
@@ -382,17 +391,16 @@ def lift_test_table(evaluate: Mapping[str, Any], methods: Iterable[str] = LIFT_T
             if c is None:
                 cells.append("-")
                 continue
+            low, high = interval(c)
             text = (
-                f"{100 * c['success_rate']:.0f} [{100 * c['ci_low']:.0f}, {100 * c['ci_high']:.0f}]"
+                f"{100 * c['success_rate']:.0f} [{100 * low:.0f}, {100 * high:.0f}]"
                 f" · lift {100 * c.get('lift_rate', c['success_rate']):.0f}"
                 f" · part {100 * c.get('on_part_rate', 1.0):.0f}"
             )
             lenient = c.get("lenient")
             if lenient:
-                text += (
-                    f" · lenient {100 * lenient['success_rate']:.0f} "
-                    f"[{100 * lenient['ci_low']:.0f}, {100 * lenient['ci_high']:.0f}]"
-                )
+                lo, hi = interval(lenient)
+                text += f" · lenient {100 * lenient['success_rate']:.0f} [{100 * lo:.0f}, {100 * hi:.0f}]"
             cells.append(text)
         first = per_method.get("ours") or next(iter(per_method.values()), {})
         rows.append([row, first.get("n", 0)] + cells)
@@ -434,7 +442,7 @@ def where_ours_loses(
         for method, c in per_method.items():
             if method in ("ours", "expert", *ABLATIONS) or c["success_rate"] <= ours["success_rate"]:
                 continue
-            overlap = c["ci_low"] <= ours["ci_high"]
+            overlap = interval(c)[0] <= interval(ours)[1]
             lines.append(
                 f"- {row}: {method} {100 * c['success_rate']:.0f}% (n={c['n']}) above ours "
                 f"{100 * ours['success_rate']:.0f}% (n={ours['n']})"
