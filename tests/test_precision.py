@@ -84,6 +84,7 @@ def test_normalisation_puts_the_worst_cell_at_one_and_adds_success_fields():
     assert s["ours"]["0"]["success_rate"] == 1.0 and s["ours"]["0"]["ci_high"] == 1.0
     assert s["methods"] == methods
     assert s["ours"]["10"]["pos_err_median_cm"] == pytest.approx(2.3)  # median of 2.0, 2.2, 2.4, 2.6
+    assert s["ours"]["10"]["pos_err_quartiles_cm"] == pytest.approx([2.15, 2.45])  # numpy's linear quartiles
     np.testing.assert_allclose(s["ours"]["10"]["rot_err_median_deg"], 3.0)
 
 

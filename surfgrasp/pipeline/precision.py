@@ -285,8 +285,8 @@ def time_candidates(
 
 
 def summarise(errs: dict, success: dict, methods: list[str], yaws: list[float], cfg: TransferConfig) -> dict:
-    """Per method and yaw: medians [cm, deg], the normalised error's mean and std, and the
-    lift success (rate, 95% Wilson interval, n).
+    """Per method and yaw: medians and quartiles [cm, deg], the normalised error's mean and
+    std, and the lift success (rate, 95% Wilson interval, n: one trial per mug).
 
     ``errs[method][yaw]``: (n, 2) position [m] and orientation [rad] errors per object;
     ``success[method][yaw]``: (n,) bool lift outcomes (the normalisation spans every method)."""
@@ -303,6 +303,9 @@ def summarise(errs: dict, success: dict, methods: list[str], yaws: list[float], 
         out[m][f"{y:g}"] = {
             "pos_err_median_cm": float(np.median(v[:, 0])),
             "rot_err_median_deg": float(np.median(v[:, 1])),
+            # the spread the report's figure draws: the quartiles over the mugs
+            "pos_err_quartiles_cm": [float(q) for q in np.percentile(v[:, 0], (25, 75))],
+            "rot_err_quartiles_deg": [float(q) for q in np.percentile(v[:, 1], (25, 75))],
             "normalized_err_mean": float(s.mean()),
             "normalized_err_std": float(s.std()),
             **{k: lift[k] for k in ("success_rate", "ci_low", "ci_high", "n")},
