@@ -414,6 +414,8 @@ stages:
           cache: false
       - artifacts/report/auto_calibration.png:
           cache: false
+      - artifacts/report/table3_success.png:
+          cache: false
     metrics:
       - metrics/report.json:
           cache: false

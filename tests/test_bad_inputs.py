@@ -429,7 +429,7 @@ CASES: dict[str, Case] = {
     f"{P}-empty-size-range": Case(
         lambda t: transfer(t),
         2,
-        r"inputs.min_object_size_m = 0.5 with inputs.max_object_size_m = 0.1: must be min < max",
+        r"params.yaml: inputs.min_object_size_m = 0.5: must be below max_object_size_m = 0.1",
         params={"inputs.min_object_size_m": 0.5, "inputs.max_object_size_m": 0.1},
     ),
     f"{P}-zero-max-points": Case(
@@ -620,3 +620,16 @@ def test_the_library_never_imports_the_cli():
                 f"{path.name}: {n}" for n in names if n == "surfgrasp.cli" or n.startswith("surfgrasp.cli.")
             ]
     assert offenders == []
+
+
+def test_no_external_object_name_can_place_a_file_outside_data_meshes(tmp_path):
+    """A folder source names its objects by their files' stems: a stem that is not a plain
+    name is refused before anything is written (the named sources are checked at compose)."""
+    import trimesh
+
+    from surfgrasp.objects.external import load_external
+
+    bad = tmp_path / "..evil.obj"
+    trimesh.creation.box((0.05, 0.05, 0.08)).export(bad)
+    with pytest.raises(ValueError, match=r"the object name = '\.\.evil': must be a name"):
+        load_external(bad)

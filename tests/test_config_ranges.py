@@ -63,6 +63,26 @@ def test_the_coverage_check_finds_an_undeclared_field():
         ("sim.scan_processes=0", "sim.scan_processes = 0: must be >= 1"),
         ("transfer.nocs.scan_yaws=-1", "transfer.nocs.scan_yaws = -1: must be >= 0"),
         ("ndf.transfer.encode_repeats=0", "ndf.transfer.encode_repeats = 0: must be >= 1"),
+        # relations between fields and names that become paths (issue 42), at compose time
+        (
+            "inputs.min_object_size_m=0.9",
+            "inputs.min_object_size_m = 0.9: must be below max_object_size_m = 0.8",
+        ),
+        (
+            "train.surfaces.handle.anchor=..",
+            "train.surfaces.handle.anchor = '..': must be a name of letters, digits, '_', '-' and '.' "
+            "(at most 128, not starting with '.', no '..'): it becomes a file name",
+        ),
+        (
+            "data.prepare.external=[{path: x.obj, family: mug, name: ../../x}]",
+            "data.prepare.external[0].name = '../../x': must be a name of letters, digits, '_', '-' and "
+            "'.' (at most 128, not starting with '.', no '..'): it becomes a file name",
+        ),
+        (
+            "sim.object_friction=[0.7,0.3]",
+            "sim.object_friction = [0.7, 0.3]: must be [low, high] with low <= high",
+        ),
+        ("sim.parts.handle.position_tol_m=0", "sim.parts.handle.position_tol_m = 0.0: must be > 0"),
     ],
 )
 def test_a_value_out_of_range_is_one_line_naming_key_value_and_range(root, override, message):

@@ -387,3 +387,212 @@ def test_lift_test_table_and_where_ours_loses():
     assert below and below[0].startswith("- mugs-handle ours: 60%")
     precision = {"ours": {"0": {"normalized_err_mean": 0.3}}, "naive": {"0": {"normalized_err_mean": 0.1}}}
     assert any("Table 2 at 0 deg: naive" in ln for ln in where_ours_loses(evaluate, trials, precision))
+
+
+ROWS_13 = (
+    "bags-handle",
+    "bottles-cylinder",
+    "bowls-rim",
+    "boxes-cylinder",
+    "cans-cylinder",
+    "cups-handle",
+    "headphones-rim",
+    "mugs-handle",
+    "mugs-rim",
+    "pitchers-handle",
+    "real-cylinder",
+    "real-handle",
+    "real-rim",
+)
+
+
+def thirteen_rows() -> dict:
+    """Table 3 of 13 rows as metrics/evaluate.json has them: ours, naive and NOCS at five yaw
+    errors everywhere (object-level intervals on ours), NDF on the mug rows, the expert on the
+    real ones."""
+
+    def c(rate, objects=False):
+        m = {**cell(rate, 0.3, n=12), "ci_low": max(rate - 0.2, 0.0), "ci_high": min(rate + 0.1, 1.0)}
+        if objects:
+            m.update(object_ci_low=max(rate - 0.3, 0.0), object_ci_high=1.0, object_rate=rate, n_objects=4)
+        return m
+
+    evaluate = {}
+    for k, row in enumerate(ROWS_13):
+        methods = {"ours": c(0.9 - 0.02 * k, objects=True), "naive": c(0.1 + 0.05 * k)}
+        methods |= {f"nocs-{y}": c(max(1.0 - y / 80 - 0.03 * k, 0.0)) for y in (0, 20, 40, 60, 80)}
+        if row.startswith("mugs-"):
+            methods |= {"ndf": c(0.2), "ndf-cad": c(0.7)}
+        if row.startswith("real-"):
+            methods["expert"] = c(1.0)
+        evaluate[row] = methods
+    return evaluate
+
+
+def precision_with_quartiles() -> dict:
+    per_method = {}
+    for i, m in enumerate(("ours", "ours-ring", "naive", "ndf", "ndf-cad")):
+        per_method[m] = {
+            str(y): {
+                "pos_err_median_cm": 0.5 + 0.1 * i + 0.01 * y,
+                "pos_err_quartiles_cm": [0.4 + 0.1 * i, 0.7 + 0.1 * i + 0.02 * y],
+                "rot_err_median_deg": 5.0 + i + 0.2 * y,
+                "rot_err_quartiles_deg": [4.0 + i, 8.0 + i + 0.3 * y],
+                "normalized_err_mean": 0.15 + 0.02 * i + 0.005 * y,
+                "normalized_err_std": 0.05,
+            }
+            for y in (0, 10, 20, 30, 40)
+        }
+    return {"methods": list(per_method), **per_method, "time_s": {"8": 1.1, "12": 1.2}}
+
+
+def report_figures(tmp_path, evaluate=None, precision=None) -> dict:
+    """Every figure of the report drawn (and written) from the given metrics."""
+    from surfgrasp.pipeline.report import nocs_yaws
+    from surfgrasp.report import plots
+
+    evaluate = thirteen_rows() if evaluate is None else evaluate
+    precision = precision_with_quartiles() if precision is None else precision
+    return {
+        "table3_success": plots.table3_success(evaluate, tmp_path / "t3.png"),
+        "success_vs_nocs_yaw": plots.success_vs_nocs_yaw(evaluate, nocs_yaws(evaluate), tmp_path / "n.png"),
+        "precision_vs_yaw": plots.precision_vs_yaw(precision, tmp_path / "p.png"),
+        "time_vs_candidates": plots.time_vs_candidates(precision["time_s"], tmp_path / "t.png"),
+    }
+
+
+def test_every_method_has_one_colour_the_same_in_every_figure(tmp_path, monkeypatch):
+    from surfgrasp.report import plots
+
+    methods = ["ours", "naive", "ndf", "ndf-cad", "expert"]
+    methods += ["ours-yaw0", "ours-ring", "candidates-only", "ours-ideal-sensing", "ours-full"]
+    nocs = [f"nocs-{y}" for y in (0, 20, 40, 60, 80)]
+    colours = [plots.method_color(m) for m in methods + nocs]
+    assert len(set(colours)) == len(colours)  # no two methods share a colour
+    assert plots.PAPER_COLOR not in colours  # black is the paper's
+    assert plots.method_color("ours") == plots.method_color("ours")  # a function of the name only
+    assert plots.method_color("something-new") in plots.GREYS
+    # NOCS' yaw errors on a scale of their own: none of them is a method's palette colour
+    assert not set(colours[-5:]) & set(plots.METHOD_COLORS.values())
+
+    def method_colours(figures) -> dict[str, set[str]]:
+        seen: dict[str, set[str]] = {}
+        for name, fig in figures.items():
+            if name == "success_vs_nocs_yaw":  # colour per row there: every line is NOCS
+                continue
+            for panel in plots.figure_colors(fig):
+                for gid, cs in panel.items():
+                    if gid != "paper":
+                        seen.setdefault(gid, set()).update(cs)
+        return seen
+
+    seen = method_colours(report_figures(tmp_path))
+    assert {"ours", "naive", "nocs-0", "ndf", "ndf-cad", "expert", "ours-ring"} <= set(seen)
+    for method, cs in seen.items():
+        assert cs == {plots.method_color(method).lower()}, method
+    # every figure takes ours' colour from the palette: change it and all of them follow
+    monkeypatch.setitem(plots.METHOD_COLORS, "ours", "#123456")
+    figures = report_figures(tmp_path)
+    assert method_colours(figures)["ours"] == {"#123456"}
+    for name in ("table3_success", "precision_vs_yaw", "time_vs_candidates"):
+        assert any("ours" in panel for panel in plots.figure_colors(figures[name])), name
+
+
+def test_no_colour_repeats_within_a_panel_of_thirteen_rows(tmp_path):
+    from surfgrasp.report import plots
+
+    figures = report_figures(tmp_path)
+    for name in ("table3_success", "success_vs_nocs_yaw"):
+        panels = [p for p in plots.figure_colors(figures[name]) if p]
+        assert len(panels) == 3, name  # handle, rim, cylinder
+        for panel in panels:
+            drawn = {gid: cs for gid, cs in panel.items() if gid != "paper"}
+            assert all(len(cs) == 1 for cs in drawn.values()), (name, drawn)
+            flat = [next(iter(cs)) for cs in drawn.values()]
+            assert len(set(flat)) == len(flat), (name, drawn)
+            assert plots.PAPER_COLOR not in flat or name == "success_vs_nocs_yaw"
+    nocs = plots.figure_colors(figures["success_vs_nocs_yaw"])
+    assert [sorted(p) for p in nocs if p] == [
+        ["bags-handle", "cups-handle", "mugs-handle", "pitchers-handle", "real-handle"],
+        ["bowls-rim", "headphones-rim", "mugs-rim", "real-rim"],
+        ["bottles-cylinder", "boxes-cylinder", "cans-cylinder", "real-cylinder"],
+    ]
+    t3 = [p for p in plots.figure_colors(figures["table3_success"]) if p]
+    assert set(t3[0]) == {"ours", "naive", "nocs-0", "ndf", "ndf-cad", "expert", "paper"}
+    assert set(t3[2]) == {"ours", "naive", "nocs-0", "expert", "paper"}  # no NDF on cylinders
+
+
+def test_table3_figure_uses_the_object_interval_and_marks_the_papers_rows(tmp_path):
+    from surfgrasp.report import paper
+
+    evaluate = thirteen_rows()
+    fig = report_figures(tmp_path, evaluate)["table3_success"]
+    lines = [ln for ax in fig.axes for ln in ax.lines]
+    marks = {ln.get_label(): ln for ln in lines if ln.get_gid() == "paper"}
+    expected = {f"paper {r} {m}" for r in paper.TABLE3 for m in ("ours", "nocs-0")}
+    assert set(marks) == expected  # and none for rows the paper has not (cups, pitchers, boxes, real)
+    for row, p in paper.TABLE3.items():
+        assert list(marks[f"paper {row} ours"].get_ydata()) == [p["ours"][0]]
+        assert list(marks[f"paper {row} nocs-0"].get_ydata()) == [p["nocs"][0][0]]
+        assert marks[f"paper {row} ours"].get_marker() == "D"
+        assert marks[f"paper {row} ours"].get_markerfacecolor() == "none"
+    # ours' error bar spans the interval over objects, not Wilson's over trials
+    handle = fig.axes[0]
+    rows = [t.get_text() for t in handle.get_xticklabels()]
+    bars = [c for c in handle.collections if c.get_gid() == "ours"]
+    segments = bars[0].get_segments()
+    i = rows.index("mugs")
+    ours = evaluate["mugs-handle"]["ours"]
+    assert segments[i][:, 1].tolist() == [100 * ours["object_ci_low"], 100 * ours["object_ci_high"]]
+
+
+def test_nocs_and_precision_figures_draw_the_papers_curves(tmp_path):
+    from surfgrasp.report import paper, plots
+
+    figures = report_figures(tmp_path)
+    curves = {
+        ln.get_label(): ln for ax in figures["success_vs_nocs_yaw"].axes for ln in ax.lines if ln.get_gid()
+    }
+    for row in ROWS_13:
+        assert (f"paper {row}" in curves) == (row in paper.TABLE3), row
+        assert row in curves  # the NOCS line of every row
+    mugs = curves["paper mugs-handle"]
+    assert list(mugs.get_ydata()) == [v[0] for v in paper.TABLE3["mugs-handle"]["nocs"]]
+    assert mugs.get_linestyle() == "--" and mugs.get_color() == curves["mugs-handle"].get_color()
+    bands = [p for ax in figures["success_vs_nocs_yaw"].axes for p in ax.patches if p.get_gid()]
+    assert len(bands) == len(ROWS_13)  # ours' interval per row
+    fig = figures["precision_vs_yaw"]
+    assert len(fig.axes) == 3
+    paper_lines = {ln.get_label(): ln for ln in fig.axes[2].lines if ln.get_label().startswith("paper")}
+    assert set(paper_lines) == {"paper ours", "paper ndf", "paper naive"}
+    assert paper_lines["paper ndf"].get_color() == plots.method_color("ndf-cad")  # CAD points, as ours
+    assert list(paper_lines["paper ours"].get_ydata()) == [v[0] for v in paper.TABLE2["ours"]]
+    for ax in fig.axes[:2]:  # the quartile bands, one per method
+        assert sorted(c.get_gid() for c in ax.collections) == sorted(precision_with_quartiles()["methods"])
+    # an older precision file without quartiles (nor a methods list): lines only
+    old = report_figures(
+        tmp_path,
+        precision={
+            "ours": {"0": {"pos_err_median_cm": 0.3, "rot_err_median_deg": 3.0, "normalized_err_mean": 0.1}},
+            "time_s": {"8": 1.0},
+        },
+    )
+    assert not old["precision_vs_yaw"].axes[0].collections and old["precision_vs_yaw"].axes[0].lines
+
+
+def test_report_writes_every_figure_as_png_and_dvc_declares_them(tmp_path, root):
+    import yaml
+
+    ws = Workspace(tmp_path)
+    write_metrics(ws)
+    io.write_json(ws.metrics_file("evaluate"), {**thirteen_rows(), "wall_s": 1.0})
+    io.write_json(ws.metrics_file("precision"), precision_with_quartiles())
+    out = tmp_path / "report"
+    build_report(ws, out, SIM, "experiment test", SEEDS)
+    assert "table3_success.png" in PLOTS
+    for name in PLOTS:
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    report = yaml.safe_load((root / "dvc.yaml").read_text())["stages"]["report"]
+    declared = {next(iter(p)): p[next(iter(p))] for p in report["plots"]}
+    for name in PLOTS:
+        assert declared[f"artifacts/report/{name}"] == {"cache": False}, name

@@ -232,9 +232,7 @@ def project_config() -> Project:
             continue
         if (root / "params.yaml").is_file():
             cfg = load_params_file(root / "params.yaml")
-            project = Project(root, cfg.transfer, cfg.sim, cfg.sim.scan, cfg.inputs, cfg.auto)
-            check_limits(project, root / "params.yaml")
-            return project
+            return Project(root, cfg.transfer, cfg.sim, cfg.sim.scan, cfg.inputs, cfg.auto)
     from surfgrasp.config.inputs import InputLimits
     from surfgrasp.sim.config import ScanConfig, SimConfig
     from surfgrasp.transfer.config import AutoConfig, TransferConfig
@@ -256,17 +254,6 @@ def load_params_file(path: Path) -> Any:
         raise CliError(f"{one_line(str(err))}; {hint}") from err
     except (OmegaConfBaseException, TypeError, UnicodeDecodeError) as err:  # whatever load_params missed
         raise CliError(f"{path}: not a surfgrasp config ({one_line(str(err))}); {hint}") from err
-
-
-def check_limits(project: Project, source: Path) -> None:
-    """The one relation between limits that the per-field ranges (config/ranges.py, checked
-    when params.yaml loads) cannot express: the object size range must not be empty."""
-    lim = project.inputs
-    if not lim.min_object_size_m < lim.max_object_size_m:
-        raise CliError(
-            f"{source}: bad value inputs.min_object_size_m = {lim.min_object_size_m:g} with "
-            f"inputs.max_object_size_m = {lim.max_object_size_m:g}: must be min < max"
-        )
 
 
 def with_row(

@@ -22,4 +22,11 @@ class InputLimits:
     # is most likely in other units (a mug in millimetres is 100 m tall) or not one object;
     # the scanning cameras stand 0.45 m from the table centre.
     min_object_size_m: float = positive(0.02)
-    max_object_size_m: float = positive(0.8)  # and > min_object_size_m (checked by the CLI)
+    max_object_size_m: float = positive(0.8)  # and > min_object_size_m (checked at compose time)
+
+    def config_errors(self) -> list[str]:
+        """Relations between the fields (config/ranges.py range_errors reports them)."""
+        if self.min_object_size_m >= self.max_object_size_m:
+            lo, hi = self.min_object_size_m, self.max_object_size_m
+            return [f"min_object_size_m = {lo!r}: must be below max_object_size_m = {hi!r}"]
+        return []

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import types
 import typing
 from dataclasses import dataclass
@@ -92,6 +93,21 @@ def finite(default: Any = MISSING, **kw: Any) -> Any:
     return ranged(default, **kw)
 
 
+# A name that becomes a file or folder name (objects, anchors, sources): letters, digits,
+# '_', '-' and '.', not starting with '.', so it names one entry inside its folder.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,127}")
+
+
+def name_error(key: str, value: Any) -> str | None:
+    """One line when ``value`` is not a name that stays inside its folder (None if it is)."""
+    if isinstance(value, str) and NAME_PATTERN.fullmatch(value) and ".." not in value:
+        return None
+    return (
+        f"{key} = {value!r}: must be a name of letters, digits, '_', '-' and '.' (at most 128, "
+        "not starting with '.', no '..'): it becomes a file name"
+    )
+
+
 def _numeric(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
@@ -116,6 +132,10 @@ def range_errors(cfg: Any, prefix: str = "") -> list[str]:
                     elif all(_numeric(v) for v in value) and value[0] > value[1]:
                         out.append(f"{key} = {value!r}: must be [low, high] with low <= high")
             out.extend(range_errors(value, f"{key}."))
+        # relations between fields (min < max, names): the dataclass's own config_errors
+        relations = getattr(cfg, "config_errors", None)
+        if callable(relations):
+            out.extend(f"{prefix}{line}" for line in relations())
     elif isinstance(cfg, dict):
         for k, v in cfg.items():
             out.extend(range_errors(v, f"{prefix}{k}."))

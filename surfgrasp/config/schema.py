@@ -13,7 +13,7 @@ from enum import Enum
 from omegaconf import MISSING
 
 from surfgrasp.config.inputs import InputLimits
-from surfgrasp.config.ranges import at_least, finite, fraction, nonneg, positive, ranged
+from surfgrasp.config.ranges import at_least, finite, fraction, name_error, nonneg, positive, ranged
 from surfgrasp.models.config import ModelConfig
 from surfgrasp.ndf.config import NdfConfig
 from surfgrasp.objects.import_config import ImportConfig
@@ -79,6 +79,13 @@ class ExternalSource:
     target_height_m: float | None = positive(None)  # rescale so the upright height is this
     y_up: bool = False  # ShapeNet meshes are y-up and need a rotation to z-up
     yaw_deg: float = finite(0.0)  # turn about z so a handle points to +x (the canonical frame)
+
+    def config_errors(self) -> list[str]:
+        """The name becomes data/meshes/<name>/: it must stay inside that folder."""
+        if self.name is None:
+            return []
+        err = name_error("name", self.name)
+        return [err] if err else []
 
 
 @dataclass
@@ -187,6 +194,11 @@ class SurfaceSpec:
     keep_radius_factor: float = positive()  # samples kept within this x r of D (alignment moves the sphere)
     max_samples_per_shape: int = at_least(1)  # cap on kept samples per training object
     loop: TrainConfig = MISSING
+
+    def config_errors(self) -> list[str]:
+        """The anchor names a folder of data/meshes/: it must stay inside it."""
+        err = name_error("anchor", self.anchor)
+        return [err] if err else []
 
 
 @dataclass

@@ -58,9 +58,10 @@ def summarise(
     """metrics/evaluate.json: per row, per method: success (lifted, carried and on the
     row's part) rate, Wilson CI over trials, motion, n (n = trials = objects x yaws; the
     ablations and ``ours-yaw0``: objects x 1), the object-level rate and interval
-    (``object_*``, ``n_objects``: eval/stats.py object_interval), and beside it ``lift_rate`` (lifted and carried, any part)
-    and ``on_part_rate`` (the grasp on the part, lifted or not); with ``lenient`` (the same
-    attempts under ``sim=lenient``) also ``lenient``: its success summary."""
+    (``object_*``, ``n_objects``: eval/stats.py object_interval), and beside it
+    ``lift_rate`` (lifted and carried, any part) and ``on_part_rate`` (the grasp on the
+    part, lifted or not); with ``lenient`` (the same attempts under ``sim=lenient``) also
+    ``lenient``: its success summary."""
     groups: dict[tuple[str, str], list[int]] = defaultdict(list)
     for i, a in enumerate(attempts):
         groups[(a.row, method_key(a.method))].append(i)

@@ -18,6 +18,7 @@ PLOTS = (
     "precision_vs_yaw.png",
     "time_vs_candidates.png",
     "auto_calibration.png",
+    "table3_success.png",
 )
 
 
@@ -202,6 +203,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
     plots.precision_vs_yaw(precision, out / PLOTS[1])
     plots.time_vs_candidates(precision["time_s"], out / PLOTS[2])
     plots.auto_calibration(auto, out / PLOTS[3])
+    plots.table3_success(evaluate, out / PLOTS[4])
     commit = git_commit(ws.root) or "unknown (not a git checkout)"
     text = (
         "\n\n".join(
