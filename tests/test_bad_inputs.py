@@ -82,6 +82,18 @@ def cloud(t: Path, pts, name: str = "cloud.npy") -> Path:
     return path
 
 
+def truncated_cloud(t: Path, name: str, ascii_: bool) -> Path:
+    """A PLY or PCD file of good_points() with its last 300 bytes cut off: Open3D reads it
+    padded with (0, 0, 0) points."""
+    import open3d as o3d
+
+    path = t / name
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(good_points()))
+    o3d.io.write_point_cloud(str(path), pcd, write_ascii=ascii_)
+    path.write_bytes(path.read_bytes()[:-300])
+    return path
+
+
 def good_points(n: int = 500) -> np.ndarray:
     return surface_points(n, np.random.default_rng(0), extent=0.9) * MPU + GOOD_T[:3, 3]
 
@@ -351,6 +363,16 @@ CASES: dict[str, Case] = {
         lambda t: transfer(t, cloud_path=cloud(t, np.array([{"x": 1}], dtype=object))),
         2,
         r"not a readable .npy array",
+    ),
+    f"{C}-truncated-binary-ply": Case(
+        lambda t: transfer(t, cloud_path=truncated_cloud(t, "cut.ply", ascii_=False)),
+        2,
+        r"cut.ply: truncated PLY file: its header declares 500 vertices, the file holds 4\d\d$",
+    ),
+    f"{C}-truncated-ascii-pcd": Case(
+        lambda t: transfer(t, cloud_path=truncated_cloud(t, "cut.pcd", ascii_=True)),
+        2,
+        r"cut.pcd: truncated PCD file: its header declares 500 points, the file holds 4\d\d$",
     ),
     f"{C}-junk-ply": Case(
         lambda t: transfer(t, cloud_path=text(t, "c.ply", "not a ply")), 2, r"c.ply: not a readable PLY"

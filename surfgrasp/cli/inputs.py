@@ -114,10 +114,85 @@ def load_mesh_file(file: Path, scale: float | None) -> ObjectModel:
 
 
 # -- point clouds -------------------------------------------------------------------------
+# bytes of the scalar types a PLY or PCD header names
+_PLY_SIZES = {
+    **dict.fromkeys(("char", "uchar", "int8", "uint8"), 1),
+    **dict.fromkeys(("short", "ushort", "int16", "uint16"), 2),
+    **dict.fromkeys(("int", "uint", "float", "int32", "uint32", "float32"), 4),
+    **dict.fromkeys(("double", "float64"), 8),
+}
+_HEADER_MAX_BYTES = 65536
+
+
+def _read_header(path: Path, end: bytes) -> tuple[list[str], int] | None:
+    """(header lines, header bytes) of a PLY or PCD file; None if no ``end`` line is found."""
+    with open(path, "rb") as f:
+        head = f.read(_HEADER_MAX_BYTES)
+    lines, offset = [], 0
+    for raw in head.split(b"\n"):
+        offset += len(raw) + 1
+        line = raw.decode("ascii", "replace").strip()
+        lines.append(line)
+        if line.split(" ", 1)[0] == end.decode():
+            return lines, offset
+    return None
+
+
+def check_cloud_file(path: Path, max_points: int) -> None:
+    """A PLY or PCD file holds the points its header declares: Open3D pads a truncated file
+    with (0, 0, 0) points instead of refusing it, and a fit on them gives a wrong grasp. A
+    header declaring more than ``max_points`` is left to read_cloud, which refuses it."""
+    suffix = path.suffix.lower()
+    if suffix not in (".ply", ".pcd") or not path.is_file():
+        return
+    found = _read_header(path, b"end_header" if suffix == ".ply" else b"DATA")
+    if found is None:
+        return  # not a header Open3D reads either: read_cloud names the problem
+    lines, header_bytes = found
+    words = [ln.split() for ln in lines if ln]
+    if suffix == ".ply":
+        fmt = next((w[1] for w in words if w[0] == "format" and len(w) > 1), "")
+        count, sizes, in_vertex = None, [], False
+        for w in words:
+            if w[0] == "element":
+                in_vertex = len(w) == 3 and w[1] == "vertex"
+                if in_vertex and w[2].isdigit():
+                    count = int(w[2])
+            elif w[0] == "property" and in_vertex:
+                sizes.append(None if w[1] == "list" else _PLY_SIZES.get(w[1]))
+        kind = "vertices"
+        ascii_data = fmt == "ascii"
+    else:
+        fields = {w[0]: w[1:] for w in words}
+        count = int(fields["POINTS"][0]) if fields.get("POINTS", [""])[0].isdigit() else None
+        sizes = [int(a) * int(b) for a, b in zip(fields.get("SIZE", []), fields.get("COUNT", []))]
+        kind = "points"
+        ascii_data = fields.get("DATA", [""])[0] == "ascii"
+        if fields.get("DATA", [""])[0] == "binary_compressed":
+            return
+    if count is None or count > max_points or not sizes or None in sizes:
+        return
+    if ascii_data:
+        with open(path, "rb") as f:
+            f.seek(header_bytes)
+            held = sum(1 for line in f if line.strip())
+        short = held < count
+    else:
+        held = max(0, path.stat().st_size - header_bytes) // sum(sizes)
+        short = held < count
+    if short:
+        raise CliError(
+            f"{path}: truncated {suffix[1:].upper()} file: its header declares {count} {kind}, "
+            f"the file holds {held}"
+        )
+
+
 def read_user_cloud(path: Path, max_points: int, lim: InputLimits) -> np.ndarray:
-    """A cloud file (PLY, PCD, NPY) as (N, 3) float64, checked: count, shape, finite, size."""
+    """A cloud file (PLY, PCD, NPY) as (N, 3) float64, checked: count, shape, finite, size,
+    and that a PLY or PCD file is not cut short (:func:`check_cloud_file`)."""
     from surfgrasp.transfer.cloud import CloudError, check_cloud, read_cloud
 
+    check_cloud_file(path, max_points)  # before Open3D reads it (and warns)
     try:
         pts = check_cloud(read_cloud(path, max_points), max_points, str(path))
     except CloudError as err:

@@ -368,7 +368,7 @@ def precision_vs_yaw(precision: Mapping[str, Any], path: Path | None = None) -> 
         )
         for ours, label in (("ours", "ours"), ("ndf-cad", "NDF (CAD points)"), ("naive", "naive"))
     ]
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.tight_layout(rect=(0, 0.1, 1, 0.95))
     ncol = min(len(handles), 8)
     fig.legend(handles=handles, loc="lower center", ncol=ncol, fontsize=8, bbox_to_anchor=(0.5, 0.0))
     fig.suptitle("Table 2: spatial precision on mug handles", fontsize=10)
