@@ -178,7 +178,7 @@ def check_cloud_file(path: Path, max_points: int) -> None:
             held = sum(1 for line in f if line.strip())
         short = held < count
     else:
-        held = max(0, path.stat().st_size - header_bytes) // sum(sizes)
+        held = max(0, path.stat().st_size - header_bytes) // sum(int(b or 0) for b in sizes)
         short = held < count
     if short:
         raise CliError(

@@ -293,6 +293,7 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                     **sim_thresholds,
                 ),
                 tables.table3(evaluate, methods),
+                f"![Table 3]({PLOTS[4]})  ![success against NOCS yaw error]({PLOTS[0]})",
                 expert_rows_text(evaluate, tune),
                 "The paper's Table 3 (success % / motion cm; 0 deg to 80 deg yaw error for NOCS):",
                 tables.table3_paper(evaluate),  # and our rows the paper has not, with "—"
@@ -317,7 +318,6 @@ def build_report(ws: Workspace, out: Path, sim_thresholds: dict, experiment_note
                 f"![calibration]({PLOTS[3]})",
                 "## Ablations (test split, each object's first yaw)",
                 tables.ablation_table(evaluate),
-                f"![success]({PLOTS[0]})",
             ]
             if part  # a section with nothing to say (no expert rows) is left out
         )
