@@ -418,6 +418,17 @@ CASES: dict[str, Case] = {
         2,
         r"--tracking-uri foo://bar: unsupported scheme 'foo'",
     ),
+    "compare-uri-with-a-password": Case(
+        lambda t: ["compare", "--tracking-uri", "http://ann:s3cret@127.0.0.1:9/"],
+        2,
+        r"^surfgrasp compare: error: --tracking-uri: the tracking URI holds a password; put the "
+        r"credentials in MLFLOW_TRACKING_USERNAME/MLFLOW_TRACKING_PASSWORD[^@]*$",
+    ),
+    "compare-server-not-answering": Case(
+        lambda t: ["compare", "--tracking-uri", "http://127.0.0.1:9/"],
+        2,
+        r"--tracking-uri http://127.0.0.1:9/: the MLflow server did not answer \(5 s a request",
+    ),
     "compare-markdown-is-a-folder": Case(
         lambda t: ["compare", "--tracking-uri", "sqlite:///x.db", "--markdown", str(t)],
         2,
@@ -655,3 +666,22 @@ def test_no_external_object_name_can_place_a_file_outside_data_meshes(tmp_path):
     trimesh.creation.box((0.05, 0.05, 0.08)).export(bad)
     with pytest.raises(ValueError, match=r"the object name = '\.\.evil': must be a name"):
         load_external(bad)
+
+
+def test_compare_never_prints_a_password_and_bounds_its_http_wait(tmp_path, monkeypatch, capfd):
+    from surfgrasp.tracking.mlflow_run import HTTP_DEFAULTS
+
+    for key in HTTP_DEFAULTS:
+        monkeypatch.delenv(key, raising=False)
+    for sub in "abc":
+        (tmp_path / sub).mkdir()
+    code, err = run_case(CASES["compare-uri-with-a-password"], tmp_path / "a", monkeypatch, capfd)
+    assert code == 2 and "s3cret" not in err and "ann" not in err
+    code, err = run_case(CASES["compare-server-not-answering"], tmp_path / "b", monkeypatch, capfd)
+    assert code == 2 and "Retrying" not in err  # urllib3's retry warnings stay quiet
+    # MLflow's own defaults wait over 4 minutes (7 retries, 120 s a request); ours a few seconds
+    assert int(os.environ["MLFLOW_HTTP_REQUEST_MAX_RETRIES"]) <= 1
+    assert float(os.environ["MLFLOW_HTTP_REQUEST_TIMEOUT"]) <= 5
+    monkeypatch.setenv("MLFLOW_HTTP_REQUEST_TIMEOUT", "2")  # the user's setting wins and is named
+    code, err = run_case(CASES["compare-server-not-answering"], tmp_path / "c", monkeypatch, capfd)
+    assert code == 2 and "(2 s a request" in err

@@ -10,6 +10,8 @@ The comparison itself is surfgrasp/sweep/compare.py.
 from __future__ import annotations
 
 import argparse
+import logging
+import os
 from pathlib import Path
 from urllib.parse import urlparse
 
@@ -53,7 +55,7 @@ def add_compare(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def _tracking(args: argparse.Namespace) -> tuple[str, str]:
     from surfgrasp.artifacts import find_root
-    from surfgrasp.tracking.mlflow_run import default_tracking_uri
+    from surfgrasp.tracking.mlflow_run import TrackingUriError, check_tracking_uri, default_tracking_uri
 
     try:
         root = find_root()
@@ -64,7 +66,10 @@ def _tracking(args: argparse.Namespace) -> tuple[str, str]:
         tracking = load_params_file(root / "params.yaml").tracking
         configured, experiment = tracking.tracking_uri, tracking.experiment
     if args.tracking_uri:
-        uri = args.tracking_uri
+        try:
+            uri = check_tracking_uri(args.tracking_uri, "--tracking-uri")  # names no password
+        except TrackingUriError as err:
+            raise CliError(str(err)) from None
         scheme = urlparse(uri).scheme.split("+")[0]
         if scheme and scheme not in TRACKING_SCHEMES:
             raise CliError(
@@ -79,16 +84,30 @@ def _tracking(args: argparse.Namespace) -> tuple[str, str]:
 
 
 def run_compare_cmd(args: argparse.Namespace) -> int:
+    from mlflow.exceptions import MlflowException
     from mlflow.tracking import MlflowClient
+
+    from surfgrasp.tracking.mlflow_run import HTTP_DEFAULTS, bounded_http
 
     check_output(args.markdown, "--markdown")
     check_output(args.csv, "--csv")
     uri, experiment = _tracking(args)
     patterns = ["*"] if args.all_metrics else (args.metric or list(DEFAULT_METRICS))
+    bounded_http()  # a server that does not answer: one line after seconds, not minutes
+    logging.getLogger("urllib3").setLevel(logging.ERROR)  # its retry warnings: the error says it
     try:
         result = compare(MlflowClient(tracking_uri=uri), experiment, args.run_ids, args.sweep, patterns)
     except CompareError as err:
         raise CliError(f"{err} ({uri})") from err
+    except MlflowException as err:
+        if not urlparse(uri).scheme.startswith("http"):
+            raise
+        waited = os.environ.get("MLFLOW_HTTP_REQUEST_TIMEOUT", HTTP_DEFAULTS["MLFLOW_HTTP_REQUEST_TIMEOUT"])
+        raise CliError(
+            f"--tracking-uri {uri}: the MLflow server did not answer ({waited} s a request; "
+            f"MLFLOW_HTTP_REQUEST_TIMEOUT and MLFLOW_HTTP_REQUEST_MAX_RETRIES set the wait): "
+            f"{type(err).__name__}"
+        ) from err
     print(result.text())
     if args.markdown:
         io.write_text(args.markdown, result.markdown())

@@ -72,11 +72,28 @@ def store_lock(uri: str) -> Iterator[None]:
         ) from err
 
 
+# A tracking server that does not answer: MLflow's defaults retry 7 times with a backoff
+# factor of 2 and wait 120 s a request (over 4 minutes before an error). Ours: a few seconds,
+# then one line. A value the user set in the environment wins.
+HTTP_DEFAULTS = {
+    "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "1",
+    "MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR": "1",
+    "MLFLOW_HTTP_REQUEST_TIMEOUT": "5",
+}
+
+
+def bounded_http() -> None:
+    """Set MLflow's HTTP retry and timeout defaults (HTTP_DEFAULTS) where the environment does not."""
+    for key, value in HTTP_DEFAULTS.items():
+        os.environ.setdefault(key, value)
+
+
 def open_client(uri: str) -> Any:
     """An MlflowClient for ``uri``, made under the store lock: making one opens the store, which
-    creates and migrates a fresh sqlite database."""
+    creates and migrates a fresh sqlite database. HTTP requests are bounded (bounded_http)."""
     from mlflow.tracking import MlflowClient
 
+    bounded_http()
     with store_lock(uri):
         return MlflowClient(tracking_uri=uri)
 
