@@ -175,3 +175,23 @@ def test_row_settings_and_surface(capsys, cloud_file, models, tmp_path):
     assert code == 2 and "no trained surface model" in err  # the row's surface, rim, is not in `models`
     code, out, _ = run(capsys, "--cloud", cloud_file, "--row", "mugs-handle", "--models", models)
     assert code == 1 and json.loads(out)["surface"] == "handle"  # untrained: rejected
+
+
+def test_library_output_on_descriptor_1_goes_to_stderr_and_stdout_holds_the_result():
+    """The console command keeps stdout for its JSON: C libraries (Open3D, RPly, PyBullet)
+    print their warnings on file descriptor 1, which the command points at stderr."""
+    import subprocess
+    import sys
+
+    code = (
+        "import os; from surfgrasp.cli.app import stdout_for_results_only; stdout_for_results_only(); "
+        "os.write(1, b'[Open3D WARNING] from C\\n'); print('{\"ok\": 1}')"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout == '{"ok": 1}\n'
+    assert "[Open3D WARNING] from C" in out.stderr
+    import tomllib
+    from pathlib import Path
+
+    scripts = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts["surfgrasp"] == "surfgrasp.cli.app:entry"

@@ -1,7 +1,5 @@
 """`python -m surfgrasp.cli ...`: the same command line as the `surfgrasp` script."""
 
-import sys
+from surfgrasp.cli.app import entry
 
-from surfgrasp.cli.app import main
-
-sys.exit(main())
+entry()

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 import traceback
 from collections.abc import Callable, Sequence
@@ -78,6 +79,23 @@ def _run(args: argparse.Namespace) -> int:
         hint = "" if args.verbose else " (run with -v for the traceback)"
         print(f"{prog}: internal error: {type(err).__name__}: {one_line(str(err))}{hint}", file=sys.stderr)
         return ExitCode.INTERNAL
+
+
+def stdout_for_results_only() -> None:
+    """Point file descriptor 1 at stderr and keep Python's ``sys.stdout`` on the real stdout:
+    Open3D, RPly and PyBullet print warnings from C to descriptor 1, which would break the
+    JSON line a command prints there. For the console command only (``entry``): a caller of
+    :func:`main` in-process keeps its own streams."""
+    sys.stdout.flush()
+    results = os.fdopen(os.dup(1), "w", buffering=1, encoding=sys.stdout.encoding or "utf-8")
+    os.dup2(2, 1)
+    sys.stdout = results
+
+
+def entry() -> None:
+    """The ``surfgrasp`` console command and ``python -m surfgrasp.cli``."""
+    stdout_for_results_only()
+    sys.exit(main())
 
 
 def main(argv: Sequence[str] | None = None) -> int:
