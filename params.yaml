@@ -1283,6 +1283,7 @@ tracking:
   rerun: true
 inputs:
   max_mesh_faces: 300000
+  max_depth_pixels: 4194304
   min_object_size_m: 0.02
   max_object_size_m: 0.8
 seed: 0

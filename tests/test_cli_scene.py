@@ -59,3 +59,21 @@ def test_bad_scene_inputs_exit_2_with_one_line(capsys, models, tmp_path):  # noq
     for args, message in cases:
         code, _, err = run(capsys, *args, "--surface", "handle", "--models", models)
         assert code == 2 and message in err and len(err.strip().splitlines()) == 1, (args, err)
+
+
+def test_a_depth_image_over_the_pixel_limit_is_refused_from_its_header(capsys, models, tmp_path):  # noqa: F811
+    """A small PNG can declare millions of pixels: its size is read from the header and checked
+    against inputs.max_depth_pixels before a pixel is decoded."""
+    from PIL import Image
+
+    from surfgrasp.config.inputs import InputLimits
+
+    big = tmp_path / "big.png"
+    Image.new("I;16", (2100, 2100)).save(big)  # 4.4 M pixels of zeros: a few KB on disk
+    assert big.stat().st_size < 100_000 and 2100 * 2100 > InputLimits().max_depth_pixels
+    (tmp_path / "K.json").write_text(json.dumps({"fx": 500, "fy": 500, "cx": 1050, "cy": 1050}))
+    code, _, err = run(
+        capsys, "--depth", big, "--intrinsics", tmp_path / "K.json", "--surface", "handle", "--models", models
+    )
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "big.png: the depth image is 2100 x 2100 = 4,410,000 pixels, above the limit of 4,194,304" in err

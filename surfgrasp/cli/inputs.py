@@ -187,6 +187,24 @@ def check_cloud_file(path: Path, max_points: int) -> None:
         )
 
 
+def check_depth_image(path: Path, lim: InputLimits) -> None:
+    """A --depth PNG's size from its header (nothing decoded yet) within the pixel limit."""
+    from PIL import Image
+
+    try:
+        with Image.open(path) as img:
+            width, height = img.size
+    except FileNotFoundError:
+        return  # the scene reader names a missing file
+    except (OSError, ValueError, Image.DecompressionBombError) as err:
+        raise CliError(f"{path}: unreadable depth image ({one_line(str(err))})") from err
+    if width * height > lim.max_depth_pixels:
+        raise CliError(
+            f"{path}: the depth image is {width} x {height} = {width * height:,} pixels, above the "
+            f"limit of {lim.max_depth_pixels:,} (inputs.max_depth_pixels)"
+        )
+
+
 def read_user_cloud(path: Path, max_points: int, lim: InputLimits) -> np.ndarray:
     """A cloud file (PLY, PCD, NPY) as (N, 3) float64, checked: count, shape, finite, size,
     and that a PLY or PCD file is not cut short (:func:`check_cloud_file`)."""

@@ -33,7 +33,8 @@ from surfgrasp.cli.common import (
     surfaces_for,
     with_row,
 )
-from surfgrasp.cli.inputs import check_mesh, check_scan, load_mesh_file, read_user_cloud
+from surfgrasp.cli.inputs import check_depth_image, check_mesh, check_scan, load_mesh_file, read_user_cloud
+from surfgrasp.config.inputs import InputLimits
 from surfgrasp.threads import limit_threads
 
 
@@ -122,11 +123,14 @@ def _check_scene_options(args: argparse.Namespace) -> None:
         raise CliError("--near applies to --scene and --depth only")
 
 
-def scene_object(args: argparse.Namespace, cfg, max_points: int):
-    """The scene's object (surfgrasp/perception/scene.py); its points are checked like a cloud."""
+def scene_object(args: argparse.Namespace, cfg, max_points: int, lim: InputLimits):
+    """The scene's object (surfgrasp/perception/scene.py); its points are checked like a cloud,
+    a depth image's size against ``lim`` before it is decoded."""
     from surfgrasp.perception.scene import SceneError, scene_object_from_files
     from surfgrasp.transfer.cloud import CloudError, check_cloud
 
+    if args.depth is not None:
+        check_depth_image(args.depth, lim)
     try:
         seg = scene_object_from_files(
             scene=args.scene,
@@ -162,7 +166,7 @@ def run_transfer_cmd(args: argparse.Namespace) -> int:
     if args.cloud is not None:
         cloud = read_user_cloud(args.cloud, max_points, project.inputs)
     elif args.scene is not None or args.depth is not None:
-        scene = scene_object(args, tcfg.scene, max_points)  # before loading the models
+        scene = scene_object(args, tcfg.scene, max_points, project.inputs)  # before loading the models
         cloud = scene.points_P
     else:
         mesh = check_mesh(args.mesh, args.scale, project.inputs)  # before loading the models

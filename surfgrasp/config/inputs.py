@@ -21,6 +21,10 @@ class InputLimits:
     # Largest side of a mesh (after --scale) or a cloud, metres. Outside this range the file
     # is most likely in other units (a mug in millimetres is 100 m tall) or not one object;
     # the scanning cameras stand 0.45 m from the table centre.
+    # Pixels of a --depth image, read from its header before any pixel is decoded: a small
+    # PNG can declare 6000 x 6000 pixels (4.6 GB and two minutes to turn into points). A
+    # 1920 x 1080 sensor has 2.1 M.
+    max_depth_pixels: int = at_least(1, 4_194_304)
     min_object_size_m: float = positive(0.02)
     max_object_size_m: float = positive(0.8)  # and > min_object_size_m (checked at compose time)
 
