@@ -657,15 +657,18 @@ def test_the_library_never_imports_the_cli():
 
 def test_no_external_object_name_can_place_a_file_outside_data_meshes(tmp_path):
     """A folder source names its objects by their files' stems: a stem that is not a plain
-    name is refused before anything is written (the named sources are checked at compose)."""
-    import trimesh
+    name is refused before anything is imported or written (the named sources are checked
+    at compose time)."""
+    from surfgrasp.config.schema import ExternalSource
+    from surfgrasp.pipeline.prepare import external_name
 
-    from surfgrasp.objects.external import load_external
-
-    bad = tmp_path / "..evil.obj"
-    trimesh.creation.box((0.05, 0.05, 0.08)).export(bad)
-    with pytest.raises(ValueError, match=r"the object name = '\.\.evil': must be a name"):
-        load_external(bad)
+    source = ExternalSource(path="meshes/", family="mug")
+    assert external_name(source, tmp_path / "cup.obj", many=True) == "external_cup"
+    with pytest.raises(ValueError, match=r"the object name = 'external_\.\.': must be a name"):
+        external_name(source, tmp_path / "...obj", many=True)
+    named = ExternalSource(path="meshes/", family="mug", name="real")
+    with pytest.raises(ValueError, match=r"the object name = 'real_a b': must be a name"):
+        external_name(named, tmp_path / "a b.obj", many=True)
 
 
 def test_compare_never_prints_a_password_and_bounds_its_http_wait(tmp_path, monkeypatch, capfd):

@@ -15,8 +15,6 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from surfgrasp.config.ranges import name_error
-
 from .collision import convex_decompose
 from .import_config import DecompositionConfig, ImportConfig
 from .repair import ImportReport, repair_mesh
@@ -110,10 +108,6 @@ def load_external(
     report = ImportReport()
     t0 = time.perf_counter()
     file = resolve_path(path)
-    name = name or (file.parent.parent.name if file.name == SHAPENET_MESH.name else file.stem)
-    bad = name_error(f"{file}: the object name", name)  # it becomes data/meshes/<name>/
-    if bad:
-        raise ValueError(bad)
     with report.timed("read"):
         raw = read_mesh(file)
         if parts:
@@ -136,8 +130,9 @@ def load_external(
         "extent_z_m": float(hi[2] - lo[2]),
         "height_m": float(hi[2] - lo[2]),
     }
+    default = file.parent.parent.name if file.name == SHAPENET_MESH.name else file.stem
     return ObjectModel(
-        name=name,
+        name=name or default,
         family="external",
         seed=-1,
         mesh=mesh,

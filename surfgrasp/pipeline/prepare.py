@@ -17,6 +17,7 @@ from tqdm import tqdm
 from surfgrasp import io
 from surfgrasp.artifacts import Workspace, write_index
 from surfgrasp.config.compose import ConfigError
+from surfgrasp.config.ranges import name_error
 from surfgrasp.config.schema import ExternalSource, MeshPart, PrepareConfig
 from surfgrasp.objects.annotations import check_annotations, read_annotations
 from surfgrasp.objects.external import load_external
@@ -133,10 +134,16 @@ def external_files(source: ExternalSource, root: Path) -> list[Path]:
     return files
 
 
-def _external_name(source: ExternalSource, file: Path, many: bool) -> str:
+def external_name(source: ExternalSource, file: Path, many: bool) -> str:
+    """The object name of one file of a source; it becomes data/meshes/<name>/, so a file stem
+    that is no plain name (config/ranges.py name_error) is refused, before any import work."""
     stem = file.parent.parent.name if file.name == "model_normalized.obj" else file.stem
     base = source.name or f"external_{stem}"
-    return f"{base}_{stem}" if many and source.name else base
+    name = f"{base}_{stem}" if many and source.name else base
+    bad = name_error(f"external mesh source {source.path!r}: {file}: the object name", name)
+    if bad:
+        raise ValueError(bad)
+    return name
 
 
 def load_externals(
@@ -160,7 +167,7 @@ def load_externals(
             grasps_file = resolve_source(source.grasps, root)
             grasps = read_annotations(grasps_file, GraspParams().max_opening_m)
         for file in files:
-            name = _external_name(source, file, many=len(files) > 1)
+            name = external_name(source, file, many=len(files) > 1)
             obj = load_external(
                 file,
                 scale=source.scale,
