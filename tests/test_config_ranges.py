@@ -70,13 +70,17 @@ def test_the_coverage_check_finds_an_undeclared_field():
         ),
         (
             "train.surfaces.handle.anchor=..",
-            "train.surfaces.handle.anchor = '..': must be a name of letters, digits, '_', '-' and '.' "
-            "(at most 128, not starting with '.', no '..'): it becomes a file name",
+            (
+                "train.surfaces.handle.anchor = '..': must be a name of letters, digits, '_', '-' and '.' "
+                "(at most 128, not starting with '.', no '..'): it becomes a file name"
+            ),
         ),
         (
             "data.prepare.external=[{path: x.obj, family: mug, name: ../../x}]",
-            "data.prepare.external[0].name = '../../x': must be a name of letters, digits, '_', '-' and "
-            "'.' (at most 128, not starting with '.', no '..'): it becomes a file name",
+            (
+                "data.prepare.external[0].name = '../../x': must be a name of letters, digits, '_', '-' and "
+                "'.' (at most 128, not starting with '.', no '..'): it becomes a file name"
+            ),
         ),
         (
             "sim.object_friction=[0.7,0.3]",
