@@ -788,6 +788,7 @@ sim:
     quant_step_per_m: 0.00285
     edge_jump_m: 0.02
     edge_dropout: 0.5
+    sensor_focal_px: 585.0
     segmentation: scene
     segment:
       voxel_m: 0.003
@@ -925,6 +926,7 @@ evaluate:
       quant_step_per_m: 0.00285
       edge_jump_m: 0.02
       edge_dropout: 0.5
+      sensor_focal_px: 585.0
       segmentation: mask
       segment:
         voxel_m: 0.003

@@ -87,7 +87,8 @@ scan:
   lateral_std_per_m: 0.0013675213675213675  # 0.8 px / 585 px per metre of depth (same paper)
   quant_step_per_m: 0.00285    # depth step c z^2 (1/8 px disparity): Khoshelham & Elberink, Sensors 2012
   edge_jump_m: 0.02            # pixels at a depth jump above this ...
-  edge_dropout: 0.5            # ... return no depth with this probability
+  edge_dropout: 0.5            # ... return no depth with this probability per sensor pixel
+  sensor_focal_px: 585.0       # the Kinect's focal length: a render pixel at an edge drops at 0.5 x f / 585
   # scene: the object out of the cloud of every pixel by perception/scene.py (as on a robot);
   # mask: the simulator's segmentation mask (with depth_noise: false, the old noiseless scans)
   segmentation: scene

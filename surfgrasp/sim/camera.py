@@ -127,7 +127,8 @@ def sense(
 ) -> tuple[np.ndarray, np.ndarray]:
     """What the RGB-D sensor returns of the ``valid`` pixels of an exact depth image: (M, 3)
     Cam-frame points and the (H, W) mask of the pixels kept. With ``c.depth_noise``: pixels
-    at depth edges drop out with probability edge_dropout, the depth gets Gaussian axial
+    at depth edges drop out with probability edge_dropout x min(1, f / sensor_focal_px) (the
+    sensor's one-pixel band, at the render's focal length f), the depth gets Gaussian axial
     noise (axial_std) and is quantised (quantise_depth), and each back-projected point gets a
     Gaussian offset of std lateral_std_per_m * z along x and y of Cam. Without: the exact
     back-projection of every valid pixel. rng is needed only for the noise."""
@@ -135,7 +136,9 @@ def sense(
         return backproject(depth, valid, K), valid
     if rng is None:
         raise ValueError("the depth noise model is on (sim.scan.depth_noise): pass a seeded numpy Generator")
-    drop = depth_edges(depth, c) & (rng.random(depth.shape) < c.edge_dropout)
+    # one sensor pixel's band at each edge: the share of a render pixel it covers
+    p_drop = c.edge_dropout * min(1.0, float(K[0, 0]) / c.sensor_focal_px)
+    drop = depth_edges(depth, c) & (rng.random(depth.shape) < p_drop)
     keep = valid & ~drop
     z = quantise_depth(depth + rng.standard_normal(depth.shape) * axial_std(depth, c), c)
     pts = backproject(z, keep, K)

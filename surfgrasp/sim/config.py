@@ -221,8 +221,16 @@ class ScanConfig:
     edge_jump_m: float = positive(0.02)
     """A pixel whose 3x3 neighbourhood spans a depth jump above this is a depth edge ..."""
     edge_dropout: float = fraction(0.5)
-    """... and returns no depth with this probability, as stereo and structured-light
-    sensors lose depth at occlusion boundaries."""
+    """... and a sensor pixel there returns no depth with this probability, as stereo and
+    structured-light sensors lose depth at occlusion boundaries. A render pixel at an edge
+    is dropped with edge_dropout x min(1, f / sensor_focal_px) (f: the render's focal length
+    in pixels): the sensor's dropout band is about one of its own pixels wide, and one render
+    pixel of the 160 x 120 views covers about four Kinect pixels, so dropping every edge
+    render pixel at edge_dropout would take a band four times as wide and most of a thin
+    handle (found on the val mugs: median fit error 0.048 against 0.015 without dropouts)."""
+    sensor_focal_px: float = positive(585.0)
+    """Focal length (px) of the sensor whose noise is modelled: the Kinect's 585 (Nguyen et
+    al. 2012), the scale of the lateral noise and the edge dropout band."""
     segmentation: Segmentation = Segmentation.scene
     """scene: the object is the largest cluster above the table plane in the cloud of every
     pixel (perception/scene.py, as on a robot); mask: the simulator's segmentation mask."""

@@ -109,6 +109,7 @@ def test_the_defaults_are_the_published_constants():
     assert (c.axial_std_m, c.axial_std_quad_per_m, c.axial_std_z0_m) == (0.0012, 0.0019, 0.4)
     assert c.lateral_std_per_m == pytest.approx(0.8 / 585)
     assert c.quant_step_per_m == 0.00285 and c.edge_jump_m == 0.02 and c.edge_dropout == 0.5
+    assert c.sensor_focal_px == 585.0
     assert c.segment == SceneConfig()
 
 
@@ -157,8 +158,16 @@ def test_pixels_at_a_depth_step_drop_out_and_a_flat_area_keeps_all():
     assert edge.sum(axis=0).nonzero()[0].tolist() == [cfg.width_px // 2 - 1, cfg.width_px // 2]
     _, kept = sense(depth, _all(depth), intrinsics(cfg), cfg, np.random.default_rng(0))
     assert kept[~edge].all()
-    assert 0.4 < kept[edge].mean() < 0.6  # edge_dropout 0.5 of 240 edge pixels
-    always = replace(cfg, edge_dropout=1.0)
+    # a render pixel at an edge drops with edge_dropout x f / sensor_focal_px: the sensor's band
+    # is one of its own pixels, a quarter of a 160 x 120 render pixel (f 145 px against 585)
+    f = intrinsics(cfg)[0, 0]
+    share = cfg.edge_dropout * f / cfg.sensor_focal_px
+    assert 0.08 < share < 0.15
+    assert abs((1 - kept[edge].mean()) - share) < 0.06  # 240 edge pixels
+    sensor_sized = replace(cfg, sensor_focal_px=f)  # a render at the sensor's own resolution
+    _, kept = sense(depth, _all(depth), intrinsics(cfg), sensor_sized, np.random.default_rng(0))
+    assert 0.4 < kept[edge].mean() < 0.6  # edge_dropout 0.5 of its pixels
+    always = replace(sensor_sized, edge_dropout=1.0)
     _, kept = sense(depth, _all(depth), intrinsics(cfg), always, np.random.default_rng(0))
     assert not kept[edge].any()
     # A slope whose 3x3 neighbourhoods span 10 mm (< edge_jump_m) is no edge.
