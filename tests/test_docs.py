@@ -41,3 +41,22 @@ def test_stale_page_is_reported(tmp_path):
     text = page.read_text()
     assert text.startswith("# x\n") and text.endswith("tail\n") and "flowchart LR" in text
     assert run_tool("--check", str(page)).returncode == 0
+
+
+def test_readme_is_short_and_every_relative_link_resolves():
+    """The README is a front page (at most 200 lines: what it is, the two commands, the
+    stages, the headline results and links); every relative link of it and of docs/ names a
+    file that exists."""
+    import re
+
+    readme = ROOT / "README.md"
+    assert len(readme.read_text().splitlines()) <= 200
+    pages = [readme, ROOT / "CONTRIBUTING.md", *sorted((ROOT / "docs").glob("*.md"))]
+    missing = []
+    for page in pages:
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", page.read_text()):
+            if "://" in target or target.startswith("mailto:"):
+                continue
+            if not (page.parent / target).exists():
+                missing.append(f"{page.relative_to(ROOT)}: {target}")
+    assert not missing, missing
